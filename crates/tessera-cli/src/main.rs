@@ -1,0 +1,231 @@
+//! `tessera`: the command-line front end. Thin: each subcommand is a few calls into the library.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+use tessera::io::Limits;
+use tessera::output::ColorSpace;
+use tessera::raster::{Cull, Interpolation};
+use tessera::render::NormalMode;
+use tessera::scene::file::{load_scene_file, scene_from_model, SceneDescription};
+use tessera::scene::ShadingModel;
+use tessera::texture::Filter;
+
+#[derive(Parser)]
+#[command(
+    name = "tessera",
+    version,
+    about = "A CPU renderer: shading, texture mapping and mesh data structures",
+    long_about = "A CPU renderer: shading, texture mapping and mesh data structures.\n\n\
+        Reads glTF 2.0 (.gltf, .glb), OBJ/MTL, PLY, OFF and STL models, or a TOML scene file, \
+        and writes PNG (8-bit sRGB) or OpenEXR (float) images.\n\n\
+        Exit status: 0 on success, 1 when an input or output file is bad, 2 on a usage error."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file or a model to an image (with no input: the built-in demo scene).
+    Render(RenderArgs),
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// A scene file (.toml) or a model (.gltf, .glb, .obj, .ply, .off, .stl). Omit it to render
+    /// the built-in demo scene. A model gets its own first camera, or one that frames its
+    /// bounds, and its own lights, or a default key and fill light.
+    input: Option<PathBuf>,
+    /// Output image: .png (8-bit, sRGB unless the scene says linear) or .exr (32-bit float,
+    /// linear). Written to a temporary file and renamed, so it is never left half-written.
+    #[arg(short, long, default_value = "out.png")]
+    output: PathBuf,
+    /// Image width in pixels [default: the scene's, else 960; with only --height given, from
+    /// the camera's aspect ratio].
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels [default: the scene's, else 540; with only --width given, from
+    /// the camera's aspect ratio].
+    #[arg(long)]
+    height: Option<u32>,
+    /// Samples per pixel: a perfect square N², taken on an N×N grid and box-filtered
+    /// [default: the scene's, else 1].
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Shading model for every material: unlit, lambert, phong, blinn-phong
+    /// [default: each material's own].
+    #[arg(long)]
+    shading: Option<ShadingModel>,
+    /// Normals used for lighting: phong (interpolated per pixel), gouraud (lighting per
+    /// vertex), flat (per triangle) [default: the scene's, else phong].
+    #[arg(long)]
+    normals: Option<NormalMode>,
+    /// Attribute interpolation: perspective (correct) or screen (affine in screen space, to
+    /// see the error of Figure 11.15) [default: perspective].
+    #[arg(long)]
+    interpolation: Option<Interpolation>,
+    /// Texture reconstruction filter for every texture: nearest or bilinear
+    /// [default: each texture's own].
+    #[arg(long)]
+    filter: Option<Filter>,
+    /// Face culling: none or back [default: none].
+    #[arg(long)]
+    cull: Option<Cull>,
+    /// Colour space of 8-bit textures and output: srgb or linear [default: the scene's, else
+    /// srgb].
+    #[arg(long)]
+    color_space: Option<ColorSpace>,
+    /// Worker threads [default: one per core]. The image is the same for any number.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar, warnings or summary on stderr.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("tessera: internal error (a bug; please report it): {info}");
+    }));
+    let result = std::panic::catch_unwind(|| match cli.command {
+        Command::Render(args) => render(args),
+    });
+    match result {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+        Err(_) => ExitCode::from(1),
+    }
+}
+
+fn load(args: &RenderArgs, limits: &Limits) -> Result<SceneDescription> {
+    let Some(input) = &args.input else {
+        return Ok(tessera::demo::demo_scene()?);
+    };
+    let is_toml = input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_toml {
+        Ok(load_scene_file(input, limits)?)
+    } else if tessera::io::is_model_file(input) {
+        let mut s = tessera::render::RenderSettings::default();
+        if let Some(cs) = args.color_space {
+            let _ = cs;
+        }
+        // Pick the image size first: the automatic camera frames the model for it.
+        apply_size(&mut s, args, None);
+        Ok(scene_from_model(input, s, limits)?)
+    } else {
+        bail!(
+            "{}: not a scene file (.toml) or a model ({})",
+            input.display(),
+            tessera::io::MODEL_EXTENSIONS.join(", ")
+        )
+    }
+}
+
+/// Width and height from the options; with only one given, the other follows the camera's
+/// aspect ratio when it has one.
+fn apply_size(s: &mut tessera::render::RenderSettings, args: &RenderArgs, camera_aspect: Option<f32>) {
+    let aspect = camera_aspect.unwrap_or(s.width as f32 / s.height as f32);
+    match (args.width, args.height) {
+        (Some(w), Some(h)) => (s.width, s.height) = (w, h),
+        (Some(w), None) => (s.width, s.height) = (w, ((w as f32 / aspect).round() as u32).max(1)),
+        (None, Some(h)) => (s.width, s.height) = (((h as f32 * aspect).round() as u32).max(1), h),
+        (None, None) => {}
+    }
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    let limits = Limits::default();
+    // Check the output name before doing any work.
+    tessera::output::Format::from_path(&args.output)?;
+    let t0 = Instant::now();
+    let mut scene = load(&args, &limits)?;
+    let s = &mut scene.settings;
+    apply_size(s, &args, scene.camera.camera.aspect());
+    if let Some(n) = args.spp {
+        s.spp = n;
+    }
+    if let Some(m) = args.shading {
+        s.shading_override = Some(m);
+    }
+    if let Some(n) = args.normals {
+        s.normals = n;
+    }
+    if let Some(i) = args.interpolation {
+        s.interpolation = i;
+    }
+    if let Some(f) = args.filter {
+        s.filter_override = Some(f);
+    }
+    if let Some(c) = args.cull {
+        s.cull = c;
+    }
+    if args.threads.is_some() {
+        s.threads = args.threads;
+    }
+    if let Some(cs) = args.color_space {
+        scene.color_space = cs;
+    }
+    if !args.quiet {
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    let load_time = t0.elapsed();
+
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(0);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} rendering [{bar:30}] {pos}/{len} tiles {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b
+    };
+    let progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let t1 = Instant::now();
+    let (frame, stats) = tessera::render::render(&scene.draw, &scene.camera, &scene.settings, Some(&progress))?;
+    bar.finish_and_clear();
+    let render_time = t1.elapsed();
+    tessera::output::write_frame(&frame, &args.output, scene.color_space)
+        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    if !args.quiet {
+        if stats.non_finite > 0 {
+            eprintln!(
+                "warning: skipped {} triangles with non-finite vertices",
+                stats.non_finite
+            );
+        }
+        eprintln!(
+            "wrote {} ({}×{}, {} spp, {} triangles, {} clipped): load {:.1} ms, render {:.1} ms",
+            display(&args.output),
+            frame.width,
+            frame.height,
+            scene.settings.spp,
+            stats.triangles,
+            stats.clipped,
+            load_time.as_secs_f64() * 1e3,
+            render_time.as_secs_f64() * 1e3
+        );
+    }
+    Ok(())
+}
+
+fn display(p: &Path) -> String {
+    p.display().to_string()
+}

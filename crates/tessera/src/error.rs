@@ -1,0 +1,73 @@
+//! Typed errors, split by who is at fault (the habit of the `image` crate).
+
+use std::path::PathBuf;
+
+/// Everything in tessera that can fail on outside data returns this.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file was read but its content is wrong: names the file, the element and the problem.
+    #[error("{}: {element}: {problem}", path.display())]
+    Invalid {
+        path: PathBuf,
+        element: String,
+        problem: String,
+    },
+    /// The file uses something tessera does not read.
+    #[error("{}: unsupported: {what}", path.display())]
+    Unsupported { path: PathBuf, what: String },
+    /// The file would make us allocate or compute more than the configured limit.
+    #[error("{}: {what} exceeds the limit of {limit}", path.display())]
+    Limit {
+        path: PathBuf,
+        what: String,
+        limit: String,
+    },
+    /// A parameter given by the caller (CLI option, scene setting) is out of range.
+    #[error("invalid parameter: {0}")]
+    Parameter(String),
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    pub fn invalid(
+        path: impl Into<PathBuf>,
+        element: impl Into<String>,
+        problem: impl Into<String>,
+    ) -> Self {
+        Error::Invalid {
+            path: path.into(),
+            element: element.into(),
+            problem: problem.into(),
+        }
+    }
+
+    pub fn unsupported(path: impl Into<PathBuf>, what: impl Into<String>) -> Self {
+        Error::Unsupported {
+            path: path.into(),
+            what: what.into(),
+        }
+    }
+
+    pub fn limit(path: impl Into<PathBuf>, what: impl Into<String>, limit: impl ToString) -> Self {
+        Error::Limit {
+            path: path.into(),
+            what: what.into(),
+            limit: limit.to_string(),
+        }
+    }
+}

@@ -1,0 +1,492 @@
+//! glTF 2.0 (.gltf with external or data-URI buffers, .glb): the node hierarchy as a scene graph,
+//! meshes, cameras, `pbrMetallicRoughness` base colour, `KHR_materials_unlit`,
+//! `KHR_lights_punctual` and `KHR_texture_transform`.
+//!
+//! The `gltf` crate parses and validates the JSON; we check what it does not: accessor ranges
+//! against the buffers, index values against the vertex count, attribute counts, finite
+//! positions, and (in [`crate::scene::Scene::flatten`]) cycles in the node graph.
+//! UVs: glTF puts (0,0) at the image's top-left; we flip v (v ↦ 1 − v) on load, and conjugate
+//! texture transforms by the same flip.
+
+use super::{Limits, Loaded};
+use crate::math::{Mat3, Mat4, Vec2, Vec3, Vec4};
+use crate::mesh::Mesh;
+use crate::scene::{
+    Camera, Light, LightKind, Material, Node, Primitive, Projection, Scene, ShadingModel,
+    TextureBinding,
+};
+use crate::texture::{Filter, Sampler, Texture, Wrap};
+use crate::{Error, Result};
+use base64::Engine;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Largest .gltf/.glb file we read (2 GiB).
+const MAX_FILE: u64 = 1 << 31;
+
+pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
+    let bytes = super::read_file(path, MAX_FILE)?;
+    let gltf = gltf::Gltf::from_slice(&bytes)
+        .map_err(|e| Error::invalid(path, "document", e.to_string()))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let doc = gltf.document;
+    let buffers = gltf::import_buffers(&doc, Some(base), gltf.blob)
+        .map_err(|e| Error::invalid(path, "buffers", e.to_string()))?;
+    let mut ctx = Ctx {
+        doc: &doc,
+        path,
+        base,
+        limits,
+        buffers: &buffers,
+        textures: HashMap::new(),
+        warnings: Vec::new(),
+    };
+
+    // Materials (index None = glTF's default material).
+    let mut materials = Vec::new();
+    for m in doc.materials() {
+        materials.push(Arc::new(ctx.material(&m)?));
+    }
+    let default_material = Arc::new(Material::from_metallic_roughness(Vec4::ONE, 1.0, 1.0));
+
+    // Meshes: one of ours per primitive.
+    let mut meshes: Vec<Vec<Primitive>> = Vec::new();
+    for mesh in doc.meshes() {
+        let mut prims = Vec::new();
+        for prim in mesh.primitives() {
+            let Some(m) = ctx.primitive(&mesh, &prim)? else {
+                continue;
+            };
+            let material = match prim.material().index() {
+                Some(i) => materials[i].clone(),
+                None => default_material.clone(),
+            };
+            prims.push(Primitive {
+                mesh: Arc::new(m),
+                material,
+            });
+        }
+        meshes.push(prims);
+    }
+
+    // Nodes, one of ours per glTF node, same indices.
+    let mut scene = Scene::default();
+    for node in doc.nodes() {
+        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !local.is_finite() {
+            return Err(Error::invalid(
+                path,
+                format!("node {}", node.index()),
+                "transform has a non-finite value",
+            ));
+        }
+        scene.add_node(Node {
+            name: node.name().unwrap_or("").to_string(),
+            local,
+            children: node.children().map(|c| c.index()).collect(),
+            primitives: node
+                .mesh()
+                .map(|m| meshes[m.index()].clone())
+                .unwrap_or_default(),
+            camera: node.camera().map(|c| camera(&c)),
+            light: node.light().map(|l| light(&l)),
+        });
+    }
+    scene.roots = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        Some(s) => s.nodes().map(|n| n.index()).collect(),
+        None => {
+            // No scene: draw every node that is nobody's child.
+            let mut is_child = vec![false; scene.nodes.len()];
+            for n in &scene.nodes {
+                for &c in &n.children {
+                    if let Some(x) = is_child.get_mut(c) {
+                        *x = true;
+                    }
+                }
+            }
+            ctx.warnings
+                .push(format!("{}: no scene defined; drawing all root nodes", path.display()));
+            (0..scene.nodes.len()).filter(|&i| !is_child[i]).collect()
+        }
+    };
+    Ok(Loaded {
+        scene,
+        warnings: ctx.warnings,
+    })
+}
+
+struct Ctx<'a> {
+    doc: &'a gltf::Document,
+    path: &'a Path,
+    base: &'a Path,
+    limits: &'a Limits,
+    buffers: &'a [gltf::buffer::Data],
+    /// Decoded images by (image index, sRGB).
+    textures: HashMap<(usize, bool), Arc<Texture>>,
+    warnings: Vec<String>,
+}
+
+fn camera(c: &gltf::Camera) -> Camera {
+    let projection = match c.projection() {
+        gltf::camera::Projection::Perspective(p) => Projection::Perspective {
+            yfov: p.yfov(),
+            aspect: p.aspect_ratio().filter(|a| *a > 0.0 && a.is_finite()),
+            znear: p.znear(),
+            zfar: p.zfar(),
+        },
+        gltf::camera::Projection::Orthographic(o) => Projection::Orthographic {
+            xmag: o.xmag(),
+            ymag: o.ymag(),
+            znear: o.znear(),
+            zfar: o.zfar(),
+        },
+    };
+    Camera {
+        name: c.name().unwrap_or("").to_string(),
+        projection,
+    }
+}
+
+fn light(l: &gltf::khr_lights_punctual::Light) -> Light {
+    use gltf::khr_lights_punctual::Kind;
+    let kind = match l.kind() {
+        Kind::Directional => LightKind::Directional,
+        Kind::Point => LightKind::Point,
+        Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => LightKind::Spot {
+            inner: inner_cone_angle,
+            outer: outer_cone_angle,
+        },
+    };
+    Light {
+        name: l.name().unwrap_or("").to_string(),
+        kind,
+        color: Vec3::from_array(l.color()),
+        intensity: l.intensity(),
+        position: Vec3::ZERO,
+        direction: -Vec3::Z,
+        range: l.range(),
+    }
+}
+
+fn wrap(w: gltf::texture::WrappingMode) -> Wrap {
+    match w {
+        gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+    }
+}
+
+/// KHR_texture_transform's matrix T·R·S in glTF UV space, conjugated by the v flip F so that it
+/// acts on our coordinates: M = F · (T R S) · F, F(u, v) = (u, 1 − v).
+fn texture_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> Mat3 {
+    let (s, c) = rotation.sin_cos();
+    // Column-major: the spec's rotation matrix rows are (c, s, 0), (−s, c, 0).
+    let t = Mat3::from_cols(Vec3::X, Vec3::Y, Vec3::new(offset[0], offset[1], 1.0));
+    let r = Mat3::from_cols(Vec3::new(c, -s, 0.0), Vec3::new(s, c, 0.0), Vec3::Z);
+    let sc = Mat3::from_diagonal(Vec3::new(scale[0], scale[1], 1.0));
+    let f = Mat3::from_cols(Vec3::X, Vec3::new(0.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 1.0));
+    f * t * r * sc * f
+}
+
+impl<'a> Ctx<'a> {
+    fn material(&mut self, m: &gltf::Material) -> Result<Material> {
+        let pbr = m.pbr_metallic_roughness();
+        let mut mat = Material::from_metallic_roughness(
+            Vec4::from_array(pbr.base_color_factor()),
+            pbr.metallic_factor(),
+            pbr.roughness_factor(),
+        );
+        mat.name = m.name().unwrap_or("").to_string();
+        if m.unlit() {
+            mat.model = ShadingModel::Unlit;
+            mat.base_color = Vec4::from_array(pbr.base_color_factor());
+        }
+        if let Some(info) = pbr.base_color_texture() {
+            let tex = info.texture();
+            let image = tex.source().index();
+            {
+                let texture = self.image(image, true)?;
+                {
+                    let s = tex.sampler();
+                    let filter = match s.mag_filter() {
+                        Some(gltf::texture::MagFilter::Nearest) => Filter::Nearest,
+                        _ => Filter::Bilinear,
+                    };
+                    let mut b = TextureBinding::new(
+                        texture,
+                        Sampler {
+                            filter,
+                            wrap_u: wrap(s.wrap_s()),
+                            wrap_v: wrap(s.wrap_t()),
+                        },
+                    );
+                    b.uv_set = info.tex_coord() as usize;
+                    if let Some(tt) = info.texture_transform() {
+                        b.transform = texture_transform(tt.offset(), tt.rotation(), tt.scale());
+                        if let Some(set) = tt.tex_coord() {
+                            b.uv_set = set as usize;
+                        }
+                    }
+                    mat.base_color_texture = Some(b);
+                }
+            }
+        }
+        Ok(mat)
+    }
+
+    /// Decodes image `index` (once per colour space).
+    fn image(&mut self, index: usize, srgb: bool) -> Result<Arc<Texture>> {
+        if let Some(t) = self.textures.get(&(index, srgb)) {
+            return Ok(t.clone());
+        }
+        let element = format!("image {index}");
+        let doc_img = self.doc_image(index)?;
+        let (bytes, name): (Vec<u8>, PathBuf) = match doc_img.source() {
+            gltf::image::Source::View { view, .. } => {
+                let data = self.view_bytes(&view, &element)?;
+                (data.to_vec(), self.path.to_path_buf())
+            }
+            gltf::image::Source::Uri { uri, .. } => {
+                if uri.starts_with("data:") {
+                    (decode_data_uri(uri, self.path, &element)?, self.path.to_path_buf())
+                } else {
+                    let file = self.base.join(percent_decode(uri));
+                    (
+                        super::read_file(&file, self.limits.max_image_bytes)?,
+                        file,
+                    )
+                }
+            }
+        };
+        let t = Arc::new(super::image::decode_texture(&bytes, &name, srgb, self.limits)?);
+        self.textures.insert((index, srgb), t.clone());
+        Ok(t)
+    }
+
+    fn doc_image(&self, index: usize) -> Result<gltf::Image<'a>> {
+        self.doc.images().nth(index).ok_or_else(|| {
+            Error::invalid(self.path, format!("image {index}"), "no such image")
+        })
+    }
+
+    /// The bytes of a buffer view, checked against its buffer.
+    fn view_bytes<'b>(&'b self, view: &gltf::buffer::View, element: &str) -> Result<&'b [u8]> {
+        let buf = &self.buffers[view.buffer().index()];
+        let (o, l) = (view.offset(), view.length());
+        buf.get(o..o.saturating_add(l)).ok_or_else(|| {
+            Error::invalid(
+                self.path,
+                element,
+                format!(
+                    "buffer view {} (bytes {o}..{}) runs past the end of buffer {} ({} bytes)",
+                    view.index(),
+                    o.saturating_add(l),
+                    view.buffer().index(),
+                    buf.len()
+                ),
+            )
+        })
+    }
+
+    /// Checks that an accessor's elements fit in its buffer view and buffer, and that its count
+    /// is within the limits.
+    fn check_accessor(&self, a: &gltf::Accessor, element: &str) -> Result<()> {
+        let count = a.count() as u64;
+        if count > self.limits.max_elements {
+            return Err(Error::limit(
+                self.path,
+                format!("{element}: accessor {} count {count}", a.index()),
+                self.limits.max_elements,
+            ));
+        }
+        if a.sparse().is_some() {
+            return Err(Error::unsupported(
+                self.path,
+                format!("{element}: sparse accessor {}", a.index()),
+            ));
+        }
+        let Some(view) = a.view() else {
+            return Ok(()); // all zeros
+        };
+        let bytes = self.view_bytes(&view, element)?;
+        let elem = a.size() as u64;
+        let stride = view.stride().map(|s| s as u64).unwrap_or(elem);
+        let need = if count == 0 {
+            0
+        } else {
+            a.offset() as u64 + stride * (count - 1) + elem
+        };
+        if need > bytes.len() as u64 {
+            return Err(Error::invalid(
+                self.path,
+                format!("{element}: accessor {}", a.index()),
+                format!(
+                    "{count} elements of {elem} bytes (stride {stride}, offset {}) need {need} bytes, but buffer view {} has {}",
+                    a.offset(),
+                    view.index(),
+                    bytes.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn primitive(&mut self, mesh: &gltf::Mesh, prim: &gltf::Primitive) -> Result<Option<Mesh>> {
+        use gltf::mesh::Mode;
+        let element = format!("mesh {} primitive {}", mesh.index(), prim.index());
+        let mode = prim.mode();
+        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+            self.warnings.push(format!(
+                "{}: {element}: {mode:?} primitives are not drawn",
+                self.path.display()
+            ));
+            return Ok(None);
+        }
+        for (_, a) in prim.attributes() {
+            self.check_accessor(&a, &element)?;
+        }
+        if let Some(a) = prim.indices() {
+            self.check_accessor(&a, &element)?;
+        }
+        let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| d.0.as_slice()));
+        let positions: Vec<Vec3> = reader
+            .read_positions()
+            .ok_or_else(|| Error::invalid(self.path, &element, "has no POSITION attribute"))?
+            .map(Vec3::from_array)
+            .collect();
+        let n = positions.len();
+        let normals = reader
+            .read_normals()
+            .map(|it| it.map(Vec3::from_array).collect::<Vec<_>>());
+        let mut uvs = Vec::new();
+        for set in 0..2 {
+            match reader.read_tex_coords(set) {
+                Some(t) => uvs.push(
+                    t.into_f32()
+                        .map(|[u, v]| Vec2::new(u, 1.0 - v))
+                        .collect::<Vec<_>>(),
+                ),
+                None => break,
+            }
+        }
+        let colors = reader
+            .read_colors(0)
+            .map(|c| c.into_rgba_f32().map(Vec4::from_array).collect::<Vec<_>>());
+        let flat: Vec<u32> = match reader.read_indices() {
+            Some(i) => i.into_u32().collect(),
+            None => (0..n as u32).collect(),
+        };
+        let mut indices = Vec::with_capacity(flat.len() / 3);
+        match mode {
+            Mode::Triangles => {
+                if flat.len() % 3 != 0 {
+                    self.warnings.push(format!(
+                        "{}: {element}: {} indices is not a multiple of 3; the rest is ignored",
+                        self.path.display(),
+                        flat.len()
+                    ));
+                }
+                indices.extend(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+            }
+            Mode::TriangleStrip => {
+                for i in 2..flat.len() {
+                    // Every other triangle swaps two vertices to keep the winding.
+                    indices.push(if i % 2 == 0 {
+                        [flat[i - 2], flat[i - 1], flat[i]]
+                    } else {
+                        [flat[i - 1], flat[i - 2], flat[i]]
+                    });
+                }
+            }
+            Mode::TriangleFan => super::fan(&flat, &mut indices),
+            _ => {}
+        }
+        let mut m = Mesh {
+            name: mesh.name().unwrap_or("").to_string(),
+            positions,
+            normals,
+            uvs,
+            colors,
+            indices,
+        };
+        m.validate()
+            .map_err(|p| Error::invalid(self.path, &element, p.to_string()))?;
+        if let Some(nr) = &mut m.normals {
+            // glTF requires unit normals; zero or NaN ones are replaced by computed ones below.
+            if nr.iter().any(|v| !v.is_finite() || v.length_squared() < 1e-12) {
+                self.warnings.push(format!(
+                    "{}: {element}: invalid normals replaced by computed ones",
+                    self.path.display()
+                ));
+                m.normals = None;
+            }
+        }
+        m.ensure_normals();
+        Ok(Some(m))
+    }
+}
+
+/// Decodes `data:[<mime>][;base64],<data>`.
+fn decode_data_uri(uri: &str, path: &Path, element: &str) -> Result<Vec<u8>> {
+    let rest = &uri[5..];
+    let (meta, data) = rest
+        .split_once(',')
+        .ok_or_else(|| Error::invalid(path, element, "data URI has no ','"))?;
+    if meta.ends_with(";base64") {
+        base64::engine::general_purpose::STANDARD
+            .decode(data.trim())
+            .map_err(|e| Error::invalid(path, element, format!("data URI is not valid base64: {e}")))
+    } else {
+        Ok(percent_decode(data).into_bytes())
+    }
+}
+
+/// Decodes %XX escapes in a URI (glTF URIs are RFC 3986).
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            let hex = |c: u8| (c as char).to_digit(16);
+            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn texture_transform_offset_moves_down_in_our_v() {
+        // A glTF offset of +0.25 in v (downward in the image) is −0.25 in our v-up space.
+        let m = texture_transform([0.0, 0.25], 0.0, [1.0, 1.0]);
+        let p = m * Vec3::new(0.5, 0.5, 1.0);
+        assert!((p.truncate() - Vec2::new(0.5, 0.25)).length() < 1e-6);
+        // Scale about glTF's origin (our (0,1)): the top-left corner stays put.
+        let m = texture_transform([0.0, 0.0], 0.0, [2.0, 2.0]);
+        let p = m * Vec3::new(0.0, 1.0, 1.0);
+        assert!((p.truncate() - Vec2::new(0.0, 1.0)).length() < 1e-6);
+    }
+
+    #[test]
+    fn percent_and_data_uris() {
+        assert_eq!(percent_decode("a%20b.png"), "a b.png");
+        assert_eq!(percent_decode("100%"), "100%");
+        let d = decode_data_uri("data:application/octet-stream;base64,AAEC", Path::new("x"), "b").unwrap();
+        assert_eq!(d, vec![0, 1, 2]);
+        assert!(decode_data_uri("data:;base64,@@@", Path::new("x"), "b").is_err());
+    }
+}

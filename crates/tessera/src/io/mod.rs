@@ -1,0 +1,130 @@
+//! Loaders: model files into a [`Scene`], image files into [`Texture`]s, with limits on what a
+//! file can make us allocate. Loaders produce plain scene data and know nothing of rendering.
+
+pub mod gltf;
+pub mod image;
+pub mod obj;
+pub mod off;
+pub mod ply;
+pub mod stl;
+
+use crate::scene::Scene;
+use crate::{Error, Result};
+use std::path::Path;
+
+/// A loaded model and the warnings worth telling the user (missing textures, skipped
+/// primitives).
+#[derive(Debug, Default)]
+pub struct Loaded {
+    pub scene: Scene,
+    pub warnings: Vec<String>,
+}
+
+/// Limits on what one file may make us allocate.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// Largest image side in pixels (default 16384).
+    pub max_image_side: u32,
+    /// Largest decoded image in bytes (default 1 GiB).
+    pub max_image_bytes: u64,
+    /// Most vertices or triangles in one mesh (default 2^28).
+    pub max_elements: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_image_side: 16384,
+            max_image_bytes: 1 << 30,
+            max_elements: 1 << 28,
+        }
+    }
+}
+
+/// The model formats we read, by file extension.
+pub const MODEL_EXTENSIONS: &[&str] = &["gltf", "glb", "obj", "ply", "off", "stl"];
+
+/// Whether `path` names a model file we can read (by extension).
+pub fn is_model_file(path: &Path) -> bool {
+    extension(path).is_some_and(|e| MODEL_EXTENSIONS.contains(&e.as_str()))
+}
+
+fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+}
+
+/// Loads a model file, choosing the reader by extension. Any panic inside a third-party parser
+/// is caught and reported as an error naming the file (a last guard, not the way errors are
+/// handled: every reader checks its input).
+pub fn load_model(path: &Path, limits: &Limits) -> Result<Loaded> {
+    let ext = extension(path).unwrap_or_default();
+    let run = || -> Result<Loaded> {
+        match ext.as_str() {
+            "gltf" | "glb" => gltf::load(path, limits),
+            "obj" => obj::load(path, limits),
+            "ply" => ply::load(path, limits),
+            "off" => off::load(path, limits),
+            "stl" => stl::load(path, limits),
+            _ => Err(Error::unsupported(
+                path,
+                format!(
+                    "model format '.{ext}' (tessera reads {})",
+                    MODEL_EXTENSIONS.join(", ")
+                ),
+            )),
+        }
+    };
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
+        Ok(r) => r,
+        Err(_) => Err(Error::invalid(
+            path,
+            "file",
+            "the reader failed on malformed data (internal panic caught)",
+        )),
+    }
+}
+
+/// Reads a whole file, refusing files larger than `max` bytes.
+pub(crate) fn read_file(path: &Path, max: u64) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.len() > max {
+        return Err(Error::limit(path, format!("file size {} bytes", meta.len()), max));
+    }
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
+/// Fan-triangulates a polygon given by vertex indices: (0, i, i+1).
+pub(crate) fn fan(poly: &[u32], out: &mut Vec<[u32; 3]>) {
+    for i in 1..poly.len().saturating_sub(1) {
+        out.push([poly[0], poly[i], poly[i + 1]]);
+    }
+}
+
+/// A scene of one root node holding the given meshes, each with the default material.
+pub(crate) fn single_node_scene(
+    name: &str,
+    prims: Vec<crate::scene::Primitive>,
+) -> crate::scene::Scene {
+    let mut s = Scene::default();
+    s.add_root(crate::scene::Node {
+        name: name.to_string(),
+        local: crate::math::Mat4::IDENTITY,
+        primitives: prims,
+        ..Default::default()
+    });
+    s
+}
+
+/// A scene of one mesh with the default material.
+pub fn single_scene(mesh: crate::mesh::Mesh) -> Scene {
+    let name = mesh.name.clone();
+    single_node_scene(
+        &name,
+        vec![crate::scene::Primitive {
+            mesh: std::sync::Arc::new(mesh),
+            material: std::sync::Arc::new(crate::scene::Material::default()),
+        }],
+    )
+}

@@ -1,0 +1,221 @@
+//! Mesh generators: the demo scene's shapes, built in code with normals and texture coordinates.
+
+use super::Mesh;
+use crate::math::{Vec2, Vec3};
+use std::f32::consts::{PI, TAU};
+
+/// A UV sphere of `radius` around the origin, pole axis +Y, with `segments` divisions around
+/// and `rings` from pole to pole. u runs once around (seam at u = 0 and u = 1, vertices
+/// duplicated there), v from 0 at the south pole to 1 at the north pole.
+pub fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
+    let segments = segments.max(3);
+    let rings = rings.max(2);
+    let mut m = Mesh {
+        name: "sphere".into(),
+        ..Default::default()
+    };
+    let (mut normals, mut uvs) = (Vec::new(), Vec::new());
+    for r in 0..=rings {
+        let v = r as f32 / rings as f32;
+        let theta = PI * (1.0 - v); // polar angle from +Y
+        for s in 0..=segments {
+            let u = s as f32 / segments as f32;
+            let phi = TAU * u;
+            // u grows counter-clockwise seen from +Y, so the outside is front-facing.
+            let n = Vec3::new(theta.sin() * phi.sin(), theta.cos(), theta.sin() * phi.cos());
+            m.positions.push(n * radius);
+            normals.push(n);
+            uvs.push(Vec2::new(u, v));
+        }
+    }
+    let row = segments + 1;
+    for r in 0..rings {
+        for s in 0..segments {
+            let a = r * row + s;
+            let b = a + 1;
+            let c = a + row;
+            let d = c + 1;
+            if r != 0 {
+                m.indices.push([a, b, d]);
+            }
+            if r != rings - 1 {
+                m.indices.push([a, d, c]);
+            }
+        }
+    }
+    m.normals = Some(normals);
+    m.uvs = vec![uvs];
+    m
+}
+
+/// A torus around the +Y axis: `major` radius to the tube's centre, `minor` tube radius.
+/// u goes around the main ring, v around the tube.
+pub fn torus(major: f32, minor: f32, segments: u32, sides: u32) -> Mesh {
+    let segments = segments.max(3);
+    let sides = sides.max(3);
+    let mut m = Mesh {
+        name: "torus".into(),
+        ..Default::default()
+    };
+    let (mut normals, mut uvs) = (Vec::new(), Vec::new());
+    for i in 0..=segments {
+        let u = i as f32 / segments as f32;
+        let phi = TAU * u;
+        let dir = Vec3::new(phi.sin(), 0.0, phi.cos());
+        for j in 0..=sides {
+            let v = j as f32 / sides as f32;
+            let psi = TAU * v;
+            let n = dir * psi.cos() + Vec3::Y * psi.sin();
+            m.positions.push(dir * major + n * minor);
+            normals.push(n);
+            uvs.push(Vec2::new(u, v));
+        }
+    }
+    let row = sides + 1;
+    for i in 0..segments {
+        for j in 0..sides {
+            let a = i * row + j;
+            let b = a + row;
+            let c = a + 1;
+            let d = b + 1;
+            m.indices.push([a, b, d]);
+            m.indices.push([a, d, c]);
+        }
+    }
+    m.normals = Some(normals);
+    m.uvs = vec![uvs];
+    m
+}
+
+/// A square in the plane y = 0, side `size`, centred on the origin, facing +Y, split into
+/// `divisions`² quads. u runs along +x and v along −z, each from 0 to `uv_scale`, so that an
+/// image seen from above (+Y, with −z at the top) is upright.
+pub fn plane(size: f32, divisions: u32, uv_scale: f32) -> Mesh {
+    let n = divisions.max(1);
+    let mut m = Mesh {
+        name: "plane".into(),
+        ..Default::default()
+    };
+    let mut uvs = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let s = i as f32 / n as f32;
+            let t = j as f32 / n as f32;
+            m.positions
+                .push(Vec3::new((s - 0.5) * size, 0.0, (0.5 - t) * size));
+            uvs.push(Vec2::new(s * uv_scale, t * uv_scale));
+        }
+    }
+    let row = n + 1;
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * row + i;
+            let b = a + 1;
+            let c = a + row;
+            let d = c + 1;
+            // Counter-clockwise seen from +Y: a (−x,+z), b (+x,+z), d (+x,−z).
+            m.indices.push([a, b, d]);
+            m.indices.push([a, d, c]);
+        }
+    }
+    m.normals = Some(vec![Vec3::Y; m.positions.len()]);
+    m.uvs = vec![uvs];
+    m
+}
+
+/// An axis-aligned cube of side `size` centred on the origin, 24 vertices (flat faces), each face
+/// mapped to the whole unit square.
+pub fn cube(size: f32) -> Mesh {
+    let h = size * 0.5;
+    let mut m = Mesh {
+        name: "cube".into(),
+        ..Default::default()
+    };
+    let (mut normals, mut uvs) = (Vec::new(), Vec::new());
+    // (normal, u axis, v axis): u × v = normal, so the quads are counter-clockwise from outside.
+    let faces = [
+        (Vec3::X, Vec3::NEG_Z, Vec3::Y),
+        (Vec3::NEG_X, Vec3::Z, Vec3::Y),
+        (Vec3::Y, Vec3::X, Vec3::NEG_Z),
+        (Vec3::NEG_Y, Vec3::X, Vec3::Z),
+        (Vec3::Z, Vec3::X, Vec3::Y),
+        (Vec3::NEG_Z, Vec3::NEG_X, Vec3::Y),
+    ];
+    for (n, du, dv) in faces {
+        let base = m.positions.len() as u32;
+        for (s, t) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+            m.positions
+                .push((n + du * (2.0 * s - 1.0) + dv * (2.0 * t - 1.0)) * h);
+            normals.push(n);
+            uvs.push(Vec2::new(s, t));
+        }
+        m.indices.push([base, base + 1, base + 2]);
+        m.indices.push([base, base + 2, base + 3]);
+    }
+    m.normals = Some(normals);
+    m.uvs = vec![uvs];
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each triangle's winding agrees with the stored normals (front faces outward).
+    fn assert_outward(m: &Mesh) {
+        let normals = m.normals.as_ref().unwrap();
+        for tri in &m.indices {
+            let [a, b, c] = tri.map(|i| m.positions[i as usize]);
+            let g = (b - a).cross(c - a);
+            let avg: Vec3 = tri.iter().map(|&i| normals[i as usize]).sum();
+            assert!(g.dot(avg) > 0.0, "{} triangle {tri:?} winds inward", m.name);
+        }
+    }
+
+    #[test]
+    fn generators_are_valid_and_outward() {
+        for m in [
+            uv_sphere(1.0, 24, 12),
+            torus(1.0, 0.3, 24, 12),
+            plane(2.0, 3, 1.0),
+            cube(2.0),
+        ] {
+            m.validate().unwrap();
+            assert_outward(&m);
+        }
+    }
+
+    #[test]
+    fn sphere_counts_and_radius() {
+        let m = uv_sphere(2.0, 16, 8);
+        // Two triangles per quad except one at each pole row.
+        assert_eq!(m.indices.len(), (16 * 8 * 2 - 2 * 16) as usize);
+        for p in &m.positions {
+            assert!((p.length() - 2.0).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn cube_euler_characteristic_after_welding_positions() {
+        // V − E + F = 2 for a closed genus-0 surface, counted on distinct positions.
+        let m = cube(1.0);
+        let mut verts: Vec<[i32; 3]> = m
+            .positions
+            .iter()
+            .map(|p| [(p.x * 2.0) as i32, (p.y * 2.0) as i32, (p.z * 2.0) as i32])
+            .collect();
+        let key = verts.clone();
+        verts.sort();
+        verts.dedup();
+        let mut edges = std::collections::HashSet::new();
+        for t in &m.indices {
+            for k in 0..3 {
+                let a = key[t[k] as usize];
+                let b = key[t[(k + 1) % 3] as usize];
+                edges.insert(if a < b { (a, b) } else { (b, a) });
+            }
+        }
+        let chi = verts.len() as i64 - edges.len() as i64 + m.indices.len() as i64;
+        assert_eq!(chi, 2);
+    }
+}

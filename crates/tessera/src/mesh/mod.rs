@@ -1,0 +1,153 @@
+//! Indexed triangle meshes (§12.1.2): shared vertices with per-vertex attributes and a list of
+//! index triples. Generators for the shapes used across the project live in [`generate`].
+
+pub mod generate;
+
+use crate::math::{Aabb, Mat4, Vec2, Vec3, Vec4};
+
+/// An indexed (shared-vertex) triangle mesh. Attribute arrays, when present, have one entry per
+/// position. Triangles are counter-clockwise seen from the front (glTF).
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub name: String,
+    pub positions: Vec<Vec3>,
+    pub normals: Option<Vec<Vec3>>,
+    /// Texture coordinate sets (TEXCOORD_0, TEXCOORD_1, …) in tessera's convention (v up).
+    pub uvs: Vec<Vec<Vec2>>,
+    /// Linear RGBA vertex colours.
+    pub colors: Option<Vec<Vec4>>,
+    pub indices: Vec<[u32; 3]>,
+}
+
+/// What [`Mesh::validate`] found wrong.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshProblem {
+    IndexOutOfRange {
+        triangle: usize,
+        index: u32,
+        vertices: usize,
+    },
+    AttributeCount {
+        attribute: &'static str,
+        count: usize,
+        vertices: usize,
+    },
+    NonFinitePosition {
+        vertex: usize,
+    },
+}
+
+impl std::fmt::Display for MeshProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MeshProblem::IndexOutOfRange {
+                triangle,
+                index,
+                vertices,
+            } => write!(
+                f,
+                "triangle {triangle} uses vertex index {index}, but there are only {vertices} vertices"
+            ),
+            MeshProblem::AttributeCount {
+                attribute,
+                count,
+                vertices,
+            } => write!(
+                f,
+                "{attribute} has {count} entries but there are {vertices} positions"
+            ),
+            MeshProblem::NonFinitePosition { vertex } => {
+                write!(f, "vertex {vertex} has a non-finite position (NaN or infinity)")
+            }
+        }
+    }
+}
+
+impl Mesh {
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Checks what the rasterizer relies on: every index in range, every attribute array as
+    /// long as the positions, every position finite.
+    pub fn validate(&self) -> Result<(), MeshProblem> {
+        let n = self.positions.len();
+        let check = |attribute: &'static str, count: usize| {
+            if count != n {
+                Err(MeshProblem::AttributeCount {
+                    attribute,
+                    count,
+                    vertices: n,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        if let Some(nr) = &self.normals {
+            check("NORMAL", nr.len())?;
+        }
+        for uv in &self.uvs {
+            check("TEXCOORD", uv.len())?;
+        }
+        if let Some(c) = &self.colors {
+            check("COLOR", c.len())?;
+        }
+        if let Some(vertex) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(MeshProblem::NonFinitePosition { vertex });
+        }
+        for (t, tri) in self.indices.iter().enumerate() {
+            for &i in tri {
+                if i as usize >= n {
+                    return Err(MeshProblem::IndexOutOfRange {
+                        triangle: t,
+                        index: i,
+                        vertices: n,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for &p in &self.positions {
+            b.grow(p);
+        }
+        b
+    }
+
+    /// Bounds of the mesh after the affine transform `m`.
+    pub fn bounds_transformed(&self, m: &Mat4) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for &p in &self.positions {
+            b.grow(m.transform_point3(p));
+        }
+        b
+    }
+
+    /// Fills in per-vertex normals when the file had none: the area-weighted average of the
+    /// normals of the triangles around each vertex (a cross product's length is twice the area).
+    /// Vertices that belong to no triangle, or only to degenerate ones, get +Z.
+    pub fn ensure_normals(&mut self) {
+        if self.normals.is_some() {
+            return;
+        }
+        let mut acc = vec![Vec3::ZERO; self.positions.len()];
+        for tri in &self.indices {
+            let [a, b, c] = tri.map(|i| self.positions[i as usize]);
+            let n = (b - a).cross(c - a);
+            for &i in tri {
+                acc[i as usize] += n;
+            }
+        }
+        for n in &mut acc {
+            *n = n.try_normalize().unwrap_or(Vec3::Z);
+        }
+        self.normals = Some(acc);
+    }
+}

@@ -1,0 +1,187 @@
+//! Encoding frames to files: PNG (8-bit, sRGB-encoded or linear) and OpenEXR (32-bit float,
+//! linear), chosen by extension. Files are written to a temporary file in the same folder and
+//! renamed into place, so an existing file is never left half-overwritten.
+
+use crate::math::{linear_to_srgb, to_u8};
+use crate::render::Frame;
+use crate::{Error, Result};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+/// How linear values become 8-bit codes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ColorSpace {
+    /// Decode colour textures from sRGB and encode 8-bit output to sRGB (the default).
+    #[default]
+    Srgb,
+    /// No conversion in or out: 8-bit values are the linear values × 255.
+    Linear,
+}
+
+impl fmt::Display for ColorSpace {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ColorSpace::Srgb => "srgb",
+            ColorSpace::Linear => "linear",
+        })
+    }
+}
+
+impl FromStr for ColorSpace {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "srgb" => Ok(ColorSpace::Srgb),
+            "linear" => Ok(ColorSpace::Linear),
+            _ => Err(format!("unknown colour space '{s}' (expected srgb or linear)")),
+        }
+    }
+}
+
+/// The output formats, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Exr,
+}
+
+impl Format {
+    pub fn from_path(path: &Path) -> Result<Format> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
+            Some("png") => Ok(Format::Png),
+            Some("exr") => Ok(Format::Exr),
+            _ => Err(Error::Parameter(format!(
+                "output file '{}' must end in .png or .exr",
+                path.display()
+            ))),
+        }
+    }
+}
+
+/// 8-bit RGB bytes of a frame, row 0 at the top.
+pub fn to_rgb8(frame: &Frame, cs: ColorSpace) -> Vec<u8> {
+    let mut out = Vec::with_capacity(frame.pixels.len() * 3);
+    for c in &frame.pixels {
+        for v in c.to_array() {
+            out.push(match cs {
+                ColorSpace::Srgb => to_u8(linear_to_srgb(v)),
+                ColorSpace::Linear => to_u8(v),
+            });
+        }
+    }
+    out
+}
+
+/// Writes the frame to `path` (PNG or EXR by extension), atomically.
+pub fn write_frame(frame: &Frame, path: &Path, cs: ColorSpace) -> Result<()> {
+    let format = Format::from_path(path)?;
+    write_atomically(path, |tmp| match format {
+        Format::Png => {
+            let buf = to_rgb8(frame, cs);
+            image::save_buffer_with_format(
+                tmp,
+                &buf,
+                frame.width,
+                frame.height,
+                image::ExtendedColorType::Rgb8,
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
+        }
+        Format::Exr => {
+            let w = frame.width as usize;
+            exr::prelude::write_rgb_file(tmp, w, frame.height as usize, |x, y| {
+                let c = frame.pixels[y * w + x];
+                (c.x, c.y, c.z)
+            })
+            .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
+        }
+    })
+}
+
+/// Runs `write` on a temporary path beside `path`, then renames it to `path`. On failure the
+/// temporary file is removed and `path` is untouched.
+pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let tmp = temp_path(path);
+    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+    // Keep the extension last: encoders may look at it.
+    path.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+
+    fn frame() -> Frame {
+        Frame {
+            width: 2,
+            height: 1,
+            pixels: vec![Vec3::new(0.5, 0.0, 1.0), Vec3::new(0.2, 0.2, 0.2)],
+        }
+    }
+
+    #[test]
+    fn png_and_exr_round_trip() {
+        let dir = std::env::temp_dir().join(format!("tessera-out-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let png = dir.join("a.png");
+        write_frame(&frame(), &png, ColorSpace::Srgb).unwrap();
+        let img = image::open(&png).unwrap().to_rgb8();
+        // Linear 0.5 encodes to sRGB code 188.
+        assert_eq!(img.get_pixel(0, 0).0, [188, 0, 255]);
+        let exr_path = dir.join("a.exr");
+        write_frame(&frame(), &exr_path, ColorSpace::Srgb).unwrap();
+        let img = exr::prelude::read_first_rgba_layer_from_file(
+            &exr_path,
+            |res, _| vec![[0f32; 3]; res.width() * res.height()],
+            |px: &mut Vec<[f32; 3]>, pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.x()] = [r, g, b],
+        )
+        .unwrap();
+        assert_eq!(img.layer_data.channel_data.pixels[1], [0.2, 0.2, 0.2]);
+        // No temporary files are left behind.
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+        assert_eq!(left.len(), 2, "{left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn failed_write_leaves_the_old_file() {
+        let dir = std::env::temp_dir().join(format!("tessera-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("keep.png");
+        std::fs::write(&p, b"old").unwrap();
+        let r = write_atomically(&p, |tmp| {
+            std::fs::write(tmp, b"partial").unwrap();
+            Err(Error::Parameter("boom".into()))
+        });
+        assert!(r.is_err());
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn unknown_extension_is_refused() {
+        assert!(Format::from_path(Path::new("x.jpg")).is_err());
+        assert_eq!(Format::from_path(Path::new("x.EXR")).unwrap(), Format::Exr);
+    }
+}

@@ -1,0 +1,211 @@
+//! Triangle setup: clip space → fixed-point sample coordinates, orientation, the top-left fill
+//! rule and the per-triangle constants the rasterizer and the shader need.
+//!
+//! Edge functions are evaluated exactly in integers: positions are snapped to 1/256 of a sample
+//! ([`SUBPIXEL_BITS`]) and products are taken in i64, so two triangles sharing an edge agree on
+//! every sample: with the top-left rule each sample on a shared edge belongs to exactly one.
+
+use super::vertex::ClipVertex;
+use crate::math::Vec4;
+
+/// Bits of sub-sample precision of snapped vertex positions.
+pub const SUBPIXEL_BITS: u32 = 8;
+/// One sample in fixed point.
+pub const ONE: i64 = 1 << SUBPIXEL_BITS;
+const HALF: i64 = ONE / 2;
+
+/// A triangle ready for rasterization, oriented so that its doubled signed area is positive.
+#[derive(Clone, Copy, Debug)]
+pub struct SetupTri {
+    /// Indices of its vertices in the frame's vertex pool.
+    pub v: [u32; 3],
+    /// Fixed-point sample-space positions.
+    pub x: [i64; 3],
+    pub y: [i64; 3],
+    /// Twice the signed area in fixed point squared; > 0.
+    pub area: i64,
+    /// Per edge (edge k is opposite vertex k): 0 if it is a top or left edge, −1 otherwise, so
+    /// that `E_k + bias_k ≥ 0` is the inclusion test.
+    pub bias: [i64; 3],
+    /// Inclusive sample bounding box, clipped to the screen: x0, y0, x1, y1.
+    pub bbox: [i32; 4],
+    /// Depth z/w at each vertex (linear in screen space).
+    pub z: [f32; 3],
+    /// 1/w at each vertex (1 for screen-space interpolation).
+    pub inv_w: [f32; 3],
+    /// The instance the triangle belongs to.
+    pub instance: u32,
+    /// Seen from the front (counter-clockwise in the y-up image plane).
+    pub front: bool,
+}
+
+/// Clip space → sample space for a target of `width`×`height` samples.
+#[derive(Clone, Copy, Debug)]
+pub struct Viewport {
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Viewport {
+    /// Homogeneous divide and viewport transform: x_s = (x/w + 1)/2 · W, y_s = (1 − y/w)/2 · H
+    /// (y down), snapped to fixed point.
+    #[inline]
+    pub fn to_fixed(&self, c: Vec4) -> (i64, i64) {
+        let xs = (c.x / c.w + 1.0) * 0.5 * self.width as f32;
+        let ys = (1.0 - c.y / c.w) * 0.5 * self.height as f32;
+        (
+            (xs as f64 * ONE as f64).round() as i64,
+            (ys as f64 * ONE as f64).round() as i64,
+        )
+    }
+}
+
+/// The edge function of the directed edge a→b at p: twice the signed area of (a, b, p);
+/// positive on the inside of a positively oriented triangle.
+#[inline]
+pub fn edge(ax: i64, ay: i64, bx: i64, by: i64, px: i64, py: i64) -> i64 {
+    (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+}
+
+/// Whether a→b is a top edge (horizontal, interior below it in y-down space) or a left edge
+/// (interior to its right) of a positively oriented triangle.
+#[inline]
+fn is_top_left(ax: i64, ay: i64, bx: i64, by: i64) -> bool {
+    let (dx, dy) = (bx - ax, by - ay);
+    (dy == 0 && dx > 0) || dy < 0
+}
+
+/// The centre of sample index `i` in fixed point.
+#[inline]
+pub fn sample_center(i: i32) -> i64 {
+    i as i64 * ONE + HALF
+}
+
+/// Sets up the triangle with vertices `verts` (indices `v` into the pool). Returns None for
+/// degenerate (zero-area) triangles, triangles culled as back faces, and ones covering no sample.
+pub fn setup_triangle(
+    vp: &Viewport,
+    v: [u32; 3],
+    verts: [&ClipVertex; 3],
+    perspective: bool,
+    cull_back: bool,
+    instance: u32,
+) -> Option<SetupTri> {
+    let mut x = [0i64; 3];
+    let mut y = [0i64; 3];
+    let mut z = [0f32; 3];
+    let mut inv_w = [1f32; 3];
+    for k in 0..3 {
+        let c = verts[k].clip;
+        (x[k], y[k]) = vp.to_fixed(c);
+        z[k] = c.z / c.w;
+        if perspective {
+            inv_w[k] = 1.0 / c.w;
+        }
+    }
+    let mut v = v;
+    let mut area = edge(x[0], y[0], x[1], y[1], x[2], y[2]);
+    if area == 0 {
+        return None;
+    }
+    // Counter-clockwise in the y-up image plane is negative here (y points down).
+    let front = area < 0;
+    if cull_back && !front {
+        return None;
+    }
+    if area < 0 {
+        x.swap(1, 2);
+        y.swap(1, 2);
+        z.swap(1, 2);
+        inv_w.swap(1, 2);
+        v.swap(1, 2);
+        area = -area;
+    }
+    let mut bias = [0i64; 3];
+    for k in 0..3 {
+        let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+        bias[k] = if is_top_left(x[a], y[a], x[b], y[b]) { 0 } else { -1 };
+    }
+    let (minx, maxx) = (x.iter().min()?, x.iter().max()?);
+    let (miny, maxy) = (y.iter().min()?, y.iter().max()?);
+    // Samples whose centres lie in [min, max]: i·ONE + HALF ≥ min  ⇔  i ≥ ⌈(min − HALF)/ONE⌉.
+    let x0 = (minx - HALF).div_euclid(ONE) + i64::from((minx - HALF).rem_euclid(ONE) != 0);
+    let y0 = (miny - HALF).div_euclid(ONE) + i64::from((miny - HALF).rem_euclid(ONE) != 0);
+    let x1 = (maxx - HALF).div_euclid(ONE);
+    let y1 = (maxy - HALF).div_euclid(ONE);
+    let x0 = x0.max(0);
+    let y0 = y0.max(0);
+    let x1 = x1.min(vp.width as i64 - 1);
+    let y1 = y1.min(vp.height as i64 - 1);
+    if x0 > x1 || y0 > y1 {
+        return None;
+    }
+    Some(SetupTri {
+        v,
+        x,
+        y,
+        area,
+        bias,
+        bbox: [x0 as i32, y0 as i32, x1 as i32, y1 as i32],
+        z,
+        inv_w,
+        instance,
+        front,
+    })
+}
+
+impl SetupTri {
+    /// The three edge functions at the centre of sample (sx, sy); E_k is opposite vertex k.
+    #[inline]
+    pub fn edges_at(&self, sx: i32, sy: i32) -> [i64; 3] {
+        let (px, py) = (sample_center(sx), sample_center(sy));
+        let (x, y) = (&self.x, &self.y);
+        [
+            edge(x[1], y[1], x[2], y[2], px, py),
+            edge(x[2], y[2], x[0], y[0], px, py),
+            edge(x[0], y[0], x[1], y[1], px, py),
+        ]
+    }
+
+    /// Change of each edge function per sample step in x and in y.
+    #[inline]
+    pub fn edge_steps(&self) -> ([i64; 3], [i64; 3]) {
+        let (x, y) = (&self.x, &self.y);
+        let mut dx = [0; 3];
+        let mut dy = [0; 3];
+        for k in 0..3 {
+            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+            dx[k] = -(y[b] - y[a]) * ONE;
+            dy[k] = (x[b] - x[a]) * ONE;
+        }
+        (dx, dy)
+    }
+
+    /// Whether the sample with edge values `e` is covered (top-left rule).
+    #[inline]
+    pub fn covers(&self, e: &[i64; 3]) -> bool {
+        (e[0] + self.bias[0]) >= 0 && (e[1] + self.bias[1]) >= 0 && (e[2] + self.bias[2]) >= 0
+    }
+
+    /// Screen-space barycentric coordinates λ_k = E_k / area.
+    #[inline]
+    pub fn barycentrics(&self, e: &[i64; 3]) -> [f32; 3] {
+        let inv = 1.0 / self.area as f64;
+        [
+            (e[0] as f64 * inv) as f32,
+            (e[1] as f64 * inv) as f32,
+            (e[2] as f64 * inv) as f32,
+        ]
+    }
+
+    /// Derivatives of the screen-space barycentrics per sample step: (dλ/dx, dλ/dy).
+    #[inline]
+    pub fn barycentric_steps(&self) -> ([f32; 3], [f32; 3]) {
+        let (dx, dy) = self.edge_steps();
+        let inv = 1.0 / self.area as f64;
+        (
+            dx.map(|d| (d as f64 * inv) as f32),
+            dy.map(|d| (d as f64 * inv) as f32),
+        )
+    }
+}

@@ -1,0 +1,181 @@
+//! Rasterization of one screen tile into a visibility buffer: for every sample, the depth and
+//! the index of the nearest triangle covering it (depth test LESS, triangles in submission order,
+//! so the result does not depend on how tiles are spread over threads).
+
+use super::setup::SetupTri;
+
+/// Marks a sample no triangle covers.
+pub const NO_TRIANGLE: u32 = u32::MAX;
+
+/// A rectangle of samples: [x0, x1) × [y0, y1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rect {
+    pub x0: i32,
+    pub y0: i32,
+    pub x1: i32,
+    pub y1: i32,
+}
+
+impl Rect {
+    pub fn width(&self) -> usize {
+        (self.x1 - self.x0) as usize
+    }
+    pub fn height(&self) -> usize {
+        (self.y1 - self.y0) as usize
+    }
+}
+
+/// Rasterizes the triangles `bin` (indices into `tris`, in order) into the tile `r`.
+/// `depth` and `ids` are the tile's buffers, row-major, `r.width()` wide.
+pub fn rasterize_tile(r: Rect, tris: &[SetupTri], bin: &[u32], depth: &mut [f32], ids: &mut [u32]) {
+    let w = r.width();
+    for &t in bin {
+        let tri = &tris[t as usize];
+        let x0 = tri.bbox[0].max(r.x0);
+        let y0 = tri.bbox[1].max(r.y0);
+        let x1 = tri.bbox[2].min(r.x1 - 1);
+        let y1 = tri.bbox[3].min(r.y1 - 1);
+        if x0 > x1 || y0 > y1 {
+            continue;
+        }
+        let (dex, dey) = tri.edge_steps();
+        // Depth is affine in screen space: z = Σ λ_k z_k, stepped along the row.
+        let inv_area = 1.0 / tri.area as f64;
+        let zk = tri.z.map(f64::from);
+        let dzdx = (dex[0] as f64 * zk[0] + dex[1] as f64 * zk[1] + dex[2] as f64 * zk[2]) * inv_area;
+        let mut row_e = tri.edges_at(x0, y0);
+        for sy in y0..=y1 {
+            let mut e = row_e;
+            let mut z = (e[0] as f64 * zk[0] + e[1] as f64 * zk[1] + e[2] as f64 * zk[2]) * inv_area;
+            let base = (sy - r.y0) as usize * w;
+            for sx in x0..=x1 {
+                if tri.covers(&e) {
+                    let i = base + (sx - r.x0) as usize;
+                    let zf = z as f32;
+                    if zf < depth[i] {
+                        depth[i] = zf;
+                        ids[i] = t;
+                    }
+                }
+                e[0] += dex[0];
+                e[1] += dex[1];
+                e[2] += dex[2];
+                z += dzdx;
+            }
+            row_e[0] += dey[0];
+            row_e[1] += dey[1];
+            row_e[2] += dey[2];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec4;
+    use crate::raster::setup::{setup_triangle, Viewport};
+    use crate::raster::{ClipVertex, NV};
+
+    /// A clip-space vertex at sample-space position (sx, sy) on a `w`×`h` target, depth z.
+    fn at(sx: f32, sy: f32, z: f32, w: u32, h: u32) -> ClipVertex {
+        ClipVertex {
+            clip: Vec4::new(sx / w as f32 * 2.0 - 1.0, 1.0 - sy / h as f32 * 2.0, z, 1.0),
+            var: [0.0; NV],
+        }
+    }
+
+    /// Coverage count per sample of a list of triangles (each rasterized into its own buffer).
+    fn coverage(tris_xy: &[[(f32, f32); 3]], w: u32, h: u32) -> Vec<u32> {
+        let vp = Viewport { width: w, height: h };
+        let mut count = vec![0u32; (w * h) as usize];
+        for t in tris_xy {
+            let verts = t.map(|(x, y)| at(x, y, 0.5, w, h));
+            let Some(st) = setup_triangle(&vp, [0, 1, 2], [&verts[0], &verts[1], &verts[2]], true, false, 0) else {
+                continue;
+            };
+            let r = Rect { x0: 0, y0: 0, x1: w as i32, y1: h as i32 };
+            let mut depth = vec![f32::INFINITY; (w * h) as usize];
+            let mut ids = vec![NO_TRIANGLE; (w * h) as usize];
+            rasterize_tile(r, &[st], &[0], &mut depth, &mut ids);
+            for (c, id) in count.iter_mut().zip(&ids) {
+                *c += u32::from(*id != NO_TRIANGLE);
+            }
+        }
+        count
+    }
+
+    #[test]
+    fn shared_edge_covers_each_sample_once() {
+        // A square split along its diagonal, corners exactly on sample centres and between them.
+        for (a, b) in [((2.0, 2.0), (14.0, 14.0)), ((2.5, 2.5), (13.5, 13.5)), ((1.3, 2.7), (12.9, 15.1))] {
+            let (x0, y0) = a;
+            let (x1, y1) = b;
+            let t1 = [(x0, y0), (x1, y0), (x1, y1)];
+            let t2 = [(x0, y0), (x1, y1), (x0, y1)];
+            let c = coverage(&[t1, t2], 16, 16);
+            assert!(c.iter().all(|&n| n <= 1), "a sample covered twice");
+            // Inside the square every sample is covered exactly once.
+            for sy in 0..16 {
+                for sx in 0..16 {
+                    let (cx, cy) = (sx as f32 + 0.5, sy as f32 + 0.5);
+                    if cx > x0 && cx < x1 && cy > y0 && cy < y1 {
+                        assert_eq!(c[sy * 16 + sx], 1, "sample ({sx},{sy}) of {a:?}-{b:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fan_around_a_sample_centre_covers_it_once() {
+        // Eight triangles around a vertex that sits exactly on a sample centre, with edges along
+        // rows, columns and diagonals through sample centres: the hardest case for a fill rule.
+        let c = (8.5f32, 8.5f32);
+        let mut tris = Vec::new();
+        for k in 0..8 {
+            let a0 = k as f32 * std::f32::consts::FRAC_PI_4;
+            let a1 = a0 + std::f32::consts::FRAC_PI_4;
+            let r = 6.0;
+            let p0 = ((c.0 + r * a0.cos()).round() + 0.5, (c.1 + r * a0.sin()).round() + 0.5);
+            let p1 = ((c.0 + r * a1.cos()).round() + 0.5, (c.1 + r * a1.sin()).round() + 0.5);
+            tris.push([c, p0, p1]);
+        }
+        let cov = coverage(&tris, 18, 18);
+        assert!(cov.iter().all(|&n| n <= 1), "a sample covered twice");
+        assert_eq!(cov[8 * 18 + 8], 1, "the centre sample is covered exactly once");
+        // The samples strictly inside the octagon-ish fan, along the rows through the centre.
+        for d in -4i32..=4 {
+            assert_eq!(cov[(8 * 18 + 8 + d) as usize], 1, "row sample {d}");
+            assert_eq!(cov[((8 + d) * 18 + 8) as usize], 1, "column sample {d}");
+        }
+    }
+
+    #[test]
+    fn nearer_triangle_wins_whatever_the_order() {
+        let (w, h) = (8, 8);
+        let vp = Viewport { width: w, height: h };
+        let near = [(0.0, 0.0), (8.0, 0.0), (0.0, 8.0)].map(|(x, y)| at(x, y, 0.2, w, h));
+        let far = [(0.0, 0.0), (8.0, 0.0), (0.0, 8.0)].map(|(x, y)| at(x, y, 0.7, w, h));
+        let mk = |v: &[ClipVertex; 3], i| setup_triangle(&vp, [0, 1, 2], [&v[0], &v[1], &v[2]], true, false, i).unwrap();
+        let tris = [mk(&near, 0), mk(&far, 1)];
+        for order in [[0u32, 1], [1, 0]] {
+            let r = Rect { x0: 0, y0: 0, x1: 8, y1: 8 };
+            let mut depth = vec![f32::INFINITY; 64];
+            let mut ids = vec![NO_TRIANGLE; 64];
+            rasterize_tile(r, &tris, &order, &mut depth, &mut ids);
+            assert_eq!(ids[0], 0);
+            assert!((depth[0] - 0.2).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn back_faces_can_be_culled() {
+        let vp = Viewport { width: 8, height: 8 };
+        // Counter-clockwise on screen with y up = clockwise in y-down sample space order below.
+        let ccw = [(1.0, 7.0), (7.0, 7.0), (1.0, 1.0)].map(|(x, y)| at(x, y, 0.5, 8, 8));
+        let cw = [ccw[0], ccw[2], ccw[1]];
+        assert!(setup_triangle(&vp, [0, 1, 2], [&ccw[0], &ccw[1], &ccw[2]], true, true, 0).unwrap().front);
+        assert!(setup_triangle(&vp, [0, 1, 2], [&cw[0], &cw[1], &cw[2]], true, true, 0).is_none());
+        assert!(!setup_triangle(&vp, [0, 1, 2], [&cw[0], &cw[1], &cw[2]], true, false, 0).unwrap().front);
+    }
+}

@@ -1,0 +1,620 @@
+//! One frame, end to end: vertex stage → clipping → setup → binning → per-tile visibility →
+//! shading of each visible sample → box-filter resolve of the N×N samples of each pixel.
+//!
+//! Tiles are independent and each processes its triangles in submission order, so the image is
+//! bit-identical whatever the number of threads.
+
+use crate::math::{Color, Mat4, Vec2, Vec3, Vec4};
+use crate::raster::clip::ClipVolume;
+use crate::raster::setup::{setup_triangle, SetupTri, Viewport};
+use crate::raster::tile::{rasterize_tile, Rect, NO_TRIANGLE};
+use crate::raster::vertex::{var, ClipVertex, NV};
+use crate::raster::{Cull, Interpolation};
+use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel};
+use crate::shading::{combine, light_terms, LightTerms};
+use crate::texture::Filter;
+use crate::{Error, Result};
+use rayon::prelude::*;
+use std::fmt;
+use std::str::FromStr;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Which normal the shading models see (§10.2.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NormalMode {
+    /// Phong normal interpolation: Eq. 10.11's interpolated vertex normal, renormalised, and
+    /// the lighting evaluated per sample.
+    #[default]
+    Phong,
+    /// Gouraud: lighting evaluated at the vertices and its terms interpolated.
+    Gouraud,
+    /// The triangle's own plane normal: faceted.
+    Flat,
+}
+
+impl fmt::Display for NormalMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            NormalMode::Phong => "phong",
+            NormalMode::Gouraud => "gouraud",
+            NormalMode::Flat => "flat",
+        })
+    }
+}
+
+impl FromStr for NormalMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "phong" | "smooth" | "per-pixel" => Ok(NormalMode::Phong),
+            "gouraud" | "per-vertex" => Ok(NormalMode::Gouraud),
+            "flat" | "faceted" => Ok(NormalMode::Flat),
+            _ => Err(format!(
+                "unknown normal mode '{s}' (expected phong, gouraud or flat)"
+            )),
+        }
+    }
+}
+
+/// Everything about how a frame is made, with documented defaults.
+#[derive(Clone, Debug)]
+pub struct RenderSettings {
+    /// Image size in pixels (default 960×540).
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel, a perfect square N² taken on a regular N×N grid and averaged with a
+    /// box filter (default 1: one sample at the pixel centre).
+    pub spp: u32,
+    pub normals: NormalMode,
+    pub interpolation: Interpolation,
+    pub cull: Cull,
+    /// Replaces every material's shading model.
+    pub shading_override: Option<ShadingModel>,
+    /// Replaces every texture's reconstruction filter.
+    pub filter_override: Option<Filter>,
+    /// Linear colour where nothing is drawn.
+    pub background: Color,
+    /// The ambient light c_a of Eq. 10.9.
+    pub ambient: Color,
+    /// Worker threads (None: rayon's default, one per core).
+    pub threads: Option<usize>,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 960,
+            height: 540,
+            spp: 1,
+            normals: NormalMode::Phong,
+            interpolation: Interpolation::Perspective,
+            cull: Cull::None,
+            shading_override: None,
+            filter_override: None,
+            background: Vec3::new(0.02, 0.02, 0.03),
+            ambient: Vec3::splat(0.1),
+            threads: None,
+        }
+    }
+}
+
+/// The most samples (width × height × spp) a frame may have: 2^28, about 16k×16k at 1 spp.
+pub const MAX_SAMPLES: u64 = 1 << 28;
+/// Tile side in pixels.
+pub const TILE: u32 = 32;
+
+impl RenderSettings {
+    /// The side N of the sample grid, or an error if `spp` is not a perfect square.
+    pub fn grid(&self) -> Result<u32> {
+        let n = (self.spp as f64).sqrt().round() as u32;
+        if n == 0 || n * n != self.spp {
+            return Err(Error::Parameter(format!(
+                "spp must be a perfect square (1, 4, 9, 16, …): an N×N grid; got {}",
+                self.spp
+            )));
+        }
+        Ok(n)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let n = self.grid()?;
+        if self.width == 0 || self.height == 0 {
+            return Err(Error::Parameter(format!(
+                "image size must be positive, got {}×{}",
+                self.width, self.height
+            )));
+        }
+        let samples = self.width as u64 * self.height as u64 * (n as u64 * n as u64);
+        if samples > MAX_SAMPLES {
+            return Err(Error::Parameter(format!(
+                "{}×{} pixels at {} samples each is {samples} samples, more than the limit of {MAX_SAMPLES}",
+                self.width, self.height, self.spp
+            )));
+        }
+        if self.threads == Some(0) {
+            return Err(Error::Parameter("threads must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// A rendered image: linear RGB, row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<Color>,
+}
+
+impl Frame {
+    pub fn pixel(&self, x: u32, y: u32) -> Color {
+        self.pixels[(y * self.width + x) as usize]
+    }
+}
+
+/// Counts of what happened to the triangles of a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderStats {
+    pub triangles: usize,
+    /// Triangles cut by the near/far planes or the guard band.
+    pub clipped: usize,
+    /// Triangles with a NaN or infinite vertex after transformation, skipped.
+    pub non_finite: usize,
+    /// Triangles that reached the rasterizer.
+    pub rasterized: usize,
+    pub samples_shaded: usize,
+}
+
+/// What the shader needs of the view.
+struct View {
+    eye: Vec3,
+    forward: Vec3,
+    orthographic: bool,
+}
+
+impl View {
+    /// Unit vector from p toward the eye (the text's e).
+    #[inline]
+    fn e(&self, p: Vec3) -> Vec3 {
+        if self.orthographic {
+            -self.forward
+        } else {
+            (self.eye - p).normalize_or(-self.forward)
+        }
+    }
+}
+
+/// Renders the draw list seen from `camera`. `progress(done, total)` is called as tiles finish.
+pub fn render(
+    dl: &DrawList,
+    camera: &PlacedCamera,
+    s: &RenderSettings,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<(Frame, RenderStats)> {
+    s.validate()?;
+    match s.threads {
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .map_err(|e| Error::Parameter(format!("cannot start {t} threads: {e}")))?
+            .install(|| render_inner(dl, camera, s, progress)),
+        None => render_inner(dl, camera, s, progress),
+    }
+}
+
+fn render_inner(
+    dl: &DrawList,
+    camera: &PlacedCamera,
+    s: &RenderSettings,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<(Frame, RenderStats)> {
+    let n = s.grid()?;
+    let (sw, sh) = (s.width * n, s.height * n);
+    let aspect = s.width as f32 / s.height as f32;
+    let proj = camera.camera.projection_matrix(aspect);
+    let view_m = camera.world_from_camera.inverse();
+    let view_proj = proj * view_m;
+    let view = View {
+        eye: camera.world_from_camera.transform_point3(Vec3::ZERO),
+        forward: camera
+            .world_from_camera
+            .transform_vector3(-Vec3::Z)
+            .normalize_or(-Vec3::Z),
+        orthographic: camera.camera.is_orthographic(),
+    };
+    let mut stats = RenderStats::default();
+
+    // Vertex stage.
+    let mut pool: Vec<ClipVertex> = Vec::new();
+    let mut offsets = Vec::with_capacity(dl.instances.len());
+    for inst in &dl.instances {
+        offsets.push(pool.len() as u32);
+        let model = s.shading_override.unwrap_or(inst.material.model);
+        let gouraud = s.normals == NormalMode::Gouraud;
+        let verts: Vec<ClipVertex> = (0..inst.mesh.positions.len())
+            .into_par_iter()
+            .map(|i| {
+                vertex_stage(
+                    inst, i, &view_proj, &view, gouraud, model, &dl.lights, s.ambient,
+                )
+            })
+            .collect();
+        pool.extend(verts);
+    }
+
+    // Clipping and setup, in parallel chunks; clipped triangles bring new vertices.
+    let vp = Viewport {
+        width: sw,
+        height: sh,
+    };
+    // Guard band: 4096 samples beyond each side of the screen.
+    let vol = ClipVolume {
+        gx: (sw as f32 + 8192.0) / sw as f32,
+        gy: (sh as f32 + 8192.0) / sh as f32,
+    };
+    let perspective = s.interpolation == Interpolation::Perspective;
+    let cull_back = s.cull == Cull::Back;
+    let mut tris: Vec<SetupTri> = Vec::new();
+    for (ii, inst) in dl.instances.iter().enumerate() {
+        let base = offsets[ii];
+        stats.triangles += inst.mesh.indices.len();
+        let chunks: Vec<(Vec<SetupTri>, Vec<ClipVertex>, usize, usize)> = inst
+            .mesh
+            .indices
+            .par_chunks(8192)
+            .map(|chunk| {
+                let mut out = Vec::with_capacity(chunk.len());
+                let mut extra: Vec<ClipVertex> = Vec::new();
+                let (mut clipped, mut non_finite) = (0, 0);
+                let mut poly = Vec::with_capacity(9);
+                for idx in chunk {
+                    let gi = idx.map(|i| base + i);
+                    let v = gi.map(|i| &pool[i as usize]);
+                    if !(v[0].clip.is_finite() && v[1].clip.is_finite() && v[2].clip.is_finite()) {
+                        non_finite += 1;
+                        continue;
+                    }
+                    let codes = [vol.outcode(v[0]), vol.outcode(v[1]), vol.outcode(v[2])];
+                    if codes[0] & codes[1] & codes[2] != 0 {
+                        continue; // entirely outside one plane
+                    }
+                    if codes[0] | codes[1] | codes[2] == 0 {
+                        out.extend(setup_triangle(&vp, gi, v, perspective, cull_back, ii as u32));
+                        continue;
+                    }
+                    clipped += 1;
+                    vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
+                    if poly.len() < 3 {
+                        continue;
+                    }
+                    // New vertices are numbered locally with the top bit set; fixed up below.
+                    let first = extra.len() as u32 | LOCAL;
+                    extra.extend_from_slice(&poly);
+                    for k in 1..poly.len() - 1 {
+                        let ids = [first, first + k as u32, first + k as u32 + 1];
+                        let vs = [&poly[0], &poly[k], &poly[k + 1]];
+                        out.extend(setup_triangle(&vp, ids, vs, perspective, cull_back, ii as u32));
+                    }
+                }
+                (out, extra, clipped, non_finite)
+            })
+            .collect();
+        for (mut t, extra, clipped, non_finite) in chunks {
+            let shift = pool.len() as u32;
+            for tri in &mut t {
+                for v in &mut tri.v {
+                    if *v & LOCAL != 0 {
+                        *v = (*v & !LOCAL) + shift;
+                    }
+                }
+            }
+            pool.extend(extra);
+            tris.extend(t);
+            stats.clipped += clipped;
+            stats.non_finite += non_finite;
+        }
+    }
+    stats.rasterized = tris.len();
+
+    // Binning into tiles of TILE×TILE pixels.
+    let ts = (TILE * n) as i32;
+    let tiles_x = s.width.div_ceil(TILE) as usize;
+    let tiles_y = s.height.div_ceil(TILE) as usize;
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
+    for (t, tri) in tris.iter().enumerate() {
+        let (bx0, by0) = ((tri.bbox[0] / ts) as usize, (tri.bbox[1] / ts) as usize);
+        let (bx1, by1) = ((tri.bbox[2] / ts) as usize, (tri.bbox[3] / ts) as usize);
+        for by in by0..=by1.min(tiles_y - 1) {
+            for bx in bx0..=bx1.min(tiles_x - 1) {
+                bins[by * tiles_x + bx].push(t as u32);
+            }
+        }
+    }
+
+    // Per tile: visibility, shading, resolve.
+    let ctx = ShadeCtx {
+        dl,
+        pool: &pool,
+        tris: &tris,
+        view: &view,
+        s,
+        perspective,
+    };
+    let done = AtomicUsize::new(0);
+    let total = bins.len();
+    let tiles: Vec<(Vec<Color>, usize)> = bins
+        .par_iter()
+        .enumerate()
+        .map(|(ti, bin)| {
+            let (tx, ty) = ((ti % tiles_x) as i32, (ti / tiles_x) as i32);
+            let r = Rect {
+                x0: tx * ts,
+                y0: ty * ts,
+                x1: ((tx + 1) * ts).min(sw as i32),
+                y1: ((ty + 1) * ts).min(sh as i32),
+            };
+            let out = shade_tile(&ctx, r, bin, n);
+            if let Some(p) = progress {
+                p(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            }
+            out
+        })
+        .collect();
+
+    let mut pixels = vec![Vec3::ZERO; (s.width * s.height) as usize];
+    for (ti, (colors, shaded)) in tiles.into_iter().enumerate() {
+        stats.samples_shaded += shaded;
+        let (tx, ty) = ((ti % tiles_x) as u32, (ti / tiles_x) as u32);
+        let px0 = tx * TILE;
+        let py0 = ty * TILE;
+        let tw = TILE.min(s.width - px0);
+        for (k, c) in colors.into_iter().enumerate() {
+            let (x, y) = (px0 + k as u32 % tw, py0 + k as u32 / tw);
+            pixels[(y * s.width + x) as usize] = c;
+        }
+    }
+    Ok((
+        Frame {
+            width: s.width,
+            height: s.height,
+            pixels,
+        },
+        stats,
+    ))
+}
+
+/// Marks a vertex index local to a setup chunk.
+const LOCAL: u32 = 1 << 31;
+
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn vertex_stage(
+    inst: &Instance,
+    i: usize,
+    view_proj: &Mat4,
+    view: &View,
+    gouraud: bool,
+    model: ShadingModel,
+    lights: &[Light],
+    ambient: Color,
+) -> ClipVertex {
+    let m = &inst.mesh;
+    let p = inst.model.transform_point3(m.positions[i]);
+    let mut v = ClipVertex {
+        clip: *view_proj * p.extend(1.0),
+        var: [0.0; NV],
+    };
+    v.set3(var::POS, p);
+    let nrm = m
+        .normals
+        .as_ref()
+        .map(|n| (inst.normal_matrix * n[i]).normalize_or_zero())
+        .unwrap_or(Vec3::ZERO);
+    v.set3(var::NORMAL, nrm);
+    if let Some(uv) = m.uvs.first() {
+        v.var[var::UV0] = uv[i].x;
+        v.var[var::UV0 + 1] = uv[i].y;
+    }
+    if let Some(uv) = m.uvs.get(1) {
+        v.var[var::UV1] = uv[i].x;
+        v.var[var::UV1 + 1] = uv[i].y;
+    }
+    let c = m.colors.as_ref().map(|c| c[i]).unwrap_or(Vec4::ONE);
+    v.var[var::COLOR..var::COLOR + 4].copy_from_slice(&c.to_array());
+    if gouraud {
+        let t = light_terms(
+            model,
+            nrm,
+            p,
+            view.e(p),
+            lights,
+            ambient,
+            inst.material.shininess,
+        );
+        v.set3(var::DIFFUSE, t.diffuse);
+        v.set3(var::SPECULAR, t.specular);
+    }
+    v
+}
+
+struct ShadeCtx<'a> {
+    dl: &'a DrawList,
+    pool: &'a [ClipVertex],
+    tris: &'a [SetupTri],
+    view: &'a View,
+    s: &'a RenderSettings,
+    perspective: bool,
+}
+
+/// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width) and the
+/// number of samples shaded.
+fn shade_tile(ctx: &ShadeCtx, r: Rect, bin: &[u32], n: u32) -> (Vec<Color>, usize) {
+    let (w, h) = (r.width(), r.height());
+    let mut depth = vec![f32::INFINITY; w * h];
+    let mut ids = vec![NO_TRIANGLE; w * h];
+    rasterize_tile(r, ctx.tris, bin, &mut depth, &mut ids);
+    let (pw, ph) = (w / n as usize, h / n as usize);
+    let mut out = vec![Vec3::ZERO; pw * ph];
+    let mut shaded = 0;
+    let inv = 1.0 / (n * n) as f32;
+    for py in 0..ph {
+        for px in 0..pw {
+            let mut sum = Vec3::ZERO;
+            for sy in 0..n as usize {
+                for sx in 0..n as usize {
+                    let (lx, ly) = (px * n as usize + sx, py * n as usize + sy);
+                    let id = ids[ly * w + lx];
+                    sum += if id == NO_TRIANGLE {
+                        ctx.s.background
+                    } else {
+                        shaded += 1;
+                        shade_sample(ctx, &ctx.tris[id as usize], r.x0 + lx as i32, r.y0 + ly as i32)
+                    };
+                }
+            }
+            out[py * pw + px] = sum * inv;
+        }
+    }
+    (out, shaded)
+}
+
+/// Interpolated attributes at a sample and the screen-space derivatives of its texture
+/// coordinates (the Jacobian of §11.3.1, per sample step).
+#[derive(Clone, Copy, Debug)]
+pub struct Fragment {
+    /// Interpolation weights b_k: perspective-correct (λ_k/w_k)/Σ(λ_j/w_j), or λ_k.
+    pub weights: [f32; 3],
+    /// ∂b_k/∂x and ∂b_k/∂y.
+    pub dweights_dx: [f32; 3],
+    pub dweights_dy: [f32; 3],
+}
+
+impl Fragment {
+    /// §11.2.4: with screen-space barycentrics λ, interpolating a/w and 1/w linearly and
+    /// dividing is the same as weighting the vertex values by b_k = (λ_k/w_k) / Σ_j(λ_j/w_j).
+    /// (The text's loop writes 2/w_2 in the sum for 1/w; the intended term is 1/w_2.)
+    /// The derivatives follow from the quotient rule: ∂b_k = (∂λ_k/w_k − b_k ∂q)/q with
+    /// q = Σ λ_j/w_j.
+    #[inline]
+    pub fn new(tri: &SetupTri, sx: i32, sy: i32) -> Fragment {
+        let e = tri.edges_at(sx, sy);
+        let lam = tri.barycentrics(&e);
+        let (dlx, dly) = tri.barycentric_steps();
+        let iw = tri.inv_w;
+        let q = lam[0] * iw[0] + lam[1] * iw[1] + lam[2] * iw[2];
+        let inv_q = 1.0 / q;
+        let weights = [lam[0] * iw[0] * inv_q, lam[1] * iw[1] * inv_q, lam[2] * iw[2] * inv_q];
+        let dqx = dlx[0] * iw[0] + dlx[1] * iw[1] + dlx[2] * iw[2];
+        let dqy = dly[0] * iw[0] + dly[1] * iw[1] + dly[2] * iw[2];
+        let mut dweights_dx = [0.0; 3];
+        let mut dweights_dy = [0.0; 3];
+        for k in 0..3 {
+            dweights_dx[k] = (dlx[k] * iw[k] - weights[k] * dqx) * inv_q;
+            dweights_dy[k] = (dly[k] * iw[k] - weights[k] * dqy) * inv_q;
+        }
+        Fragment {
+            weights,
+            dweights_dx,
+            dweights_dy,
+        }
+    }
+
+    #[inline]
+    pub fn interp(&self, v: [&ClipVertex; 3], at: usize) -> f32 {
+        self.weights[0] * v[0].var[at] + self.weights[1] * v[1].var[at] + self.weights[2] * v[2].var[at]
+    }
+
+    #[inline]
+    pub fn interp3(&self, v: [&ClipVertex; 3], at: usize) -> Vec3 {
+        Vec3::new(self.interp(v, at), self.interp(v, at + 1), self.interp(v, at + 2))
+    }
+
+    /// The texture coordinates at `at` and their derivatives (du/dx, dv/dx), (du/dy, dv/dy).
+    #[inline]
+    pub fn uv_with_derivatives(&self, v: [&ClipVertex; 3], at: usize) -> (Vec2, Vec2, Vec2) {
+        let d = |w: &[f32; 3], c: usize| w[0] * v[0].var[c] + w[1] * v[1].var[c] + w[2] * v[2].var[c];
+        (
+            Vec2::new(d(&self.weights, at), d(&self.weights, at + 1)),
+            Vec2::new(d(&self.dweights_dx, at), d(&self.dweights_dx, at + 1)),
+            Vec2::new(d(&self.dweights_dy, at), d(&self.dweights_dy, at + 1)),
+        )
+    }
+}
+
+#[inline]
+fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32) -> Color {
+    let f = Fragment::new(tri, sx, sy);
+    let v = tri.v.map(|i| &ctx.pool[i as usize]);
+    let inst = &ctx.dl.instances[tri.instance as usize];
+    let mat = &inst.material;
+    let s = ctx.s;
+    let model = s.shading_override.unwrap_or(mat.model);
+
+    let color = Vec4::new(
+        f.interp(v, var::COLOR),
+        f.interp(v, var::COLOR + 1),
+        f.interp(v, var::COLOR + 2),
+        f.interp(v, var::COLOR + 3),
+    );
+    let mut base = mat.base_color * color;
+    if let Some(tb) = &mat.base_color_texture {
+        let at = if tb.uv_set == 1 { var::UV1 } else { var::UV0 };
+        let uv = Vec2::new(f.interp(v, at), f.interp(v, at + 1));
+        let mut sampler = tb.sampler;
+        if let Some(filter) = s.filter_override {
+            sampler.filter = filter;
+        }
+        base *= sampler.sample(&tb.texture, tb.transform_uv(uv));
+    }
+    let c_r = base.truncate();
+    if model == ShadingModel::Unlit {
+        return c_r;
+    }
+    let c_p = if mat.metal { c_r } else { mat.specular };
+    let p = f.interp3(v, var::POS);
+    if ctx.s.normals == NormalMode::Gouraud {
+        let t = LightTerms {
+            diffuse: f.interp3(v, var::DIFFUSE),
+            specular: f.interp3(v, var::SPECULAR),
+        };
+        return combine(model, c_r, c_p, &t);
+    }
+    let e = ctx.view.e(p);
+    // The plane's normal, turned toward the viewer.
+    let (p0, p1, p2) = (v[0].get3(var::POS), v[1].get3(var::POS), v[2].get3(var::POS));
+    let g = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+    let n = match ctx.s.normals {
+        NormalMode::Flat => {
+            if g.dot(e) < 0.0 {
+                -g
+            } else {
+                g
+            }
+        }
+        _ => {
+            let n = f.interp3(v, var::NORMAL).normalize_or_zero();
+            if n == Vec3::ZERO {
+                if g.dot(e) < 0.0 {
+                    -g
+                } else {
+                    g
+                }
+            } else {
+                // Two-sided: the plane normal on the side the vertex normals point to; if the
+                // eye is behind it, we see the back of the surface and light that side.
+                let gs = if g.dot(n) < 0.0 { -g } else { g };
+                if gs.dot(e) < 0.0 {
+                    -n
+                } else {
+                    n
+                }
+            }
+        }
+    };
+    let _ = ctx.perspective;
+    let t = light_terms(model, n, p, e, &ctx.dl.lights, s.ambient, mat.shininess);
+    combine(model, c_r, c_p, &t)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,555 @@
+//! The TOML scene file: places models and generated shapes, the camera, lights and materials,
+//! and the render settings. The README documents every key with a complete example; the
+//! built-in demo ([`crate::demo`]) is itself a scene file.
+//!
+//! Unknown keys are errors (a misspelt key should not be silently ignored). Relative paths are
+//! resolved against the scene file's folder.
+
+use super::camera::look_at;
+use super::{Camera, DrawList, Light, LightKind, Material, PlacedCamera, Projection, ShadingModel, TextureBinding};
+use crate::io::{self, Limits};
+use crate::math::{Mat3, Mat4, Vec3, Vec4};
+use crate::mesh::generate;
+use crate::output::ColorSpace;
+use crate::raster::{Cull, Interpolation};
+use crate::render::{NormalMode, RenderSettings};
+use crate::texture::{test_image, Filter, Sampler, Texture, Wrap};
+use crate::{Error, Result};
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A scene ready to render: what to draw, from where, and how.
+#[derive(Clone, Debug)]
+pub struct SceneDescription {
+    pub draw: DrawList,
+    pub camera: PlacedCamera,
+    pub settings: RenderSettings,
+    pub color_space: ColorSpace,
+    pub warnings: Vec<String>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    #[serde(default)]
+    render: RenderSection,
+    camera: Option<CameraSection>,
+    #[serde(default, rename = "light")]
+    lights: Vec<LightSection>,
+    #[serde(default, rename = "material")]
+    materials: Vec<MaterialSection>,
+    #[serde(default, rename = "object")]
+    objects: Vec<ObjectSection>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct RenderSection {
+    width: Option<u32>,
+    height: Option<u32>,
+    spp: Option<u32>,
+    normals: Option<String>,
+    interpolation: Option<String>,
+    cull: Option<String>,
+    shading: Option<String>,
+    filter: Option<String>,
+    background: Option<[f32; 3]>,
+    ambient: Option<[f32; 3]>,
+    color_space: Option<String>,
+    default_lights: Option<bool>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct CameraSection {
+    /// Use the n-th camera found in the scene's models instead of eye/target.
+    model: Option<usize>,
+    eye: Option<[f32; 3]>,
+    target: Option<[f32; 3]>,
+    up: Option<[f32; 3]>,
+    projection: Option<String>,
+    yfov_deg: Option<f32>,
+    aspect: Option<f32>,
+    znear: Option<f32>,
+    zfar: Option<f32>,
+    xmag: Option<f32>,
+    ymag: Option<f32>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct LightSection {
+    #[serde(rename = "type")]
+    kind: String,
+    direction: Option<[f32; 3]>,
+    position: Option<[f32; 3]>,
+    color: Option<[f32; 3]>,
+    intensity: Option<f32>,
+    range: Option<f32>,
+    inner_cone_deg: Option<f32>,
+    outer_cone_deg: Option<f32>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct MaterialSection {
+    name: String,
+    model: Option<String>,
+    base_color: Option<Vec<f32>>,
+    specular: Option<Spec>,
+    shininess: Option<f32>,
+    metal: Option<bool>,
+    texture: Option<TextureSection>,
+}
+
+/// A colour given as one number (grey) or RGB.
+#[derive(Deserialize, Debug, Clone, Copy)]
+#[serde(untagged)]
+enum Spec {
+    Grey(f32),
+    Rgb([f32; 3]),
+}
+
+impl Spec {
+    fn rgb(self) -> Vec3 {
+        match self {
+            Spec::Grey(g) => Vec3::splat(g),
+            Spec::Rgb(c) => Vec3::from_array(c),
+        }
+    }
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct TextureSection {
+    file: Option<String>,
+    builtin: Option<String>,
+    size: Option<u32>,
+    squares: Option<u32>,
+    colors: Option<[[f32; 3]; 2]>,
+    filter: Option<String>,
+    wrap: Option<String>,
+    wrap_u: Option<String>,
+    wrap_v: Option<String>,
+    uv_set: Option<usize>,
+    offset: Option<[f32; 2]>,
+    scale: Option<[f32; 2]>,
+    rotation_deg: Option<f32>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ObjectSection {
+    shape: Option<String>,
+    file: Option<String>,
+    radius: Option<f32>,
+    segments: Option<u32>,
+    rings: Option<u32>,
+    major: Option<f32>,
+    minor: Option<f32>,
+    size: Option<f32>,
+    divisions: Option<u32>,
+    uv_scale: Option<f32>,
+    translate: Option<[f32; 3]>,
+    rotate_deg: Option<[f32; 3]>,
+    scale: Option<Scale>,
+    material: Option<String>,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy)]
+#[serde(untagged)]
+enum Scale {
+    Uniform(f32),
+    Axes([f32; 3]),
+}
+
+fn parse_enum<T: std::str::FromStr<Err = String>>(v: &Option<String>, what: &str, file: &Path) -> Result<Option<T>> {
+    match v {
+        None => Ok(None),
+        Some(s) => s
+            .parse::<T>()
+            .map(Some)
+            .map_err(|e| Error::invalid(file, what, e)),
+    }
+}
+
+/// Reads a scene file.
+pub fn load_scene_file(path: &Path, limits: &Limits) -> Result<SceneDescription> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    parse_scene(&text, path, &base, limits)
+}
+
+/// Parses scene-file text; `name` names it in errors, `base` resolves relative paths.
+pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Result<SceneDescription> {
+    let f: SceneFile = toml::from_str(text).map_err(|e| {
+        Error::invalid(name, "scene file", e.to_string().trim_end().replace('\n', "\n  "))
+    })?;
+    let mut warnings = Vec::new();
+
+    // Render settings over the defaults.
+    let r = &f.render;
+    let mut s = RenderSettings::default();
+    if let Some(w) = r.width {
+        s.width = w;
+    }
+    if let Some(h) = r.height {
+        s.height = h;
+    }
+    if let Some(n) = r.spp {
+        s.spp = n;
+    }
+    if let Some(n) = parse_enum::<NormalMode>(&r.normals, "render.normals", name)? {
+        s.normals = n;
+    }
+    if let Some(i) = parse_enum::<Interpolation>(&r.interpolation, "render.interpolation", name)? {
+        s.interpolation = i;
+    }
+    if let Some(c) = parse_enum::<Cull>(&r.cull, "render.cull", name)? {
+        s.cull = c;
+    }
+    s.shading_override = parse_enum::<ShadingModel>(&r.shading, "render.shading", name)?;
+    s.filter_override = parse_enum::<Filter>(&r.filter, "render.filter", name)?;
+    if let Some(b) = r.background {
+        s.background = Vec3::from_array(b);
+    }
+    if let Some(a) = r.ambient {
+        s.ambient = Vec3::from_array(a);
+    }
+    let color_space = parse_enum::<ColorSpace>(&r.color_space, "render.color_space", name)?.unwrap_or_default();
+    let srgb = color_space == ColorSpace::Srgb;
+
+    // Materials by name.
+    let mut materials: HashMap<String, Arc<Material>> = HashMap::new();
+    for (i, m) in f.materials.iter().enumerate() {
+        let el = format!("material {i} ('{}')", m.name);
+        let mut mat = Material {
+            name: m.name.clone(),
+            ..Default::default()
+        };
+        if let Some(model) = parse_enum::<ShadingModel>(&m.model, &el, name)? {
+            mat.model = model;
+        }
+        if let Some(c) = &m.base_color {
+            mat.base_color = match c.as_slice() {
+                [r, g, b] => Vec4::new(*r, *g, *b, 1.0),
+                [r, g, b, a] => Vec4::new(*r, *g, *b, *a),
+                _ => return Err(Error::invalid(name, &el, "base_color needs 3 or 4 numbers")),
+            };
+        }
+        if let Some(sp) = m.specular {
+            mat.specular = sp.rgb();
+        }
+        if let Some(p) = m.shininess {
+            mat.shininess = p;
+        }
+        mat.metal = m.metal.unwrap_or(false);
+        if let Some(t) = &m.texture {
+            mat.base_color_texture = Some(texture_binding(t, &el, name, base, srgb, limits)?);
+            if m.base_color.is_none() {
+                mat.base_color = Vec4::ONE;
+            }
+        }
+        if materials.insert(m.name.clone(), Arc::new(mat)).is_some() {
+            return Err(Error::invalid(name, &el, "a material of this name is already defined"));
+        }
+    }
+
+    // Objects.
+    let mut draw = DrawList::default();
+    for (i, o) in f.objects.iter().enumerate() {
+        let el = format!("object {i}");
+        let override_mat = match &o.material {
+            Some(m) => Some(materials.get(m).cloned().ok_or_else(|| {
+                Error::invalid(name, &el, format!("material '{m}' is not defined"))
+            })?),
+            None => None,
+        };
+        let mut scene = match (&o.shape, &o.file) {
+            (Some(shape), None) => {
+                let mesh = match shape.as_str() {
+                    "sphere" => generate::uv_sphere(o.radius.unwrap_or(1.0), o.segments.unwrap_or(64), o.rings.unwrap_or(32)),
+                    "torus" => generate::torus(o.major.unwrap_or(1.0), o.minor.unwrap_or(0.3), o.segments.unwrap_or(96), o.rings.unwrap_or(48)),
+                    "plane" => generate::plane(o.size.unwrap_or(2.0), o.divisions.unwrap_or(1), o.uv_scale.unwrap_or(1.0)),
+                    "cube" => generate::cube(o.size.unwrap_or(1.0)),
+                    other => {
+                        return Err(Error::invalid(
+                            name,
+                            &el,
+                            format!("unknown shape '{other}' (expected sphere, torus, plane or cube)"),
+                        ))
+                    }
+                };
+                io::single_scene(mesh)
+            }
+            (None, Some(file)) => {
+                let p = resolve(base, file);
+                let loaded = io::load_model(&p, limits)?;
+                warnings.extend(loaded.warnings);
+                loaded.scene
+            }
+            _ => return Err(Error::invalid(name, &el, "needs exactly one of 'shape' or 'file'")),
+        };
+        if let Some(m) = &override_mat {
+            for n in &mut scene.nodes {
+                for p in &mut n.primitives {
+                    p.material = m.clone();
+                }
+            }
+        }
+        let mut dl = scene.flatten().map_err(|e| Error::invalid(name, &el, e.to_string()))?;
+        dl.transform(&object_transform(o));
+        draw.extend(dl);
+    }
+
+    // Lights from the file come after those the models bring.
+    for (i, l) in f.lights.iter().enumerate() {
+        draw.lights.push(light(l, &format!("light {i}"), name)?);
+    }
+    let aspect = s.width as f32 / s.height as f32;
+    let camera = match &f.camera {
+        Some(c) => camera(c, &draw, name)?,
+        None => match draw.cameras.first() {
+            Some(c) => c.clone(),
+            None => auto_camera(&draw, aspect),
+        },
+    };
+    if draw.lights.is_empty() && r.default_lights.unwrap_or(true) {
+        draw.lights = default_lights(&camera);
+    }
+    Ok(SceneDescription {
+        draw,
+        camera,
+        settings: s,
+        color_space,
+        warnings,
+    })
+}
+
+/// A model file given directly: its own camera (the first) or one framing its bounds, its own
+/// lights or the default ones.
+pub fn scene_from_model(path: &Path, settings: RenderSettings, limits: &Limits) -> Result<SceneDescription> {
+    let loaded = io::load_model(path, limits)?;
+    let mut draw = loaded
+        .scene
+        .flatten()
+        .map_err(|e| Error::invalid(path, "node hierarchy", e.to_string()))?;
+    if draw.instances.is_empty() {
+        return Err(Error::invalid(path, "scene", "has nothing to draw"));
+    }
+    let aspect = settings.width as f32 / settings.height as f32;
+    let camera = match draw.cameras.first() {
+        Some(c) => c.clone(),
+        None => auto_camera(&draw, aspect),
+    };
+    if draw.lights.is_empty() {
+        draw.lights = default_lights(&camera);
+    }
+    Ok(SceneDescription {
+        draw,
+        camera,
+        settings,
+        color_space: ColorSpace::Srgb,
+        warnings: loaded.warnings,
+    })
+}
+
+fn resolve(base: &Path, file: &str) -> PathBuf {
+    let p = Path::new(file);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}
+
+fn texture_binding(t: &TextureSection, el: &str, name: &Path, base: &Path, srgb: bool, limits: &Limits) -> Result<TextureBinding> {
+    let el = format!("{el} texture");
+    let texture: Texture = match (&t.file, &t.builtin) {
+        (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)?,
+        (None, Some(b)) => match b.as_str() {
+            "test-image" => test_image::numbered_test_image(t.size.unwrap_or(512), t.squares.unwrap_or(10)),
+            "checker" | "checkerboard" => {
+                let [a, b] = t.colors.unwrap_or([[1.0; 3], [0.0; 3]]);
+                let size = t.size.unwrap_or(512);
+                if size > 16384 {
+                    return Err(Error::invalid(name, &el, "size is larger than 16384"));
+                }
+                test_image::checkerboard(size, t.squares.unwrap_or(8), Vec3::from_array(a).extend(1.0), Vec3::from_array(b).extend(1.0))
+            }
+            other => {
+                return Err(Error::invalid(name, &el, format!("unknown builtin '{other}' (expected test-image or checker)")))
+            }
+        },
+        _ => return Err(Error::invalid(name, &el, "needs exactly one of 'file' or 'builtin'")),
+    };
+    let filter = parse_enum::<Filter>(&t.filter, &el, name)?.unwrap_or_default();
+    let wrap = parse_enum::<Wrap>(&t.wrap, &el, name)?.unwrap_or_default();
+    let sampler = Sampler {
+        filter,
+        wrap_u: parse_enum::<Wrap>(&t.wrap_u, &el, name)?.unwrap_or(wrap),
+        wrap_v: parse_enum::<Wrap>(&t.wrap_v, &el, name)?.unwrap_or(wrap),
+    };
+    let mut b = TextureBinding::new(Arc::new(texture), sampler);
+    b.uv_set = t.uv_set.unwrap_or(0);
+    // M_T = T(offset) · R(rotation) · S(scale), acting on (u, v, 1) in our v-up space.
+    let [ox, oy] = t.offset.unwrap_or([0.0, 0.0]);
+    let [sx, sy] = t.scale.unwrap_or([1.0, 1.0]);
+    let rot = t.rotation_deg.unwrap_or(0.0).to_radians();
+    b.transform = Mat3::from_translation(crate::math::Vec2::new(ox, oy))
+        * Mat3::from_angle(rot)
+        * Mat3::from_scale(crate::math::Vec2::new(sx, sy));
+    Ok(b)
+}
+
+/// T · Rz · Ry · Rx · S: scale first, then rotate about X, Y, Z in that order, then translate.
+fn object_transform(o: &ObjectSection) -> Mat4 {
+    let t = Vec3::from_array(o.translate.unwrap_or([0.0; 3]));
+    let [rx, ry, rz] = o.rotate_deg.unwrap_or([0.0; 3]).map(f32::to_radians);
+    let s = match o.scale {
+        None => Vec3::ONE,
+        Some(Scale::Uniform(k)) => Vec3::splat(k),
+        Some(Scale::Axes(a)) => Vec3::from_array(a),
+    };
+    Mat4::from_translation(t)
+        * Mat4::from_rotation_z(rz)
+        * Mat4::from_rotation_y(ry)
+        * Mat4::from_rotation_x(rx)
+        * Mat4::from_scale(s)
+}
+
+fn light(l: &LightSection, el: &str, name: &Path) -> Result<Light> {
+    let color = Vec3::from_array(l.color.unwrap_or([1.0; 3]));
+    let intensity = l.intensity.unwrap_or(1.0);
+    let kind = match l.kind.as_str() {
+        "directional" | "sun" => LightKind::Directional,
+        "point" => LightKind::Point,
+        "spot" => LightKind::Spot {
+            inner: l.inner_cone_deg.unwrap_or(0.0).to_radians(),
+            outer: l.outer_cone_deg.unwrap_or(45.0).to_radians(),
+        },
+        other => {
+            return Err(Error::invalid(name, el, format!("unknown light type '{other}' (expected directional, point or spot)")))
+        }
+    };
+    let need_dir = !matches!(kind, LightKind::Point);
+    let need_pos = !matches!(kind, LightKind::Directional);
+    let direction = match l.direction {
+        Some(d) => Vec3::from_array(d)
+            .try_normalize()
+            .ok_or_else(|| Error::invalid(name, el, "direction has zero length"))?,
+        None if need_dir => return Err(Error::invalid(name, el, "needs a 'direction' (the way the light travels)")),
+        None => -Vec3::Z,
+    };
+    let position = match l.position {
+        Some(p) => Vec3::from_array(p),
+        None if need_pos => return Err(Error::invalid(name, el, "needs a 'position'")),
+        None => Vec3::ZERO,
+    };
+    Ok(Light {
+        name: String::new(),
+        kind,
+        color,
+        intensity,
+        position,
+        direction,
+        range: l.range,
+    })
+}
+
+fn camera(c: &CameraSection, draw: &DrawList, name: &Path) -> Result<PlacedCamera> {
+    if let Some(i) = c.model {
+        return draw.cameras.get(i).cloned().ok_or_else(|| {
+            Error::invalid(name, "camera", format!("camera.model = {i}, but the models bring {} cameras", draw.cameras.len()))
+        });
+    }
+    let (Some(eye), Some(target)) = (c.eye, c.target) else {
+        return Err(Error::invalid(name, "camera", "needs 'eye' and 'target' (or 'model')"));
+    };
+    let eye = Vec3::from_array(eye);
+    let target = Vec3::from_array(target);
+    let up = Vec3::from_array(c.up.unwrap_or([0.0, 1.0, 0.0]));
+    let fwd = target - eye;
+    if fwd.length_squared() == 0.0 || fwd.cross(up).length_squared() < 1e-12 {
+        return Err(Error::invalid(name, "camera", "eye equals target, or 'up' is parallel to the view direction"));
+    }
+    let znear = c.znear.unwrap_or(0.1);
+    let projection = match c.projection.as_deref().unwrap_or("perspective") {
+        "perspective" => Projection::Perspective {
+            yfov: c.yfov_deg.unwrap_or(45.0).to_radians(),
+            aspect: c.aspect,
+            znear,
+            zfar: c.zfar,
+        },
+        "orthographic" => {
+            let ymag = c.ymag.unwrap_or(1.0);
+            Projection::Orthographic {
+                xmag: c.xmag.unwrap_or(ymag),
+                ymag,
+                znear,
+                zfar: c.zfar.unwrap_or(1000.0),
+            }
+        }
+        other => return Err(Error::invalid(name, "camera", format!("unknown projection '{other}'"))),
+    };
+    let valid = match projection {
+        Projection::Perspective { yfov, znear, zfar, .. } => {
+            yfov > 0.0 && yfov < std::f32::consts::PI && znear > 0.0 && zfar.is_none_or(|f| f > znear)
+        }
+        Projection::Orthographic { xmag, ymag, znear, zfar } => xmag > 0.0 && ymag > 0.0 && zfar > znear,
+    };
+    if !valid {
+        return Err(Error::invalid(name, "camera", "needs 0 < yfov < 180°, 0 < znear < zfar (and positive xmag, ymag)"));
+    }
+    Ok(PlacedCamera {
+        camera: Camera {
+            name: "scene file".into(),
+            projection,
+        },
+        world_from_camera: look_at(eye, target, up),
+    })
+}
+
+/// A camera that frames the bounding sphere of everything drawn, seen from the front, right and
+/// above (40° vertical field of view; the sphere fits both ways for the image's aspect).
+pub fn auto_camera(draw: &DrawList, aspect: f32) -> PlacedCamera {
+    let b = draw.bounds();
+    let (center, radius) = if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
+        (Vec3::ZERO, 1.0)
+    } else {
+        (b.center(), b.radius().max(1e-6))
+    };
+    let yfov = 40f32.to_radians();
+    let half = (yfov / 2.0).tan().atan().min((aspect * (yfov / 2.0).tan()).atan());
+    let dist = radius / half.sin() * 1.05;
+    let dir = Vec3::new(0.55, 0.45, 1.0).normalize();
+    let eye = center + dir * dist;
+    PlacedCamera {
+        camera: Camera {
+            name: "auto".into(),
+            projection: Projection::Perspective {
+                yfov,
+                aspect: None,
+                znear: (dist - radius * 1.5).max(dist * 1e-3),
+                zfar: Some(dist + radius * 1.5),
+            },
+        },
+        world_from_camera: look_at(eye, center, Vec3::Y),
+    }
+}
+
+/// A key light from above-left of the camera and a dim fill from the right.
+pub fn default_lights(camera: &PlacedCamera) -> Vec<Light> {
+    let m = &camera.world_from_camera;
+    let right = m.transform_vector3(Vec3::X).normalize_or(Vec3::X);
+    let up = m.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
+    let back = m.transform_vector3(Vec3::Z).normalize_or(Vec3::Z);
+    let key = (-0.45 * right + 0.8 * up + 0.55 * back).normalize();
+    let fill = (0.7 * right + 0.1 * up + 0.5 * back).normalize();
+    vec![
+        Light::directional(-key, Vec3::ONE, 0.9),
+        Light::directional(-fill, Vec3::ONE, 0.25),
+    ]
+}

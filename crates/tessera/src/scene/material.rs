@@ -1,0 +1,132 @@
+//! Materials: which shading model of §10.2 a surface uses and its parameters.
+
+use crate::math::{Color, Mat3, Vec2, Vec3, Vec4};
+use crate::texture::{Sampler, Texture};
+use std::fmt;
+use std::str::FromStr;
+use std::sync::Arc;
+
+/// The shading models (§10.2, and the Lambertian model it builds on).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ShadingModel {
+    /// The surface colour as it is, no lighting.
+    Unlit,
+    /// Diffuse only: c = c_r (c_a + Σ c_l max(0, n·l)).
+    Lambert,
+    /// Lambert plus the Phong highlight with the reflected vector r (Eqs. 10.5–10.6).
+    Phong,
+    /// Lambert plus the Blinn-Phong highlight with the half vector h (Eqs. 10.7–10.9).
+    #[default]
+    BlinnPhong,
+}
+
+/// A texture as a material uses it: which image, how it is sampled, which UV set, and the
+/// texture transform M_T (§11.2.3) applied to the coordinates before the lookup.
+#[derive(Clone, Debug)]
+pub struct TextureBinding {
+    pub texture: Arc<Texture>,
+    pub sampler: Sampler,
+    pub uv_set: usize,
+    /// Homogeneous 2D transform of (u, v, 1), in tessera's UV convention.
+    pub transform: Mat3,
+}
+
+impl TextureBinding {
+    pub fn new(texture: Arc<Texture>, sampler: Sampler) -> Self {
+        TextureBinding {
+            texture,
+            sampler,
+            uv_set: 0,
+            transform: Mat3::IDENTITY,
+        }
+    }
+
+    /// Texture coordinates after M_T (with the projective divide if M_T is projective).
+    #[inline]
+    pub fn transform_uv(&self, uv: Vec2) -> Vec2 {
+        if self.transform == Mat3::IDENTITY {
+            return uv;
+        }
+        let h = self.transform * Vec3::new(uv.x, uv.y, 1.0);
+        if h.z != 0.0 && h.z != 1.0 {
+            Vec2::new(h.x / h.z, h.y / h.z)
+        } else {
+            Vec2::new(h.x, h.y)
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    pub model: ShadingModel,
+    /// Diffuse colour c_r (linear RGB) and alpha; multiplied by the texture and vertex colours.
+    pub base_color: Vec4,
+    pub base_color_texture: Option<TextureBinding>,
+    /// Specular colour c_p of Eq. 10.9.
+    pub specular: Color,
+    /// Phong exponent p.
+    pub shininess: f32,
+    /// Metal: the highlight takes the surface colour (c_p = c_r), as Eq. 10.9's note says.
+    pub metal: bool,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            name: "default".into(),
+            model: ShadingModel::BlinnPhong,
+            base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
+            base_color_texture: None,
+            specular: Vec3::splat(0.25),
+            shininess: 32.0,
+            metal: false,
+        }
+    }
+}
+
+impl Material {
+    /// Maps glTF's `pbrMetallicRoughness` onto our models: diffuse c_r = base·(1 − metallic);
+    /// highlight c_p = mix(0.04, base, metallic) (the dielectric reflectance at normal incidence,
+    /// and the base colour for metals); exponent p from roughness r through α = r² and
+    /// p = 2/α² − 2 (the usual match of a Blinn-Phong lobe to a microfacet one), clamped to
+    /// [1, 4096].
+    pub fn from_metallic_roughness(base: Vec4, metallic: f32, roughness: f32) -> Self {
+        let m = metallic.clamp(0.0, 1.0);
+        let alpha = roughness.clamp(0.03, 1.0).powi(2);
+        let p = (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 4096.0);
+        let rgb = base.truncate();
+        Material {
+            base_color: (rgb * (1.0 - m)).extend(base.w),
+            specular: Vec3::splat(0.04).lerp(rgb, m),
+            shininess: p,
+            ..Default::default()
+        }
+    }
+}
+
+impl fmt::Display for ShadingModel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            ShadingModel::Unlit => "unlit",
+            ShadingModel::Lambert => "lambert",
+            ShadingModel::Phong => "phong",
+            ShadingModel::BlinnPhong => "blinn-phong",
+        })
+    }
+}
+
+impl FromStr for ShadingModel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().replace('_', "-").as_str() {
+            "unlit" => Ok(ShadingModel::Unlit),
+            "lambert" | "diffuse" => Ok(ShadingModel::Lambert),
+            "phong" => Ok(ShadingModel::Phong),
+            "blinn-phong" | "blinnphong" | "blinn" => Ok(ShadingModel::BlinnPhong),
+            _ => Err(format!(
+                "unknown shading model '{s}' (expected unlit, lambert, phong or blinn-phong)"
+            )),
+        }
+    }
+}

@@ -1,0 +1,305 @@
+//! Scenes: a graph of nodes carrying transforms, meshes, cameras and lights (the scene graph of
+//! chapter 12), the materials the meshes use, and [`Scene::flatten`], which composes node
+//! transforms into a draw list in world space.
+
+pub mod camera;
+pub mod file;
+pub mod light;
+pub mod material;
+
+pub use camera::{Camera, Projection};
+pub use light::{Light, LightKind};
+pub use material::{Material, ShadingModel, TextureBinding};
+
+use crate::math::{Aabb, Mat3, Mat4, Vec3};
+use crate::mesh::Mesh;
+use crate::{Error, Result};
+use std::sync::Arc;
+
+/// One mesh drawn with one material (a glTF primitive).
+#[derive(Clone, Debug)]
+pub struct Primitive {
+    pub mesh: Arc<Mesh>,
+    pub material: Arc<Material>,
+}
+
+/// A node of the scene graph. Its `local` transform maps its own space to its parent's.
+#[derive(Clone, Debug, Default)]
+pub struct Node {
+    pub name: String,
+    pub local: Mat4,
+    pub children: Vec<usize>,
+    pub primitives: Vec<Primitive>,
+    pub camera: Option<Camera>,
+    pub light: Option<Light>,
+}
+
+/// A scene graph. `roots` index into `nodes`.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    pub nodes: Vec<Node>,
+    pub roots: Vec<usize>,
+}
+
+/// A primitive placed in the world.
+#[derive(Clone, Debug)]
+pub struct Instance {
+    pub mesh: Arc<Mesh>,
+    pub material: Arc<Material>,
+    /// Object → world.
+    pub model: Mat4,
+    /// Transforms normals: the inverse transpose of the model matrix's linear part.
+    pub normal_matrix: Mat3,
+}
+
+/// A camera placed in the world.
+#[derive(Clone, Debug)]
+pub struct PlacedCamera {
+    pub camera: Camera,
+    /// Camera → world (the camera node's world transform).
+    pub world_from_camera: Mat4,
+}
+
+/// What one frame draws: everything in world space.
+#[derive(Clone, Debug, Default)]
+pub struct DrawList {
+    pub instances: Vec<Instance>,
+    /// Lights with position and direction in world space.
+    pub lights: Vec<Light>,
+    /// Cameras in the order the graph was walked.
+    pub cameras: Vec<PlacedCamera>,
+}
+
+/// Deeper hierarchies than this are refused (a guard against hostile files).
+pub const MAX_NODE_DEPTH: usize = 1024;
+
+impl Scene {
+    /// Adds a node and returns its index.
+    pub fn add_node(&mut self, node: Node) -> usize {
+        self.nodes.push(node);
+        self.nodes.len() - 1
+    }
+
+    /// Adds a node as a new root.
+    pub fn add_root(&mut self, node: Node) -> usize {
+        let i = self.add_node(node);
+        self.roots.push(i);
+        i
+    }
+
+    /// Walks the graph from the roots, composing transforms (world = parent_world · local), and
+    /// collects instances, lights and cameras in world space. A node reached twice along one path
+    /// (a cycle), an index out of range or a hierarchy deeper than [`MAX_NODE_DEPTH`] is an error.
+    pub fn flatten(&self) -> Result<DrawList> {
+        let mut out = DrawList::default();
+        let mut on_path = vec![false; self.nodes.len()];
+        // Explicit stack: (node, parent world transform, depth, entering?).
+        let mut stack: Vec<(usize, Mat4, usize, bool)> = self
+            .roots
+            .iter()
+            .rev()
+            .map(|&r| (r, Mat4::IDENTITY, 0, true))
+            .collect();
+        while let Some((i, parent, depth, entering)) = stack.pop() {
+            let node = self.nodes.get(i).ok_or_else(|| {
+                Error::Parameter(format!(
+                    "scene graph refers to node {i}, but there are only {} nodes",
+                    self.nodes.len()
+                ))
+            })?;
+            if !entering {
+                on_path[i] = false;
+                continue;
+            }
+            if on_path[i] {
+                return Err(Error::Parameter(format!(
+                    "scene graph has a cycle through node {i} ('{}')",
+                    node.name
+                )));
+            }
+            if depth > MAX_NODE_DEPTH {
+                return Err(Error::Parameter(format!(
+                    "scene graph is deeper than {MAX_NODE_DEPTH} levels at node {i}"
+                )));
+            }
+            on_path[i] = true;
+            let world = parent * node.local;
+            let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
+            let normal_matrix = if normal_matrix.is_finite() {
+                normal_matrix
+            } else {
+                Mat3::IDENTITY
+            };
+            for p in &node.primitives {
+                out.instances.push(Instance {
+                    mesh: p.mesh.clone(),
+                    material: p.material.clone(),
+                    model: world,
+                    normal_matrix,
+                });
+            }
+            if let Some(l) = &node.light {
+                out.lights.push(l.transformed(&world));
+            }
+            if let Some(c) = &node.camera {
+                out.cameras.push(PlacedCamera {
+                    camera: c.clone(),
+                    world_from_camera: world,
+                });
+            }
+            stack.push((i, parent, depth, false));
+            for &c in node.children.iter().rev() {
+                stack.push((c, world, depth + 1, true));
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl DrawList {
+    /// World-space bounds of everything drawn.
+    pub fn bounds(&self) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for inst in &self.instances {
+            let ib = inst.mesh.bounds_transformed(&inst.model);
+            if !ib.is_empty() {
+                b.grow(ib.min);
+                b.grow(ib.max);
+            }
+        }
+        b
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.instances.iter().map(|i| i.mesh.triangle_count()).sum()
+    }
+
+    /// Appends another draw list (used to merge several models into one scene).
+    pub fn extend(&mut self, other: DrawList) {
+        self.instances.extend(other.instances);
+        self.lights.extend(other.lights);
+        self.cameras.extend(other.cameras);
+    }
+
+    /// Applies a further transform to everything (placing a loaded model in a scene file).
+    pub fn transform(&mut self, m: &Mat4) {
+        for inst in &mut self.instances {
+            inst.model = *m * inst.model;
+            let nm = Mat3::from_mat4(inst.model).inverse().transpose();
+            inst.normal_matrix = if nm.is_finite() { nm } else { Mat3::IDENTITY };
+        }
+        for l in &mut self.lights {
+            *l = l.transformed(m);
+        }
+        for c in &mut self.cameras {
+            c.world_from_camera = *m * c.world_from_camera;
+        }
+    }
+}
+
+/// The world position of a point given in a node's space, for tests and tools.
+pub fn world_point(world: &Mat4, p: Vec3) -> Vec3 {
+    world.transform_point3(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Quat;
+
+    fn tri_mesh() -> Arc<Mesh> {
+        Arc::new(Mesh {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            indices: vec![[0, 1, 2]],
+            ..Default::default()
+        })
+    }
+
+    #[test]
+    fn node_transforms_compose_parent_first() {
+        // glTF: a node's global transform is parent_global · local, local = T · R · S.
+        let mut s = Scene::default();
+        let leaf = s.add_node(Node {
+            local: Mat4::from_scale_rotation_translation(
+                Vec3::splat(2.0),
+                Quat::IDENTITY,
+                Vec3::new(0.0, 0.0, 1.0),
+            ),
+            primitives: vec![Primitive {
+                mesh: tri_mesh(),
+                material: Arc::new(Material::default()),
+            }],
+            ..Default::default()
+        });
+        let mid = s.add_node(Node {
+            local: Mat4::from_rotation_y(std::f32::consts::FRAC_PI_2),
+            children: vec![leaf],
+            ..Default::default()
+        });
+        s.add_root(Node {
+            local: Mat4::from_translation(Vec3::new(10.0, 0.0, 0.0)),
+            children: vec![mid],
+            ..Default::default()
+        });
+        let dl = s.flatten().unwrap();
+        assert_eq!(dl.instances.len(), 1);
+        // Object point (1,0,0): scale → (2,0,0), translate → (2,0,1), rotate 90° about Y →
+        // (1,0,−2), translate → (11,0,−2).
+        let p = dl.instances[0].model.transform_point3(Vec3::X);
+        assert!((p - Vec3::new(11.0, 0.0, -2.0)).length() < 1e-5, "{p}");
+    }
+
+    #[test]
+    fn cycles_are_errors_not_hangs() {
+        let mut s = Scene::default();
+        let a = s.add_node(Node::default());
+        let b = s.add_node(Node {
+            children: vec![a],
+            ..Default::default()
+        });
+        s.nodes[a].children.push(b);
+        s.roots.push(a);
+        let e = s.flatten().unwrap_err().to_string();
+        assert!(e.contains("cycle"), "{e}");
+    }
+
+    #[test]
+    fn shared_subtrees_are_instanced_not_cycles() {
+        // A DAG where one node is the child of two parents is legal (instancing).
+        let mut s = Scene::default();
+        let leaf = s.add_node(Node {
+            primitives: vec![Primitive {
+                mesh: tri_mesh(),
+                material: Arc::new(Material::default()),
+            }],
+            ..Default::default()
+        });
+        for x in [1.0, 2.0] {
+            s.add_root(Node {
+                local: Mat4::from_translation(Vec3::new(x, 0.0, 0.0)),
+                children: vec![leaf],
+                ..Default::default()
+            });
+        }
+        assert_eq!(s.flatten().unwrap().instances.len(), 2);
+    }
+
+    #[test]
+    fn normal_matrix_keeps_normals_perpendicular_under_nonuniform_scale() {
+        let mut s = Scene::default();
+        s.add_root(Node {
+            local: Mat4::from_scale(Vec3::new(4.0, 1.0, 1.0)),
+            primitives: vec![Primitive {
+                mesh: tri_mesh(),
+                material: Arc::new(Material::default()),
+            }],
+            ..Default::default()
+        });
+        let inst = &s.flatten().unwrap().instances[0];
+        // Surface x + y = 1 has normal (1,1,0); after scaling x by 4 the tangent (−1,1,0) becomes
+        // (−4,1,0), and the transformed normal must stay perpendicular to it.
+        let n = inst.normal_matrix * Vec3::new(1.0, 1.0, 0.0);
+        let t = inst.model.transform_vector3(Vec3::new(-1.0, 1.0, 0.0));
+        assert!(n.dot(t).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,139 @@
+//! The shading models of §10.2, written once for every backend: given the unit normal n, the
+//! unit vector e toward the eye and the lights, the light terms; combined with the material's
+//! colours into the pixel colour (Eq. 10.9).
+
+use crate::math::{Color, Vec3};
+use crate::scene::{Light, ShadingModel};
+
+/// The two light factors of Eq. 10.9, c = c_r·diffuse + c_p·specular:
+/// diffuse = c_a + Σ c_l max(0, n·l) and specular = Σ c_l (highlight)^p.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LightTerms {
+    pub diffuse: Color,
+    pub specular: Color,
+}
+
+/// Phong's reflected vector r = −l + 2(l·n)n (Eq. 10.6).
+#[inline]
+pub fn reflect(l: Vec3, n: Vec3) -> Vec3 {
+    -l + 2.0 * l.dot(n) * n
+}
+
+/// Blinn-Phong's half vector h = (e + l)/‖e + l‖ (the text's Figure 10.8); when e = −l it is
+/// undefined and we return n's perpendicular-free choice 0 (no highlight).
+#[inline]
+pub fn half_vector(e: Vec3, l: Vec3) -> Vec3 {
+    (e + l).normalize_or_zero()
+}
+
+/// The light terms at point p with unit normal n and unit eye vector e.
+///
+/// - Lambert: diffuse only.
+/// - Phong: highlight c_l max(0, e·r)^p (Eq. 10.5).
+/// - Blinn-Phong: highlight c_l max(0, h·n)^p (Eq. 10.7; the max only guards the power against
+///   a negative base, which Eq. 10.7 avoids for eye and light above the surface). As in
+///   Eq. 10.9, the highlight is not gated by n·l.
+#[inline]
+pub fn light_terms(
+    model: ShadingModel,
+    n: Vec3,
+    p: Vec3,
+    e: Vec3,
+    lights: &[Light],
+    ambient: Color,
+    shininess: f32,
+) -> LightTerms {
+    let mut t = LightTerms {
+        diffuse: ambient,
+        specular: Vec3::ZERO,
+    };
+    if model == ShadingModel::Unlit {
+        return t;
+    }
+    for light in lights {
+        let (l, c_l) = light.at(p);
+        if c_l == Vec3::ZERO {
+            continue;
+        }
+        t.diffuse += c_l * n.dot(l).max(0.0);
+        let s = match model {
+            ShadingModel::Phong => e.dot(reflect(l, n)).max(0.0),
+            ShadingModel::BlinnPhong => half_vector(e, l).dot(n).max(0.0),
+            _ => continue,
+        };
+        if s > 0.0 {
+            t.specular += c_l * s.powf(shininess);
+        }
+    }
+    t
+}
+
+/// Eq. 10.9: c = c_r·diffuse + c_p·specular, or c_r for unlit surfaces.
+#[inline]
+pub fn combine(model: ShadingModel, c_r: Color, c_p: Color, t: &LightTerms) -> Color {
+    match model {
+        ShadingModel::Unlit => c_r,
+        _ => c_r * t.diffuse + c_p * t.specular,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sun(dir_to_light: Vec3) -> Light {
+        Light::directional(-dir_to_light, Vec3::ONE, 1.0)
+    }
+
+    #[test]
+    fn reflection_is_mirror_about_n() {
+        let l = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let r = reflect(l, Vec3::Y);
+        assert!((r - Vec3::new(-1.0, 1.0, 0.0).normalize()).length() < 1e-6);
+    }
+
+    #[test]
+    fn lambert_is_cosine_law() {
+        let l = Vec3::new(0.0, 0.5, 3f32.sqrt() / 2.0); // 60° from n = Y
+        let t = light_terms(ShadingModel::Lambert, Vec3::Y, Vec3::ZERO, Vec3::Y, &[sun(l)], Vec3::ZERO, 1.0);
+        assert!((t.diffuse.x - 0.5).abs() < 1e-6);
+        assert_eq!(t.specular, Vec3::ZERO);
+    }
+
+    #[test]
+    fn highlights_peak_at_the_mirror_direction() {
+        let l = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let e = Vec3::new(-1.0, 1.0, 0.0).normalize();
+        for model in [ShadingModel::Phong, ShadingModel::BlinnPhong] {
+            let t = light_terms(model, Vec3::Y, Vec3::ZERO, e, &[sun(l)], Vec3::ZERO, 50.0);
+            assert!((t.specular.x - 1.0).abs() < 1e-5, "{model}");
+            let off = Vec3::new(-0.8, 1.0, 0.3).normalize();
+            let t2 = light_terms(model, Vec3::Y, Vec3::ZERO, off, &[sun(l)], Vec3::ZERO, 50.0);
+            assert!(t2.specular.x < 0.5, "{model}");
+        }
+    }
+
+    #[test]
+    fn blinn_angle_is_half_the_phong_angle() {
+        // With e at angle σ from r, the Phong base is cos σ and the Blinn base is cos(σ/2) for
+        // vectors in the plane of incidence.
+        let l = Vec3::new(0.0, 1.0, 0.0);
+        let sigma = 0.3f32;
+        let e = Vec3::new(sigma.sin(), sigma.cos(), 0.0);
+        let p = light_terms(ShadingModel::Phong, Vec3::Y, Vec3::ZERO, e, &[sun(l)], Vec3::ZERO, 1.0);
+        let b = light_terms(ShadingModel::BlinnPhong, Vec3::Y, Vec3::ZERO, e, &[sun(l)], Vec3::ZERO, 1.0);
+        assert!((p.specular.x - sigma.cos()).abs() < 1e-5);
+        assert!((b.specular.x - (sigma / 2.0).cos()).abs() < 1e-5);
+    }
+
+    #[test]
+    fn eq_10_9_combination() {
+        let t = LightTerms {
+            diffuse: Vec3::splat(0.5),
+            specular: Vec3::splat(0.25),
+        };
+        let c = combine(ShadingModel::BlinnPhong, Vec3::new(1.0, 0.5, 0.0), Vec3::splat(0.4), &t);
+        assert!((c - Vec3::new(0.6, 0.35, 0.1)).length() < 1e-6);
+        assert_eq!(combine(ShadingModel::Unlit, Vec3::X, Vec3::ONE, &t), Vec3::X);
+    }
+}

@@ -1,0 +1,129 @@
+//! Built-in images generated in code: the numbered test image of the text's Figure 11.4, and a
+//! checkerboard.
+
+use super::Texture;
+use crate::math::{srgb_to_linear, Vec4};
+
+/// 3×5 bitmaps of the digits 0–9, one row of three bits per entry, top row first.
+const DIGITS: [[u8; 5]; 10] = [
+    [0b111, 0b101, 0b101, 0b101, 0b111],
+    [0b010, 0b110, 0b010, 0b010, 0b111],
+    [0b111, 0b001, 0b111, 0b100, 0b111],
+    [0b111, 0b001, 0b111, 0b001, 0b111],
+    [0b101, 0b101, 0b111, 0b001, 0b001],
+    [0b111, 0b100, 0b111, 0b001, 0b111],
+    [0b111, 0b100, 0b111, 0b101, 0b111],
+    [0b111, 0b001, 0b010, 0b010, 0b010],
+    [0b111, 0b101, 0b111, 0b101, 0b111],
+    [0b111, 0b101, 0b111, 0b001, 0b111],
+];
+
+/// The numbered test image (after the text's Figure 11.4): a `cells`×`cells` grid over the unit
+/// square, cell (a, b) (a along u, b along v, from the bottom-left) labelled with the two digits
+/// "a b", so the (u, v) seen anywhere on a surface can be read off a render. The background
+/// shifts from blue-grey at u = 0 to orange at u = 1 and gets lighter with v, so mirrored or
+/// flipped mappings are obvious even where no digit is visible. `size` is the side in texels.
+/// Colours are chosen in sRGB and stored linear.
+pub fn numbered_test_image(size: u32, cells: u32) -> Texture {
+    let size = size.max(cells * 8).max(8);
+    let cells = cells.clamp(1, 10);
+    let cell = size as f32 / cells as f32;
+    let mut texels = Vec::with_capacity((size * size) as usize);
+    for j in 0..size {
+        for i in 0..size {
+            let u = (i as f32 + 0.5) / size as f32;
+            let v = (j as f32 + 0.5) / size as f32;
+            let (a, b) = ((u * cells as f32) as u32, (v * cells as f32) as u32);
+            // Position inside the cell, in [0,1), y measured downward from the cell's top.
+            let cx = u * cells as f32 - a as f32;
+            let cy = 1.0 - (v * cells as f32 - b as f32);
+            let line = cx * cell < 1.5 || cy * cell < 1.5;
+            let srgb = if line {
+                [0.1, 0.1, 0.12]
+            } else if digit_pixel(a, b, cx, cy) {
+                [1.0, 1.0, 1.0]
+            } else {
+                let l = 0.35 + 0.45 * v;
+                [
+                    l * (0.55 + 0.45 * u),
+                    l * (0.6 + 0.15 * u),
+                    l * (0.95 - 0.7 * u),
+                ]
+            };
+            texels.push(Vec4::new(
+                srgb_to_linear(srgb[0]),
+                srgb_to_linear(srgb[1]),
+                srgb_to_linear(srgb[2]),
+                1.0,
+            ));
+        }
+    }
+    Texture::new(size, size, texels)
+}
+
+/// Whether the label "a b" covers the point (cx, cy) of its cell (cy downward). The two digits
+/// fill the middle of the cell, each 3×5 font pixels with one pixel between.
+fn digit_pixel(a: u32, b: u32, cx: f32, cy: f32) -> bool {
+    // Label box: 7 font pixels wide, 5 tall, centred, 0.6 of the cell wide.
+    let (x0, w) = (0.2, 0.6);
+    let h = w * 5.0 / 7.0;
+    let y0 = 0.5 - h / 2.0;
+    if cx < x0 || cx >= x0 + w || cy < y0 || cy >= y0 + h {
+        return false;
+    }
+    let px = ((cx - x0) / w * 7.0) as usize;
+    let py = (((cy - y0) / h * 5.0) as usize).min(4);
+    let (d, col) = match px {
+        0..=2 => (a, px),
+        4..=6 => (b, px - 4),
+        _ => return false,
+    };
+    DIGITS[(d % 10) as usize][py] >> (2 - col) & 1 == 1
+}
+
+/// A `size`×`size` checkerboard of `squares`×`squares` squares, linear values: texel (i, j) is
+/// `a` when (i div s + j div s) is even (s = size/squares), else `b`; so the square touching
+/// (u, v) = (0, 0) is `a`.
+pub fn checkerboard(size: u32, squares: u32, a: Vec4, b: Vec4) -> Texture {
+    let size = size.max(1);
+    let s = (size / squares.max(1)).max(1);
+    let mut texels = Vec::with_capacity((size * size) as usize);
+    for j in 0..size {
+        for i in 0..size {
+            texels.push(if (i / s + j / s) % 2 == 0 { a } else { b });
+        }
+    }
+    Texture::new(size, size, texels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checker_average_is_exactly_half() {
+        let t = checkerboard(64, 8, Vec4::ONE, Vec4::ZERO);
+        let sum: f32 = t.texels().iter().map(|c| c.x).sum();
+        assert_eq!(sum, 64.0 * 64.0 / 2.0);
+        assert_eq!(t.texel(0, 0).x, 1.0);
+        assert_eq!(t.texel(8, 0).x, 0.0);
+        assert_eq!(t.texel(8, 8).x, 1.0);
+    }
+
+    #[test]
+    fn test_image_orientation_is_readable() {
+        let t = numbered_test_image(256, 4);
+        // The background is bluer at u = 0 and more orange at u = 1; lighter at v = 1.
+        let left = t.texel(5, 128);
+        let right = t.texel(250, 128);
+        assert!(left.z > left.x && right.x > right.z);
+        let bottom = t.texel(128, 5);
+        let top = t.texel(128, 250);
+        assert!(top.y > bottom.y);
+        // Somewhere in the cell (0,0) there is a white label pixel.
+        let any_white = (0..64)
+            .flat_map(|j| (0..64).map(move |i| (i, j)))
+            .any(|(i, j)| t.texel(i, j).x > 0.99);
+        assert!(any_white);
+    }
+}
