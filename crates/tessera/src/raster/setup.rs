@@ -1,15 +1,16 @@
 //! Triangle setup: clip space → fixed-point sample coordinates, orientation, the top-left fill
 //! rule and the per-triangle constants the rasterizer and the shader need.
 //!
-//! Edge functions are evaluated exactly in integers: positions are snapped to 1/256 of a sample
+//! Edge functions are evaluated exactly in integers: positions are snapped to 1/4096 of a sample
 //! ([`SUBPIXEL_BITS`]) and products are taken in i64, so two triangles sharing an edge agree on
 //! every sample: with the top-left rule each sample on a shared edge belongs to exactly one.
 
 use super::vertex::ClipVertex;
 use crate::math::Vec4;
 
-/// Bits of sub-sample precision of snapped vertex positions.
-pub const SUBPIXEL_BITS: u32 = 8;
+/// Bits of sub-sample precision of snapped vertex positions (GPUs commonly use 8; with i64
+/// edge functions we can afford 12, which keeps grazing surfaces closer to exact).
+pub const SUBPIXEL_BITS: u32 = 12;
 /// One sample in fixed point.
 pub const ONE: i64 = 1 << SUBPIXEL_BITS;
 const HALF: i64 = ONE / 2;

@@ -117,8 +117,8 @@ mod tests {
         let left = t.texel(5, 128);
         let right = t.texel(250, 128);
         assert!(left.z > left.x && right.x > right.z);
-        let bottom = t.texel(128, 5);
-        let top = t.texel(128, 250);
+        let bottom = t.texel(100, 5);
+        let top = t.texel(100, 250);
         assert!(top.y > bottom.y);
         // Somewhere in the cell (0,0) there is a white label pixel.
         let any_white = (0..64)

@@ -100,6 +100,8 @@ impl Default for RenderSettings {
 
 /// The most samples (width × height × spp) a frame may have: 2^28, about 16k×16k at 1 spp.
 pub const MAX_SAMPLES: u64 = 1 << 28;
+/// The most samples on one side of the sample grid (keeps fixed-point coordinates in range).
+pub const MAX_SIDE: u64 = 32768;
 /// Tile side in pixels.
 pub const TILE: u32 = 32;
 
@@ -129,6 +131,12 @@ impl RenderSettings {
             return Err(Error::Parameter(format!(
                 "{}×{} pixels at {} samples each is {samples} samples, more than the limit of {MAX_SAMPLES}",
                 self.width, self.height, self.spp
+            )));
+        }
+        if self.width as u64 * n as u64 > MAX_SIDE || self.height as u64 * n as u64 > MAX_SIDE {
+            return Err(Error::Parameter(format!(
+                "{}×{} pixels with a {n}×{n} sample grid is more than {MAX_SIDE} samples on a side",
+                self.width, self.height
             )));
         }
         if self.threads == Some(0) {
@@ -338,7 +346,6 @@ fn render_inner(
         tris: &tris,
         view: &view,
         s,
-        perspective,
     };
     let done = AtomicUsize::new(0);
     let total = bins.len();
@@ -443,7 +450,6 @@ struct ShadeCtx<'a> {
     tris: &'a [SetupTri],
     view: &'a View,
     s: &'a RenderSettings,
-    perspective: bool,
 }
 
 /// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width) and the
@@ -611,7 +617,6 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32) -> Color {
             }
         }
     };
-    let _ = ctx.perspective;
     let t = light_terms(model, n, p, e, &ctx.dl.lights, s.ambient, mat.shininess);
     combine(model, c_r, c_p, &t)
 }

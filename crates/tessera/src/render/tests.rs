@@ -1,0 +1,235 @@
+//! End-to-end checks of the frame against analytic answers.
+
+use super::*;
+use crate::math::{Mat4, Vec3, Vec4};
+use crate::mesh::Mesh;
+use crate::raster::setup::{setup_triangle, Viewport};
+use crate::scene::{camera::look_at, Camera, Material, PlacedCamera};
+use std::sync::Arc;
+
+const FOV: f32 = std::f32::consts::FRAC_PI_2;
+
+/// Camera at the origin looking down −Z, 90° vertical field of view.
+fn origin_camera(zfar: Option<f32>) -> PlacedCamera {
+    PlacedCamera {
+        camera: Camera::perspective(FOV, 0.1, zfar),
+        world_from_camera: Mat4::IDENTITY,
+    }
+}
+
+/// The linear function we put in the vertex colours: any affine function of position.
+fn f(p: Vec3) -> Vec3 {
+    Vec3::new(0.3 * p.x + 0.1 * p.z + 2.0, 0.2 * p.y - 0.05 * p.z + 1.0, 0.0)
+}
+
+/// A one-mesh draw list whose vertex colours are f(position), drawn unlit.
+fn colour_mesh(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> DrawList {
+    let colors = positions.iter().map(|&p| f(p).extend(1.0)).collect();
+    let mesh = Mesh {
+        positions,
+        colors: Some(colors),
+        indices,
+        ..Default::default()
+    };
+    let material = Material {
+        model: ShadingModel::Unlit,
+        base_color: Vec4::ONE,
+        ..Default::default()
+    };
+    DrawList {
+        instances: vec![Instance {
+            mesh: Arc::new(mesh),
+            material: Arc::new(material),
+            model: Mat4::IDENTITY,
+            normal_matrix: crate::math::Mat3::IDENTITY,
+        }],
+        ..Default::default()
+    }
+}
+
+/// The world point seen through continuous screen position (x, y) (pixels, y down) on the
+/// plane n·p = d, for the origin camera.
+fn ray_hit(x: f32, y: f32, w: u32, h: u32, n: Vec3, d: f32) -> Vec3 {
+    let t = (FOV / 2.0).tan();
+    let aspect = w as f32 / h as f32;
+    let dir = Vec3::new((x / w as f32 * 2.0 - 1.0) * t * aspect, (1.0 - y / h as f32 * 2.0) * t, -1.0);
+    dir * (d / n.dot(dir))
+}
+
+fn settings(w: u32, h: u32, interpolation: Interpolation) -> RenderSettings {
+    RenderSettings {
+        width: w,
+        height: h,
+        interpolation,
+        background: Vec3::splat(-1.0),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn perspective_correct_interpolation_matches_the_exact_value() {
+    // A slanted triangle spanning depths 1.5 to 12.
+    let p = vec![Vec3::new(-3.0, -1.0, -1.5), Vec3::new(4.0, -1.5, -12.0), Vec3::new(-2.0, 5.0, -9.0)];
+    let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+    let d = n.dot(p[0]);
+    let (w, h) = (96, 64);
+    let dl = colour_mesh(p, vec![[0, 1, 2]]);
+    let (frame, _) = render(&dl, &origin_camera(Some(100.0)), &settings(w, h, Interpolation::Perspective), None).unwrap();
+    let (screen, _) = render(&dl, &origin_camera(Some(100.0)), &settings(w, h, Interpolation::Screen), None).unwrap();
+    let (mut checked, mut max_err, mut max_screen_err) = (0, 0f32, 0f32);
+    for y in 0..h {
+        for x in 0..w {
+            let c = frame.pixel(x, y);
+            if c.x < 0.0 {
+                continue; // background
+            }
+            let exact = f(ray_hit(x as f32 + 0.5, y as f32 + 0.5, w, h, n, d));
+            max_err = max_err.max((c - exact).abs().max_element());
+            max_screen_err = max_screen_err.max((screen.pixel(x, y) - exact).abs().max_element());
+            checked += 1;
+        }
+    }
+    assert!(checked > 500, "only {checked} pixels covered");
+    assert!(max_err < 2e-4, "perspective-correct error {max_err}");
+    // Screen-space interpolation is visibly wrong on the same triangle (Figure 11.15).
+    assert!(max_screen_err > 0.05, "screen-space error only {max_screen_err}");
+}
+
+#[test]
+fn uv_derivatives_match_finite_differences_of_the_exact_mapping() {
+    let p = [Vec3::new(-3.0, -1.0, -1.5), Vec3::new(4.0, -1.5, -12.0), Vec3::new(-2.0, 5.0, -9.0)];
+    let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+    let d = n.dot(p[0]);
+    let (w, h) = (96u32, 64u32);
+    let proj = origin_camera(Some(100.0)).camera.projection_matrix(w as f32 / h as f32);
+    let verts = p.map(|q| {
+        let mut v = ClipVertex {
+            clip: proj * q.extend(1.0),
+            var: [0.0; NV],
+        };
+        let uv = f(q);
+        v.var[var::UV0] = uv.x;
+        v.var[var::UV0 + 1] = uv.y;
+        v
+    });
+    let tri = setup_triangle(&Viewport { width: w, height: h }, [0, 1, 2], [&verts[0], &verts[1], &verts[2]], true, false, 0).unwrap();
+    let mut checked = 0;
+    for (sx, sy) in [(20, 30), (40, 20), (30, 40), (55, 25)] {
+        let e = tri.edges_at(sx, sy);
+        if !tri.covers(&e) {
+            continue;
+        }
+        let frag = Fragment::new(&tri, sx, sy);
+        // Setup may reorder the vertices to orient the triangle: follow its indices.
+        let (uv, dx, dy) = frag.uv_with_derivatives(tri.v.map(|i| &verts[i as usize]), var::UV0);
+        let (cx, cy) = (sx as f32 + 0.5, sy as f32 + 0.5);
+        let at = |x: f32, y: f32| f(ray_hit(x, y, w, h, n, d)).truncate();
+        let hstep = 1e-2;
+        let fdx = (at(cx + hstep, cy) - at(cx - hstep, cy)) / (2.0 * hstep);
+        let fdy = (at(cx, cy + hstep) - at(cx, cy - hstep)) / (2.0 * hstep);
+        assert!((uv - at(cx, cy)).length() < 2e-4, "uv {uv} vs {}", at(cx, cy));
+        assert!((dx - fdx).length() < 2e-3 * fdx.length().max(1e-3), "d/dx {dx} vs {fdx}");
+        assert!((dy - fdy).length() < 2e-3 * fdy.length().max(1e-3), "d/dy {dy} vs {fdy}");
+        checked += 1;
+    }
+    assert!(checked >= 3);
+}
+
+#[test]
+fn near_plane_clipping_keeps_attributes_exact() {
+    // A ground plane y = −1 reaching from behind the camera to far in front: its triangles cross
+    // the near plane and are clipped; the part in view must still be exactly right.
+    let p = vec![
+        Vec3::new(-50.0, -1.0, 20.0),
+        Vec3::new(50.0, -1.0, 20.0),
+        Vec3::new(50.0, -1.0, -60.0),
+        Vec3::new(-50.0, -1.0, -60.0),
+    ];
+    let (w, h) = (64, 48);
+    let dl = colour_mesh(p, vec![[0, 1, 2], [0, 2, 3]]);
+    let (frame, stats) = render(&dl, &origin_camera(None), &settings(w, h, Interpolation::Perspective), None).unwrap();
+    assert_eq!(stats.clipped, 2, "both triangles cross the near plane");
+    let mut checked = 0;
+    for y in (h / 2 + 2)..h {
+        for x in 0..w {
+            let exact = f(ray_hit(x as f32 + 0.5, y as f32 + 0.5, w, h, Vec3::Y, -1.0));
+            let c = frame.pixel(x, y);
+            if exact.z == 0.0 && c.x >= 0.0 {
+                assert!((c - exact).abs().max_element() < 1e-3, "({x},{y}): {c} vs {exact}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 600, "{checked}");
+    // Every pixel below the horizon is covered: nothing was dropped.
+    for x in 0..w {
+        assert!(frame.pixel(x, h - 1).x >= 0.0);
+    }
+}
+
+#[test]
+fn nearer_surface_hides_farther_one_in_either_order() {
+    let quad = |z: f32| vec![Vec3::new(-1.0, -1.0, z), Vec3::new(1.0, -1.0, z), Vec3::new(1.0, 1.0, z), Vec3::new(-1.0, 1.0, z)];
+    for near_first in [true, false] {
+        let mut positions = quad(-2.0);
+        positions.extend(quad(-3.0));
+        let mut idx = vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
+        if !near_first {
+            idx.reverse();
+        }
+        let dl = colour_mesh(positions, idx);
+        let (frame, _) = render(&dl, &origin_camera(Some(10.0)), &settings(16, 16, Interpolation::Perspective), None).unwrap();
+        // At the centre the near quad (z = −2) shows: f's z-dependence tells them apart.
+        let exact = f(Vec3::new(0.0, 0.0, -2.0) + Vec3::new(0.0625, -0.0625, 0.0) * 2.0);
+        let c = frame.pixel(8, 8);
+        assert!((c - exact).abs().max_element() < 1e-3, "near_first={near_first}: {c} vs {exact}");
+    }
+}
+
+#[test]
+fn image_is_bit_identical_whatever_the_thread_count() {
+    let mut demo = crate::demo::demo_scene().unwrap();
+    demo.settings.width = 200;
+    demo.settings.height = 120;
+    let mut frames = Vec::new();
+    for threads in [1, 2, 3] {
+        demo.settings.threads = Some(threads);
+        frames.push(render(&demo.draw, &demo.camera, &demo.settings, None).unwrap().0);
+    }
+    assert!(frames[0] == frames[1] && frames[1] == frames[2]);
+}
+
+#[test]
+fn supersampling_averages_coverage() {
+    // A half-plane edge through the middle of a pixel: with a 4×4 grid the pixel is half covered.
+    let p = vec![Vec3::new(0.0, -10.0, -1.0), Vec3::new(10.0, -10.0, -1.0), Vec3::new(10.0, 10.0, -1.0), Vec3::new(0.0, 10.0, -1.0)];
+    let mut dl = colour_mesh(p, vec![[0, 1, 2], [0, 2, 3]]);
+    Arc::get_mut(&mut dl.instances[0].mesh).unwrap().colors = Some(vec![Vec4::ONE; 4]);
+    let mut s = settings(9, 9, Interpolation::Perspective);
+    s.background = Vec3::ZERO;
+    s.spp = 16;
+    let (frame, _) = render(&dl, &origin_camera(Some(10.0)), &s, None).unwrap();
+    // x = 0 projects to the centre of pixel column 4 of 9.
+    assert!((frame.pixel(4, 4).x - 0.5).abs() < 1e-6, "{}", frame.pixel(4, 4).x);
+    assert_eq!(frame.pixel(6, 4).x, 1.0);
+    assert_eq!(frame.pixel(2, 4).x, 0.0);
+    assert!(RenderSettings { spp: 2, ..Default::default() }.validate().is_err());
+}
+
+#[test]
+fn camera_from_look_at_sees_its_target() {
+    // One small quad at the target, seen from a camera placed with look_at: it lands in the
+    // centre of the image.
+    let t = Vec3::new(3.0, 1.0, -4.0);
+    let e = 0.05;
+    let p = vec![t + Vec3::new(-e, -e, 0.0), t + Vec3::new(e, -e, 0.0), t + Vec3::new(e, e, 0.0), t + Vec3::new(-e, e, 0.0)];
+    let dl = colour_mesh(p, vec![[0, 1, 2], [0, 2, 3]]);
+    let cam = PlacedCamera {
+        camera: Camera::perspective(0.5, 0.1, Some(100.0)),
+        world_from_camera: look_at(Vec3::new(3.0, 1.0, 6.0), t, Vec3::Y),
+    };
+    let (frame, _) = render(&dl, &cam, &settings(21, 21, Interpolation::Perspective), None).unwrap();
+    assert!(frame.pixel(10, 10).x >= 0.0);
+    assert!(frame.pixel(0, 0).x < 0.0 && frame.pixel(20, 20).x < 0.0);
+}
+
