@@ -55,7 +55,7 @@ struct RenderArgs {
     height: Option<u32>,
     /// Samples per pixel: a perfect square N², taken on an N×N grid and box-filtered
     /// [default: the scene's, else 1].
-    #[arg(long)]
+    #[arg(long, value_parser = parse_spp)]
     spp: Option<u32>,
     /// Shading model for every material: unlit, lambert, phong, blinn-phong
     /// [default: each material's own].
@@ -80,12 +80,25 @@ struct RenderArgs {
     /// srgb].
     #[arg(long)]
     color_space: Option<ColorSpace>,
+    /// For a model file: ignore the cameras it contains and frame its bounds instead.
+    #[arg(long)]
+    auto_camera: bool,
     /// Worker threads [default: one per core]. The image is the same for any number.
     #[arg(long)]
     threads: Option<usize>,
     /// No progress bar, warnings or summary on stderr.
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// `--spp` must be a perfect square (an N×N grid).
+fn parse_spp(s: &str) -> Result<u32, String> {
+    let n: u32 = s.parse().map_err(|_| format!("'{s}' is not a whole number"))?;
+    let r = (n as f64).sqrt().round() as u32;
+    if n == 0 || r * r != n {
+        return Err(format!("{n} is not a perfect square (1, 4, 9, 16, …): samples lie on an N×N grid"));
+    }
+    Ok(n)
 }
 
 fn main() -> ExitCode {
@@ -117,12 +130,18 @@ fn load(args: &RenderArgs, limits: &Limits) -> Result<SceneDescription> {
         Ok(load_scene_file(input, limits)?)
     } else if tessera::io::is_model_file(input) {
         let mut s = tessera::render::RenderSettings::default();
-        if let Some(cs) = args.color_space {
-            let _ = cs;
-        }
         // Pick the image size first: the automatic camera frames the model for it.
         apply_size(&mut s, args, None);
-        Ok(scene_from_model(input, s, limits)?)
+        let mut scene = scene_from_model(input, s, limits, args.auto_camera)?;
+        // With no size given, a camera from the file sets the image's shape.
+        let aspect = scene.camera.camera.aspect().filter(|_| !args.auto_camera);
+        if let (None, None, Some(a)) = (args.width, args.height, aspect) {
+            if a.is_finite() && a > 0.0 {
+                let s = &mut scene.settings;
+                s.height = ((s.width as f32 / a).round() as u32).clamp(1, 16384);
+            }
+        }
+        Ok(scene)
     } else {
         bail!(
             "{}: not a scene file (.toml) or a model ({})",

@@ -31,6 +31,21 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         .map_err(|e| Error::invalid(path, "document", e.to_string()))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let doc = gltf.document;
+    // Name a missing external buffer file ourselves: the gltf crate's error does not.
+    for b in doc.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = b.source() {
+            if !uri.starts_with("data:") {
+                let file = base.join(percent_decode(uri));
+                if let Err(e) = std::fs::metadata(&file) {
+                    return Err(Error::Invalid {
+                        path: path.to_path_buf(),
+                        element: format!("buffer {}", b.index()),
+                        problem: format!("cannot read '{}': {e}", file.display()),
+                    });
+                }
+            }
+        }
+    }
     let buffers = gltf::import_buffers(&doc, Some(base), gltf.blob)
         .map_err(|e| Error::invalid(path, "buffers", e.to_string()))?;
     let mut ctx = Ctx {

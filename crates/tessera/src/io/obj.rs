@@ -167,6 +167,7 @@ fn obj_error(e: &tobj::LoadError) -> String {
         E::FaceColorOutOfBounds => "a face refers to a vertex colour that does not exist".into(),
         E::InvalidLoadOptionConfig => "invalid load options".into(),
         E::GenericFailure => "the file could not be parsed".into(),
+        E::InvalidPolygon => "a face has fewer than three vertices".into(),
         #[allow(unreachable_patterns)]
         _ => format!("{e:?}"),
     }

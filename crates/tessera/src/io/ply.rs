@@ -15,6 +15,8 @@ use std::sync::Arc;
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let bytes = super::read_file(path, 1 << 32)?;
     check_header_counts(&bytes, path, limits)?;
+    let mut warnings = Vec::new();
+    let bytes = repair_header(bytes, path, &mut warnings);
     let parser = ply_rs_bw::parser::Parser::<DefaultElement>::new();
     let ply = parser
         .read_ply(&mut std::io::Cursor::new(&bytes))
@@ -91,8 +93,42 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                 material: Arc::new(Material::default()),
             }],
         ),
-        warnings: Vec::new(),
+        warnings,
     })
+}
+
+/// Header keywords of the PLY format.
+const KEYWORDS: &[&str] = &["ply", "format", "comment", "obj_info", "element", "property", "end_header"];
+
+/// Some exporters write free text in the header without `comment` (Blender 2.47's
+/// "Created by Blender3D …" line, for one). Such lines are turned into comments, with a warning,
+/// rather than refusing the file.
+fn repair_header(bytes: Vec<u8>, path: &Path, warnings: &mut Vec<String>) -> Vec<u8> {
+    let Some(end) = bytes.windows(10).position(|w| w == b"end_header") else {
+        return bytes;
+    };
+    let header = String::from_utf8_lossy(&bytes[..end]).into_owned();
+    let mut fixed = String::with_capacity(header.len() + 64);
+    let mut changed = false;
+    for (n, line) in header.split_inclusive('\n').enumerate() {
+        let first = line.split_whitespace().next().unwrap_or("");
+        if !first.is_empty() && !KEYWORDS.contains(&first) {
+            warnings.push(format!(
+                "{}: header line {} is not a PLY keyword line; read as a comment",
+                path.display(),
+                n + 1
+            ));
+            fixed.push_str("comment ");
+            changed = true;
+        }
+        fixed.push_str(line);
+    }
+    if !changed {
+        return bytes;
+    }
+    let mut out = fixed.into_bytes();
+    out.extend_from_slice(&bytes[end..]);
+    out
 }
 
 /// Refuses headers whose element counts could not fit in the file (each element takes at least

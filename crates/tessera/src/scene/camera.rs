@@ -49,29 +49,31 @@ impl Camera {
         }
     }
 
-    /// The projection matrix (view → clip) for an image of aspect `image_aspect` (used when the
-    /// camera has none), with clip-space depth z/w ∈ [0, 1] from znear to zfar. An infinite far
-    /// plane uses the limit of the finite matrix as zfar → ∞ (glTF Appendix on projection).
+    /// The projection matrix (view → clip) for an image of aspect `image_aspect`, with
+    /// clip-space depth z/w ∈ [0, 1] from znear to zfar. An infinite far plane uses the limit of
+    /// the finite matrix as zfar → ∞ (glTF Appendix on projection).
+    ///
+    /// The vertical extent (yfov, ymag) is kept and the horizontal one follows the image, so an
+    /// image whose shape differs from the camera's `aspect` is wider or narrower, never
+    /// stretched. (Callers choose the image size from [`Camera::aspect`] when the user gives
+    /// none, and then the two agree.)
     pub fn projection_matrix(&self, image_aspect: f32) -> Mat4 {
         match self.projection {
             Projection::Perspective {
-                yfov,
-                aspect,
-                znear,
-                zfar,
+                yfov, znear, zfar, ..
             } => {
-                let a = aspect.unwrap_or(image_aspect);
+                let a = image_aspect;
                 match zfar {
                     Some(f) => Mat4::perspective_rh(yfov, a, znear, f),
                     None => Mat4::perspective_infinite_rh(yfov, a, znear),
                 }
             }
             Projection::Orthographic {
-                xmag,
-                ymag,
-                znear,
-                zfar,
-            } => Mat4::orthographic_rh(-xmag, xmag, -ymag, ymag, znear, zfar),
+                ymag, znear, zfar, ..
+            } => {
+                let xmag = ymag * image_aspect;
+                Mat4::orthographic_rh(-xmag, xmag, -ymag, ymag, znear, zfar)
+            }
         }
     }
 

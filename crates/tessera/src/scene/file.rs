@@ -330,7 +330,8 @@ pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Res
 
 /// A model file given directly: its own camera (the first) or one framing its bounds, its own
 /// lights or the default ones.
-pub fn scene_from_model(path: &Path, settings: RenderSettings, limits: &Limits) -> Result<SceneDescription> {
+/// With `auto_camera` the file's cameras are ignored.
+pub fn scene_from_model(path: &Path, settings: RenderSettings, limits: &Limits, auto: bool) -> Result<SceneDescription> {
     let loaded = io::load_model(path, limits)?;
     let mut draw = loaded
         .scene
@@ -341,8 +342,8 @@ pub fn scene_from_model(path: &Path, settings: RenderSettings, limits: &Limits) 
     }
     let aspect = settings.width as f32 / settings.height as f32;
     let camera = match draw.cameras.first() {
-        Some(c) => c.clone(),
-        None => auto_camera(&draw, aspect),
+        Some(c) if !auto => c.clone(),
+        _ => auto_camera(&draw, aspect),
     };
     if draw.lights.is_empty() {
         draw.lights = default_lights(&camera);

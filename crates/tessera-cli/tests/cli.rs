@@ -1,0 +1,131 @@
+//! The command line as a user meets it: exit codes, messages, files written or not.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tessera(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(args)
+        .output()
+        .expect("run tessera")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tessera-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn models() -> PathBuf {
+    std::env::var_os("TESSERA_MODELS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/share/assimp/models"))
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn files_in(d: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn demo_renders_with_no_files() {
+    let d = scratch("demo");
+    let out = d.join("demo.png");
+    let o = tessera(&["render", "-o", out.to_str().unwrap(), "--width", "320", "--height", "180", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (320, 180));
+    assert_eq!(files_in(&d), vec!["demo.png"], "no temporary file left");
+}
+
+#[test]
+fn exr_output_is_float() {
+    let d = scratch("exr");
+    let out = d.join("demo.exr");
+    let o = tessera(&["render", "-o", out.to_str().unwrap(), "--width", "64", "--height", "36", "--spp", "1", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The image crate here is built without EXR (the library tests read EXR back with the exr
+    // crate): check the magic number and that it holds 4-byte floats for 3 channels.
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "OpenEXR magic");
+    assert!(bytes.len() > 64 * 36 * 3 * 4 / 4, "{} bytes", bytes.len());
+}
+
+#[test]
+fn bad_model_exits_1_with_a_message_and_writes_nothing() {
+    let d = scratch("bad");
+    let out = d.join("out.png");
+    std::fs::write(&out, b"previous contents").unwrap();
+    let bad = models().join("glTF2/IndexOutOfRange/IndexOutOfRange.gltf");
+    let o = tessera(&["render", bad.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.starts_with("error: "), "{e}");
+    assert!(e.contains("IndexOutOfRange.gltf") && e.contains("vertex index"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous contents");
+    assert_eq!(files_in(&d), vec!["out.png"]);
+}
+
+#[test]
+fn missing_input_and_unknown_format_are_errors() {
+    let o = tessera(&["render", "/nonexistent/model.obj", "-o", "/tmp/x.png"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/nonexistent/model.obj"));
+    let o = tessera(&["render", "-o", "/tmp/x.jpg"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains(".png or .exr"), "{}", stderr(&o));
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    for args in [
+        vec!["render", "--spp", "3"],
+        vec!["render", "--spp", "many"],
+        vec!["render", "--shading", "toon-ish"],
+        vec!["render", "--frobnicate"],
+        vec!["paint"],
+    ] {
+        let o = tessera(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn help_lists_every_option() {
+    let o = tessera(&["render", "--help"]);
+    assert!(o.status.success());
+    let h = String::from_utf8_lossy(&o.stdout);
+    for opt in [
+        "--output", "--width", "--height", "--spp", "--shading", "--normals", "--interpolation",
+        "--filter", "--cull", "--color-space", "--auto-camera", "--threads", "--quiet",
+    ] {
+        assert!(h.contains(opt), "render --help lacks {opt}");
+    }
+    let o = tessera(&["--help"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("render"));
+}
+
+#[test]
+fn bad_scene_file_names_the_problem() {
+    let d = scratch("scene");
+    let f = d.join("s.toml");
+    std::fs::write(&f, "[[object]]\nshape = \"sphere\"\nradius = 1\nmaterial = \"nope\"\n").unwrap();
+    let o = tessera(&["render", f.to_str().unwrap(), "-o", d.join("o.png").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("material 'nope' is not defined"), "{}", stderr(&o));
+    std::fs::write(&f, "[render]\nwidht = 3\n").unwrap();
+    let o = tessera(&["render", f.to_str().unwrap(), "-o", d.join("o.png").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("widht"), "{}", stderr(&o));
+    assert_eq!(files_in(&d), vec!["s.toml"]);
+}

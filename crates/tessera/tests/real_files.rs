@@ -1,0 +1,177 @@
+//! Real files from `assimp-testmodels`: load, check what was read, render, compare with golden
+//! images (regression guards; the analytic tests live beside the code).
+
+mod common;
+
+use common::{check_golden, model};
+use tessera::io::{load_model, Limits};
+use tessera::render::{render, RenderSettings};
+use tessera::scene::file::scene_from_model;
+
+fn settings() -> RenderSettings {
+    RenderSettings {
+        width: 160,
+        height: 120,
+        spp: 4,
+        ..Default::default()
+    }
+}
+
+fn render_model(rel: &str, auto: bool) -> (tessera::render::Frame, usize) {
+    let scene = scene_from_model(&model(rel), settings(), &Limits::default(), auto).unwrap();
+    let (frame, stats) = render(&scene.draw, &scene.camera, &scene.settings, None).unwrap();
+    assert!(frame.pixels.iter().all(|c| c.is_finite()), "{rel}: non-finite pixel");
+    (frame, stats.triangles)
+}
+
+/// Fraction of pixels that differ from the background: the model is in view and not tiny.
+fn coverage(frame: &tessera::render::Frame) -> f32 {
+    let bg = RenderSettings::default().background;
+    frame.pixels.iter().filter(|&&c| (c - bg).abs().max_element() > 1e-4).count() as f32 / frame.pixels.len() as f32
+}
+
+#[test]
+fn box_textured_gltf() {
+    let l = load_model(&model("glTF2/BoxTextured-glTF/BoxTextured.gltf"), &Limits::default()).unwrap();
+    let dl = l.scene.flatten().unwrap();
+    assert_eq!(dl.instances.len(), 1);
+    let inst = &dl.instances[0];
+    assert_eq!((inst.mesh.vertex_count(), inst.mesh.triangle_count()), (24, 12));
+    let tex = inst.material.base_color_texture.as_ref().expect("base colour texture");
+    assert_eq!((tex.texture.width(), tex.texture.height()), (211, 211));
+    let (frame, tris) = render_model("glTF2/BoxTextured-glTF/BoxTextured.gltf", false);
+    assert_eq!(tris, 12);
+    assert!(coverage(&frame) > 0.2);
+    check_golden("box_textured", &frame);
+}
+
+#[test]
+fn box_textured_variants_agree() {
+    // The .glb and the data-URI variants hold the same box and render identically. The
+    // .gltf + .bin variant differs only in its sampler (assimp's copy sets wrapS =
+    // MIRRORED_REPEAT, wrapT = CLAMP_TO_EDGE), which must be honoured.
+    let rgb = |f: &tessera::render::Frame| tessera::output::to_rgb8(f, Default::default());
+    let (a, _) = render_model("glTF2/BoxTextured-glTF/BoxTextured.gltf", false);
+    let (b, _) = render_model("glTF2/BoxTextured-glTF-Binary/BoxTextured.glb", false);
+    let (c, _) = render_model("glTF2/BoxTextured-glTF-Embedded/BoxTextured.gltf", false);
+    assert_eq!(common::psnr(&rgb(&b), &rgb(&c)), f64::INFINITY, "glb vs embedded");
+    assert!(common::psnr(&rgb(&a), &rgb(&b)) < 40.0, "the mirrored sampler changes the image");
+    let l = load_model(&model("glTF2/BoxTextured-glTF/BoxTextured.gltf"), &Limits::default()).unwrap();
+    let dl = l.scene.flatten().unwrap();
+    let s = dl.instances[0].material.base_color_texture.as_ref().unwrap().sampler;
+    assert_eq!((s.wrap_u, s.wrap_v), (tessera::texture::Wrap::MirroredRepeat, tessera::texture::Wrap::ClampToEdge));
+}
+
+#[test]
+fn two_cylinder_engine_glb() {
+    let (frame, tris) = render_model("glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb", true);
+    assert_eq!(tris, 121_496);
+    assert!(coverage(&frame) > 0.1);
+    check_golden("2cylinder_engine", &frame);
+}
+
+#[test]
+fn spider_obj() {
+    let l = load_model(&model("OBJ/spider.obj"), &Limits::default()).unwrap();
+    let dl = l.scene.flatten().unwrap();
+    assert_eq!(dl.instances.len(), 19);
+    assert_eq!(dl.triangle_count(), 1368);
+    assert!(dl.instances.iter().any(|i| i.material.base_color_texture.is_some()), "map_Kd textures");
+    let (frame, _) = render_model("OBJ/spider.obj", false);
+    assert!(coverage(&frame) > 0.05);
+    check_golden("spider_obj", &frame);
+}
+
+#[test]
+fn wuson_ply() {
+    let l = load_model(&model("PLY/Wuson.ply"), &Limits::default()).unwrap();
+    assert!(!l.warnings.is_empty(), "the stray header line is reported");
+    let dl = l.scene.flatten().unwrap();
+    let m = &dl.instances[0].mesh;
+    assert_eq!(m.vertex_count(), 11184);
+    assert_eq!(m.triangle_count(), 3732);
+    assert_eq!(m.uvs.len(), 1, "s/t texture coordinates");
+    let (frame, _) = render_model("PLY/Wuson.ply", false);
+    check_golden("wuson_ply", &frame);
+}
+
+#[test]
+fn spider_stl_binary_and_ascii_agree() {
+    let (frame, tris) = render_model("STL/Spider_binary.stl", false);
+    assert_eq!(tris, 1368);
+    check_golden("spider_stl", &frame);
+    let (ascii, tris) = render_model("STL/Spider_ascii.stl", false);
+    assert_eq!(tris, 1368);
+    assert!(common::psnr(
+        &tessera::output::to_rgb8(&frame, Default::default()),
+        &tessera::output::to_rgb8(&ascii, Default::default())
+    ) > 40.0);
+}
+
+#[test]
+fn stl_with_two_solids_reads_both() {
+    let l = load_model(&model("STL/triangle_with_two_solids.stl"), &Limits::default()).unwrap();
+    assert_eq!(l.scene.flatten().unwrap().triangle_count(), 2);
+}
+
+#[test]
+fn off_cube() {
+    let l = load_model(&model("OFF/Cube.off"), &Limits::default()).unwrap();
+    let dl = l.scene.flatten().unwrap();
+    assert_eq!(dl.triangle_count(), 12, "6 quads fan-triangulated");
+}
+
+#[test]
+fn demo_scene() {
+    let mut d = tessera::demo::demo_scene().unwrap();
+    d.settings.width = 240;
+    d.settings.height = 135;
+    let (frame, stats) = render(&d.draw, &d.camera, &d.settings, None).unwrap();
+    assert!(stats.triangles > 10_000);
+    check_golden("demo", &frame);
+}
+
+/// Every file in `invalid/` and the malformed glTF files: a clear error naming the file, no
+/// panic.
+#[test]
+fn malformed_files_give_clear_errors() {
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(model("invalid"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    for rel in [
+        "glTF2/IndexOutOfRange/IndexOutOfRange.gltf",
+        "glTF2/IndexOutOfRange/AllIndicesOutOfRange.gltf",
+        "glTF2/MissingBin/BoxTextured.gltf",
+        "glTF2/SchemaFailures/sceneWrongType.gltf",
+        "glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
+        "glTF2/IncorrectVertexArrays/Cube.gltf",
+        "glTF2/wrongTypes/badArray.gltf",
+        "glTF2/wrongTypes/badExtension.gltf",
+        "glTF2/wrongTypes/badNumber.gltf",
+        "glTF2/wrongTypes/badObject.gltf",
+        "glTF2/wrongTypes/badString.gltf",
+        "glTF2/wrongTypes/badUint.gltf",
+    ] {
+        files.push(model(rel));
+    }
+    files.sort();
+    assert!(files.len() >= 25);
+    for f in &files {
+        let r = load_model(f, &Limits::default()).and_then(|l| l.scene.flatten().map(|_| ()));
+        let e = r.expect_err(&format!("{} should be refused", f.display())).to_string();
+        assert!(e.contains(&*f.to_string_lossy()), "error names the file: {e}");
+        assert!(!e.contains("panic"), "{}: {e}", f.display());
+    }
+}
+
+#[test]
+fn recursive_nodes_are_refused_not_followed() {
+    let f = model("glTF2/RecursiveNodes/RecursiveNodes.gltf");
+    if !f.exists() {
+        return;
+    }
+    let l = load_model(&f, &Limits::default()).unwrap();
+    let e = l.scene.flatten().unwrap_err().to_string();
+    assert!(e.contains("cycle"), "{e}");
+}
