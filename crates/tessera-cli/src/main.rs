@@ -93,10 +93,14 @@ struct RenderArgs {
 
 /// `--spp` must be a perfect square (an N×N grid).
 fn parse_spp(s: &str) -> Result<u32, String> {
-    let n: u32 = s.parse().map_err(|_| format!("'{s}' is not a whole number"))?;
+    let n: u32 = s
+        .parse()
+        .map_err(|_| format!("'{s}' is not a whole number"))?;
     let r = (n as f64).sqrt().round() as u32;
     if n == 0 || r * r != n {
-        return Err(format!("{n} is not a perfect square (1, 4, 9, 16, …): samples lie on an N×N grid"));
+        return Err(format!(
+            "{n} is not a perfect square (1, 4, 9, 16, …): samples lie on an N×N grid"
+        ));
     }
     Ok(n)
 }
@@ -153,7 +157,11 @@ fn load(args: &RenderArgs, limits: &Limits) -> Result<SceneDescription> {
 
 /// Width and height from the options; with only one given, the other follows the camera's
 /// aspect ratio when it has one.
-fn apply_size(s: &mut tessera::render::RenderSettings, args: &RenderArgs, camera_aspect: Option<f32>) {
+fn apply_size(
+    s: &mut tessera::render::RenderSettings,
+    args: &RenderArgs,
+    camera_aspect: Option<f32>,
+) {
     let aspect = camera_aspect.unwrap_or(s.width as f32 / s.height as f32);
     match (args.width, args.height) {
         (Some(w), Some(h)) => (s.width, s.height) = (w, h),
@@ -207,9 +215,11 @@ fn render(args: RenderArgs) -> Result<()> {
     } else {
         let b = ProgressBar::new(0);
         b.set_style(
-            ProgressStyle::with_template("{spinner} rendering [{bar:30}] {pos}/{len} tiles {elapsed}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{spinner} rendering [{bar:30}] {pos}/{len} tiles {elapsed}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
         );
         b
     };
@@ -218,7 +228,8 @@ fn render(args: RenderArgs) -> Result<()> {
         bar.set_position(done as u64);
     };
     let t1 = Instant::now();
-    let (frame, stats) = tessera::render::render(&scene.draw, &scene.camera, &scene.settings, Some(&progress))?;
+    let (frame, stats) =
+        tessera::render::render(&scene.draw, &scene.camera, &scene.settings, Some(&progress))?;
     bar.finish_and_clear();
     let render_time = t1.elapsed();
     tessera::output::write_frame(&frame, &args.output, scene.color_space)

@@ -40,7 +40,16 @@ fn files_in(d: &Path) -> Vec<String> {
 fn demo_renders_with_no_files() {
     let d = scratch("demo");
     let out = d.join("demo.png");
-    let o = tessera(&["render", "-o", out.to_str().unwrap(), "--width", "320", "--height", "180", "-q"]);
+    let o = tessera(&[
+        "render",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "320",
+        "--height",
+        "180",
+        "-q",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let img = image::open(&out).unwrap();
     assert_eq!((img.width(), img.height()), (320, 180));
@@ -51,7 +60,18 @@ fn demo_renders_with_no_files() {
 fn exr_output_is_float() {
     let d = scratch("exr");
     let out = d.join("demo.exr");
-    let o = tessera(&["render", "-o", out.to_str().unwrap(), "--width", "64", "--height", "36", "--spp", "1", "-q"]);
+    let o = tessera(&[
+        "render",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--spp",
+        "1",
+        "-q",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     // The image crate here is built without EXR (the library tests read EXR back with the exr
     // crate): check the magic number and that it holds 4-byte floats for 3 channels.
@@ -70,7 +90,10 @@ fn bad_model_exits_1_with_a_message_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
     assert!(e.starts_with("error: "), "{e}");
-    assert!(e.contains("IndexOutOfRange.gltf") && e.contains("vertex index"), "{e}");
+    assert!(
+        e.contains("IndexOutOfRange.gltf") && e.contains("vertex index"),
+        "{e}"
+    );
     assert!(!e.contains("panicked"), "{e}");
     assert_eq!(std::fs::read(&out).unwrap(), b"previous contents");
     assert_eq!(files_in(&d), vec!["out.png"]);
@@ -106,8 +129,19 @@ fn help_lists_every_option() {
     assert!(o.status.success());
     let h = String::from_utf8_lossy(&o.stdout);
     for opt in [
-        "--output", "--width", "--height", "--spp", "--shading", "--normals", "--interpolation",
-        "--filter", "--cull", "--color-space", "--auto-camera", "--threads", "--quiet",
+        "--output",
+        "--width",
+        "--height",
+        "--spp",
+        "--shading",
+        "--normals",
+        "--interpolation",
+        "--filter",
+        "--cull",
+        "--color-space",
+        "--auto-camera",
+        "--threads",
+        "--quiet",
     ] {
         assert!(h.contains(opt), "render --help lacks {opt}");
     }
@@ -119,12 +153,30 @@ fn help_lists_every_option() {
 fn bad_scene_file_names_the_problem() {
     let d = scratch("scene");
     let f = d.join("s.toml");
-    std::fs::write(&f, "[[object]]\nshape = \"sphere\"\nradius = 1\nmaterial = \"nope\"\n").unwrap();
-    let o = tessera(&["render", f.to_str().unwrap(), "-o", d.join("o.png").to_str().unwrap()]);
+    std::fs::write(
+        &f,
+        "[[object]]\nshape = \"sphere\"\nradius = 1\nmaterial = \"nope\"\n",
+    )
+    .unwrap();
+    let o = tessera(&[
+        "render",
+        f.to_str().unwrap(),
+        "-o",
+        d.join("o.png").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("material 'nope' is not defined"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("material 'nope' is not defined"),
+        "{}",
+        stderr(&o)
+    );
     std::fs::write(&f, "[render]\nwidht = 3\n").unwrap();
-    let o = tessera(&["render", f.to_str().unwrap(), "-o", d.join("o.png").to_str().unwrap()]);
+    let o = tessera(&[
+        "render",
+        f.to_str().unwrap(),
+        "-o",
+        d.join("o.png").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("widht"), "{}", stderr(&o));
     assert_eq!(files_in(&d), vec!["s.toml"]);

@@ -55,7 +55,9 @@ fn main() {
     let tris = demo.draw.triangle_count();
     println!(
         "demo scene, 1920×1080, {tris} triangles, {frames} timed frames per case, {} cores",
-        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
     );
     let base = median(&mut times[cases.len() - 1].clone());
     for (k, (name, _, _)) in cases.iter().enumerate() {

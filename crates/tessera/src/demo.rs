@@ -81,5 +81,10 @@ material = "gold"
 
 /// The demo scene, ready to render.
 pub fn demo_scene() -> Result<SceneDescription> {
-    parse_scene(DEMO_SCENE, Path::new("<built-in demo>"), Path::new("."), &Limits::default())
+    parse_scene(
+        DEMO_SCENE,
+        Path::new("<built-in demo>"),
+        Path::new("."),
+        &Limits::default(),
+    )
 }

@@ -34,7 +34,9 @@ impl FromStr for ColorSpace {
         match s.to_ascii_lowercase().as_str() {
             "srgb" => Ok(ColorSpace::Srgb),
             "linear" => Ok(ColorSpace::Linear),
-            _ => Err(format!("unknown colour space '{s}' (expected srgb or linear)")),
+            _ => Err(format!(
+                "unknown colour space '{s}' (expected srgb or linear)"
+            )),
         }
     }
 }
@@ -109,7 +111,8 @@ pub fn write_frame(frame: &Frame, path: &Path, cs: ColorSpace) -> Result<()> {
 /// temporary file is removed and `path` is untouched.
 pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let tmp = temp_path(path);
-    let result = write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    let result =
+        write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -121,7 +124,10 @@ fn temp_path(path: &Path) -> PathBuf {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
     // Keep the extension last: encoders may look at it.
     path.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()))
 }
@@ -153,12 +159,18 @@ mod tests {
         let img = exr::prelude::read_first_rgba_layer_from_file(
             &exr_path,
             |res, _| vec![[0f32; 3]; res.width() * res.height()],
-            |px: &mut Vec<[f32; 3]>, pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.x()] = [r, g, b],
+            |px: &mut Vec<[f32; 3]>, pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[pos.x()] = [r, g, b]
+            },
         )
         .unwrap();
         assert_eq!(img.layer_data.channel_data.pixels[1], [0.2, 0.2, 0.2]);
         // No temporary files are left behind.
-        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name())
+            .collect();
         assert_eq!(left.len(), 2, "{left:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

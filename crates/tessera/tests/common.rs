@@ -54,13 +54,20 @@ pub fn check_golden(name: &str, frame: &Frame) {
     let want = image::open(&golden)
         .unwrap_or_else(|e| panic!("{}: {e} (bless with TESSERA_BLESS=1)", golden.display()))
         .to_rgb8();
-    assert_eq!((want.width(), want.height()), (frame.width, frame.height), "{name}: size");
+    assert_eq!(
+        (want.width(), want.height()),
+        (frame.width, frame.height),
+        "{name}: size"
+    );
     let p = psnr(want.as_raw(), &rgb);
     if p < 40.0 {
         let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/golden-failures");
         std::fs::create_dir_all(&out).unwrap();
         let f = out.join(format!("{name}.png"));
         tessera::output::write_frame(frame, &f, tessera::output::ColorSpace::Srgb).unwrap();
-        panic!("{name}: PSNR {p:.1} dB against the golden image (< 40); wrote {}", f.display());
+        panic!(
+            "{name}: PSNR {p:.1} dB against the golden image (< 40); wrote {}",
+            f.display()
+        );
     }
 }

@@ -20,24 +20,43 @@ fn settings() -> RenderSettings {
 fn render_model(rel: &str, auto: bool) -> (tessera::render::Frame, usize) {
     let scene = scene_from_model(&model(rel), settings(), &Limits::default(), auto).unwrap();
     let (frame, stats) = render(&scene.draw, &scene.camera, &scene.settings, None).unwrap();
-    assert!(frame.pixels.iter().all(|c| c.is_finite()), "{rel}: non-finite pixel");
+    assert!(
+        frame.pixels.iter().all(|c| c.is_finite()),
+        "{rel}: non-finite pixel"
+    );
     (frame, stats.triangles)
 }
 
 /// Fraction of pixels that differ from the background: the model is in view and not tiny.
 fn coverage(frame: &tessera::render::Frame) -> f32 {
     let bg = RenderSettings::default().background;
-    frame.pixels.iter().filter(|&&c| (c - bg).abs().max_element() > 1e-4).count() as f32 / frame.pixels.len() as f32
+    frame
+        .pixels
+        .iter()
+        .filter(|&&c| (c - bg).abs().max_element() > 1e-4)
+        .count() as f32
+        / frame.pixels.len() as f32
 }
 
 #[test]
 fn box_textured_gltf() {
-    let l = load_model(&model("glTF2/BoxTextured-glTF/BoxTextured.gltf"), &Limits::default()).unwrap();
+    let l = load_model(
+        &model("glTF2/BoxTextured-glTF/BoxTextured.gltf"),
+        &Limits::default(),
+    )
+    .unwrap();
     let dl = l.scene.flatten().unwrap();
     assert_eq!(dl.instances.len(), 1);
     let inst = &dl.instances[0];
-    assert_eq!((inst.mesh.vertex_count(), inst.mesh.triangle_count()), (24, 12));
-    let tex = inst.material.base_color_texture.as_ref().expect("base colour texture");
+    assert_eq!(
+        (inst.mesh.vertex_count(), inst.mesh.triangle_count()),
+        (24, 12)
+    );
+    let tex = inst
+        .material
+        .base_color_texture
+        .as_ref()
+        .expect("base colour texture");
     assert_eq!((tex.texture.width(), tex.texture.height()), (211, 211));
     let (frame, tris) = render_model("glTF2/BoxTextured-glTF/BoxTextured.gltf", false);
     assert_eq!(tris, 12);
@@ -54,17 +73,42 @@ fn box_textured_variants_agree() {
     let (a, _) = render_model("glTF2/BoxTextured-glTF/BoxTextured.gltf", false);
     let (b, _) = render_model("glTF2/BoxTextured-glTF-Binary/BoxTextured.glb", false);
     let (c, _) = render_model("glTF2/BoxTextured-glTF-Embedded/BoxTextured.gltf", false);
-    assert_eq!(common::psnr(&rgb(&b), &rgb(&c)), f64::INFINITY, "glb vs embedded");
-    assert!(common::psnr(&rgb(&a), &rgb(&b)) < 40.0, "the mirrored sampler changes the image");
-    let l = load_model(&model("glTF2/BoxTextured-glTF/BoxTextured.gltf"), &Limits::default()).unwrap();
+    assert_eq!(
+        common::psnr(&rgb(&b), &rgb(&c)),
+        f64::INFINITY,
+        "glb vs embedded"
+    );
+    assert!(
+        common::psnr(&rgb(&a), &rgb(&b)) < 40.0,
+        "the mirrored sampler changes the image"
+    );
+    let l = load_model(
+        &model("glTF2/BoxTextured-glTF/BoxTextured.gltf"),
+        &Limits::default(),
+    )
+    .unwrap();
     let dl = l.scene.flatten().unwrap();
-    let s = dl.instances[0].material.base_color_texture.as_ref().unwrap().sampler;
-    assert_eq!((s.wrap_u, s.wrap_v), (tessera::texture::Wrap::MirroredRepeat, tessera::texture::Wrap::ClampToEdge));
+    let s = dl.instances[0]
+        .material
+        .base_color_texture
+        .as_ref()
+        .unwrap()
+        .sampler;
+    assert_eq!(
+        (s.wrap_u, s.wrap_v),
+        (
+            tessera::texture::Wrap::MirroredRepeat,
+            tessera::texture::Wrap::ClampToEdge
+        )
+    );
 }
 
 #[test]
 fn two_cylinder_engine_glb() {
-    let (frame, tris) = render_model("glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb", true);
+    let (frame, tris) = render_model(
+        "glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb",
+        true,
+    );
     assert_eq!(tris, 121_496);
     assert!(coverage(&frame) > 0.1);
     check_golden("2cylinder_engine", &frame);
@@ -76,7 +120,12 @@ fn spider_obj() {
     let dl = l.scene.flatten().unwrap();
     assert_eq!(dl.instances.len(), 19);
     assert_eq!(dl.triangle_count(), 1368);
-    assert!(dl.instances.iter().any(|i| i.material.base_color_texture.is_some()), "map_Kd textures");
+    assert!(
+        dl.instances
+            .iter()
+            .any(|i| i.material.base_color_texture.is_some()),
+        "map_Kd textures"
+    );
     let (frame, _) = render_model("OBJ/spider.obj", false);
     assert!(coverage(&frame) > 0.05);
     check_golden("spider_obj", &frame);
@@ -102,15 +151,21 @@ fn spider_stl_binary_and_ascii_agree() {
     check_golden("spider_stl", &frame);
     let (ascii, tris) = render_model("STL/Spider_ascii.stl", false);
     assert_eq!(tris, 1368);
-    assert!(common::psnr(
-        &tessera::output::to_rgb8(&frame, Default::default()),
-        &tessera::output::to_rgb8(&ascii, Default::default())
-    ) > 40.0);
+    assert!(
+        common::psnr(
+            &tessera::output::to_rgb8(&frame, Default::default()),
+            &tessera::output::to_rgb8(&ascii, Default::default())
+        ) > 40.0
+    );
 }
 
 #[test]
 fn stl_with_two_solids_reads_both() {
-    let l = load_model(&model("STL/triangle_with_two_solids.stl"), &Limits::default()).unwrap();
+    let l = load_model(
+        &model("STL/triangle_with_two_solids.stl"),
+        &Limits::default(),
+    )
+    .unwrap();
     assert_eq!(l.scene.flatten().unwrap().triangle_count(), 2);
 }
 
@@ -159,8 +214,13 @@ fn malformed_files_give_clear_errors() {
     assert!(files.len() >= 25);
     for f in &files {
         let r = load_model(f, &Limits::default()).and_then(|l| l.scene.flatten().map(|_| ()));
-        let e = r.expect_err(&format!("{} should be refused", f.display())).to_string();
-        assert!(e.contains(&*f.to_string_lossy()), "error names the file: {e}");
+        let e = r
+            .expect_err(&format!("{} should be refused", f.display()))
+            .to_string();
+        assert!(
+            e.contains(&*f.to_string_lossy()),
+            "error names the file: {e}"
+        );
         assert!(!e.contains("panic"), "{}: {e}", f.display());
     }
 }

@@ -120,8 +120,10 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                     }
                 }
             }
-            ctx.warnings
-                .push(format!("{}: no scene defined; drawing all root nodes", path.display()));
+            ctx.warnings.push(format!(
+                "{}: no scene defined; drawing all root nodes",
+                path.display()
+            ));
             (0..scene.nodes.len()).filter(|&i| !is_child[i]).collect()
         }
     };
@@ -267,25 +269,31 @@ impl<'a> Ctx<'a> {
             }
             gltf::image::Source::Uri { uri, .. } => {
                 if uri.starts_with("data:") {
-                    (decode_data_uri(uri, self.path, &element)?, self.path.to_path_buf())
+                    (
+                        decode_data_uri(uri, self.path, &element)?,
+                        self.path.to_path_buf(),
+                    )
                 } else {
                     let file = self.base.join(percent_decode(uri));
-                    (
-                        super::read_file(&file, self.limits.max_image_bytes)?,
-                        file,
-                    )
+                    (super::read_file(&file, self.limits.max_image_bytes)?, file)
                 }
             }
         };
-        let t = Arc::new(super::image::decode_texture(&bytes, &name, srgb, self.limits)?);
+        let t = Arc::new(super::image::decode_texture(
+            &bytes,
+            &name,
+            srgb,
+            self.limits,
+        )?);
         self.textures.insert((index, srgb), t.clone());
         Ok(t)
     }
 
     fn doc_image(&self, index: usize) -> Result<gltf::Image<'a>> {
-        self.doc.images().nth(index).ok_or_else(|| {
-            Error::invalid(self.path, format!("image {index}"), "no such image")
-        })
+        self.doc
+            .images()
+            .nth(index)
+            .ok_or_else(|| Error::invalid(self.path, format!("image {index}"), "no such image"))
     }
 
     /// The bytes of a buffer view, checked against its buffer.
@@ -354,7 +362,10 @@ impl<'a> Ctx<'a> {
         use gltf::mesh::Mode;
         let element = format!("mesh {} primitive {}", mesh.index(), prim.index());
         let mode = prim.mode();
-        if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+        if matches!(
+            mode,
+            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
+        ) {
             self.warnings.push(format!(
                 "{}: {element}: {mode:?} primitives are not drawn",
                 self.path.display()
@@ -432,7 +443,10 @@ impl<'a> Ctx<'a> {
             .map_err(|p| Error::invalid(self.path, &element, p.to_string()))?;
         if let Some(nr) = &mut m.normals {
             // glTF requires unit normals; zero or NaN ones are replaced by computed ones below.
-            if nr.iter().any(|v| !v.is_finite() || v.length_squared() < 1e-12) {
+            if nr
+                .iter()
+                .any(|v| !v.is_finite() || v.length_squared() < 1e-12)
+            {
                 self.warnings.push(format!(
                     "{}: {element}: invalid normals replaced by computed ones",
                     self.path.display()
@@ -454,7 +468,9 @@ fn decode_data_uri(uri: &str, path: &Path, element: &str) -> Result<Vec<u8>> {
     if meta.ends_with(";base64") {
         base64::engine::general_purpose::STANDARD
             .decode(data.trim())
-            .map_err(|e| Error::invalid(path, element, format!("data URI is not valid base64: {e}")))
+            .map_err(|e| {
+                Error::invalid(path, element, format!("data URI is not valid base64: {e}"))
+            })
     } else {
         Ok(percent_decode(data).into_bytes())
     }
@@ -496,11 +512,112 @@ mod tests {
         assert!((p.truncate() - Vec2::new(0.0, 1.0)).length() < 1e-6);
     }
 
+    /// A small glTF written by hand: one triangle without indices (data-URI buffer), a node
+    /// hierarchy with TRS and matrix transforms, a camera, a spot light, an unlit material.
+    const HAND_MADE: &str = r#"{
+      "asset": {"version": "2.0"},
+      "extensionsUsed": ["KHR_lights_punctual", "KHR_materials_unlit"],
+      "extensions": {"KHR_lights_punctual": {"lights": [
+        {"type": "spot", "color": [1, 0.5, 0.25], "intensity": 3, "spot": {"innerConeAngle": 0.1, "outerConeAngle": 0.5}}
+      ]}},
+      "scene": 0,
+      "scenes": [{"nodes": [0, 3]}],
+      "nodes": [
+        {"translation": [10, 0, 0], "rotation": [0, 0.7071068, 0, 0.7071068], "children": [1]},
+        {"scale": [2, 2, 2], "translation": [0, 0, 1], "mesh": 0, "children": [2]},
+        {"matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,5,0,1], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+        {"translation": [0, 1, 8], "camera": 0}
+      ],
+      "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.05, "aspectRatio": 1.5}}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0}]}],
+      "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.6, 1]}, "extensions": {"KHR_materials_unlit": {}}}],
+      "accessors": [
+        {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+        {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}
+      ],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 24}],
+      "buffers": [{"byteLength": 60, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/AAAAAAAAAAAAAIA/"}]
+    }"#;
+
+    fn load_str(json: &str, name: &str) -> Result<Loaded> {
+        let dir = std::env::temp_dir().join(format!("tessera-gltf-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join(format!("{name}.gltf"));
+        std::fs::write(&f, json).unwrap();
+        let r = load(&f, &Limits::default());
+        std::fs::remove_dir_all(&dir).unwrap();
+        r
+    }
+
+    #[test]
+    fn hand_made_gltf_hierarchy_camera_light_material() {
+        let l = load_str(HAND_MADE, "hand").unwrap();
+        let dl = l.scene.flatten().unwrap();
+        assert_eq!(dl.instances.len(), 1);
+        let inst = &dl.instances[0];
+        // Non-indexed: three vertices, one triangle; v flipped.
+        assert_eq!(inst.mesh.indices, vec![[0, 1, 2]]);
+        assert_eq!(
+            inst.mesh.uvs[0],
+            vec![
+                Vec2::new(0.0, 1.0),
+                Vec2::new(1.0, 1.0),
+                Vec2::new(0.0, 0.0)
+            ]
+        );
+        // world = T(10,0,0) · R_y(90°) · T(0,0,1) · S(2): object (1,0,0) → (2,0,1) → rotated
+        // about Y by +90° (x → −z, z → x) → (1,0,−2) → (11,0,−2).
+        let p = inst.model.transform_point3(Vec3::X);
+        assert!((p - Vec3::new(11.0, 0.0, -2.0)).length() < 1e-5, "{p}");
+        assert_eq!(inst.material.model, ShadingModel::Unlit);
+        assert!((inst.material.base_color - Vec4::new(0.2, 0.4, 0.6, 1.0)).length() < 1e-6);
+        // The light is a child of the mesh node: its matrix adds (0,5,0) in the scaled frame.
+        assert_eq!(dl.lights.len(), 1);
+        let light = &dl.lights[0];
+        assert!(
+            (light.position - Vec3::new(11.0, 10.0, 0.0)).length() < 1e-4,
+            "{}",
+            light.position
+        );
+        assert!(matches!(light.kind, LightKind::Spot { .. }));
+        assert!((light.intensity - 3.0).abs() < 1e-6);
+        // Camera: infinite far plane, aspect from the file, placed at (0,1,8).
+        let cam = &dl.cameras[0];
+        assert_eq!(cam.camera.aspect(), Some(1.5));
+        assert!(matches!(
+            cam.camera.projection,
+            Projection::Perspective { zfar: None, .. }
+        ));
+        assert!(
+            (cam.world_from_camera.transform_point3(Vec3::ZERO) - Vec3::new(0.0, 1.0, 8.0))
+                .length()
+                < 1e-6
+        );
+    }
+
+    #[test]
+    fn accessor_past_its_buffer_view_is_refused() {
+        let bad = HAND_MADE.replace(
+            r#""count": 3, "type": "VEC2""#,
+            r#""count": 4, "type": "VEC2""#,
+        );
+        let e = load_str(&bad, "overrun")
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("accessor 1") && e.contains("need"), "{e}");
+    }
+
     #[test]
     fn percent_and_data_uris() {
         assert_eq!(percent_decode("a%20b.png"), "a b.png");
         assert_eq!(percent_decode("100%"), "100%");
-        let d = decode_data_uri("data:application/octet-stream;base64,AAEC", Path::new("x"), "b").unwrap();
+        let d = decode_data_uri(
+            "data:application/octet-stream;base64,AAEC",
+            Path::new("x"),
+            "b",
+        )
+        .unwrap();
         assert_eq!(d, vec![0, 1, 2]);
         assert!(decode_data_uri("data:;base64,@@@", Path::new("x"), "b").is_err());
     }

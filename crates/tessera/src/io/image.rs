@@ -32,10 +32,14 @@ pub fn decode_texture(bytes: &[u8], path: &Path, srgb: bool, limits: &Limits) ->
     l.max_alloc = Some(limits.max_image_bytes);
     reader.limits(l);
     let img = reader.decode().map_err(|e| match e {
-        image::ImageError::Limits(l) => Error::limit(path, format!("image size ({l})"), format!(
-            "{} pixels a side and {} bytes",
-            limits.max_image_side, limits.max_image_bytes
-        )),
+        image::ImageError::Limits(l) => Error::limit(
+            path,
+            format!("image size ({l})"),
+            format!(
+                "{} pixels a side and {} bytes",
+                limits.max_image_side, limits.max_image_bytes
+            ),
+        ),
         image::ImageError::Unsupported(u) => Error::unsupported(path, u.to_string()),
         other => Error::invalid(path, "image data", other.to_string()),
     })?;

@@ -90,7 +90,11 @@ pub fn load_model(path: &Path, limits: &Limits) -> Result<Loaded> {
 pub(crate) fn read_file(path: &Path, max: u64) -> Result<Vec<u8>> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.len() > max {
-        return Err(Error::limit(path, format!("file size {} bytes", meta.len()), max));
+        return Err(Error::limit(
+            path,
+            format!("file size {} bytes", meta.len()),
+            max,
+        ));
     }
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }

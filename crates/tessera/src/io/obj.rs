@@ -19,7 +19,11 @@ const MAX_FILE: u64 = 1 << 32;
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.len() > MAX_FILE {
-        return Err(Error::limit(path, format!("file size {} bytes", meta.len()), MAX_FILE));
+        return Err(Error::limit(
+            path,
+            format!("file size {} bytes", meta.len()),
+            MAX_FILE,
+        ));
     }
     let opts = tobj::LoadOptions {
         single_index: true,
@@ -27,14 +31,18 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, mtl) = tobj::load_obj(path, &opts)
-        .map_err(|e| Error::invalid(path, "OBJ data", obj_error(&e)))?;
+    let (models, mtl) =
+        tobj::load_obj(path, &opts).map_err(|e| Error::invalid(path, "OBJ data", obj_error(&e)))?;
     let mut warnings = Vec::new();
     let base = path.parent().unwrap_or(Path::new("."));
     let mats: Vec<tobj::Material> = match mtl {
         Ok(m) => m,
         Err(e) => {
-            warnings.push(format!("{}: materials not loaded: {}", path.display(), obj_error(&e)));
+            warnings.push(format!(
+                "{}: materials not loaded: {}",
+                path.display(),
+                obj_error(&e)
+            ));
             Vec::new()
         }
     };
@@ -82,7 +90,11 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         let element = format!("object {mi} ('{}')", model.name);
         let n = mesh.positions.len() / 3;
         if n as u64 > limits.max_elements || (mesh.indices.len() / 3) as u64 > limits.max_elements {
-            return Err(Error::limit(path, format!("{element} size"), limits.max_elements));
+            return Err(Error::limit(
+                path,
+                format!("{element} size"),
+                limits.max_elements,
+            ));
         }
         let positions: Vec<Vec3> = mesh
             .positions
@@ -162,7 +174,9 @@ fn obj_error(e: &tobj::LoadError) -> String {
         E::MaterialParseError => "a material statement is malformed".into(),
         E::InvalidObjectName => "an 'o' line has an invalid name".into(),
         E::FaceVertexOutOfBounds => "a face refers to a vertex that does not exist".into(),
-        E::FaceTexCoordOutOfBounds => "a face refers to a texture coordinate that does not exist".into(),
+        E::FaceTexCoordOutOfBounds => {
+            "a face refers to a texture coordinate that does not exist".into()
+        }
         E::FaceNormalOutOfBounds => "a face refers to a normal that does not exist".into(),
         E::FaceColorOutOfBounds => "a face refers to a vertex colour that does not exist".into(),
         E::InvalidLoadOptionConfig => "invalid load options".into(),

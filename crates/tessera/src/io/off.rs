@@ -67,7 +67,10 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
         .ok_or_else(|| Error::invalid(path, "header", "the file is empty"))?;
     let head = first.remove(0);
     if !head.ends_with("OFF") {
-        return Err(bad(t.line, format!("expected an OFF header, found '{head}'")));
+        return Err(bad(
+            t.line,
+            format!("expected an OFF header, found '{head}'"),
+        ));
     }
     let has_normals = head.contains('N');
     let has_colors = head.contains('C');
@@ -109,7 +112,10 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad(t.line, format!("vertex {i} has a malformed number")))?;
         if f.len() < 3 {
-            return Err(bad(t.line, format!("vertex {i} has fewer than 3 coordinates")));
+            return Err(bad(
+                t.line,
+                format!("vertex {i} has fewer than 3 coordinates"),
+            ));
         }
         positions.push(Vec3::new(f[0], f[1], f[2]));
         let mut k = 3;
@@ -118,9 +124,18 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
             k += 3;
         }
         if has_colors && f.len() >= k + 3 {
-            let scale = if f[k..].iter().any(|&c| c > 1.0) { 1.0 / 255.0 } else { 1.0 };
+            let scale = if f[k..].iter().any(|&c| c > 1.0) {
+                1.0 / 255.0
+            } else {
+                1.0
+            };
             let a = f.get(k + 3).copied().unwrap_or(1.0 / scale) * scale;
-            colors.push(Vec4::new(f[k] * scale, f[k + 1] * scale, f[k + 2] * scale, a));
+            colors.push(Vec4::new(
+                f[k] * scale,
+                f[k + 1] * scale,
+                f[k + 2] * scale,
+                a,
+            ));
         }
     }
     let mut indices = Vec::new();
@@ -130,7 +145,10 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
             .ok_or_else(|| bad(t.line, format!("file ends before face {i}")))?;
         let n = num(l[0], t.line)? as usize;
         if l.len() < n + 1 {
-            return Err(bad(t.line, format!("face {i} lists fewer than its {n} vertices")));
+            return Err(bad(
+                t.line,
+                format!("face {i} lists fewer than its {n} vertices"),
+            ));
         }
         let poly: Vec<u32> = l[1..=n]
             .iter()
@@ -163,11 +181,21 @@ mod tests {
     #[test]
     fn parses_a_square_and_rejects_bad_counts() {
         let l = Limits::default();
-        let m = parse("OFF\n# a square\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n", Path::new("sq.off"), &l).unwrap();
+        let m = parse(
+            "OFF\n# a square\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n",
+            Path::new("sq.off"),
+            &l,
+        )
+        .unwrap();
         assert_eq!(m.indices, vec![[0, 1, 2], [0, 2, 3]]);
         let e = parse("OFF\n4000000000 1 0\n", Path::new("x.off"), &l).unwrap_err();
         assert!(e.to_string().contains("limit"), "{e}");
-        let e = parse("OFF\n3 1 0\n0 0 0\n1 0 0\n1 1 0\n3 0 1 7\n", Path::new("x.off"), &l).unwrap_err();
+        let e = parse(
+            "OFF\n3 1 0\n0 0 0\n1 0 0\n1 1 0\n3 0 1 7\n",
+            Path::new("x.off"),
+            &l,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("vertex index 7"), "{e}");
         assert!(parse("", Path::new("e.off"), &l).is_err());
     }

@@ -32,7 +32,11 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let mut colors = Vec::new();
     for (i, v) in verts.iter().enumerate() {
         let (Some(x), Some(y), Some(z)) = (f(v, "x"), f(v, "y"), f(v, "z")) else {
-            return Err(Error::invalid(path, format!("vertex {i}"), "lacks x, y or z"));
+            return Err(Error::invalid(
+                path,
+                format!("vertex {i}"),
+                "lacks x, y or z",
+            ));
         };
         positions.push(Vec3::new(x, y, z));
         if let (Some(a), Some(b), Some(c)) = (f(v, "nx"), f(v, "ny"), f(v, "nz")) {
@@ -70,14 +74,22 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         }
     }
     if indices.is_empty() {
-        return Err(Error::invalid(path, "element 'face'", "no faces (point clouds are not drawn)"));
+        return Err(Error::invalid(
+            path,
+            "element 'face'",
+            "no faces (point clouds are not drawn)",
+        ));
     }
     let n = positions.len();
     let mut m = Mesh {
         name: String::new(),
         positions,
         normals: (normals.len() == n).then_some(normals),
-        uvs: if uvs.len() == n { vec![uvs] } else { Vec::new() },
+        uvs: if uvs.len() == n {
+            vec![uvs]
+        } else {
+            Vec::new()
+        },
         colors: (colors.len() == n && n > 0).then_some(colors),
         indices,
     };
@@ -98,7 +110,15 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
 }
 
 /// Header keywords of the PLY format.
-const KEYWORDS: &[&str] = &["ply", "format", "comment", "obj_info", "element", "property", "end_header"];
+const KEYWORDS: &[&str] = &[
+    "ply",
+    "format",
+    "comment",
+    "obj_info",
+    "element",
+    "property",
+    "end_header",
+];
 
 /// Some exporters write free text in the header without `comment` (Blender 2.47's
 /// "Created by Blender3D …" line, for one). Such lines are turned into comments, with a warning,
@@ -149,7 +169,11 @@ fn check_header_counts(bytes: &[u8], path: &Path, limits: &Limits) -> Result<()>
             Some("element") => {
                 if let Some(c) = t.get(2).and_then(|c| c.parse::<u64>().ok()) {
                     if c > limits.max_elements {
-                        return Err(Error::limit(path, format!("element '{}' count {c}", t[1]), limits.max_elements));
+                        return Err(Error::limit(
+                            path,
+                            format!("element '{}' count {c}", t[1]),
+                            limits.max_elements,
+                        ));
                     }
                     if let Some(last) = counts.last_mut() {
                         last.1 = props_of_last;

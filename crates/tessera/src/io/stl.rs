@@ -38,7 +38,11 @@ pub fn parse(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Mesh> {
     match binary_count {
         Some(n) if 84 + 50 * n == bytes.len() as u64 => {
             if n > limits.max_elements {
-                return Err(Error::limit(path, format!("{n} triangles"), limits.max_elements));
+                return Err(Error::limit(
+                    path,
+                    format!("{n} triangles"),
+                    limits.max_elements,
+                ));
             }
             positions.reserve(3 * n as usize);
             for f in bytes[84..].chunks_exact(50) {
@@ -135,7 +139,11 @@ fn parse_ascii(bytes: &[u8], path: &Path) -> Result<Vec<Vec3>> {
         }
     }
     if in_loop {
-        return Err(Error::invalid(path, "end of file", "inside an unfinished facet loop"));
+        return Err(Error::invalid(
+            path,
+            "end of file",
+            "inside an unfinished facet loop",
+        ));
     }
     Ok(positions)
 }

@@ -22,7 +22,11 @@ pub fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
             let u = s as f32 / segments as f32;
             let phi = TAU * u;
             // u grows counter-clockwise seen from +Y, so the outside is front-facing.
-            let n = Vec3::new(theta.sin() * phi.sin(), theta.cos(), theta.sin() * phi.cos());
+            let n = Vec3::new(
+                theta.sin() * phi.sin(),
+                theta.cos(),
+                theta.sin() * phi.cos(),
+            );
             m.positions.push(n * radius);
             normals.push(n);
             uvs.push(Vec2::new(u, v));

@@ -23,8 +23,8 @@ impl ClipVolume {
     fn distances(&self, v: &ClipVertex) -> [f32; PLANES] {
         let c = v.clip;
         [
-            c.z,             // near
-            c.w - c.z,       // far
+            c.z,                 // near
+            c.w - c.z,           // far
             c.x + self.gx * c.w, // left
             self.gx * c.w - c.x, // right
             c.y + self.gy * c.w, // bottom
@@ -99,7 +99,11 @@ mod tests {
     fn triangle_crossing_the_near_plane_is_cut_not_dropped() {
         let vol = ClipVolume { gx: 2.0, gy: 2.0 };
         // One vertex behind the near plane (z < 0), two in front.
-        let tri = [v(0.0, 0.0, -1.0, 1.0, 0.0), v(1.0, 0.0, 1.0, 2.0, 1.0), v(0.0, 1.0, 1.0, 2.0, 1.0)];
+        let tri = [
+            v(0.0, 0.0, -1.0, 1.0, 0.0),
+            v(1.0, 0.0, 1.0, 2.0, 1.0),
+            v(0.0, 1.0, 1.0, 2.0, 1.0),
+        ];
         let mut out = Vec::new();
         vol.clip_triangle(&tri, &mut out);
         assert_eq!(out.len(), 4, "a quad remains");
@@ -118,11 +122,19 @@ mod tests {
     #[test]
     fn inside_unchanged_outside_gone() {
         let vol = ClipVolume { gx: 1.0, gy: 1.0 };
-        let inside = [v(0.0, 0.0, 0.5, 1.0, 0.0), v(0.5, 0.0, 0.5, 1.0, 0.0), v(0.0, 0.5, 0.5, 1.0, 0.0)];
+        let inside = [
+            v(0.0, 0.0, 0.5, 1.0, 0.0),
+            v(0.5, 0.0, 0.5, 1.0, 0.0),
+            v(0.0, 0.5, 0.5, 1.0, 0.0),
+        ];
         let mut out = Vec::new();
         vol.clip_triangle(&inside, &mut out);
         assert_eq!(out, inside.to_vec());
-        let behind = [v(0.0, 0.0, -0.5, 1.0, 0.0), v(0.5, 0.0, -0.5, 1.0, 0.0), v(0.0, 0.5, -0.1, 1.0, 0.0)];
+        let behind = [
+            v(0.0, 0.0, -0.5, 1.0, 0.0),
+            v(0.5, 0.0, -0.5, 1.0, 0.0),
+            v(0.0, 0.5, -0.1, 1.0, 0.0),
+        ];
         vol.clip_triangle(&behind, &mut out);
         assert!(out.is_empty());
     }
@@ -130,12 +142,20 @@ mod tests {
     #[test]
     fn huge_triangle_is_bounded_by_the_guard_band() {
         let vol = ClipVolume { gx: 3.0, gy: 3.0 };
-        let tri = [v(-1e6, -1e6, 0.5, 1.0, 0.0), v(1e6, -1e6, 0.5, 1.0, 0.0), v(0.0, 1e6, 0.5, 1.0, 0.0)];
+        let tri = [
+            v(-1e6, -1e6, 0.5, 1.0, 0.0),
+            v(1e6, -1e6, 0.5, 1.0, 0.0),
+            v(0.0, 1e6, 0.5, 1.0, 0.0),
+        ];
         let mut out = Vec::new();
         vol.clip_triangle(&tri, &mut out);
         assert!(out.len() >= 3);
         for p in &out {
-            assert!(p.clip.x.abs() <= 3.0 + 1e-3 && p.clip.y.abs() <= 3.0 + 1e-3, "{:?}", p.clip);
+            assert!(
+                p.clip.x.abs() <= 3.0 + 1e-3 && p.clip.y.abs() <= 3.0 + 1e-3,
+                "{:?}",
+                p.clip
+            );
         }
     }
 }

@@ -125,7 +125,11 @@ pub fn setup_triangle(
     let mut bias = [0i64; 3];
     for k in 0..3 {
         let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-        bias[k] = if is_top_left(x[a], y[a], x[b], y[b]) { 0 } else { -1 };
+        bias[k] = if is_top_left(x[a], y[a], x[b], y[b]) {
+            0
+        } else {
+            -1
+        };
     }
     let (minx, maxx) = (x.iter().min()?, x.iter().max()?);
     let (miny, maxy) = (y.iter().min()?, y.iter().max()?);

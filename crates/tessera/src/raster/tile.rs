@@ -42,11 +42,13 @@ pub fn rasterize_tile(r: Rect, tris: &[SetupTri], bin: &[u32], depth: &mut [f32]
         // Depth is affine in screen space: z = Σ λ_k z_k, stepped along the row.
         let inv_area = 1.0 / tri.area as f64;
         let zk = tri.z.map(f64::from);
-        let dzdx = (dex[0] as f64 * zk[0] + dex[1] as f64 * zk[1] + dex[2] as f64 * zk[2]) * inv_area;
+        let dzdx =
+            (dex[0] as f64 * zk[0] + dex[1] as f64 * zk[1] + dex[2] as f64 * zk[2]) * inv_area;
         let mut row_e = tri.edges_at(x0, y0);
         for sy in y0..=y1 {
             let mut e = row_e;
-            let mut z = (e[0] as f64 * zk[0] + e[1] as f64 * zk[1] + e[2] as f64 * zk[2]) * inv_area;
+            let mut z =
+                (e[0] as f64 * zk[0] + e[1] as f64 * zk[1] + e[2] as f64 * zk[2]) * inv_area;
             let base = (sy - r.y0) as usize * w;
             for sx in x0..=x1 {
                 if tri.covers(&e) {
@@ -86,14 +88,29 @@ mod tests {
 
     /// Coverage count per sample of a list of triangles (each rasterized into its own buffer).
     fn coverage(tris_xy: &[[(f32, f32); 3]], w: u32, h: u32) -> Vec<u32> {
-        let vp = Viewport { width: w, height: h };
+        let vp = Viewport {
+            width: w,
+            height: h,
+        };
         let mut count = vec![0u32; (w * h) as usize];
         for t in tris_xy {
             let verts = t.map(|(x, y)| at(x, y, 0.5, w, h));
-            let Some(st) = setup_triangle(&vp, [0, 1, 2], [&verts[0], &verts[1], &verts[2]], true, false, 0) else {
+            let Some(st) = setup_triangle(
+                &vp,
+                [0, 1, 2],
+                [&verts[0], &verts[1], &verts[2]],
+                true,
+                false,
+                0,
+            ) else {
                 continue;
             };
-            let r = Rect { x0: 0, y0: 0, x1: w as i32, y1: h as i32 };
+            let r = Rect {
+                x0: 0,
+                y0: 0,
+                x1: w as i32,
+                y1: h as i32,
+            };
             let mut depth = vec![f32::INFINITY; (w * h) as usize];
             let mut ids = vec![NO_TRIANGLE; (w * h) as usize];
             rasterize_tile(r, &[st], &[0], &mut depth, &mut ids);
@@ -107,7 +124,11 @@ mod tests {
     #[test]
     fn shared_edge_covers_each_sample_once() {
         // A square split along its diagonal, corners exactly on sample centres and between them.
-        for (a, b) in [((2.0, 2.0), (14.0, 14.0)), ((2.5, 2.5), (13.5, 13.5)), ((1.3, 2.7), (12.9, 15.1))] {
+        for (a, b) in [
+            ((2.0, 2.0), (14.0, 14.0)),
+            ((2.5, 2.5), (13.5, 13.5)),
+            ((1.3, 2.7), (12.9, 15.1)),
+        ] {
             let (x0, y0) = a;
             let (x1, y1) = b;
             let t1 = [(x0, y0), (x1, y0), (x1, y1)];
@@ -136,13 +157,23 @@ mod tests {
             let a0 = k as f32 * std::f32::consts::FRAC_PI_4;
             let a1 = a0 + std::f32::consts::FRAC_PI_4;
             let r = 6.0;
-            let p0 = ((c.0 + r * a0.cos()).round() + 0.5, (c.1 + r * a0.sin()).round() + 0.5);
-            let p1 = ((c.0 + r * a1.cos()).round() + 0.5, (c.1 + r * a1.sin()).round() + 0.5);
+            let p0 = (
+                (c.0 + r * a0.cos()).round() + 0.5,
+                (c.1 + r * a0.sin()).round() + 0.5,
+            );
+            let p1 = (
+                (c.0 + r * a1.cos()).round() + 0.5,
+                (c.1 + r * a1.sin()).round() + 0.5,
+            );
             tris.push([c, p0, p1]);
         }
         let cov = coverage(&tris, 18, 18);
         assert!(cov.iter().all(|&n| n <= 1), "a sample covered twice");
-        assert_eq!(cov[8 * 18 + 8], 1, "the centre sample is covered exactly once");
+        assert_eq!(
+            cov[8 * 18 + 8],
+            1,
+            "the centre sample is covered exactly once"
+        );
         // The samples strictly inside the octagon-ish fan, along the rows through the centre.
         for d in -4i32..=4 {
             assert_eq!(cov[(8 * 18 + 8 + d) as usize], 1, "row sample {d}");
@@ -153,13 +184,23 @@ mod tests {
     #[test]
     fn nearer_triangle_wins_whatever_the_order() {
         let (w, h) = (8, 8);
-        let vp = Viewport { width: w, height: h };
+        let vp = Viewport {
+            width: w,
+            height: h,
+        };
         let near = [(0.0, 0.0), (8.0, 0.0), (0.0, 8.0)].map(|(x, y)| at(x, y, 0.2, w, h));
         let far = [(0.0, 0.0), (8.0, 0.0), (0.0, 8.0)].map(|(x, y)| at(x, y, 0.7, w, h));
-        let mk = |v: &[ClipVertex; 3], i| setup_triangle(&vp, [0, 1, 2], [&v[0], &v[1], &v[2]], true, false, i).unwrap();
+        let mk = |v: &[ClipVertex; 3], i| {
+            setup_triangle(&vp, [0, 1, 2], [&v[0], &v[1], &v[2]], true, false, i).unwrap()
+        };
         let tris = [mk(&near, 0), mk(&far, 1)];
         for order in [[0u32, 1], [1, 0]] {
-            let r = Rect { x0: 0, y0: 0, x1: 8, y1: 8 };
+            let r = Rect {
+                x0: 0,
+                y0: 0,
+                x1: 8,
+                y1: 8,
+            };
             let mut depth = vec![f32::INFINITY; 64];
             let mut ids = vec![NO_TRIANGLE; 64];
             rasterize_tile(r, &tris, &order, &mut depth, &mut ids);
@@ -170,12 +211,23 @@ mod tests {
 
     #[test]
     fn back_faces_can_be_culled() {
-        let vp = Viewport { width: 8, height: 8 };
+        let vp = Viewport {
+            width: 8,
+            height: 8,
+        };
         // Counter-clockwise on screen with y up = clockwise in y-down sample space order below.
         let ccw = [(1.0, 7.0), (7.0, 7.0), (1.0, 1.0)].map(|(x, y)| at(x, y, 0.5, 8, 8));
         let cw = [ccw[0], ccw[2], ccw[1]];
-        assert!(setup_triangle(&vp, [0, 1, 2], [&ccw[0], &ccw[1], &ccw[2]], true, true, 0).unwrap().front);
+        assert!(
+            setup_triangle(&vp, [0, 1, 2], [&ccw[0], &ccw[1], &ccw[2]], true, true, 0)
+                .unwrap()
+                .front
+        );
         assert!(setup_triangle(&vp, [0, 1, 2], [&cw[0], &cw[1], &cw[2]], true, true, 0).is_none());
-        assert!(!setup_triangle(&vp, [0, 1, 2], [&cw[0], &cw[1], &cw[2]], true, false, 0).unwrap().front);
+        assert!(
+            !setup_triangle(&vp, [0, 1, 2], [&cw[0], &cw[1], &cw[2]], true, false, 0)
+                .unwrap()
+                .front
+        );
     }
 }

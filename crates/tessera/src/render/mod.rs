@@ -238,7 +238,7 @@ fn render_inner(
     for inst in &dl.instances {
         offsets.push(pool.len() as u32);
         let model = s.shading_override.unwrap_or(inst.material.model);
-        let gouraud = s.normals == NormalMode::Gouraud;
+        let gouraud = inst.material.normals.unwrap_or(s.normals) == NormalMode::Gouraud;
         let verts: Vec<ClipVertex> = (0..inst.mesh.positions.len())
             .into_par_iter()
             .map(|i| {
@@ -287,7 +287,14 @@ fn render_inner(
                         continue; // entirely outside one plane
                     }
                     if codes[0] | codes[1] | codes[2] == 0 {
-                        out.extend(setup_triangle(&vp, gi, v, perspective, cull_back, ii as u32));
+                        out.extend(setup_triangle(
+                            &vp,
+                            gi,
+                            v,
+                            perspective,
+                            cull_back,
+                            ii as u32,
+                        ));
                         continue;
                     }
                     clipped += 1;
@@ -301,7 +308,14 @@ fn render_inner(
                     for k in 1..poly.len() - 1 {
                         let ids = [first, first + k as u32, first + k as u32 + 1];
                         let vs = [&poly[0], &poly[k], &poly[k + 1]];
-                        out.extend(setup_triangle(&vp, ids, vs, perspective, cull_back, ii as u32));
+                        out.extend(setup_triangle(
+                            &vp,
+                            ids,
+                            vs,
+                            perspective,
+                            cull_back,
+                            ii as u32,
+                        ));
                     }
                 }
                 (out, extra, clipped, non_finite)
@@ -474,7 +488,12 @@ fn shade_tile(ctx: &ShadeCtx, r: Rect, bin: &[u32], n: u32) -> (Vec<Color>, usiz
                         ctx.s.background
                     } else {
                         shaded += 1;
-                        shade_sample(ctx, &ctx.tris[id as usize], r.x0 + lx as i32, r.y0 + ly as i32)
+                        shade_sample(
+                            ctx,
+                            &ctx.tris[id as usize],
+                            r.x0 + lx as i32,
+                            r.y0 + ly as i32,
+                        )
                     };
                 }
             }
@@ -509,7 +528,11 @@ impl Fragment {
         let iw = tri.inv_w;
         let q = lam[0] * iw[0] + lam[1] * iw[1] + lam[2] * iw[2];
         let inv_q = 1.0 / q;
-        let weights = [lam[0] * iw[0] * inv_q, lam[1] * iw[1] * inv_q, lam[2] * iw[2] * inv_q];
+        let weights = [
+            lam[0] * iw[0] * inv_q,
+            lam[1] * iw[1] * inv_q,
+            lam[2] * iw[2] * inv_q,
+        ];
         let dqx = dlx[0] * iw[0] + dlx[1] * iw[1] + dlx[2] * iw[2];
         let dqy = dly[0] * iw[0] + dly[1] * iw[1] + dly[2] * iw[2];
         let mut dweights_dx = [0.0; 3];
@@ -527,18 +550,25 @@ impl Fragment {
 
     #[inline]
     pub fn interp(&self, v: [&ClipVertex; 3], at: usize) -> f32 {
-        self.weights[0] * v[0].var[at] + self.weights[1] * v[1].var[at] + self.weights[2] * v[2].var[at]
+        self.weights[0] * v[0].var[at]
+            + self.weights[1] * v[1].var[at]
+            + self.weights[2] * v[2].var[at]
     }
 
     #[inline]
     pub fn interp3(&self, v: [&ClipVertex; 3], at: usize) -> Vec3 {
-        Vec3::new(self.interp(v, at), self.interp(v, at + 1), self.interp(v, at + 2))
+        Vec3::new(
+            self.interp(v, at),
+            self.interp(v, at + 1),
+            self.interp(v, at + 2),
+        )
     }
 
     /// The texture coordinates at `at` and their derivatives (du/dx, dv/dx), (du/dy, dv/dy).
     #[inline]
     pub fn uv_with_derivatives(&self, v: [&ClipVertex; 3], at: usize) -> (Vec2, Vec2, Vec2) {
-        let d = |w: &[f32; 3], c: usize| w[0] * v[0].var[c] + w[1] * v[1].var[c] + w[2] * v[2].var[c];
+        let d =
+            |w: &[f32; 3], c: usize| w[0] * v[0].var[c] + w[1] * v[1].var[c] + w[2] * v[2].var[c];
         (
             Vec2::new(d(&self.weights, at), d(&self.weights, at + 1)),
             Vec2::new(d(&self.dweights_dx, at), d(&self.dweights_dx, at + 1)),
@@ -578,7 +608,8 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32) -> Color {
     }
     let c_p = if mat.metal { c_r } else { mat.specular };
     let p = f.interp3(v, var::POS);
-    if ctx.s.normals == NormalMode::Gouraud {
+    let normals = mat.normals.unwrap_or(s.normals);
+    if normals == NormalMode::Gouraud {
         let t = LightTerms {
             diffuse: f.interp3(v, var::DIFFUSE),
             specular: f.interp3(v, var::SPECULAR),
@@ -587,9 +618,13 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32) -> Color {
     }
     let e = ctx.view.e(p);
     // The plane's normal, turned toward the viewer.
-    let (p0, p1, p2) = (v[0].get3(var::POS), v[1].get3(var::POS), v[2].get3(var::POS));
+    let (p0, p1, p2) = (
+        v[0].get3(var::POS),
+        v[1].get3(var::POS),
+        v[2].get3(var::POS),
+    );
     let g = (p1 - p0).cross(p2 - p0).normalize_or_zero();
-    let n = match ctx.s.normals {
+    let n = match normals {
         NormalMode::Flat => {
             if g.dot(e) < 0.0 {
                 -g

@@ -19,7 +19,11 @@ fn origin_camera(zfar: Option<f32>) -> PlacedCamera {
 
 /// The linear function we put in the vertex colours: any affine function of position.
 fn f(p: Vec3) -> Vec3 {
-    Vec3::new(0.3 * p.x + 0.1 * p.z + 2.0, 0.2 * p.y - 0.05 * p.z + 1.0, 0.0)
+    Vec3::new(
+        0.3 * p.x + 0.1 * p.z + 2.0,
+        0.2 * p.y - 0.05 * p.z + 1.0,
+        0.0,
+    )
 }
 
 /// A one-mesh draw list whose vertex colours are f(position), drawn unlit.
@@ -52,7 +56,11 @@ fn colour_mesh(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> DrawList {
 fn ray_hit(x: f32, y: f32, w: u32, h: u32, n: Vec3, d: f32) -> Vec3 {
     let t = (FOV / 2.0).tan();
     let aspect = w as f32 / h as f32;
-    let dir = Vec3::new((x / w as f32 * 2.0 - 1.0) * t * aspect, (1.0 - y / h as f32 * 2.0) * t, -1.0);
+    let dir = Vec3::new(
+        (x / w as f32 * 2.0 - 1.0) * t * aspect,
+        (1.0 - y / h as f32 * 2.0) * t,
+        -1.0,
+    );
     dir * (d / n.dot(dir))
 }
 
@@ -69,13 +77,29 @@ fn settings(w: u32, h: u32, interpolation: Interpolation) -> RenderSettings {
 #[test]
 fn perspective_correct_interpolation_matches_the_exact_value() {
     // A slanted triangle spanning depths 1.5 to 12.
-    let p = vec![Vec3::new(-3.0, -1.0, -1.5), Vec3::new(4.0, -1.5, -12.0), Vec3::new(-2.0, 5.0, -9.0)];
+    let p = vec![
+        Vec3::new(-3.0, -1.0, -1.5),
+        Vec3::new(4.0, -1.5, -12.0),
+        Vec3::new(-2.0, 5.0, -9.0),
+    ];
     let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
     let d = n.dot(p[0]);
     let (w, h) = (96, 64);
     let dl = colour_mesh(p, vec![[0, 1, 2]]);
-    let (frame, _) = render(&dl, &origin_camera(Some(100.0)), &settings(w, h, Interpolation::Perspective), None).unwrap();
-    let (screen, _) = render(&dl, &origin_camera(Some(100.0)), &settings(w, h, Interpolation::Screen), None).unwrap();
+    let (frame, _) = render(
+        &dl,
+        &origin_camera(Some(100.0)),
+        &settings(w, h, Interpolation::Perspective),
+        None,
+    )
+    .unwrap();
+    let (screen, _) = render(
+        &dl,
+        &origin_camera(Some(100.0)),
+        &settings(w, h, Interpolation::Screen),
+        None,
+    )
+    .unwrap();
     let (mut checked, mut max_err, mut max_screen_err) = (0, 0f32, 0f32);
     for y in 0..h {
         for x in 0..w {
@@ -92,16 +116,25 @@ fn perspective_correct_interpolation_matches_the_exact_value() {
     assert!(checked > 500, "only {checked} pixels covered");
     assert!(max_err < 2e-4, "perspective-correct error {max_err}");
     // Screen-space interpolation is visibly wrong on the same triangle (Figure 11.15).
-    assert!(max_screen_err > 0.05, "screen-space error only {max_screen_err}");
+    assert!(
+        max_screen_err > 0.05,
+        "screen-space error only {max_screen_err}"
+    );
 }
 
 #[test]
 fn uv_derivatives_match_finite_differences_of_the_exact_mapping() {
-    let p = [Vec3::new(-3.0, -1.0, -1.5), Vec3::new(4.0, -1.5, -12.0), Vec3::new(-2.0, 5.0, -9.0)];
+    let p = [
+        Vec3::new(-3.0, -1.0, -1.5),
+        Vec3::new(4.0, -1.5, -12.0),
+        Vec3::new(-2.0, 5.0, -9.0),
+    ];
     let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
     let d = n.dot(p[0]);
     let (w, h) = (96u32, 64u32);
-    let proj = origin_camera(Some(100.0)).camera.projection_matrix(w as f32 / h as f32);
+    let proj = origin_camera(Some(100.0))
+        .camera
+        .projection_matrix(w as f32 / h as f32);
     let verts = p.map(|q| {
         let mut v = ClipVertex {
             clip: proj * q.extend(1.0),
@@ -112,7 +145,18 @@ fn uv_derivatives_match_finite_differences_of_the_exact_mapping() {
         v.var[var::UV0 + 1] = uv.y;
         v
     });
-    let tri = setup_triangle(&Viewport { width: w, height: h }, [0, 1, 2], [&verts[0], &verts[1], &verts[2]], true, false, 0).unwrap();
+    let tri = setup_triangle(
+        &Viewport {
+            width: w,
+            height: h,
+        },
+        [0, 1, 2],
+        [&verts[0], &verts[1], &verts[2]],
+        true,
+        false,
+        0,
+    )
+    .unwrap();
     let mut checked = 0;
     for (sx, sy) in [(20, 30), (40, 20), (30, 40), (55, 25)] {
         let e = tri.edges_at(sx, sy);
@@ -127,9 +171,19 @@ fn uv_derivatives_match_finite_differences_of_the_exact_mapping() {
         let hstep = 1e-2;
         let fdx = (at(cx + hstep, cy) - at(cx - hstep, cy)) / (2.0 * hstep);
         let fdy = (at(cx, cy + hstep) - at(cx, cy - hstep)) / (2.0 * hstep);
-        assert!((uv - at(cx, cy)).length() < 2e-4, "uv {uv} vs {}", at(cx, cy));
-        assert!((dx - fdx).length() < 2e-3 * fdx.length().max(1e-3), "d/dx {dx} vs {fdx}");
-        assert!((dy - fdy).length() < 2e-3 * fdy.length().max(1e-3), "d/dy {dy} vs {fdy}");
+        assert!(
+            (uv - at(cx, cy)).length() < 2e-4,
+            "uv {uv} vs {}",
+            at(cx, cy)
+        );
+        assert!(
+            (dx - fdx).length() < 2e-3 * fdx.length().max(1e-3),
+            "d/dx {dx} vs {fdx}"
+        );
+        assert!(
+            (dy - fdy).length() < 2e-3 * fdy.length().max(1e-3),
+            "d/dy {dy} vs {fdy}"
+        );
         checked += 1;
     }
     assert!(checked >= 3);
@@ -147,7 +201,13 @@ fn near_plane_clipping_keeps_attributes_exact() {
     ];
     let (w, h) = (64, 48);
     let dl = colour_mesh(p, vec![[0, 1, 2], [0, 2, 3]]);
-    let (frame, stats) = render(&dl, &origin_camera(None), &settings(w, h, Interpolation::Perspective), None).unwrap();
+    let (frame, stats) = render(
+        &dl,
+        &origin_camera(None),
+        &settings(w, h, Interpolation::Perspective),
+        None,
+    )
+    .unwrap();
     assert_eq!(stats.clipped, 2, "both triangles cross the near plane");
     let mut checked = 0;
     for y in (h / 2 + 2)..h {
@@ -155,7 +215,10 @@ fn near_plane_clipping_keeps_attributes_exact() {
             let exact = f(ray_hit(x as f32 + 0.5, y as f32 + 0.5, w, h, Vec3::Y, -1.0));
             let c = frame.pixel(x, y);
             if exact.z == 0.0 && c.x >= 0.0 {
-                assert!((c - exact).abs().max_element() < 1e-3, "({x},{y}): {c} vs {exact}");
+                assert!(
+                    (c - exact).abs().max_element() < 1e-3,
+                    "({x},{y}): {c} vs {exact}"
+                );
                 checked += 1;
             }
         }
@@ -169,7 +232,14 @@ fn near_plane_clipping_keeps_attributes_exact() {
 
 #[test]
 fn nearer_surface_hides_farther_one_in_either_order() {
-    let quad = |z: f32| vec![Vec3::new(-1.0, -1.0, z), Vec3::new(1.0, -1.0, z), Vec3::new(1.0, 1.0, z), Vec3::new(-1.0, 1.0, z)];
+    let quad = |z: f32| {
+        vec![
+            Vec3::new(-1.0, -1.0, z),
+            Vec3::new(1.0, -1.0, z),
+            Vec3::new(1.0, 1.0, z),
+            Vec3::new(-1.0, 1.0, z),
+        ]
+    };
     for near_first in [true, false] {
         let mut positions = quad(-2.0);
         positions.extend(quad(-3.0));
@@ -178,11 +248,20 @@ fn nearer_surface_hides_farther_one_in_either_order() {
             idx.reverse();
         }
         let dl = colour_mesh(positions, idx);
-        let (frame, _) = render(&dl, &origin_camera(Some(10.0)), &settings(16, 16, Interpolation::Perspective), None).unwrap();
+        let (frame, _) = render(
+            &dl,
+            &origin_camera(Some(10.0)),
+            &settings(16, 16, Interpolation::Perspective),
+            None,
+        )
+        .unwrap();
         // At the centre the near quad (z = −2) shows: f's z-dependence tells them apart.
         let exact = f(Vec3::new(0.0, 0.0, -2.0) + Vec3::new(0.0625, -0.0625, 0.0) * 2.0);
         let c = frame.pixel(8, 8);
-        assert!((c - exact).abs().max_element() < 1e-3, "near_first={near_first}: {c} vs {exact}");
+        assert!(
+            (c - exact).abs().max_element() < 1e-3,
+            "near_first={near_first}: {c} vs {exact}"
+        );
     }
 }
 
@@ -194,7 +273,11 @@ fn image_is_bit_identical_whatever_the_thread_count() {
     let mut frames = Vec::new();
     for threads in [1, 2, 3] {
         demo.settings.threads = Some(threads);
-        frames.push(render(&demo.draw, &demo.camera, &demo.settings, None).unwrap().0);
+        frames.push(
+            render(&demo.draw, &demo.camera, &demo.settings, None)
+                .unwrap()
+                .0,
+        );
     }
     assert!(frames[0] == frames[1] && frames[1] == frames[2]);
 }
@@ -202,7 +285,12 @@ fn image_is_bit_identical_whatever_the_thread_count() {
 #[test]
 fn supersampling_averages_coverage() {
     // A half-plane edge through the middle of a pixel: with a 4×4 grid the pixel is half covered.
-    let p = vec![Vec3::new(0.0, -10.0, -1.0), Vec3::new(10.0, -10.0, -1.0), Vec3::new(10.0, 10.0, -1.0), Vec3::new(0.0, 10.0, -1.0)];
+    let p = vec![
+        Vec3::new(0.0, -10.0, -1.0),
+        Vec3::new(10.0, -10.0, -1.0),
+        Vec3::new(10.0, 10.0, -1.0),
+        Vec3::new(0.0, 10.0, -1.0),
+    ];
     let mut dl = colour_mesh(p, vec![[0, 1, 2], [0, 2, 3]]);
     Arc::get_mut(&mut dl.instances[0].mesh).unwrap().colors = Some(vec![Vec4::ONE; 4]);
     let mut s = settings(9, 9, Interpolation::Perspective);
@@ -210,10 +298,19 @@ fn supersampling_averages_coverage() {
     s.spp = 16;
     let (frame, _) = render(&dl, &origin_camera(Some(10.0)), &s, None).unwrap();
     // x = 0 projects to the centre of pixel column 4 of 9.
-    assert!((frame.pixel(4, 4).x - 0.5).abs() < 1e-6, "{}", frame.pixel(4, 4).x);
+    assert!(
+        (frame.pixel(4, 4).x - 0.5).abs() < 1e-6,
+        "{}",
+        frame.pixel(4, 4).x
+    );
     assert_eq!(frame.pixel(6, 4).x, 1.0);
     assert_eq!(frame.pixel(2, 4).x, 0.0);
-    assert!(RenderSettings { spp: 2, ..Default::default() }.validate().is_err());
+    assert!(RenderSettings {
+        spp: 2,
+        ..Default::default()
+    }
+    .validate()
+    .is_err());
 }
 
 #[test]
@@ -222,14 +319,24 @@ fn camera_from_look_at_sees_its_target() {
     // centre of the image.
     let t = Vec3::new(3.0, 1.0, -4.0);
     let e = 0.05;
-    let p = vec![t + Vec3::new(-e, -e, 0.0), t + Vec3::new(e, -e, 0.0), t + Vec3::new(e, e, 0.0), t + Vec3::new(-e, e, 0.0)];
+    let p = vec![
+        t + Vec3::new(-e, -e, 0.0),
+        t + Vec3::new(e, -e, 0.0),
+        t + Vec3::new(e, e, 0.0),
+        t + Vec3::new(-e, e, 0.0),
+    ];
     let dl = colour_mesh(p, vec![[0, 1, 2], [0, 2, 3]]);
     let cam = PlacedCamera {
         camera: Camera::perspective(0.5, 0.1, Some(100.0)),
         world_from_camera: look_at(Vec3::new(3.0, 1.0, 6.0), t, Vec3::Y),
     };
-    let (frame, _) = render(&dl, &cam, &settings(21, 21, Interpolation::Perspective), None).unwrap();
+    let (frame, _) = render(
+        &dl,
+        &cam,
+        &settings(21, 21, Interpolation::Perspective),
+        None,
+    )
+    .unwrap();
     assert!(frame.pixel(10, 10).x >= 0.0);
     assert!(frame.pixel(0, 0).x < 0.0 && frame.pixel(20, 20).x < 0.0);
 }
-

@@ -6,7 +6,10 @@
 //! resolved against the scene file's folder.
 
 use super::camera::look_at;
-use super::{Camera, DrawList, Light, LightKind, Material, PlacedCamera, Projection, ShadingModel, TextureBinding};
+use super::{
+    Camera, DrawList, Light, LightKind, Material, PlacedCamera, Projection, ShadingModel,
+    TextureBinding,
+};
 use crate::io::{self, Limits};
 use crate::math::{Mat3, Mat4, Vec3, Vec4};
 use crate::mesh::generate;
@@ -101,6 +104,7 @@ struct MaterialSection {
     specular: Option<Spec>,
     shininess: Option<f32>,
     metal: Option<bool>,
+    normals: Option<String>,
     texture: Option<TextureSection>,
 }
 
@@ -165,7 +169,11 @@ enum Scale {
     Axes([f32; 3]),
 }
 
-fn parse_enum<T: std::str::FromStr<Err = String>>(v: &Option<String>, what: &str, file: &Path) -> Result<Option<T>> {
+fn parse_enum<T: std::str::FromStr<Err = String>>(
+    v: &Option<String>,
+    what: &str,
+    file: &Path,
+) -> Result<Option<T>> {
     match v {
         None => Ok(None),
         Some(s) => s
@@ -183,9 +191,18 @@ pub fn load_scene_file(path: &Path, limits: &Limits) -> Result<SceneDescription>
 }
 
 /// Parses scene-file text; `name` names it in errors, `base` resolves relative paths.
-pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Result<SceneDescription> {
+pub fn parse_scene(
+    text: &str,
+    name: &Path,
+    base: &Path,
+    limits: &Limits,
+) -> Result<SceneDescription> {
     let f: SceneFile = toml::from_str(text).map_err(|e| {
-        Error::invalid(name, "scene file", e.to_string().trim_end().replace('\n', "\n  "))
+        Error::invalid(
+            name,
+            "scene file",
+            e.to_string().trim_end().replace('\n', "\n  "),
+        )
     })?;
     let mut warnings = Vec::new();
 
@@ -218,7 +235,8 @@ pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Res
     if let Some(a) = r.ambient {
         s.ambient = Vec3::from_array(a);
     }
-    let color_space = parse_enum::<ColorSpace>(&r.color_space, "render.color_space", name)?.unwrap_or_default();
+    let color_space =
+        parse_enum::<ColorSpace>(&r.color_space, "render.color_space", name)?.unwrap_or_default();
     let srgb = color_space == ColorSpace::Srgb;
 
     // Materials by name.
@@ -246,6 +264,7 @@ pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Res
             mat.shininess = p;
         }
         mat.metal = m.metal.unwrap_or(false);
+        mat.normals = parse_enum::<NormalMode>(&m.normals, &el, name)?;
         if let Some(t) = &m.texture {
             mat.base_color_texture = Some(texture_binding(t, &el, name, base, srgb, limits)?);
             if m.base_color.is_none() {
@@ -253,7 +272,11 @@ pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Res
             }
         }
         if materials.insert(m.name.clone(), Arc::new(mat)).is_some() {
-            return Err(Error::invalid(name, &el, "a material of this name is already defined"));
+            return Err(Error::invalid(
+                name,
+                &el,
+                "a material of this name is already defined",
+            ));
         }
     }
 
@@ -269,19 +292,33 @@ pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Res
         };
         let mut scene = match (&o.shape, &o.file) {
             (Some(shape), None) => {
-                let mesh = match shape.as_str() {
-                    "sphere" => generate::uv_sphere(o.radius.unwrap_or(1.0), o.segments.unwrap_or(64), o.rings.unwrap_or(32)),
-                    "torus" => generate::torus(o.major.unwrap_or(1.0), o.minor.unwrap_or(0.3), o.segments.unwrap_or(96), o.rings.unwrap_or(48)),
-                    "plane" => generate::plane(o.size.unwrap_or(2.0), o.divisions.unwrap_or(1), o.uv_scale.unwrap_or(1.0)),
-                    "cube" => generate::cube(o.size.unwrap_or(1.0)),
-                    other => {
-                        return Err(Error::invalid(
+                let mesh =
+                    match shape.as_str() {
+                        "sphere" => generate::uv_sphere(
+                            o.radius.unwrap_or(1.0),
+                            o.segments.unwrap_or(64),
+                            o.rings.unwrap_or(32),
+                        ),
+                        "torus" => generate::torus(
+                            o.major.unwrap_or(1.0),
+                            o.minor.unwrap_or(0.3),
+                            o.segments.unwrap_or(96),
+                            o.rings.unwrap_or(48),
+                        ),
+                        "plane" => generate::plane(
+                            o.size.unwrap_or(2.0),
+                            o.divisions.unwrap_or(1),
+                            o.uv_scale.unwrap_or(1.0),
+                        ),
+                        "cube" => generate::cube(o.size.unwrap_or(1.0)),
+                        other => return Err(Error::invalid(
                             name,
                             &el,
-                            format!("unknown shape '{other}' (expected sphere, torus, plane or cube)"),
-                        ))
-                    }
-                };
+                            format!(
+                                "unknown shape '{other}' (expected sphere, torus, plane or cube)"
+                            ),
+                        )),
+                    };
                 io::single_scene(mesh)
             }
             (None, Some(file)) => {
@@ -290,7 +327,13 @@ pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Res
                 warnings.extend(loaded.warnings);
                 loaded.scene
             }
-            _ => return Err(Error::invalid(name, &el, "needs exactly one of 'shape' or 'file'")),
+            _ => {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    "needs exactly one of 'shape' or 'file'",
+                ))
+            }
         };
         if let Some(m) = &override_mat {
             for n in &mut scene.nodes {
@@ -299,7 +342,9 @@ pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Res
                 }
             }
         }
-        let mut dl = scene.flatten().map_err(|e| Error::invalid(name, &el, e.to_string()))?;
+        let mut dl = scene
+            .flatten()
+            .map_err(|e| Error::invalid(name, &el, e.to_string()))?;
         dl.transform(&object_transform(o));
         draw.extend(dl);
     }
@@ -331,7 +376,12 @@ pub fn parse_scene(text: &str, name: &Path, base: &Path, limits: &Limits) -> Res
 /// A model file given directly: its own camera (the first) or one framing its bounds, its own
 /// lights or the default ones.
 /// With `auto_camera` the file's cameras are ignored.
-pub fn scene_from_model(path: &Path, settings: RenderSettings, limits: &Limits, auto: bool) -> Result<SceneDescription> {
+pub fn scene_from_model(
+    path: &Path,
+    settings: RenderSettings,
+    limits: &Limits,
+    auto: bool,
+) -> Result<SceneDescription> {
     let loaded = io::load_model(path, limits)?;
     let mut draw = loaded
         .scene
@@ -366,25 +416,49 @@ fn resolve(base: &Path, file: &str) -> PathBuf {
     }
 }
 
-fn texture_binding(t: &TextureSection, el: &str, name: &Path, base: &Path, srgb: bool, limits: &Limits) -> Result<TextureBinding> {
+fn texture_binding(
+    t: &TextureSection,
+    el: &str,
+    name: &Path,
+    base: &Path,
+    srgb: bool,
+    limits: &Limits,
+) -> Result<TextureBinding> {
     let el = format!("{el} texture");
     let texture: Texture = match (&t.file, &t.builtin) {
         (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)?,
         (None, Some(b)) => match b.as_str() {
-            "test-image" => test_image::numbered_test_image(t.size.unwrap_or(512), t.squares.unwrap_or(10)),
+            "test-image" => {
+                test_image::numbered_test_image(t.size.unwrap_or(512), t.squares.unwrap_or(10))
+            }
             "checker" | "checkerboard" => {
                 let [a, b] = t.colors.unwrap_or([[1.0; 3], [0.0; 3]]);
                 let size = t.size.unwrap_or(512);
                 if size > 16384 {
                     return Err(Error::invalid(name, &el, "size is larger than 16384"));
                 }
-                test_image::checkerboard(size, t.squares.unwrap_or(8), Vec3::from_array(a).extend(1.0), Vec3::from_array(b).extend(1.0))
+                test_image::checkerboard(
+                    size,
+                    t.squares.unwrap_or(8),
+                    Vec3::from_array(a).extend(1.0),
+                    Vec3::from_array(b).extend(1.0),
+                )
             }
             other => {
-                return Err(Error::invalid(name, &el, format!("unknown builtin '{other}' (expected test-image or checker)")))
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    format!("unknown builtin '{other}' (expected test-image or checker)"),
+                ))
             }
         },
-        _ => return Err(Error::invalid(name, &el, "needs exactly one of 'file' or 'builtin'")),
+        _ => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                "needs exactly one of 'file' or 'builtin'",
+            ))
+        }
     };
     let filter = parse_enum::<Filter>(&t.filter, &el, name)?.unwrap_or_default();
     let wrap = parse_enum::<Wrap>(&t.wrap, &el, name)?.unwrap_or_default();
@@ -432,7 +506,11 @@ fn light(l: &LightSection, el: &str, name: &Path) -> Result<Light> {
             outer: l.outer_cone_deg.unwrap_or(45.0).to_radians(),
         },
         other => {
-            return Err(Error::invalid(name, el, format!("unknown light type '{other}' (expected directional, point or spot)")))
+            return Err(Error::invalid(
+                name,
+                el,
+                format!("unknown light type '{other}' (expected directional, point or spot)"),
+            ))
         }
     };
     let need_dir = !matches!(kind, LightKind::Point);
@@ -441,7 +519,13 @@ fn light(l: &LightSection, el: &str, name: &Path) -> Result<Light> {
         Some(d) => Vec3::from_array(d)
             .try_normalize()
             .ok_or_else(|| Error::invalid(name, el, "direction has zero length"))?,
-        None if need_dir => return Err(Error::invalid(name, el, "needs a 'direction' (the way the light travels)")),
+        None if need_dir => {
+            return Err(Error::invalid(
+                name,
+                el,
+                "needs a 'direction' (the way the light travels)",
+            ))
+        }
         None => -Vec3::Z,
     };
     let position = match l.position {
@@ -463,18 +547,33 @@ fn light(l: &LightSection, el: &str, name: &Path) -> Result<Light> {
 fn camera(c: &CameraSection, draw: &DrawList, name: &Path) -> Result<PlacedCamera> {
     if let Some(i) = c.model {
         return draw.cameras.get(i).cloned().ok_or_else(|| {
-            Error::invalid(name, "camera", format!("camera.model = {i}, but the models bring {} cameras", draw.cameras.len()))
+            Error::invalid(
+                name,
+                "camera",
+                format!(
+                    "camera.model = {i}, but the models bring {} cameras",
+                    draw.cameras.len()
+                ),
+            )
         });
     }
     let (Some(eye), Some(target)) = (c.eye, c.target) else {
-        return Err(Error::invalid(name, "camera", "needs 'eye' and 'target' (or 'model')"));
+        return Err(Error::invalid(
+            name,
+            "camera",
+            "needs 'eye' and 'target' (or 'model')",
+        ));
     };
     let eye = Vec3::from_array(eye);
     let target = Vec3::from_array(target);
     let up = Vec3::from_array(c.up.unwrap_or([0.0, 1.0, 0.0]));
     let fwd = target - eye;
     if fwd.length_squared() == 0.0 || fwd.cross(up).length_squared() < 1e-12 {
-        return Err(Error::invalid(name, "camera", "eye equals target, or 'up' is parallel to the view direction"));
+        return Err(Error::invalid(
+            name,
+            "camera",
+            "eye equals target, or 'up' is parallel to the view direction",
+        ));
     }
     let znear = c.znear.unwrap_or(0.1);
     let projection = match c.projection.as_deref().unwrap_or("perspective") {
@@ -493,16 +592,36 @@ fn camera(c: &CameraSection, draw: &DrawList, name: &Path) -> Result<PlacedCamer
                 zfar: c.zfar.unwrap_or(1000.0),
             }
         }
-        other => return Err(Error::invalid(name, "camera", format!("unknown projection '{other}'"))),
+        other => {
+            return Err(Error::invalid(
+                name,
+                "camera",
+                format!("unknown projection '{other}'"),
+            ))
+        }
     };
     let valid = match projection {
-        Projection::Perspective { yfov, znear, zfar, .. } => {
-            yfov > 0.0 && yfov < std::f32::consts::PI && znear > 0.0 && zfar.is_none_or(|f| f > znear)
+        Projection::Perspective {
+            yfov, znear, zfar, ..
+        } => {
+            yfov > 0.0
+                && yfov < std::f32::consts::PI
+                && znear > 0.0
+                && zfar.is_none_or(|f| f > znear)
         }
-        Projection::Orthographic { xmag, ymag, znear, zfar } => xmag > 0.0 && ymag > 0.0 && zfar > znear,
+        Projection::Orthographic {
+            xmag,
+            ymag,
+            znear,
+            zfar,
+        } => xmag > 0.0 && ymag > 0.0 && zfar > znear,
     };
     if !valid {
-        return Err(Error::invalid(name, "camera", "needs 0 < yfov < 180°, 0 < znear < zfar (and positive xmag, ymag)"));
+        return Err(Error::invalid(
+            name,
+            "camera",
+            "needs 0 < yfov < 180°, 0 < znear < zfar (and positive xmag, ymag)",
+        ));
     }
     Ok(PlacedCamera {
         camera: Camera {
@@ -523,7 +642,10 @@ pub fn auto_camera(draw: &DrawList, aspect: f32) -> PlacedCamera {
         (b.center(), b.radius().max(1e-6))
     };
     let yfov = 40f32.to_radians();
-    let half = (yfov / 2.0).tan().atan().min((aspect * (yfov / 2.0).tan()).atan());
+    let half = (yfov / 2.0)
+        .tan()
+        .atan()
+        .min((aspect * (yfov / 2.0).tan()).atan());
     let dist = radius / half.sin() * 1.05;
     let dir = Vec3::new(0.55, 0.45, 1.0).normalize();
     let eye = center + dir * dist;

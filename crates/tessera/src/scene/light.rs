@@ -9,7 +9,10 @@ pub enum LightKind {
     Directional,
     Point,
     /// Cone angles in radians from the axis; full intensity inside `inner`, none past `outer`.
-    Spot { inner: f32, outer: f32 },
+    Spot {
+        inner: f32,
+        outer: f32,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]

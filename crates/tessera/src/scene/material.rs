@@ -69,6 +69,8 @@ pub struct Material {
     pub shininess: f32,
     /// Metal: the highlight takes the surface colour (c_p = c_r), as Eq. 10.9's note says.
     pub metal: bool,
+    /// Which normal this material is shaded with; None: the frame's setting.
+    pub normals: Option<crate::render::NormalMode>,
 }
 
 impl Default for Material {
@@ -81,6 +83,7 @@ impl Default for Material {
             specular: Vec3::splat(0.25),
             shininess: 32.0,
             metal: false,
+            normals: None,
         }
     }
 }

@@ -95,7 +95,15 @@ mod tests {
     #[test]
     fn lambert_is_cosine_law() {
         let l = Vec3::new(0.0, 0.5, 3f32.sqrt() / 2.0); // 60° from n = Y
-        let t = light_terms(ShadingModel::Lambert, Vec3::Y, Vec3::ZERO, Vec3::Y, &[sun(l)], Vec3::ZERO, 1.0);
+        let t = light_terms(
+            ShadingModel::Lambert,
+            Vec3::Y,
+            Vec3::ZERO,
+            Vec3::Y,
+            &[sun(l)],
+            Vec3::ZERO,
+            1.0,
+        );
         assert!((t.diffuse.x - 0.5).abs() < 1e-6);
         assert_eq!(t.specular, Vec3::ZERO);
     }
@@ -120,8 +128,24 @@ mod tests {
         let l = Vec3::new(0.0, 1.0, 0.0);
         let sigma = 0.3f32;
         let e = Vec3::new(sigma.sin(), sigma.cos(), 0.0);
-        let p = light_terms(ShadingModel::Phong, Vec3::Y, Vec3::ZERO, e, &[sun(l)], Vec3::ZERO, 1.0);
-        let b = light_terms(ShadingModel::BlinnPhong, Vec3::Y, Vec3::ZERO, e, &[sun(l)], Vec3::ZERO, 1.0);
+        let p = light_terms(
+            ShadingModel::Phong,
+            Vec3::Y,
+            Vec3::ZERO,
+            e,
+            &[sun(l)],
+            Vec3::ZERO,
+            1.0,
+        );
+        let b = light_terms(
+            ShadingModel::BlinnPhong,
+            Vec3::Y,
+            Vec3::ZERO,
+            e,
+            &[sun(l)],
+            Vec3::ZERO,
+            1.0,
+        );
         assert!((p.specular.x - sigma.cos()).abs() < 1e-5);
         assert!((b.specular.x - (sigma / 2.0).cos()).abs() < 1e-5);
     }
@@ -132,8 +156,16 @@ mod tests {
             diffuse: Vec3::splat(0.5),
             specular: Vec3::splat(0.25),
         };
-        let c = combine(ShadingModel::BlinnPhong, Vec3::new(1.0, 0.5, 0.0), Vec3::splat(0.4), &t);
+        let c = combine(
+            ShadingModel::BlinnPhong,
+            Vec3::new(1.0, 0.5, 0.0),
+            Vec3::splat(0.4),
+            &t,
+        );
         assert!((c - Vec3::new(0.6, 0.35, 0.1)).length() < 1e-6);
-        assert_eq!(combine(ShadingModel::Unlit, Vec3::X, Vec3::ONE, &t), Vec3::X);
+        assert_eq!(
+            combine(ShadingModel::Unlit, Vec3::X, Vec3::ONE, &t),
+            Vec3::X
+        );
     }
 }

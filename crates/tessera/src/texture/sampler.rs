@@ -89,8 +89,12 @@ impl Sampler {
     /// rule picks the texel to the right/above consistently (also for negative u).
     #[inline]
     pub fn nearest(&self, t: &Texture, uv: Vec2) -> Vec4 {
-        let i = self.wrap_u.apply(floor_index(uv.x * t.width() as f32), t.width());
-        let j = self.wrap_v.apply(floor_index(uv.y * t.height() as f32), t.height());
+        let i = self
+            .wrap_u
+            .apply(floor_index(uv.x * t.width() as f32), t.width());
+        let j = self
+            .wrap_v
+            .apply(floor_index(uv.y * t.height() as f32), t.height());
         t.texel(i, j)
     }
 
@@ -182,8 +186,14 @@ mod tests {
     fn nearest_picks_the_containing_texel() {
         let t = index_texture();
         let s = Sampler::new(Filter::Nearest, Wrap::Repeat);
-        assert_eq!(s.sample(&t, Vec2::new(0.1, 0.1)).truncate().truncate(), Vec2::new(0.0, 0.0));
-        assert_eq!(s.sample(&t, Vec2::new(0.9, 0.9)).truncate().truncate(), Vec2::new(3.0, 1.0));
+        assert_eq!(
+            s.sample(&t, Vec2::new(0.1, 0.1)).truncate().truncate(),
+            Vec2::new(0.0, 0.0)
+        );
+        assert_eq!(
+            s.sample(&t, Vec2::new(0.9, 0.9)).truncate().truncate(),
+            Vec2::new(3.0, 1.0)
+        );
         // Texel 1 covers u ∈ [0.25, 0.5).
         assert_eq!(s.sample(&t, Vec2::new(0.25, 0.2)).x, 1.0);
         assert_eq!(s.sample(&t, Vec2::new(0.2499, 0.2)).x, 0.0);
