@@ -10,6 +10,23 @@
 //! Figure 11.4); glTF's top-left UV origin is converted on load. Depth: [near, far] maps to
 //! [0, 1], smaller is nearer. Colours are linear inside; sRGB is decoded on input for colour
 //! textures and encoded on output for 8-bit files.
+//!
+//! # Example
+//!
+//! Render the built-in demo scene small and look at a pixel:
+//!
+//! ```
+//! let mut scene = tessera::demo::demo_scene()?;
+//! scene.settings.width = 96;
+//! scene.settings.height = 54;
+//! let (frame, stats) = tessera::render::render(&scene.draw, &scene.camera, &scene.settings, None)?;
+//! assert_eq!(frame.pixels.len(), 96 * 54);
+//! assert!(stats.triangles > 0 && stats.samples_shaded > 0);
+//! // The top-left corner sees the sky: the scene's background colour.
+//! assert_eq!(frame.pixel(0, 0), scene.settings.background);
+//! // tessera::output::write_frame(&frame, "demo.png".as_ref(), scene.color_space)?;
+//! # Ok::<(), tessera::Error>(())
+//! ```
 
 pub mod demo;
 pub mod error;

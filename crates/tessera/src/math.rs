@@ -40,6 +40,27 @@ pub fn srgb8_to_linear_table() -> &'static [f32; 256] {
     })
 }
 
+/// Linear value → 8-bit sRGB code, rounded to nearest exactly as `to_u8(linear_to_srgb(c))`
+/// would be, but by a binary search over the 255 code boundaries (decoded once) instead of a
+/// `powf` per value.
+#[inline]
+pub fn linear_to_srgb8(c: f32) -> u8 {
+    use std::sync::OnceLock;
+    static BOUNDS: OnceLock<[f32; 255]> = OnceLock::new();
+    let b = BOUNDS.get_or_init(|| {
+        // Code k+1 begins where the encoded value reaches (k + ½)/255.
+        let mut t = [0.0; 255];
+        for (k, v) in t.iter_mut().enumerate() {
+            *v = srgb_to_linear((k as f32 + 0.5) / 255.0);
+        }
+        t
+    });
+    if c.is_nan() {
+        return 0;
+    }
+    b.partition_point(|&t| t <= c) as u8
+}
+
 /// Quantise a value in [0,1] to 8 bits with rounding (NaN → 0).
 #[inline]
 pub fn to_u8(c: f32) -> u8 {
@@ -102,6 +123,24 @@ mod tests {
         // The two pieces of the curve meet: continuity at the threshold.
         let a = 0.04045f32;
         assert!((a / 12.92 - ((a + 0.055) / 1.055).powf(2.4)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn srgb8_table_agrees_with_the_curve() {
+        for i in 0..=255u8 {
+            assert_eq!(linear_to_srgb8(srgb_to_linear(i as f32 / 255.0)), i);
+        }
+        let mut disagreements = 0;
+        for k in 0..100_000 {
+            let v = k as f32 / 100_000.0;
+            if linear_to_srgb8(v) != to_u8(linear_to_srgb(v)) {
+                disagreements += 1; // only possible within float rounding of a boundary
+            }
+        }
+        assert!(disagreements <= 2, "{disagreements}");
+        assert_eq!(linear_to_srgb8(-1.0), 0);
+        assert_eq!(linear_to_srgb8(5.0), 255);
+        assert_eq!(linear_to_srgb8(f32::NAN), 0);
     }
 
     #[test]

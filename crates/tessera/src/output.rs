@@ -2,7 +2,7 @@
 //! linear), chosen by extension. Files are written to a temporary file in the same folder and
 //! renamed into place, so an existing file is never left half-overwritten.
 
-use crate::math::{linear_to_srgb, to_u8};
+use crate::math::{linear_to_srgb8, to_u8};
 use crate::render::Frame;
 use crate::{Error, Result};
 use std::fmt;
@@ -72,7 +72,7 @@ pub fn to_rgb8(frame: &Frame, cs: ColorSpace) -> Vec<u8> {
     for c in &frame.pixels {
         for v in c.to_array() {
             out.push(match cs {
-                ColorSpace::Srgb => to_u8(linear_to_srgb(v)),
+                ColorSpace::Srgb => linear_to_srgb8(v),
                 ColorSpace::Linear => to_u8(v),
             });
         }

@@ -160,6 +160,25 @@ fn spider_stl_binary_and_ascii_agree() {
 }
 
 #[test]
+fn khronos_texture_transform_test() {
+    // Khronos' TextureTransformTest: every arrow must point at a green check mark when offset,
+    // rotation, scale and the texCoord override of KHR_texture_transform are right (looked at;
+    // the golden image guards it).
+    let scene = scene_from_model(
+        &model("glTF2/textureTransform/TextureTransformTest.gltf"),
+        settings(),
+        &Limits::default(),
+        false,
+    )
+    .unwrap();
+    let mut s = scene.settings.clone();
+    s.shading_override = Some(tessera::scene::ShadingModel::Unlit);
+    let (frame, stats) = render(&scene.draw, &scene.camera, &s, None).unwrap();
+    assert_eq!(stats.triangles, 24);
+    check_golden("texture_transform", &frame);
+}
+
+#[test]
 fn stl_with_two_solids_reads_both() {
     let l = load_model(
         &model("STL/triangle_with_two_solids.stl"),

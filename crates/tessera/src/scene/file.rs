@@ -292,33 +292,34 @@ pub fn parse_scene(
         };
         let mut scene = match (&o.shape, &o.file) {
             (Some(shape), None) => {
-                let mesh =
-                    match shape.as_str() {
-                        "sphere" => generate::uv_sphere(
-                            o.radius.unwrap_or(1.0),
-                            o.segments.unwrap_or(64),
-                            o.rings.unwrap_or(32),
-                        ),
-                        "torus" => generate::torus(
-                            o.major.unwrap_or(1.0),
-                            o.minor.unwrap_or(0.3),
-                            o.segments.unwrap_or(96),
-                            o.rings.unwrap_or(48),
-                        ),
-                        "plane" => generate::plane(
-                            o.size.unwrap_or(2.0),
-                            o.divisions.unwrap_or(1),
-                            o.uv_scale.unwrap_or(1.0),
-                        ),
-                        "cube" => generate::cube(o.size.unwrap_or(1.0)),
-                        other => return Err(Error::invalid(
+                let mesh = match shape.as_str() {
+                    "sphere" => generate::uv_sphere(
+                        o.radius.unwrap_or(1.0),
+                        o.segments.unwrap_or(64),
+                        o.rings.unwrap_or(32),
+                    ),
+                    "torus" => generate::torus(
+                        o.major.unwrap_or(1.0),
+                        o.minor.unwrap_or(0.3),
+                        o.segments.unwrap_or(96),
+                        o.rings.unwrap_or(48),
+                    ),
+                    "plane" => generate::plane(
+                        o.size.unwrap_or(2.0),
+                        o.divisions.unwrap_or(1),
+                        o.uv_scale.unwrap_or(1.0),
+                    ),
+                    "cube" => generate::cube(o.size.unwrap_or(1.0)),
+                    other => {
+                        return Err(Error::invalid(
                             name,
                             &el,
                             format!(
                                 "unknown shape '{other}' (expected sphere, torus, plane or cube)"
                             ),
-                        )),
-                    };
+                        ))
+                    }
+                };
                 io::single_scene(mesh)
             }
             (None, Some(file)) => {
@@ -632,31 +633,55 @@ fn camera(c: &CameraSection, draw: &DrawList, name: &Path) -> Result<PlacedCamer
     })
 }
 
-/// A camera that frames the bounding sphere of everything drawn, seen from the front, right and
-/// above (40° vertical field of view; the sphere fits both ways for the image's aspect).
+/// A camera that frames everything drawn, seen from the front, right and above: 40° vertical
+/// field of view, aimed at the centre of the bounding box, backed off until every vertex lies
+/// inside the view (with a 5% margin) for the image's aspect ratio.
 pub fn auto_camera(draw: &DrawList, aspect: f32) -> PlacedCamera {
     let b = draw.bounds();
-    let (center, radius) = if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
-        (Vec3::ZERO, 1.0)
-    } else {
+    let ok = !b.is_empty() && b.min.is_finite() && b.max.is_finite();
+    let (center, radius) = if ok {
         (b.center(), b.radius().max(1e-6))
+    } else {
+        (Vec3::ZERO, 1.0)
     };
     let yfov = 40f32.to_radians();
-    let half = (yfov / 2.0)
-        .tan()
-        .atan()
-        .min((aspect * (yfov / 2.0).tan()).atan());
-    let dist = radius / half.sin() * 1.05;
-    let dir = Vec3::new(0.55, 0.45, 1.0).normalize();
-    let eye = center + dir * dist;
+    let tan_v = (yfov / 2.0).tan() / 1.05;
+    let tan_h = tan_v * aspect;
+    let back = Vec3::new(0.55, 0.45, 1.0).normalize();
+    let right = Vec3::Y.cross(back).normalize();
+    let up = back.cross(right);
+    // A vertex at offset q from the centre is in view from distance d along `back` when
+    // |q·right| ≤ (d − q·back)·tan_h and |q·up| ≤ (d − q·back)·tan_v.
+    let mut dist = 0.0f32;
+    // The extent of the vertices along `back`, for the near and far planes.
+    let (mut zmin, mut zmax) = (f32::INFINITY, f32::NEG_INFINITY);
+    for inst in &draw.instances {
+        for &p in &inst.mesh.positions {
+            let q = inst.model.transform_point3(p) - center;
+            if !q.is_finite() {
+                continue;
+            }
+            let z = q.dot(back);
+            dist = dist
+                .max(z + q.dot(right).abs() / tan_h)
+                .max(z + q.dot(up).abs() / tan_v);
+            zmin = zmin.min(z);
+            zmax = zmax.max(z);
+        }
+    }
+    if !(dist > 0.0) || !dist.is_finite() || zmin > zmax {
+        dist = radius / (yfov / 2.0).sin();
+        (zmin, zmax) = (-radius, radius);
+    }
+    let eye = center + back * dist;
     PlacedCamera {
         camera: Camera {
             name: "auto".into(),
             projection: Projection::Perspective {
                 yfov,
                 aspect: None,
-                znear: (dist - radius * 1.5).max(dist * 1e-3),
-                zfar: Some(dist + radius * 1.5),
+                znear: ((dist - zmax) * 0.9).max(dist * 1e-4),
+                zfar: Some((dist - zmin) * 1.1),
             },
         },
         world_from_camera: look_at(eye, center, Vec3::Y),
