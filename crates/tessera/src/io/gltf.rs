@@ -409,7 +409,7 @@ impl<'a> Ctx<'a> {
         let mut indices = Vec::with_capacity(flat.len() / 3);
         match mode {
             Mode::Triangles => {
-                if flat.len() % 3 != 0 {
+                if !flat.len().is_multiple_of(3) {
                     self.warnings.push(format!(
                         "{}: {element}: {} indices is not a multiple of 3; the rest is ignored",
                         self.path.display(),

@@ -39,7 +39,7 @@ impl ClipVolume {
         let mut code = 0;
         for (k, &dk) in d.iter().enumerate() {
             // NaN counts as outside, so non-finite vertices are rejected by the callers' checks.
-            if !(dk >= 0.0) {
+            if dk.is_nan() || dk < 0.0 {
                 code |= 1 << k;
             }
         }

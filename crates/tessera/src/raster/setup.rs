@@ -122,15 +122,14 @@ pub fn setup_triangle(
         v.swap(1, 2);
         area = -area;
     }
-    let mut bias = [0i64; 3];
-    for k in 0..3 {
+    let bias: [i64; 3] = std::array::from_fn(|k| {
         let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-        bias[k] = if is_top_left(x[a], y[a], x[b], y[b]) {
+        if is_top_left(x[a], y[a], x[b], y[b]) {
             0
         } else {
             -1
-        };
-    }
+        }
+    });
     let (minx, maxx) = (x.iter().min()?, x.iter().max()?);
     let (miny, maxy) = (y.iter().min()?, y.iter().max()?);
     // Samples whose centres lie in [min, max]: i·ONE + HALF ≥ min  ⇔  i ≥ ⌈(min − HALF)/ONE⌉.

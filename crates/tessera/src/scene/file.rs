@@ -669,7 +669,7 @@ pub fn auto_camera(draw: &DrawList, aspect: f32) -> PlacedCamera {
             zmax = zmax.max(z);
         }
     }
-    if !(dist > 0.0) || !dist.is_finite() || zmin > zmax {
+    if dist.is_nan() || dist <= 0.0 || !dist.is_finite() || zmin > zmax {
         dist = radius / (yfov / 2.0).sin();
         (zmin, zmax) = (-radius, radius);
     }

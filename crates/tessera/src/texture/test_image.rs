@@ -90,7 +90,11 @@ pub fn checkerboard(size: u32, squares: u32, a: Vec4, b: Vec4) -> Texture {
     let mut texels = Vec::with_capacity((size * size) as usize);
     for j in 0..size {
         for i in 0..size {
-            texels.push(if (i / s + j / s) % 2 == 0 { a } else { b });
+            texels.push(if (i / s + j / s).is_multiple_of(2) {
+                a
+            } else {
+                b
+            });
         }
     }
     Texture::new(size, size, texels)
