@@ -42,7 +42,7 @@ model = "lambert"
 builtin = "test-image"
 size = 1024
 squares = 10
-filter = "bilinear"
+filter = "aniso"
 wrap = "repeat"
 
 [[material]]

@@ -57,7 +57,15 @@ fn box_textured_gltf() {
         .base_color_texture
         .as_ref()
         .expect("base colour texture");
-    assert_eq!((tex.texture.width(), tex.texture.height()), (211, 211));
+    assert_eq!(
+        (tex.texture.base().width(), tex.texture.base().height()),
+        (211, 211)
+    );
+    assert_eq!(
+        tex.texture.levels(),
+        8,
+        "211 → 105 → 52 → 26 → 13 → 6 → 3 → 1"
+    );
     let (frame, tris) = render_model("glTF2/BoxTextured-glTF/BoxTextured.gltf", false);
     assert_eq!(tris, 12);
     assert!(coverage(&frame) > 0.2);

@@ -15,7 +15,7 @@ use crate::scene::{
     Camera, Light, LightKind, Material, Node, Primitive, Projection, Scene, ShadingModel,
     TextureBinding,
 };
-use crate::texture::{Filter, Sampler, Texture, Wrap};
+use crate::texture::{DownsampleFilter, Filter, Layout, MipMap, Sampler, TexCoordFn, Wrap};
 use crate::{Error, Result};
 use base64::Engine;
 use std::collections::HashMap;
@@ -140,7 +140,7 @@ struct Ctx<'a> {
     limits: &'a Limits,
     buffers: &'a [gltf::buffer::Data],
     /// Decoded images by (image index, sRGB).
-    textures: HashMap<(usize, bool), Arc<Texture>>,
+    textures: HashMap<(usize, bool), Arc<MipMap>>,
     warnings: Vec<String>,
 }
 
@@ -229,9 +229,18 @@ impl<'a> Ctx<'a> {
                 let texture = self.image(image, true)?;
                 {
                     let s = tex.sampler();
-                    let filter = match s.mag_filter() {
-                        Some(gltf::texture::MagFilter::Nearest) => Filter::Nearest,
-                        _ => Filter::Bilinear,
+                    // glTF's minification filter picks ours (its magnification filter is then
+                    // the level-0 lookup of the same family).
+                    use gltf::texture::{MagFilter, MinFilter};
+                    let filter = match (s.min_filter(), s.mag_filter()) {
+                        (Some(MinFilter::Nearest), _) => Filter::Nearest,
+                        (Some(MinFilter::Linear), _) => Filter::Bilinear,
+                        (
+                            Some(MinFilter::NearestMipmapNearest | MinFilter::LinearMipmapNearest),
+                            _,
+                        ) => Filter::NearestLevel,
+                        (None, Some(MagFilter::Nearest)) => Filter::Nearest,
+                        _ => Filter::Trilinear,
                     };
                     let mut b = TextureBinding::new(
                         texture,
@@ -239,13 +248,14 @@ impl<'a> Ctx<'a> {
                             filter,
                             wrap_u: wrap(s.wrap_s()),
                             wrap_v: wrap(s.wrap_t()),
+                            ..Default::default()
                         },
                     );
-                    b.uv_set = info.tex_coord() as usize;
+                    b.coords = TexCoordFn::Uv(info.tex_coord() as usize);
                     if let Some(tt) = info.texture_transform() {
                         b.transform = texture_transform(tt.offset(), tt.rotation(), tt.scale());
                         if let Some(set) = tt.tex_coord() {
-                            b.uv_set = set as usize;
+                            b.coords = TexCoordFn::Uv(set as usize);
                         }
                     }
                     mat.base_color_texture = Some(b);
@@ -256,7 +266,7 @@ impl<'a> Ctx<'a> {
     }
 
     /// Decodes image `index` (once per colour space).
-    fn image(&mut self, index: usize, srgb: bool) -> Result<Arc<Texture>> {
+    fn image(&mut self, index: usize, srgb: bool) -> Result<Arc<MipMap>> {
         if let Some(t) = self.textures.get(&(index, srgb)) {
             return Ok(t.clone());
         }
@@ -279,12 +289,11 @@ impl<'a> Ctx<'a> {
                 }
             }
         };
-        let t = Arc::new(super::image::decode_texture(
-            &bytes,
-            &name,
-            srgb,
-            self.limits,
-        )?);
+        let t = super::image::decode_texture(&bytes, &name, srgb, self.limits)?;
+        let t = Arc::new(
+            MipMap::new(t, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat))
+                .with_layout(Layout::Tiled),
+        );
         self.textures.insert((index, srgb), t.clone());
         Ok(t)
     }

@@ -7,7 +7,7 @@ use super::{Limits, Loaded};
 use crate::math::{Vec2, Vec3, Vec4};
 use crate::mesh::Mesh;
 use crate::scene::{Material, Primitive, ShadingModel, TextureBinding};
-use crate::texture::{Sampler, Texture};
+use crate::texture::{DownsampleFilter, Filter, Layout, MipMap, Sampler, Wrap};
 use crate::{Error, Result};
 use std::collections::HashMap;
 use std::path::Path;
@@ -46,7 +46,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             Vec::new()
         }
     };
-    let mut textures: HashMap<String, Option<Arc<Texture>>> = HashMap::new();
+    let mut textures: HashMap<String, Option<Arc<MipMap>>> = HashMap::new();
     let mut materials = Vec::new();
     for m in &mats {
         let mut mat = Material {
@@ -68,7 +68,10 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             let tex = textures.entry(map.clone()).or_insert_with(|| {
                 let file = base.join(map.replace('\\', "/"));
                 match super::image::read_texture(&file, true, limits) {
-                    Ok(t) => Some(Arc::new(t)),
+                    Ok(t) => Some(Arc::new(
+                        MipMap::new(t, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat))
+                            .with_layout(Layout::Tiled),
+                    )),
                     Err(e) => {
                         warnings.push(format!("material '{}': texture not loaded: {e}", m.name));
                         None
@@ -78,7 +81,10 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             if let Some(t) = tex {
                 // A texture replaces Kd rather than tinting it, as most OBJ exporters intend.
                 mat.base_color = Vec4::new(1.0, 1.0, 1.0, mat.base_color.w);
-                mat.base_color_texture = Some(TextureBinding::new(t.clone(), Sampler::default()));
+                mat.base_color_texture = Some(TextureBinding::new(
+                    t.clone(),
+                    Sampler::new(Filter::Trilinear, Wrap::Repeat),
+                ));
             }
         }
         materials.push(Arc::new(mat));

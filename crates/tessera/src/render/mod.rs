@@ -12,7 +12,7 @@ use crate::raster::vertex::{var, ClipVertex, NV};
 use crate::raster::{Cull, Interpolation};
 use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel};
 use crate::shading::{combine, light_terms, LightTerms};
-use crate::texture::Filter;
+use crate::texture::{Filter, Footprint, Space, TexCoordFn};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::fmt;
@@ -70,8 +70,10 @@ pub struct RenderSettings {
     pub cull: Cull,
     /// Replaces every material's shading model.
     pub shading_override: Option<ShadingModel>,
-    /// Replaces every texture's reconstruction filter.
+    /// Replaces every texture's filter.
     pub filter_override: Option<Filter>,
+    /// Replaces every texture's maximum anisotropy (anisotropic and EWA filters).
+    pub max_aniso: Option<f32>,
     /// Linear colour where nothing is drawn.
     pub background: Color,
     /// The ambient light c_a of Eq. 10.9.
@@ -91,6 +93,7 @@ impl Default for RenderSettings {
             cull: Cull::None,
             shading_override: None,
             filter_override: None,
+            max_aniso: None,
             background: Vec3::new(0.02, 0.02, 0.03),
             ambient: Vec3::splat(0.1),
             threads: None,
@@ -564,6 +567,20 @@ impl Fragment {
         )
     }
 
+    /// The world position and its derivatives with respect to screen x and y.
+    #[inline]
+    pub fn pos_with_derivatives(&self, v: [&ClipVertex; 3]) -> (Vec3, Vec3, Vec3) {
+        let d = |w: &[f32; 3]| {
+            let at = var::POS;
+            Vec3::new(
+                w[0] * v[0].var[at] + w[1] * v[1].var[at] + w[2] * v[2].var[at],
+                w[0] * v[0].var[at + 1] + w[1] * v[1].var[at + 1] + w[2] * v[2].var[at + 1],
+                w[0] * v[0].var[at + 2] + w[1] * v[1].var[at + 2] + w[2] * v[2].var[at + 2],
+            )
+        };
+        (d(&self.weights), d(&self.dweights_dx), d(&self.dweights_dy))
+    }
+
     /// The texture coordinates at `at` and their derivatives (du/dx, dv/dx), (du/dy, dv/dy).
     #[inline]
     pub fn uv_with_derivatives(&self, v: [&ClipVertex; 3], at: usize) -> (Vec2, Vec2, Vec2) {
@@ -594,13 +611,36 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32) -> Color {
     );
     let mut base = mat.base_color * color;
     if let Some(tb) = &mat.base_color_texture {
-        let at = if tb.uv_set == 1 { var::UV1 } else { var::UV0 };
-        let uv = Vec2::new(f.interp(v, at), f.interp(v, at + 1));
+        let (uv, fp) = match tb.coords {
+            TexCoordFn::Uv(set) => {
+                let at = if set == 1 { var::UV1 } else { var::UV0 };
+                let (uv, dx, dy) = f.uv_with_derivatives(v, at);
+                (uv, Footprint { dx, dy })
+            }
+            ref func => {
+                let (p, dpdx, dpdy) = f.pos_with_derivatives(v);
+                match tb.space {
+                    Space::World => func.eval(p, dpdx, dpdy),
+                    Space::Object => {
+                        let m = &inst.object_from_world;
+                        func.eval(
+                            m.transform_point3(p),
+                            m.transform_vector3(dpdx),
+                            m.transform_vector3(dpdy),
+                        )
+                    }
+                }
+            }
+        };
+        let (uv, fp) = tb.transform_footprint(uv, &fp);
         let mut sampler = tb.sampler;
         if let Some(filter) = s.filter_override {
             sampler.filter = filter;
         }
-        base *= sampler.sample(&tb.texture, tb.transform_uv(uv));
+        if let Some(a) = s.max_aniso {
+            sampler.max_aniso = a;
+        }
+        base *= sampler.sample(&tb.texture, uv, &fp);
     }
     let c_r = base.truncate();
     if model == ShadingModel::Unlit {

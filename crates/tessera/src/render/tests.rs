@@ -41,12 +41,11 @@ fn colour_mesh(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> DrawList {
         ..Default::default()
     };
     DrawList {
-        instances: vec![Instance {
-            mesh: Arc::new(mesh),
-            material: Arc::new(material),
-            model: Mat4::IDENTITY,
-            normal_matrix: crate::math::Mat3::IDENTITY,
-        }],
+        instances: vec![Instance::new(
+            Arc::new(mesh),
+            Arc::new(material),
+            Mat4::IDENTITY,
+        )],
         ..Default::default()
     }
 }

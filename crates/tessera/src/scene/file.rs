@@ -16,7 +16,9 @@ use crate::mesh::generate;
 use crate::output::ColorSpace;
 use crate::raster::{Cull, Interpolation};
 use crate::render::{NormalMode, RenderSettings};
-use crate::texture::{test_image, Filter, Sampler, Texture, Wrap};
+use crate::texture::{
+    test_image, DownsampleFilter, Filter, Layout, MipMap, Sampler, Space, TexCoordFn, Texture, Wrap,
+};
 use crate::{Error, Result};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -138,6 +140,17 @@ struct TextureSection {
     wrap_u: Option<String>,
     wrap_v: Option<String>,
     uv_set: Option<usize>,
+    coords: Option<String>,
+    space: Option<String>,
+    /// Rows of the 4×4 matrix of a geometric coordinate function.
+    matrix: Option<[[f32; 4]; 4]>,
+    mip_filter: Option<String>,
+    layout: Option<String>,
+    max_aniso: Option<f32>,
+    lod_bias: Option<f32>,
+    min_lod: Option<f32>,
+    max_lod: Option<f32>,
+    border: Option<[f32; 4]>,
     offset: Option<[f32; 2]>,
     scale: Option<[f32; 2]>,
     rotation_deg: Option<f32>,
@@ -461,15 +474,59 @@ fn texture_binding(
             ))
         }
     };
-    let filter = parse_enum::<Filter>(&t.filter, &el, name)?.unwrap_or_default();
+    let filter = parse_enum::<Filter>(&t.filter, &el, name)?.unwrap_or(Filter::Trilinear);
     let wrap = parse_enum::<Wrap>(&t.wrap, &el, name)?.unwrap_or_default();
+    let d = Sampler::default();
     let sampler = Sampler {
         filter,
         wrap_u: parse_enum::<Wrap>(&t.wrap_u, &el, name)?.unwrap_or(wrap),
         wrap_v: parse_enum::<Wrap>(&t.wrap_v, &el, name)?.unwrap_or(wrap),
+        border: t.border.map(Vec4::from_array).unwrap_or(d.border),
+        max_aniso: t.max_aniso.unwrap_or(d.max_aniso).max(1.0),
+        lod_bias: t.lod_bias.unwrap_or(d.lod_bias),
+        min_lod: t.min_lod.unwrap_or(d.min_lod),
+        max_lod: t.max_lod.unwrap_or(d.max_lod),
     };
-    let mut b = TextureBinding::new(Arc::new(texture), sampler);
-    b.uv_set = t.uv_set.unwrap_or(0);
+    let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, &el, name)?.unwrap_or_default();
+    let layout = match t.layout.as_deref() {
+        None | Some("tiled") => Layout::Tiled,
+        Some("row-major") | Some("rows") => Layout::RowMajor,
+        Some(other) => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown layout '{other}' (expected tiled or row-major)"),
+            ))
+        }
+    };
+    let mip =
+        MipMap::new(texture, mip_filter, (sampler.wrap_u, sampler.wrap_v)).with_layout(layout);
+    let mut b = TextureBinding::new(Arc::new(mip), sampler);
+    let m = t
+        .matrix
+        .map(|rows| Mat4::from_cols_array_2d(&rows).transpose())
+        .unwrap_or(Mat4::IDENTITY);
+    b.coords = match t.coords.as_deref().unwrap_or("uv") {
+        "uv" => TexCoordFn::Uv(t.uv_set.unwrap_or(0)),
+        "planar" => TexCoordFn::Planar(m),
+        "projective" => TexCoordFn::Projective(m),
+        "spherical" => TexCoordFn::Spherical(m),
+        "cylindrical" => TexCoordFn::Cylindrical(m),
+        other => {
+            return Err(Error::invalid(name, &el, format!("unknown coords '{other}' (expected uv, planar, projective, spherical or cylindrical)")))
+        }
+    };
+    b.space = match t.space.as_deref().unwrap_or("object") {
+        "object" => Space::Object,
+        "world" => Space::World,
+        other => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown space '{other}' (expected object or world)"),
+            ))
+        }
+    };
     // M_T = T(offset) · R(rotation) · S(scale), acting on (u, v, 1) in our v-up space.
     let [ox, oy] = t.offset.unwrap_or([0.0, 0.0]);
     let [sx, sy] = t.scale.unwrap_or([1.0, 1.0]);

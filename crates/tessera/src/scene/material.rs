@@ -1,7 +1,7 @@
 //! Materials: which shading model of §10.2 a surface uses and its parameters.
 
 use crate::math::{Color, Mat3, Vec2, Vec3, Vec4};
-use crate::texture::{Sampler, Texture};
+use crate::texture::{Footprint, MipMap, Sampler, Space, TexCoordFn};
 use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
@@ -24,19 +24,23 @@ pub enum ShadingModel {
 /// texture transform M_T (§11.2.3) applied to the coordinates before the lookup.
 #[derive(Clone, Debug)]
 pub struct TextureBinding {
-    pub texture: Arc<Texture>,
+    pub texture: Arc<MipMap>,
     pub sampler: Sampler,
-    pub uv_set: usize,
+    /// Which texture coordinates: a vertex UV set or a function of the surface point (§11.2).
+    pub coords: TexCoordFn,
+    /// The space a geometric coordinate function sees the point in.
+    pub space: Space,
     /// Homogeneous 2D transform of (u, v, 1), in tessera's UV convention.
     pub transform: Mat3,
 }
 
 impl TextureBinding {
-    pub fn new(texture: Arc<Texture>, sampler: Sampler) -> Self {
+    pub fn new(texture: Arc<MipMap>, sampler: Sampler) -> Self {
         TextureBinding {
             texture,
             sampler,
-            uv_set: 0,
+            coords: TexCoordFn::Uv(0),
+            space: Space::Object,
             transform: Mat3::IDENTITY,
         }
     }
@@ -44,15 +48,39 @@ impl TextureBinding {
     /// Texture coordinates after M_T (with the projective divide if M_T is projective).
     #[inline]
     pub fn transform_uv(&self, uv: Vec2) -> Vec2 {
+        self.transform_footprint(uv, &Footprint::default()).0
+    }
+
+    /// Coordinates and footprint after M_T: the footprint's axes go through M_T's Jacobian
+    /// at the point (its linear part when M_T is affine; the quotient rule when projective).
+    #[inline]
+    pub fn transform_footprint(&self, uv: Vec2, fp: &Footprint) -> (Vec2, Footprint) {
         if self.transform == Mat3::IDENTITY {
-            return uv;
+            return (uv, *fp);
         }
-        let h = self.transform * Vec3::new(uv.x, uv.y, 1.0);
-        if h.z != 0.0 && h.z != 1.0 {
-            Vec2::new(h.x / h.z, h.y / h.z)
-        } else {
-            Vec2::new(h.x, h.y)
+        let m = &self.transform;
+        let h = *m * Vec3::new(uv.x, uv.y, 1.0);
+        let hx = *m * Vec3::new(fp.dx.x, fp.dx.y, 0.0);
+        let hy = *m * Vec3::new(fp.dy.x, fp.dy.y, 0.0);
+        if h.z == 1.0 && hx.z == 0.0 && hy.z == 0.0 {
+            return (
+                h.truncate(),
+                Footprint {
+                    dx: hx.truncate(),
+                    dy: hy.truncate(),
+                },
+            );
         }
+        let inv = if h.z != 0.0 { 1.0 / h.z } else { 0.0 };
+        let p = h.truncate() * inv;
+        let d = |dh: Vec3| (dh.truncate() - p * dh.z) * inv;
+        (
+            p,
+            Footprint {
+                dx: d(hx),
+                dy: d(hy),
+            },
+        )
     }
 }
 

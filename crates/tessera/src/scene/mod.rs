@@ -50,6 +50,31 @@ pub struct Instance {
     pub model: Mat4,
     /// Transforms normals: the inverse transpose of the model matrix's linear part.
     pub normal_matrix: Mat3,
+    /// World → object (the inverse of `model`), for object-space texture coordinates.
+    pub object_from_world: Mat4,
+}
+
+impl Instance {
+    pub fn new(mesh: Arc<Mesh>, material: Arc<Material>, model: Mat4) -> Instance {
+        let mut i = Instance {
+            mesh,
+            material,
+            model,
+            normal_matrix: Mat3::IDENTITY,
+            object_from_world: Mat4::IDENTITY,
+        };
+        i.set_model(model);
+        i
+    }
+
+    /// Sets the model matrix and the matrices derived from it.
+    pub fn set_model(&mut self, model: Mat4) {
+        self.model = model;
+        let nm = Mat3::from_mat4(model).inverse().transpose();
+        self.normal_matrix = if nm.is_finite() { nm } else { Mat3::IDENTITY };
+        let inv = model.inverse();
+        self.object_from_world = if inv.is_finite() { inv } else { Mat4::IDENTITY };
+    }
 }
 
 /// A camera placed in the world.
@@ -124,19 +149,9 @@ impl Scene {
             }
             on_path[i] = true;
             let world = parent * node.local;
-            let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
-            let normal_matrix = if normal_matrix.is_finite() {
-                normal_matrix
-            } else {
-                Mat3::IDENTITY
-            };
             for p in &node.primitives {
-                out.instances.push(Instance {
-                    mesh: p.mesh.clone(),
-                    material: p.material.clone(),
-                    model: world,
-                    normal_matrix,
-                });
+                out.instances
+                    .push(Instance::new(p.mesh.clone(), p.material.clone(), world));
             }
             if let Some(l) = &node.light {
                 out.lights.push(l.transformed(&world));
@@ -184,9 +199,7 @@ impl DrawList {
     /// Applies a further transform to everything (placing a loaded model in a scene file).
     pub fn transform(&mut self, m: &Mat4) {
         for inst in &mut self.instances {
-            inst.model = *m * inst.model;
-            let nm = Mat3::from_mat4(inst.model).inverse().transpose();
-            inst.normal_matrix = if nm.is_finite() { nm } else { Mat3::IDENTITY };
+            inst.set_model(*m * inst.model);
         }
         for l in &mut self.lights {
             *l = l.transformed(m);

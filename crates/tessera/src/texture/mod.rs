@@ -6,18 +6,40 @@
 //! Storage row j = 0 is therefore the *bottom* row of the picture: images read from files (top row
 //! first) are flipped on load.
 
+pub mod coords;
+pub mod mipmap;
 pub mod sampler;
 pub mod test_image;
 
-pub use sampler::{Filter, Sampler, Wrap};
+pub use coords::{Space, TexCoordFn};
+pub use mipmap::{DownsampleFilter, MipMap};
+pub use sampler::{Filter, Footprint, Sampler, Wrap};
 
 use crate::math::Vec4;
+
+/// How texels are laid out in memory (chapter 12's tiled multidimensional arrays).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Layout {
+    /// Row after row.
+    RowMajor,
+    /// 8×8-texel tiles, tile after tile, rows inside a tile: a bilinear or EWA footprint
+    /// touches one or a few tiles (1 KiB each) instead of several distant rows.
+    #[default]
+    Tiled,
+}
+
+/// Tile side of [`Layout::Tiled`] as a shift (8 texels).
+const TILE_SHIFT: u32 = 3;
+const TILE_MASK: u32 = (1 << TILE_SHIFT) - 1;
 
 /// A 2D texture of linear RGBA texels, row j = 0 at v = 0 (the bottom of the picture).
 #[derive(Clone, Debug)]
 pub struct Texture {
     width: u32,
     height: u32,
+    layout: Layout,
+    /// Tiles per row (Tiled layout).
+    tiles_x: u32,
     texels: Vec<Vec4>,
 }
 
@@ -30,7 +52,54 @@ impl Texture {
         Texture {
             width,
             height,
+            layout: Layout::RowMajor,
+            tiles_x: 0,
             texels,
+        }
+    }
+
+    /// The same texels in another layout.
+    pub fn with_layout(self, layout: Layout) -> Texture {
+        if layout == self.layout {
+            return self;
+        }
+        let (w, h) = (self.width, self.height);
+        let tiles_x = w.div_ceil(1 << TILE_SHIFT);
+        let tiles_y = h.div_ceil(1 << TILE_SHIFT);
+        let mut out = Texture {
+            width: w,
+            height: h,
+            layout,
+            tiles_x,
+            texels: Vec::new(),
+        };
+        let len = match layout {
+            Layout::RowMajor => (w * h) as usize,
+            Layout::Tiled => ((tiles_x * tiles_y) as usize) << (2 * TILE_SHIFT),
+        };
+        out.texels = vec![Vec4::ZERO; len];
+        for j in 0..h {
+            for i in 0..w {
+                let a = out.address(i, j);
+                out.texels[a] = self.texel(i, j);
+            }
+        }
+        out
+    }
+
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    #[inline]
+    fn address(&self, i: u32, j: u32) -> usize {
+        match self.layout {
+            Layout::RowMajor => j as usize * self.width as usize + i as usize,
+            Layout::Tiled => {
+                let tile = (j >> TILE_SHIFT) * self.tiles_x + (i >> TILE_SHIFT);
+                ((tile as usize) << (2 * TILE_SHIFT))
+                    + (((j & TILE_MASK) << TILE_SHIFT) | (i & TILE_MASK)) as usize
+            }
         }
     }
 
@@ -74,10 +143,39 @@ impl Texture {
     #[inline]
     pub fn texel(&self, i: u32, j: u32) -> Vec4 {
         debug_assert!(i < self.width && j < self.height);
-        self.texels[j as usize * self.width as usize + i as usize]
+        self.texels[self.address(i, j)]
     }
 
-    pub fn texels(&self) -> &[Vec4] {
-        &self.texels
+    /// All texels, row-major from the bottom row.
+    pub fn texels(&self) -> Vec<Vec4> {
+        let mut v = Vec::with_capacity((self.width * self.height) as usize);
+        for j in 0..self.height {
+            for i in 0..self.width {
+                v.push(self.texel(i, j));
+            }
+        }
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiled_layout_reads_the_same_texels() {
+        // Sizes that are not multiples of the tile side, too.
+        for (w, h) in [(1, 1), (8, 8), (13, 29), (64, 3)] {
+            let texels: Vec<Vec4> = (0..w * h).map(|k| Vec4::splat(k as f32)).collect();
+            let row = Texture::new(w, h, texels.clone());
+            let tiled = row.clone().with_layout(Layout::Tiled);
+            assert_eq!(tiled.layout(), Layout::Tiled);
+            for j in 0..h {
+                for i in 0..w {
+                    assert_eq!(tiled.texel(i, j), row.texel(i, j));
+                }
+            }
+            assert_eq!(tiled.with_layout(Layout::RowMajor).texels(), texels);
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! filter (§11.1 nearest, §11.3.2 bilinear). The conventions are the OpenGL 4.6 specification's
 //! (§8.14 "Texture minification", §8.14.2 "Coordinate wrapping and texel selection").
 
-use super::Texture;
+use super::{MipMap, Texture};
 use crate::math::{Vec2, Vec4};
 use std::fmt;
 use std::str::FromStr;
@@ -17,41 +17,119 @@ pub enum Wrap {
     /// Clamped to the first and last texel (the text's second lookup, printed with the name
     /// `texture_lookup_wrap` by mistake; it clamps; GL's `CLAMP_TO_EDGE`).
     ClampToEdge,
+    /// Outside the image the sampler's border colour (GL's `CLAMP_TO_BORDER`): the text's
+    /// "constant background color" for a texture that covers only part of a surface.
+    ClampToBorder,
     /// Reflected every other repetition (GL's `MIRRORED_REPEAT`).
     MirroredRepeat,
 }
 
-/// The reconstruction filter.
+/// The filter that turns a footprint into a texture value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Filter {
-    /// The texel whose square contains the point (§11.1 `texture_lookup`).
+    /// The texel whose square contains the point, level 0 (§11.1 `texture_lookup`).
     Nearest,
-    /// Bilinear interpolation of the four nearest texel centres (§11.3.2 `tex_sample_bilinear`).
+    /// Bilinear interpolation of the four nearest texel centres, level 0 (§11.3.2).
     #[default]
     Bilinear,
+    /// Bilinear in the one mipmap level nearest to k = log₂ D (GL's `LINEAR_MIPMAP_NEAREST`).
+    NearestLevel,
+    /// Bilinear in the two levels around k, blended (§11.3.4 `mipmap_sample_trilinear`; GL's
+    /// `LINEAR_MIPMAP_LINEAR`).
+    Trilinear,
+    /// Level from the footprint's minor axis, several trilinear probes along the major axis
+    /// (§11.3.5).
+    Anisotropic,
+    /// Elliptical weighted average: a Gaussian over the elliptical footprint (the margin note of
+    /// §11.3.1), the best and most expensive.
+    Ewa,
+}
+
+/// The pixel footprint in texture space: the columns of the Jacobian J of §11.3.1,
+/// u_x = (∂u/∂x, ∂v/∂x) and u_y = (∂u/∂y, ∂v/∂y), in texture coordinates per pixel (or per
+/// sample when supersampling).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Footprint {
+    pub dx: Vec2,
+    pub dy: Vec2,
 }
 
 /// One description of how to read a texture, shared by every caller.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sampler {
     pub filter: Filter,
     pub wrap_u: Wrap,
     pub wrap_v: Wrap,
+    /// The colour outside the image with [`Wrap::ClampToBorder`] (default transparent black).
+    pub border: Vec4,
+    /// Most probes (anisotropic) or most elongation of the ellipse (EWA); default 16.
+    pub max_aniso: f32,
+    /// Added to the level of detail k (positive: blurrier).
+    pub lod_bias: f32,
+    /// The level of detail is clamped to [min_lod, max_lod].
+    pub min_lod: f32,
+    pub max_lod: f32,
+}
+
+impl Default for Sampler {
+    fn default() -> Self {
+        Sampler {
+            filter: Filter::Bilinear,
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+            border: Vec4::ZERO,
+            max_aniso: 16.0,
+            lod_bias: 0.0,
+            min_lod: 0.0,
+            max_lod: 1000.0,
+        }
+    }
+}
+
+/// Counts texel reads, for measuring filters. `()` counts nothing and costs nothing.
+pub trait TexelCounter {
+    fn add(&mut self, n: u32);
+}
+
+impl TexelCounter for () {
+    #[inline(always)]
+    fn add(&mut self, _: u32) {}
+}
+
+impl TexelCounter for u64 {
+    #[inline(always)]
+    fn add(&mut self, n: u32) {
+        *self += n as u64;
+    }
 }
 
 impl Wrap {
-    /// Maps an integer texel index into [0, size) (GL 4.6 Table 8.20's wrap functions).
+    /// Maps an integer texel index into [0, size), or None for the border (GL 4.6 Table
+    /// 8.20's wrap functions).
     #[inline]
-    pub fn apply(self, i: i64, size: u32) -> u32 {
+    pub fn apply(self, i: i64, size: u32) -> Option<u32> {
         let n = size as i64;
-        match self {
+        Some(match self {
             Wrap::Repeat => i.rem_euclid(n) as u32,
             Wrap::ClampToEdge => i.clamp(0, n - 1) as u32,
+            Wrap::ClampToBorder => {
+                if i < 0 || i >= n {
+                    return None;
+                }
+                i as u32
+            }
             Wrap::MirroredRepeat => {
                 let m = i.rem_euclid(2 * n);
                 (if m < n { m } else { 2 * n - 1 - m }) as u32
             }
-        }
+        })
+    }
+
+    /// An index for boundary taps of a downsampling filter (the border counts as the edge).
+    #[inline]
+    pub(crate) fn apply_index(self, i: i64, size: u32) -> u32 {
+        self.apply(i, size)
+            .unwrap_or_else(|| i.clamp(0, size as i64 - 1) as u32)
     }
 }
 
@@ -66,58 +144,303 @@ fn floor_index(x: f32) -> i64 {
     }
 }
 
+/// Fraction past the floor, 0 for non-finite input.
+#[inline]
+fn frac(x: f32) -> f32 {
+    if x.is_finite() {
+        x - x.floor()
+    } else {
+        0.0
+    }
+}
+
+/// The EWA filter's Gaussian, e^{−α r²} − e^{−α} for r² ∈ [0, 1), tabulated (α = 2).
+const EWA_TABLE_SIZE: usize = 128;
+const EWA_ALPHA: f32 = 2.0;
+
+fn ewa_table() -> &'static [f32; EWA_TABLE_SIZE] {
+    use std::sync::OnceLock;
+    static T: OnceLock<[f32; EWA_TABLE_SIZE]> = OnceLock::new();
+    T.get_or_init(|| {
+        let mut t = [0.0; EWA_TABLE_SIZE];
+        for (k, v) in t.iter_mut().enumerate() {
+            let r2 = k as f32 / (EWA_TABLE_SIZE - 1) as f32;
+            *v = (-EWA_ALPHA * r2).exp() - (-EWA_ALPHA).exp();
+        }
+        t
+    })
+}
+
+/// The EWA ellipse is the image under J of a circle of this radius in pixels: the Gaussian's
+/// standard deviation is then about 0.3 pixel, close to that of the box over a pixel
+/// (1/√12 ≈ 0.29), the average we want to approximate.
+pub const EWA_RADIUS: f32 = 0.62;
+
 impl Sampler {
     pub fn new(filter: Filter, wrap: Wrap) -> Self {
         Sampler {
             filter,
             wrap_u: wrap,
             wrap_v: wrap,
+            ..Default::default()
         }
     }
 
-    /// Reads texture `t` at texture-space point `uv`.
+    /// Texel (i, j) of `t` after wrapping, or the border colour.
     #[inline]
-    pub fn sample(&self, t: &Texture, uv: Vec2) -> Vec4 {
-        match self.filter {
-            Filter::Nearest => self.nearest(t, uv),
-            Filter::Bilinear => self.bilinear(t, uv),
+    fn fetch(&self, t: &Texture, i: i64, j: i64) -> Vec4 {
+        match (
+            self.wrap_u.apply(i, t.width()),
+            self.wrap_v.apply(j, t.height()),
+        ) {
+            (Some(a), Some(b)) => t.texel(a, b),
+            _ => self.border,
         }
+    }
+
+    /// Reads the mipmapped texture at `uv` with footprint `fp`.
+    #[inline]
+    pub fn sample(&self, mip: &MipMap, uv: Vec2, fp: &Footprint) -> Vec4 {
+        self.sample_counted(mip, uv, fp, &mut ())
+    }
+
+    /// [`Sampler::sample`], adding the number of texels read to `count`.
+    pub fn sample_counted<C: TexelCounter>(
+        &self,
+        mip: &MipMap,
+        uv: Vec2,
+        fp: &Footprint,
+        count: &mut C,
+    ) -> Vec4 {
+        let t0 = mip.base();
+        match self.filter {
+            Filter::Nearest => self.nearest(t0, uv, count),
+            Filter::Bilinear => self.bilinear(t0, uv, count),
+            Filter::NearestLevel => {
+                let k = self.lod(t0, fp);
+                if k <= 0.0 {
+                    self.bilinear(t0, uv, count)
+                } else {
+                    // GL: level ⌈k + ½⌉ − 1, the nearest integer (halves round down).
+                    let level = ((k + 0.5).ceil() - 1.0).max(0.0) as usize;
+                    self.bilinear(mip.level(level), uv, count)
+                }
+            }
+            Filter::Trilinear => self.trilinear(mip, uv, self.lod(t0, fp), count),
+            Filter::Anisotropic => self.anisotropic(mip, uv, fp, count),
+            Filter::Ewa => self.ewa(mip, uv, fp, count),
+        }
+    }
+
+    /// The level of detail k = log₂ D + bias, clamped, with D = max(‖u_x‖, ‖u_y‖) measured in
+    /// texels of level 0 (§11.3.4; GL 4.6 Eq. 8.7 with ρ = max of the column norms).
+    #[inline]
+    pub fn lod(&self, t0: &Texture, fp: &Footprint) -> f32 {
+        let size = Vec2::new(t0.width() as f32, t0.height() as f32);
+        let d = (fp.dx * size).length().max((fp.dy * size).length());
+        self.clamp_lod(d.log2() + self.lod_bias)
+    }
+
+    #[inline]
+    fn clamp_lod(&self, k: f32) -> f32 {
+        if k.is_nan() {
+            return self.min_lod.max(0.0);
+        }
+        k.clamp(self.min_lod, self.max_lod)
     }
 
     /// §11.1: the texel containing (u, v). The text writes i = round(u·W − ½); we use
     /// i = ⌊u·W⌋ as GL does, which is the same index except exactly on texel borders, where GL's
     /// rule picks the texel to the right/above consistently (also for negative u).
     #[inline]
-    pub fn nearest(&self, t: &Texture, uv: Vec2) -> Vec4 {
-        let i = self
-            .wrap_u
-            .apply(floor_index(uv.x * t.width() as f32), t.width());
-        let j = self
-            .wrap_v
-            .apply(floor_index(uv.y * t.height() as f32), t.height());
-        t.texel(i, j)
+    pub fn nearest<C: TexelCounter>(&self, t: &Texture, uv: Vec2, count: &mut C) -> Vec4 {
+        count.add(1);
+        self.fetch(
+            t,
+            floor_index(uv.x * t.width() as f32),
+            floor_index(uv.y * t.height() as f32),
+        )
     }
 
     /// §11.3.2 `tex_sample_bilinear`: texel centres at half-texel offsets, weights from the
     /// distances to the four surrounding centres; each of the four indices wrapped separately.
     #[inline]
-    pub fn bilinear(&self, t: &Texture, uv: Vec2) -> Vec4 {
+    pub fn bilinear<C: TexelCounter>(&self, t: &Texture, uv: Vec2, count: &mut C) -> Vec4 {
+        count.add(4);
         let up = uv.x * t.width() as f32 - 0.5;
         let vp = uv.y * t.height() as f32 - 0.5;
-        let iu0 = floor_index(up);
-        let iv0 = floor_index(vp);
-        // Fractions: b = distance past texel centre iu0 (the text's b_u = 1 − a_u).
-        let bu = if up.is_finite() { up - up.floor() } else { 0.0 };
-        let bv = if vp.is_finite() { vp - vp.floor() } else { 0.0 };
+        let (iu0, iv0) = (floor_index(up), floor_index(vp));
+        // b = distance past texel centre iu0 (the text's b_u = 1 − a_u).
+        let (bu, bv) = (frac(up), frac(vp));
         let (au, av) = (1.0 - bu, 1.0 - bv);
-        let u0 = self.wrap_u.apply(iu0, t.width());
-        let u1 = self.wrap_u.apply(iu0 + 1, t.width());
-        let v0 = self.wrap_v.apply(iv0, t.height());
-        let v1 = self.wrap_v.apply(iv0 + 1, t.height());
-        t.texel(u0, v0) * (au * av)
-            + t.texel(u0, v1) * (au * bv)
-            + t.texel(u1, v0) * (bu * av)
-            + t.texel(u1, v1) * (bu * bv)
+        self.fetch(t, iu0, iv0) * (au * av)
+            + self.fetch(t, iu0, iv0 + 1) * (au * bv)
+            + self.fetch(t, iu0 + 1, iv0) * (bu * av)
+            + self.fetch(t, iu0 + 1, iv0 + 1) * (bu * bv)
+    }
+
+    /// §11.3.4 `mipmap_sample_trilinear` at level of detail k: bilinear lookups in levels ⌊k⌋
+    /// and ⌊k⌋ + 1, blended by the fraction of k. At k ≤ 0 the texture is magnified and level 0
+    /// is read bilinearly (GL's magnification filter).
+    #[inline]
+    pub fn trilinear<C: TexelCounter>(
+        &self,
+        mip: &MipMap,
+        uv: Vec2,
+        k: f32,
+        count: &mut C,
+    ) -> Vec4 {
+        if k <= 0.0 {
+            return self.bilinear(mip.base(), uv, count);
+        }
+        let last = (mip.levels() - 1) as f32;
+        if k >= last {
+            return self.bilinear(mip.level(mip.levels() - 1), uv, count);
+        }
+        let k0 = k.floor();
+        let b = k - k0; // weight of the coarser level (the text's b = 1 − a)
+        let c0 = self.bilinear(mip.level(k0 as usize), uv, count);
+        if b == 0.0 {
+            return c0;
+        }
+        let c1 = self.bilinear(mip.level(k0 as usize + 1), uv, count);
+        c0 * (1.0 - b) + c1 * b
+    }
+
+    /// §11.3.5: choose the level from the *shorter* axis of the footprint so detail along it is
+    /// kept, and average N trilinear probes spaced evenly along the longer axis, N = ⌈major /
+    /// minor⌉ up to `max_aniso`. Each probe then covers 1/N of the major axis, at the level of
+    /// detail log₂(major/N) (as in EXT_texture_filter_anisotropic).
+    pub fn anisotropic<C: TexelCounter>(
+        &self,
+        mip: &MipMap,
+        uv: Vec2,
+        fp: &Footprint,
+        count: &mut C,
+    ) -> Vec4 {
+        let t0 = mip.base();
+        let size = Vec2::new(t0.width() as f32, t0.height() as f32);
+        let (px, py) = ((fp.dx * size).length(), (fp.dy * size).length());
+        let (major, minor, axis) = if px >= py {
+            (px, py, fp.dx)
+        } else {
+            (py, px, fp.dy)
+        };
+        let max_n = self.max_aniso.max(1.0);
+        let n = if minor > 0.0 {
+            (major / minor).ceil().clamp(1.0, max_n)
+        } else {
+            max_n
+        };
+        if !n.is_finite() || n <= 1.0 {
+            return self.trilinear(mip, uv, self.lod(t0, fp), count);
+        }
+        let k = self.clamp_lod((major / n).log2() + self.lod_bias);
+        let count_n = n as u32;
+        let mut acc = Vec4::ZERO;
+        for i in 0..count_n {
+            let t = (i as f32 + 0.5) / n - 0.5;
+            acc += self.trilinear(mip, uv + axis * t, k, count);
+        }
+        acc / n
+    }
+
+    /// Elliptical weighted average (Heckbert; the form pbrt uses): the footprint's ellipse is
+    /// the image of a circle of radius [`EWA_RADIUS`] pixels under J, widened by one texel (the
+    /// reconstruction filter) and clamped to an eccentricity of `max_aniso`. Texels inside it
+    /// are weighted by a Gaussian of their elliptical distance, in the level chosen by the
+    /// minor axis (and the next, blended).
+    pub fn ewa<C: TexelCounter>(
+        &self,
+        mip: &MipMap,
+        uv: Vec2,
+        fp: &Footprint,
+        count: &mut C,
+    ) -> Vec4 {
+        let (mut d0, mut d1) = (fp.dx * EWA_RADIUS, fp.dy * EWA_RADIUS);
+        if d0.length_squared() < d1.length_squared() {
+            std::mem::swap(&mut d0, &mut d1);
+        }
+        let (major, mut minor) = (d0.length(), d1.length());
+        // Clamp the eccentricity: lengthen the minor axis (blurrier, bounded cost).
+        if minor * self.max_aniso < major && minor > 0.0 {
+            let scale = major / (minor * self.max_aniso);
+            d1 *= scale;
+            minor *= scale;
+        }
+        if !(minor > 0.0) || !minor.is_finite() {
+            return self.bilinear(mip.base(), uv, count);
+        }
+        let t0 = mip.base();
+        let size0 = t0.width().max(t0.height()) as f32;
+        let k = self
+            .clamp_lod((minor * size0).log2() + self.lod_bias)
+            .max(0.0);
+        let k0 = k.floor();
+        let b = k - k0;
+        let c0 = self.ewa_level(mip.level(k0 as usize), uv, d0, d1, count);
+        if b == 0.0 || k0 as usize + 1 >= mip.levels() {
+            return c0;
+        }
+        let c1 = self.ewa_level(mip.level(k0 as usize + 1), uv, d0, d1, count);
+        c0 * (1.0 - b) + c1 * b
+    }
+
+    fn ewa_level<C: TexelCounter>(
+        &self,
+        t: &Texture,
+        uv: Vec2,
+        d0: Vec2,
+        d1: Vec2,
+        count: &mut C,
+    ) -> Vec4 {
+        let size = Vec2::new(t.width() as f32, t.height() as f32);
+        let s = uv.x * size.x - 0.5;
+        let tt = uv.y * size.y - 0.5;
+        let (d0, d1) = (d0 * size, d1 * size);
+        // Implicit ellipse A x² + B x y + C y² = 1 of the axes d0, d1, plus one texel.
+        let mut a = d0.y * d0.y + d1.y * d1.y + 1.0;
+        let mut bq = -2.0 * (d0.x * d0.y + d1.x * d1.y);
+        let mut c = d0.x * d0.x + d1.x * d1.x + 1.0;
+        let inv_f = 1.0 / (a * c - bq * bq * 0.25);
+        a *= inv_f;
+        bq *= inv_f;
+        c *= inv_f;
+        // Bounding box of the ellipse.
+        let det = -bq * bq + 4.0 * a * c;
+        let inv_det = 1.0 / det;
+        let (us, vs) = ((det * c).sqrt(), (a * det).sqrt());
+        let s0 = (s - 2.0 * inv_det * us).ceil() as i64;
+        let s1 = (s + 2.0 * inv_det * us).floor() as i64;
+        let t0 = (tt - 2.0 * inv_det * vs).ceil() as i64;
+        let t1 = (tt + 2.0 * inv_det * vs).floor() as i64;
+        if !(s1 >= s0 && t1 >= t0) || (s1 - s0) > 4096 || (t1 - t0) > 4096 {
+            return self.bilinear(t, uv, count);
+        }
+        let table = ewa_table();
+        let mut sum = Vec4::ZERO;
+        let mut wsum = 0.0;
+        let mut n = 0;
+        for it in t0..=t1 {
+            let tp = it as f32 - tt;
+            for is in s0..=s1 {
+                let sp = is as f32 - s;
+                let r2 = a * sp * sp + bq * sp * tp + c * tp * tp;
+                if r2 < 1.0 {
+                    let w = table
+                        [((r2 * (EWA_TABLE_SIZE - 1) as f32) as usize).min(EWA_TABLE_SIZE - 1)];
+                    sum += self.fetch(t, is, it) * w;
+                    wsum += w;
+                    n += 1;
+                }
+            }
+        }
+        count.add(n);
+        if wsum > 0.0 {
+            sum / wsum
+        } else {
+            self.bilinear(t, uv, count)
+        }
     }
 }
 
@@ -126,6 +449,7 @@ impl fmt::Display for Wrap {
         f.write_str(match self {
             Wrap::Repeat => "repeat",
             Wrap::ClampToEdge => "clamp",
+            Wrap::ClampToBorder => "border",
             Wrap::MirroredRepeat => "mirror",
         })
     }
@@ -137,9 +461,10 @@ impl FromStr for Wrap {
         match s.to_ascii_lowercase().as_str() {
             "repeat" | "tile" => Ok(Wrap::Repeat),
             "clamp" | "clamp-to-edge" => Ok(Wrap::ClampToEdge),
+            "border" | "clamp-to-border" => Ok(Wrap::ClampToBorder),
             "mirror" | "mirrored-repeat" => Ok(Wrap::MirroredRepeat),
             _ => Err(format!(
-                "unknown wrap mode '{s}' (expected repeat, clamp or mirror)"
+                "unknown wrap mode '{s}' (expected repeat, clamp, border or mirror)"
             )),
         }
     }
@@ -150,6 +475,10 @@ impl fmt::Display for Filter {
         f.write_str(match self {
             Filter::Nearest => "nearest",
             Filter::Bilinear => "bilinear",
+            Filter::NearestLevel => "nearest-level",
+            Filter::Trilinear => "trilinear",
+            Filter::Anisotropic => "aniso",
+            Filter::Ewa => "ewa",
         })
     }
 }
@@ -160,8 +489,12 @@ impl FromStr for Filter {
         match s.to_ascii_lowercase().as_str() {
             "nearest" => Ok(Filter::Nearest),
             "bilinear" | "linear" => Ok(Filter::Bilinear),
+            "nearest-level" | "mipmap-nearest" => Ok(Filter::NearestLevel),
+            "trilinear" | "mipmap" => Ok(Filter::Trilinear),
+            "aniso" | "anisotropic" => Ok(Filter::Anisotropic),
+            "ewa" => Ok(Filter::Ewa),
             _ => Err(format!(
-                "unknown filter '{s}' (expected nearest or bilinear)"
+                "unknown filter '{s}' (expected nearest, bilinear, nearest-level, trilinear, aniso or ewa)"
             )),
         }
     }
@@ -170,71 +503,223 @@ impl FromStr for Filter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::texture::{test_image::checkerboard, DownsampleFilter};
 
     /// A 4×2 texture whose texel (i, j) holds (i, j, 0, 1).
-    fn index_texture() -> Texture {
+    fn index_texture() -> MipMap {
         let mut t = Vec::new();
         for j in 0..2 {
             for i in 0..4 {
                 t.push(Vec4::new(i as f32, j as f32, 0.0, 1.0));
             }
         }
-        Texture::new(4, 2, t)
+        MipMap::single(Texture::new(4, 2, t))
     }
+
+    /// A 64×64 mip chain whose level k is filled with the value k (a diagnostic chain).
+    fn diagnostic_chain() -> MipMap {
+        let mut levels = Vec::new();
+        let mut n = 64;
+        let mut k = 0.0;
+        while n >= 1 {
+            levels.push(Texture::new(n, n, vec![Vec4::splat(k); (n * n) as usize]));
+            n /= 2;
+            k += 1.0;
+        }
+        MipMap::from_levels(levels).unwrap()
+    }
+
+    /// A footprint whose axes are `a` and `b` texels long (along u and v) on a 64-texel side.
+    fn fp(a: f32, b: f32) -> Footprint {
+        Footprint {
+            dx: Vec2::new(a / 64.0, 0.0),
+            dy: Vec2::new(0.0, b / 64.0),
+        }
+    }
+
+    const NO: Footprint = Footprint {
+        dx: Vec2::ZERO,
+        dy: Vec2::ZERO,
+    };
 
     #[test]
     fn nearest_picks_the_containing_texel() {
         let t = index_texture();
         let s = Sampler::new(Filter::Nearest, Wrap::Repeat);
         assert_eq!(
-            s.sample(&t, Vec2::new(0.1, 0.1)).truncate().truncate(),
+            s.sample(&t, Vec2::new(0.1, 0.1), &NO).truncate().truncate(),
             Vec2::new(0.0, 0.0)
         );
         assert_eq!(
-            s.sample(&t, Vec2::new(0.9, 0.9)).truncate().truncate(),
+            s.sample(&t, Vec2::new(0.9, 0.9), &NO).truncate().truncate(),
             Vec2::new(3.0, 1.0)
         );
         // Texel 1 covers u ∈ [0.25, 0.5).
-        assert_eq!(s.sample(&t, Vec2::new(0.25, 0.2)).x, 1.0);
-        assert_eq!(s.sample(&t, Vec2::new(0.2499, 0.2)).x, 0.0);
+        assert_eq!(s.sample(&t, Vec2::new(0.25, 0.2), &NO).x, 1.0);
+        assert_eq!(s.sample(&t, Vec2::new(0.2499, 0.2), &NO).x, 0.0);
     }
 
     #[test]
     fn wrap_modes_follow_gl() {
-        assert_eq!(Wrap::Repeat.apply(-1, 4), 3);
-        assert_eq!(Wrap::Repeat.apply(9, 4), 1);
-        assert_eq!(Wrap::ClampToEdge.apply(-7, 4), 0);
-        assert_eq!(Wrap::ClampToEdge.apply(9, 4), 3);
-        let mirrored: Vec<u32> = (-4..8).map(|i| Wrap::MirroredRepeat.apply(i, 4)).collect();
+        assert_eq!(Wrap::Repeat.apply(-1, 4), Some(3));
+        assert_eq!(Wrap::Repeat.apply(9, 4), Some(1));
+        assert_eq!(Wrap::ClampToEdge.apply(-7, 4), Some(0));
+        assert_eq!(Wrap::ClampToEdge.apply(9, 4), Some(3));
+        assert_eq!(Wrap::ClampToBorder.apply(4, 4), None);
+        assert_eq!(Wrap::ClampToBorder.apply(3, 4), Some(3));
+        let mirrored: Vec<u32> = (-4..8)
+            .map(|i| Wrap::MirroredRepeat.apply(i, 4).unwrap())
+            .collect();
         assert_eq!(mirrored, vec![3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0]);
+    }
+
+    #[test]
+    fn border_colour_outside_the_image() {
+        let t = index_texture();
+        let mut s = Sampler::new(Filter::Bilinear, Wrap::ClampToBorder);
+        s.border = Vec4::new(9.0, 9.0, 9.0, 1.0);
+        assert_eq!(s.sample(&t, Vec2::new(-2.0, 0.5), &NO).x, 9.0);
+        // Half a texel outside the left edge at a texel centre row: half border, half edge.
+        let c = s.sample(&t, Vec2::new(0.0, 0.25), &NO);
+        assert!((c.x - 4.5).abs() < 1e-6, "{c}");
     }
 
     #[test]
     fn bilinear_is_exact_at_centres_and_between() {
         let t = index_texture();
         let s = Sampler::new(Filter::Bilinear, Wrap::ClampToEdge);
-        // At the centre of texel (2, 1): exactly that texel.
-        let c = s.sample(&t, Vec2::new(2.5 / 4.0, 1.5 / 2.0));
+        let c = s.sample(&t, Vec2::new(2.5 / 4.0, 1.5 / 2.0), &NO);
         assert_eq!((c.x, c.y), (2.0, 1.0));
         // A quarter of the way from centre (1,0) to centre (2,0): i = 1.25; midway in v: j = 0.5.
-        let c = s.sample(&t, Vec2::new(1.75 / 4.0, 1.0 / 2.0));
+        let c = s.sample(&t, Vec2::new(1.75 / 4.0, 1.0 / 2.0), &NO);
         assert!((c.x - 1.25).abs() < 1e-6 && (c.y - 0.5).abs() < 1e-6, "{c}");
-        // Clamp: beyond the edge the edge texel.
-        assert_eq!(s.sample(&t, Vec2::new(-3.0, 0.0)).x, 0.0);
+        assert_eq!(s.sample(&t, Vec2::new(-3.0, 0.0), &NO).x, 0.0);
         // Repeat: halfway between the last and the first texel centre in u.
         let r = Sampler::new(Filter::Bilinear, Wrap::Repeat);
-        assert!((r.sample(&t, Vec2::new(1.0, 0.25)).x - 1.5).abs() < 1e-6);
+        assert!((r.sample(&t, Vec2::new(1.0, 0.25), &NO).x - 1.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn level_selection_uses_log2_of_the_longest_axis() {
+        let m = diagnostic_chain();
+        let tri = Sampler::new(Filter::Trilinear, Wrap::Repeat);
+        let uv = Vec2::new(0.3, 0.6);
+        // D = 4 texels: k = 2 exactly, whatever the shorter axis.
+        assert_eq!(tri.sample(&m, uv, &fp(4.0, 1.0)).x, 2.0);
+        assert_eq!(tri.sample(&m, uv, &fp(0.5, 4.0)).x, 2.0);
+        // D = 2^2.25: a quarter of the way to level 3.
+        assert!((tri.sample(&m, uv, &fp(2f32.powf(2.25), 0.0)).x - 2.25).abs() < 1e-5);
+        // Magnified (D < 1): level 0. Beyond the last level: the 1×1 level.
+        assert_eq!(tri.sample(&m, uv, &fp(0.25, 0.25)).x, 0.0);
+        assert!((tri.sample(&m, uv, &fp(1e6, 1.0)).x - 6.0).abs() < 1e-5);
+        // Nearest level rounds k.
+        let nl = Sampler::new(Filter::NearestLevel, Wrap::Repeat);
+        assert_eq!(nl.sample(&m, uv, &fp(2f32.powf(2.4), 0.0)).x, 2.0);
+        assert_eq!(nl.sample(&m, uv, &fp(2f32.powf(2.6), 0.0)).x, 3.0);
+        // Bias and clamps.
+        let mut b = tri;
+        b.lod_bias = 1.0;
+        assert_eq!(b.sample(&m, uv, &fp(4.0, 1.0)).x, 3.0);
+        b.lod_bias = 0.0;
+        b.max_lod = 1.5;
+        assert!((b.sample(&m, uv, &fp(64.0, 1.0)).x - 1.5).abs() < 1e-6);
+        // Nearest and bilinear always read level 0.
+        assert_eq!(
+            Sampler::new(Filter::Bilinear, Wrap::Repeat)
+                .sample(&m, uv, &fp(64.0, 64.0))
+                .x,
+            0.0
+        );
+    }
+
+    #[test]
+    fn anisotropic_level_comes_from_the_minor_axis() {
+        let m = diagnostic_chain();
+        let s = Sampler::new(Filter::Anisotropic, Wrap::Repeat);
+        let uv = Vec2::new(0.5, 0.5);
+        // 16 × 2 texels: N = 8 probes, each 2 texels long: level 1.
+        assert_eq!(s.sample(&m, uv, &fp(16.0, 2.0)).x, 1.0);
+        let mut n = 0u64;
+        s.sample_counted(&m, uv, &fp(16.0, 2.0), &mut n);
+        assert_eq!(
+            n,
+            8 * 4,
+            "8 probes, each one bilinear lookup at an integer level"
+        );
+        // Past the maximum anisotropy the level rises: 64 × 1 with at most 16 probes → 4 texels each.
+        assert_eq!(s.sample(&m, uv, &fp(64.0, 1.0)).x, 2.0);
+        // Isotropic footprints are plain trilinear.
+        assert_eq!(s.sample(&m, uv, &fp(8.0, 8.0)).x, 3.0);
+    }
+
+    #[test]
+    fn filters_average_a_minified_checkerboard_to_its_mean() {
+        let t = checkerboard(256, 32, Vec4::ONE, Vec4::ZERO);
+        let m = MipMap::new(t, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat));
+        // A footprint of 64 × 64 texels covers 8 × 8 squares: the exact average is 1/2.
+        let big = Footprint {
+            dx: Vec2::new(0.25, 0.0),
+            dy: Vec2::new(0.0, 0.25),
+        };
+        for f in [Filter::Trilinear, Filter::Anisotropic, Filter::Ewa] {
+            let s = Sampler::new(f, Wrap::Repeat);
+            let c = s.sample(&m, Vec2::new(0.37, 0.61), &big);
+            assert!((c.x - 0.5).abs() < 0.02, "{f}: {c}");
+        }
+        // An elongated footprint across the stripes of one row of squares still averages.
+        let long = Footprint {
+            dx: Vec2::new(0.5, 0.0),
+            dy: Vec2::new(0.0, 0.5 / 64.0),
+        };
+        for f in [Filter::Anisotropic, Filter::Ewa] {
+            let c = Sampler::new(f, Wrap::Repeat).sample(&m, Vec2::new(0.37, 4.5 / 256.0), &long);
+            assert!((c.x - 0.5).abs() < 0.06, "{f}: {c}");
+        }
+    }
+
+    #[test]
+    fn ewa_is_exact_on_constants_and_interpolates_when_magnified() {
+        let m = MipMap::new(
+            Texture::new(8, 8, vec![Vec4::splat(0.7); 64]),
+            DownsampleFilter::Box,
+            (Wrap::Repeat, Wrap::Repeat),
+        );
+        let s = Sampler::new(Filter::Ewa, Wrap::Repeat);
+        for f in [fp(0.1, 0.1), fp(3.0, 0.5), fp(40.0, 40.0)] {
+            assert!((s.sample(&m, Vec2::new(0.3, 0.3), &f).x - 0.7).abs() < 1e-5);
+        }
     }
 
     #[test]
     fn any_coordinate_is_safe() {
         let t = index_texture();
-        for f in [Filter::Nearest, Filter::Bilinear] {
-            for w in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat] {
+        let fps = [
+            NO,
+            fp(1e30, 1e-30),
+            fp(f32::NAN, 1.0),
+            fp(f32::INFINITY, f32::INFINITY),
+            fp(1.0, 1.0),
+        ];
+        for f in [
+            Filter::Nearest,
+            Filter::Bilinear,
+            Filter::NearestLevel,
+            Filter::Trilinear,
+            Filter::Anisotropic,
+            Filter::Ewa,
+        ] {
+            for w in [
+                Wrap::Repeat,
+                Wrap::ClampToEdge,
+                Wrap::ClampToBorder,
+                Wrap::MirroredRepeat,
+            ] {
                 let s = Sampler::new(f, w);
                 for uv in [f32::NAN, f32::INFINITY, -1e30, 1e30, 1.0 + 1e-7, -1e-7] {
-                    let c = s.sample(&t, Vec2::new(uv, uv));
-                    assert!(c.is_finite(), "{f} {w} {uv}");
+                    for footprint in &fps {
+                        let c = s.sample(&t, Vec2::new(uv, uv), footprint);
+                        assert!(c.is_finite(), "{f} {w} {uv} {footprint:?}");
+                    }
                 }
             }
         }
@@ -242,10 +727,22 @@ mod tests {
 
     #[test]
     fn modes_parse_and_print() {
-        for w in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat] {
+        for w in [
+            Wrap::Repeat,
+            Wrap::ClampToEdge,
+            Wrap::ClampToBorder,
+            Wrap::MirroredRepeat,
+        ] {
             assert_eq!(w.to_string().parse::<Wrap>().unwrap(), w);
         }
-        for f in [Filter::Nearest, Filter::Bilinear] {
+        for f in [
+            Filter::Nearest,
+            Filter::Bilinear,
+            Filter::NearestLevel,
+            Filter::Trilinear,
+            Filter::Anisotropic,
+            Filter::Ewa,
+        ] {
             assert_eq!(f.to_string().parse::<Filter>().unwrap(), f);
         }
         assert!("cubic".parse::<Filter>().is_err());
