@@ -30,6 +30,7 @@
 
 pub mod demo;
 pub mod error;
+pub mod figures;
 pub mod io;
 pub mod math;
 pub mod mesh;

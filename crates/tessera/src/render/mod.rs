@@ -174,6 +174,8 @@ pub struct RenderStats {
     /// Triangles that reached the rasterizer.
     pub rasterized: usize,
     pub samples_shaded: usize,
+    /// Texels the texture filters read (for comparing their cost).
+    pub texels_read: u64,
 }
 
 /// What the shader needs of the view.
@@ -366,7 +368,7 @@ fn render_inner(
     };
     let done = AtomicUsize::new(0);
     let total = bins.len();
-    let tiles: Vec<(Vec<Color>, usize)> = bins
+    let tiles: Vec<(Vec<Color>, usize, u64)> = bins
         .par_iter()
         .enumerate()
         .map(|(ti, bin)| {
@@ -386,8 +388,9 @@ fn render_inner(
         .collect();
 
     let mut pixels = vec![Vec3::ZERO; (s.width * s.height) as usize];
-    for (ti, (colors, shaded)) in tiles.into_iter().enumerate() {
+    for (ti, (colors, shaded, texels)) in tiles.into_iter().enumerate() {
         stats.samples_shaded += shaded;
+        stats.texels_read += texels;
         let (tx, ty) = ((ti % tiles_x) as u32, (ti / tiles_x) as u32);
         let px0 = tx * TILE;
         let py0 = ty * TILE;
@@ -469,9 +472,9 @@ struct ShadeCtx<'a> {
     s: &'a RenderSettings,
 }
 
-/// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width) and the
-/// number of samples shaded.
-fn shade_tile(ctx: &ShadeCtx, r: Rect, bin: &[u32], n: u32) -> (Vec<Color>, usize) {
+/// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width), the
+/// number of samples shaded and the texels read.
+fn shade_tile(ctx: &ShadeCtx, r: Rect, bin: &[u32], n: u32) -> (Vec<Color>, usize, u64) {
     let (w, h) = (r.width(), r.height());
     let mut depth = vec![f32::INFINITY; w * h];
     let mut ids = vec![NO_TRIANGLE; w * h];
@@ -479,6 +482,7 @@ fn shade_tile(ctx: &ShadeCtx, r: Rect, bin: &[u32], n: u32) -> (Vec<Color>, usiz
     let (pw, ph) = (w / n as usize, h / n as usize);
     let mut out = vec![Vec3::ZERO; pw * ph];
     let mut shaded = 0;
+    let mut texels = 0u64;
     let inv = 1.0 / (n * n) as f32;
     for py in 0..ph {
         for px in 0..pw {
@@ -496,6 +500,7 @@ fn shade_tile(ctx: &ShadeCtx, r: Rect, bin: &[u32], n: u32) -> (Vec<Color>, usiz
                             &ctx.tris[id as usize],
                             r.x0 + lx as i32,
                             r.y0 + ly as i32,
+                            &mut texels,
                         )
                     };
                 }
@@ -503,7 +508,7 @@ fn shade_tile(ctx: &ShadeCtx, r: Rect, bin: &[u32], n: u32) -> (Vec<Color>, usiz
             out[py * pw + px] = sum * inv;
         }
     }
-    (out, shaded)
+    (out, shaded, texels)
 }
 
 /// Interpolated attributes at a sample and the screen-space derivatives of its texture
@@ -595,7 +600,7 @@ impl Fragment {
 }
 
 #[inline]
-fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32) -> Color {
+fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u64) -> Color {
     let f = Fragment::new(tri, sx, sy);
     let v = tri.v.map(|i| &ctx.pool[i as usize]);
     let inst = &ctx.dl.instances[tri.instance as usize];
@@ -640,7 +645,7 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32) -> Color {
         if let Some(a) = s.max_aniso {
             sampler.max_aniso = a;
         }
-        base *= sampler.sample(&tb.texture, uv, &fp);
+        base *= sampler.sample_counted(&tb.texture, uv, &fp, texels);
     }
     let c_r = base.truncate();
     if model == ShadingModel::Unlit {

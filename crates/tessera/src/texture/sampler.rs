@@ -171,10 +171,15 @@ fn ewa_table() -> &'static [f32; EWA_TABLE_SIZE] {
     })
 }
 
-/// The EWA ellipse is the image under J of a circle of this radius in pixels: the Gaussian's
-/// standard deviation is then about 0.3 pixel, close to that of the box over a pixel
-/// (1/√12 ≈ 0.29), the average we want to approximate.
-pub const EWA_RADIUS: f32 = 0.62;
+/// The EWA ellipse is the image under J of a circle of this radius in pixels (pbrt uses 1).
+/// Chosen on the grazing-plane test against the exact box average over each pixel: 0.62 (the
+/// Gaussian's spread equal to the box's) aliases, 1.0 blurs; 0.85 scored best.
+pub const EWA_RADIUS: f32 = 0.85;
+
+/// The reconstruction term added to the ellipse, in squared texels of the level read: the
+/// ellipse always covers about a texel, so magnified and very thin footprints still
+/// interpolate (pbrt adds 1; half a texel keeps more detail at the same safety).
+const EWA_TEXEL: f32 = 0.5;
 
 impl Sampler {
     pub fn new(filter: Filter, wrap: Wrap) -> Self {
@@ -362,13 +367,13 @@ impl Sampler {
             std::mem::swap(&mut d0, &mut d1);
         }
         let (major, mut minor) = (d0.length(), d1.length());
-        // Clamp the eccentricity: lengthen the minor axis (blurrier, bounded cost).
-        if minor * self.max_aniso < major && minor > 0.0 {
-            let scale = major / (minor * self.max_aniso);
-            d1 *= scale;
-            minor *= scale;
+        // Bound the cost of very elongated ellipses: keep the ellipse's shape but read it from
+        // the level where its major axis spans at most `max_aniso` of that level's texels
+        // (lengthening the minor axis instead, as pbrt does, blurs across the ellipse).
+        if minor * self.max_aniso < major {
+            minor = major / self.max_aniso;
         }
-        if !(minor > 0.0) || !minor.is_finite() {
+        if major.is_nan() || major <= 0.0 || !major.is_finite() {
             return self.bilinear(mip.base(), uv, count);
         }
         let t0 = mip.base();
@@ -399,36 +404,46 @@ impl Sampler {
         let tt = uv.y * size.y - 0.5;
         let (d0, d1) = (d0 * size, d1 * size);
         // Implicit ellipse A x² + B x y + C y² = 1 of the axes d0, d1, plus one texel.
-        let mut a = d0.y * d0.y + d1.y * d1.y + 1.0;
+        let mut a = d0.y * d0.y + d1.y * d1.y + EWA_TEXEL;
         let mut bq = -2.0 * (d0.x * d0.y + d1.x * d1.y);
-        let mut c = d0.x * d0.x + d1.x * d1.x + 1.0;
+        let mut c = d0.x * d0.x + d1.x * d1.x + EWA_TEXEL;
         let inv_f = 1.0 / (a * c - bq * bq * 0.25);
         a *= inv_f;
         bq *= inv_f;
         c *= inv_f;
-        // Bounding box of the ellipse.
+        // Vertical extent of the ellipse, then for each texel row the exact span of columns
+        // inside it (the roots of A x² + B y x + C y² − 1 = 0), so no texel outside is visited.
         let det = -bq * bq + 4.0 * a * c;
-        let inv_det = 1.0 / det;
-        let (us, vs) = ((det * c).sqrt(), (a * det).sqrt());
-        let s0 = (s - 2.0 * inv_det * us).ceil() as i64;
-        let s1 = (s + 2.0 * inv_det * us).floor() as i64;
-        let t0 = (tt - 2.0 * inv_det * vs).ceil() as i64;
-        let t1 = (tt + 2.0 * inv_det * vs).floor() as i64;
-        if !(s1 >= s0 && t1 >= t0) || (s1 - s0) > 4096 || (t1 - t0) > 4096 {
+        if !(det > 0.0) || !det.is_finite() {
+            return self.bilinear(t, uv, count);
+        }
+        let half_t = 2.0 * (a / det).sqrt();
+        let (t0, t1) = ((tt - half_t).ceil() as i64, (tt + half_t).floor() as i64);
+        if t1 < t0 || t1 - t0 > 4096 {
             return self.bilinear(t, uv, count);
         }
         let table = ewa_table();
+        let scale = (EWA_TABLE_SIZE - 1) as f32;
         let mut sum = Vec4::ZERO;
         let mut wsum = 0.0;
         let mut n = 0;
         for it in t0..=t1 {
             let tp = it as f32 - tt;
-            for is in s0..=s1 {
+            let disc = (bq * tp) * (bq * tp) - 4.0 * a * (c * tp * tp - 1.0);
+            if disc < 0.0 {
+                continue;
+            }
+            let root = disc.sqrt();
+            let lo = (s + (-bq * tp - root) / (2.0 * a)).ceil() as i64;
+            let hi = (s + (-bq * tp + root) / (2.0 * a)).floor() as i64;
+            if hi - lo > 4096 {
+                return self.bilinear(t, uv, count);
+            }
+            for is in lo..=hi {
                 let sp = is as f32 - s;
                 let r2 = a * sp * sp + bq * sp * tp + c * tp * tp;
                 if r2 < 1.0 {
-                    let w = table
-                        [((r2 * (EWA_TABLE_SIZE - 1) as f32) as usize).min(EWA_TABLE_SIZE - 1)];
+                    let w = table[((r2 * scale) as usize).min(EWA_TABLE_SIZE - 1)];
                     sum += self.fetch(t, is, it) * w;
                     wsum += w;
                     n += 1;
