@@ -55,6 +55,10 @@ struct FigureArgs {
     /// Also time trilinear and aniso with row-major texel storage against the tiled default.
     #[arg(long)]
     layouts: bool,
+    /// Also score these images (8-bit PNGs of the same scene from another renderer, e.g. the
+    /// llvmpipe peer's) against the exact reference.
+    #[arg(long, value_name = "PNG")]
+    compare: Vec<PathBuf>,
 }
 
 #[derive(Args)]
@@ -362,7 +366,7 @@ fn figure(args: FigureArgs) -> Result<()> {
     println!("|---|---|---|---|---|---|---|");
     for r in &results {
         println!(
-            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} |",
+            "| {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.2} |",
             r.filter,
             r.psnr_whole,
             r.psnr_far,
@@ -370,6 +374,26 @@ fn figure(args: FigureArgs) -> Result<()> {
             r.median_ms,
             r.min_ms,
             r.median_ms / tri
+        );
+    }
+    for p in &args.compare {
+        let img = image::open(p)
+            .with_context(|| format!("cannot read {}", p.display()))?
+            .to_rgb8();
+        if (img.width(), img.height()) != (w, h) {
+            bail!(
+                "{}: is {}×{}, the test is {w}×{h}",
+                p.display(),
+                img.width(),
+                img.height()
+            );
+        }
+        let grey: Vec<u8> = img.as_raw().chunks_exact(3).map(|c| c[0]).collect();
+        println!(
+            "| {} | {:.2} | {:.2} | | | | |",
+            p.display(),
+            tessera::figures::psnr(&grey, &reference, w as usize, None),
+            tessera::figures::psnr(&grey, &reference, w as usize, Some(grazing::FAR_BAND))
         );
     }
     if args.layouts {

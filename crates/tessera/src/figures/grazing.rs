@@ -323,8 +323,8 @@ pub fn scene(
 }
 
 /// Renders the test with each filter (`frames` timed frames each after one warm-up, the filters
-/// interleaved frame by frame so that machine load hits all alike) and measures each against
-/// `reference` (from [`exact_reference`]).
+/// interleaved frame by frame so that machine load hits all alike; with `frames` = 0 one
+/// untimed frame) and measures each against `reference` (from [`exact_reference`]).
 pub fn evaluate(
     filters: &[crate::texture::Filter],
     frames: usize,
@@ -343,12 +343,12 @@ pub fn evaluate(
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); filters.len()];
     let mut last: Vec<Option<(crate::render::Frame, crate::render::RenderStats)>> =
         vec![None; filters.len()];
-    for round in 0..=frames.max(1) {
+    for round in 0..=frames {
         for (k, &f) in filters.iter().enumerate() {
             let t = Instant::now();
             let r = crate::render::render(&sc.draw, &sc.camera, &settings(f), None)?;
             let ms = t.elapsed().as_secs_f64() * 1e3;
-            if round > 0 {
+            if round > 0 || frames == 0 {
                 times[k].push(ms);
             }
             last[k] = Some(r);
@@ -364,12 +364,17 @@ pub fn evaluate(
         let w = frame.width as usize;
         let t = &mut times[k];
         t.sort_by(|a, b| a.total_cmp(b));
+        let median = if t.len() % 2 == 1 {
+            t[t.len() / 2]
+        } else {
+            (t[t.len() / 2 - 1] + t[t.len() / 2]) / 2.0
+        };
         out.push(FilterResult {
             filter: f,
             psnr_whole: super::psnr(&grey, reference, w, None),
             psnr_far: super::psnr(&grey, reference, w, Some(FAR_BAND)),
             texels_per_pixel: stats.texels_read as f64 / stats.samples_shaded.max(1) as f64,
-            median_ms: t[t.len() / 2],
+            median_ms: median,
             min_ms: t[0],
             frame,
         });

@@ -38,6 +38,11 @@ pub struct SetupTri {
     pub instance: u32,
     /// Seen from the front (counter-clockwise in the y-up image plane).
     pub front: bool,
+    /// 1 / area, and the screen-space barycentrics' change per sample step in x and in y
+    /// (constant over the triangle; computed once here rather than per sample).
+    pub inv_area: f64,
+    pub dl_dx: [f32; 3],
+    pub dl_dy: [f32; 3],
 }
 
 /// Clip space → sample space for a target of `width`×`height` samples.
@@ -144,7 +149,7 @@ pub fn setup_triangle(
     if x0 > x1 || y0 > y1 {
         return None;
     }
-    Some(SetupTri {
+    let mut t = SetupTri {
         v,
         x,
         y,
@@ -155,7 +160,14 @@ pub fn setup_triangle(
         inv_w,
         instance,
         front,
-    })
+        inv_area: 1.0 / area as f64,
+        dl_dx: [0.0; 3],
+        dl_dy: [0.0; 3],
+    };
+    let (dx, dy) = t.edge_steps();
+    t.dl_dx = dx.map(|d| (d as f64 * t.inv_area) as f32);
+    t.dl_dy = dy.map(|d| (d as f64 * t.inv_area) as f32);
+    Some(t)
 }
 
 impl SetupTri {
@@ -194,7 +206,7 @@ impl SetupTri {
     /// Screen-space barycentric coordinates λ_k = E_k / area.
     #[inline]
     pub fn barycentrics(&self, e: &[i64; 3]) -> [f32; 3] {
-        let inv = 1.0 / self.area as f64;
+        let inv = self.inv_area;
         [
             (e[0] as f64 * inv) as f32,
             (e[1] as f64 * inv) as f32,
@@ -205,11 +217,6 @@ impl SetupTri {
     /// Derivatives of the screen-space barycentrics per sample step: (dλ/dx, dλ/dy).
     #[inline]
     pub fn barycentric_steps(&self) -> ([f32; 3], [f32; 3]) {
-        let (dx, dy) = self.edge_steps();
-        let inv = 1.0 / self.area as f64;
-        (
-            dx.map(|d| (d as f64 * inv) as f32),
-            dy.map(|d| (d as f64 * inv) as f32),
-        )
+        (self.dl_dx, self.dl_dy)
     }
 }

@@ -17,7 +17,8 @@ use crate::output::ColorSpace;
 use crate::raster::{Cull, Interpolation};
 use crate::render::{NormalMode, RenderSettings};
 use crate::texture::{
-    test_image, DownsampleFilter, Filter, Layout, MipMap, Sampler, Space, TexCoordFn, Texture, Wrap,
+    test_image, DownsampleFilter, Filter, Layout, LodMetric, MipMap, Sampler, Space, TexCoordFn,
+    Texture, Wrap,
 };
 use crate::{Error, Result};
 use serde::Deserialize;
@@ -151,6 +152,7 @@ struct TextureSection {
     min_lod: Option<f32>,
     max_lod: Option<f32>,
     border: Option<[f32; 4]>,
+    lod_metric: Option<String>,
     offset: Option<[f32; 2]>,
     scale: Option<[f32; 2]>,
     rotation_deg: Option<f32>,
@@ -486,6 +488,17 @@ fn texture_binding(
         lod_bias: t.lod_bias.unwrap_or(d.lod_bias),
         min_lod: t.min_lod.unwrap_or(d.min_lod),
         max_lod: t.max_lod.unwrap_or(d.max_lod),
+        lod_metric: match t.lod_metric.as_deref() {
+            None | Some("norm") => LodMetric::ColumnNorm,
+            Some("component-max") => LodMetric::ComponentMax,
+            Some(other) => {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    format!("unknown lod_metric '{other}' (expected norm or component-max)"),
+                ))
+            }
+        },
     };
     let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, &el, name)?.unwrap_or_default();
     let layout = match t.layout.as_deref() {

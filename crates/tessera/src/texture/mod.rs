@@ -13,7 +13,7 @@ pub mod test_image;
 
 pub use coords::{Space, TexCoordFn};
 pub use mipmap::{DownsampleFilter, MipMap};
-pub use sampler::{Filter, Footprint, Sampler, Wrap};
+pub use sampler::{Filter, Footprint, LodMetric, Sampler, Wrap};
 
 use crate::math::Vec4;
 

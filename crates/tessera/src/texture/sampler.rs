@@ -45,6 +45,17 @@ pub enum Filter {
     Ewa,
 }
 
+/// How the footprint's size D for the level of detail is measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LodMetric {
+    /// D = max(‖u_x‖, ‖u_y‖): the text's choice (§11.3.4) and GL 4.6's ideal ρ (Eq. 8.7).
+    #[default]
+    ColumnNorm,
+    /// D = max(|∂u/∂x|, |∂u/∂y|, |∂v/∂x|, |∂v/∂y|) in texels: the smallest approximation GL 4.6
+    /// §8.14.1 permits; sharper (lower levels) on diagonal footprints.
+    ComponentMax,
+}
+
 /// The pixel footprint in texture space: the columns of the Jacobian J of §11.3.1,
 /// u_x = (∂u/∂x, ∂v/∂x) and u_y = (∂u/∂y, ∂v/∂y), in texture coordinates per pixel (or per
 /// sample when supersampling).
@@ -69,6 +80,7 @@ pub struct Sampler {
     /// The level of detail is clamped to [min_lod, max_lod].
     pub min_lod: f32,
     pub max_lod: f32,
+    pub lod_metric: LodMetric,
 }
 
 impl Default for Sampler {
@@ -82,6 +94,7 @@ impl Default for Sampler {
             lod_bias: 0.0,
             min_lod: 0.0,
             max_lod: 1000.0,
+            lod_metric: LodMetric::ColumnNorm,
         }
     }
 }
@@ -242,7 +255,11 @@ impl Sampler {
     #[inline]
     pub fn lod(&self, t0: &Texture, fp: &Footprint) -> f32 {
         let size = Vec2::new(t0.width() as f32, t0.height() as f32);
-        let d = (fp.dx * size).length().max((fp.dy * size).length());
+        let (x, y) = (fp.dx * size, fp.dy * size);
+        let d = match self.lod_metric {
+            LodMetric::ColumnNorm => x.length().max(y.length()),
+            LodMetric::ComponentMax => x.abs().max_element().max(y.abs().max_element()),
+        };
         self.clamp_lod(d.log2() + self.lod_bias)
     }
 
