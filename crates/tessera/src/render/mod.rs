@@ -647,6 +647,18 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
         }
         base *= sampler.sample_counted(&tb.texture, uv, &fp, texels);
     }
+    if let Some(pb) = &mat.base_color_procedural {
+        let q = if pb.solid {
+            let p = f.interp3(v, var::POS);
+            match pb.space {
+                Space::World => p,
+                Space::Object => inst.object_from_world.transform_point3(p),
+            }
+        } else {
+            Vec3::new(f.interp(v, var::UV0), f.interp(v, var::UV0 + 1), 0.0)
+        };
+        base *= pb.texture.eval(pb.matrix.transform_point3(q)).extend(1.0);
+    }
     let c_r = base.truncate();
     if model == ShadingModel::Unlit {
         return c_r;

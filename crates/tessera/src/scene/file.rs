@@ -109,6 +109,7 @@ struct MaterialSection {
     metal: Option<bool>,
     normals: Option<String>,
     texture: Option<TextureSection>,
+    procedural: Option<ProceduralSection>,
 }
 
 /// A colour given as one number (grey) or RGB.
@@ -156,6 +157,26 @@ struct TextureSection {
     offset: Option<[f32; 2]>,
     scale: Option<[f32; 2]>,
     rotation_deg: Option<f32>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ProceduralSection {
+    #[serde(rename = "type")]
+    kind: String,
+    noise: Option<String>,
+    seed: Option<u64>,
+    mapping: Option<String>,
+    contrast: Option<f32>,
+    width: Option<f32>,
+    octaves: Option<u32>,
+    k1: Option<f32>,
+    k2: Option<f32>,
+    colors: Option<[[f32; 3]; 2]>,
+    dimension: Option<String>,
+    space: Option<String>,
+    scale: Option<f32>,
+    matrix: Option<[[f32; 4]; 4]>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -282,6 +303,12 @@ pub fn parse_scene(
         mat.normals = parse_enum::<NormalMode>(&m.normals, &el, name)?;
         if let Some(t) = &m.texture {
             mat.base_color_texture = Some(texture_binding(t, &el, name, base, srgb, limits)?);
+            if m.base_color.is_none() {
+                mat.base_color = Vec4::ONE;
+            }
+        }
+        if let Some(pr) = &m.procedural {
+            mat.base_color_procedural = Some(procedural_binding(pr, &el, name)?);
             if m.base_color.is_none() {
                 mat.base_color = Vec4::ONE;
             }
@@ -548,6 +575,88 @@ fn texture_binding(
         * Mat3::from_angle(rot)
         * Mat3::from_scale(crate::math::Vec2::new(sx, sy));
     Ok(b)
+}
+
+fn procedural_binding(
+    p: &ProceduralSection,
+    el: &str,
+    name: &Path,
+) -> Result<crate::scene::ProceduralBinding> {
+    use crate::texture::noise::{Noise, SolidNoise};
+    use crate::texture::procedural::{NoiseMapping, Procedural, ProceduralTexture};
+    let el = format!("{el} procedural");
+    let noise = match p.noise.as_deref().unwrap_or("improved") {
+        "improved" | "perlin" => Noise::Improved,
+        "solid" | "text" => Noise::Solid(Arc::new(SolidNoise::new(p.seed.unwrap_or(0)))),
+        other => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown noise '{other}' (expected improved or solid)"),
+            ))
+        }
+    };
+    let w = p.width.unwrap_or(1.0);
+    if !(w > 0.0) {
+        return Err(Error::invalid(name, &el, "width must be positive"));
+    }
+    let octaves = p.octaves.unwrap_or(6).clamp(1, 24);
+    let kind = match p.kind.as_str() {
+        "stripes-sine" => Procedural::StripesSine,
+        "stripes" => Procedural::StripesWidth { w },
+        "stripes-smooth" => Procedural::StripesSmooth { w },
+        "noise" => Procedural::Noise {
+            noise,
+            mapping: match p.mapping.as_deref().unwrap_or("scaled") {
+                "abs" => NoiseMapping::Abs,
+                "scaled" => NoiseMapping::Scaled(p.contrast.unwrap_or(0.5)),
+                other => return Err(Error::invalid(name, &el, format!("unknown mapping '{other}' (expected abs or scaled)"))),
+            },
+        },
+        "turbulence" => Procedural::Turbulence { noise, octaves },
+        "marble" => Procedural::Marble { noise, octaves, k1: p.k1.unwrap_or(1.0), k2: p.k2.unwrap_or(1.0), w },
+        other => {
+            return Err(Error::invalid(name, &el, format!("unknown type '{other}' (expected stripes-sine, stripes, stripes-smooth, noise, turbulence or marble)")))
+        }
+    };
+    let [c0, c1] = p.colors.unwrap_or([[1.0; 3], [0.0; 3]]);
+    let solid = match p.dimension.as_deref().unwrap_or("3d") {
+        "3d" | "solid" => true,
+        "2d" | "uv" => false,
+        other => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown dimension '{other}' (expected 3d or 2d)"),
+            ))
+        }
+    };
+    let space = match p.space.as_deref().unwrap_or("object") {
+        "object" => Space::Object,
+        "world" => Space::World,
+        other => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown space '{other}' (expected object or world)"),
+            ))
+        }
+    };
+    let matrix = match (p.matrix, p.scale) {
+        (Some(rows), _) => Mat4::from_cols_array_2d(&rows).transpose(),
+        (None, Some(s)) => Mat4::from_scale(Vec3::splat(s)),
+        (None, None) => Mat4::IDENTITY,
+    };
+    Ok(crate::scene::ProceduralBinding {
+        texture: ProceduralTexture {
+            kind,
+            c0: Vec3::from_array(c0),
+            c1: Vec3::from_array(c1),
+        },
+        solid,
+        space,
+        matrix,
+    })
 }
 
 /// T · Rz · Ry · Rx · S: scale first, then rotate about X, Y, Z in that order, then translate.

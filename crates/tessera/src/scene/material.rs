@@ -1,6 +1,7 @@
 //! Materials: which shading model of §10.2 a surface uses and its parameters.
 
 use crate::math::{Color, Mat3, Vec2, Vec3, Vec4};
+use crate::texture::procedural::ProceduralTexture;
 use crate::texture::{Footprint, MipMap, Sampler, Space, TexCoordFn};
 use std::fmt;
 use std::str::FromStr;
@@ -84,6 +85,16 @@ impl TextureBinding {
     }
 }
 
+/// A procedural texture as a material uses it: evaluated at M·p for the surface point p in
+/// `space` (solid, 3D), or at M·(u, v, 0) from the first UV set (2D).
+#[derive(Clone, Debug)]
+pub struct ProceduralBinding {
+    pub texture: ProceduralTexture,
+    pub solid: bool,
+    pub space: Space,
+    pub matrix: crate::math::Mat4,
+}
+
 #[derive(Clone, Debug)]
 pub struct Material {
     pub name: String,
@@ -91,6 +102,8 @@ pub struct Material {
     /// Diffuse colour c_r (linear RGB) and alpha; multiplied by the texture and vertex colours.
     pub base_color: Vec4,
     pub base_color_texture: Option<TextureBinding>,
+    /// A procedural texture multiplying the diffuse colour (§11.5).
+    pub base_color_procedural: Option<ProceduralBinding>,
     /// Specular colour c_p of Eq. 10.9.
     pub specular: Color,
     /// Phong exponent p.
@@ -108,6 +121,7 @@ impl Default for Material {
             model: ShadingModel::BlinnPhong,
             base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
             base_color_texture: None,
+            base_color_procedural: None,
             specular: Vec3::splat(0.25),
             shininess: 32.0,
             metal: false,

@@ -9,7 +9,7 @@ pub mod material;
 
 pub use camera::{Camera, Projection};
 pub use light::{Light, LightKind};
-pub use material::{Material, ShadingModel, TextureBinding};
+pub use material::{Material, ProceduralBinding, ShadingModel, TextureBinding};
 
 use crate::math::{Aabb, Mat3, Mat4, Vec3};
 use crate::mesh::Mesh;

@@ -8,6 +8,8 @@
 
 pub mod coords;
 pub mod mipmap;
+pub mod noise;
+pub mod procedural;
 pub mod sampler;
 pub mod test_image;
 
