@@ -58,11 +58,14 @@ fn box_textured_gltf() {
         .as_ref()
         .expect("base colour texture");
     assert_eq!(
-        (tex.texture.base().width(), tex.texture.base().height()),
+        (
+            tex.flat().unwrap().base().width(),
+            tex.flat().unwrap().base().height()
+        ),
         (211, 211)
     );
     assert_eq!(
-        tex.texture.levels(),
+        tex.flat().unwrap().levels(),
         8,
         "211 → 105 → 52 → 26 → 13 → 6 → 3 → 1"
     );

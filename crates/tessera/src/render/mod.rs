@@ -10,7 +10,8 @@ use crate::raster::setup::{setup_triangle, SetupTri, Viewport};
 use crate::raster::tile::{rasterize_tile, Rect, NO_TRIANGLE};
 use crate::raster::vertex::{var, ClipVertex, NV};
 use crate::raster::{Cull, Interpolation};
-use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel};
+use crate::scene::material::TextureImage;
+use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel, TextureBinding};
 use crate::shading::{combine, light_terms, LightTerms};
 use crate::texture::{Filter, Footprint, Space, TexCoordFn};
 use crate::{Error, Result};
@@ -599,6 +600,79 @@ impl Fragment {
     }
 }
 
+/// The surface point and its screen derivatives in the space a coordinate function asks for.
+#[inline]
+fn point_in(
+    space: Space,
+    f: &Fragment,
+    v: [&ClipVertex; 3],
+    inst: &Instance,
+) -> (Vec3, Vec3, Vec3) {
+    let (p, dpdx, dpdy) = f.pos_with_derivatives(v);
+    match space {
+        Space::World => (p, dpdx, dpdy),
+        Space::Object => {
+            let m = &inst.object_from_world;
+            (
+                m.transform_point3(p),
+                m.transform_vector3(dpdx),
+                m.transform_vector3(dpdy),
+            )
+        }
+    }
+}
+
+/// Reads a material's texture at the sample: coordinates and footprint from the binding's
+/// coordinate function, then M_T, then the sampler (the frame's filter overrides applied).
+#[inline]
+fn sample_binding(
+    tb: &TextureBinding,
+    f: &Fragment,
+    v: [&ClipVertex; 3],
+    inst: &Instance,
+    s: &RenderSettings,
+    texels: &mut u64,
+) -> Vec4 {
+    let mut sampler = tb.sampler;
+    if let Some(filter) = s.filter_override {
+        sampler.filter = filter;
+    }
+    if let Some(a) = s.max_aniso {
+        sampler.max_aniso = a;
+    }
+    let mip = match &tb.texture {
+        TextureImage::Cube(cube) => {
+            let m = match tb.coords {
+                TexCoordFn::Cube(m) => m,
+                _ => Mat4::IDENTITY,
+            };
+            let (p, dpdx, dpdy) = point_in(tb.space, f, v, inst);
+            let d = m.transform_point3(p);
+            return cube.sample(
+                &sampler,
+                d,
+                m.transform_vector3(dpdx),
+                m.transform_vector3(dpdy),
+                texels,
+            );
+        }
+        TextureImage::Flat(mip) => mip,
+    };
+    let (uv, fp) = match tb.coords {
+        TexCoordFn::Uv(set) => {
+            let at = if set == 1 { var::UV1 } else { var::UV0 };
+            let (uv, dx, dy) = f.uv_with_derivatives(v, at);
+            (uv, Footprint { dx, dy })
+        }
+        ref func => {
+            let (p, dpdx, dpdy) = point_in(tb.space, f, v, inst);
+            func.eval(p, dpdx, dpdy)
+        }
+    };
+    let (uv, fp) = tb.transform_footprint(uv, &fp);
+    sampler.sample_counted(mip, uv, &fp, texels)
+}
+
 #[inline]
 fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u64) -> Color {
     let f = Fragment::new(tri, sx, sy);
@@ -616,36 +690,7 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
     );
     let mut base = mat.base_color * color;
     if let Some(tb) = &mat.base_color_texture {
-        let (uv, fp) = match tb.coords {
-            TexCoordFn::Uv(set) => {
-                let at = if set == 1 { var::UV1 } else { var::UV0 };
-                let (uv, dx, dy) = f.uv_with_derivatives(v, at);
-                (uv, Footprint { dx, dy })
-            }
-            ref func => {
-                let (p, dpdx, dpdy) = f.pos_with_derivatives(v);
-                match tb.space {
-                    Space::World => func.eval(p, dpdx, dpdy),
-                    Space::Object => {
-                        let m = &inst.object_from_world;
-                        func.eval(
-                            m.transform_point3(p),
-                            m.transform_vector3(dpdx),
-                            m.transform_vector3(dpdy),
-                        )
-                    }
-                }
-            }
-        };
-        let (uv, fp) = tb.transform_footprint(uv, &fp);
-        let mut sampler = tb.sampler;
-        if let Some(filter) = s.filter_override {
-            sampler.filter = filter;
-        }
-        if let Some(a) = s.max_aniso {
-            sampler.max_aniso = a;
-        }
-        base *= sampler.sample_counted(&tb.texture, uv, &fp, texels);
+        base *= sample_binding(tb, &f, v, inst, s, texels);
     }
     if let Some(pb) = &mat.base_color_procedural {
         let q = if pb.solid {

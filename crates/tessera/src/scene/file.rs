@@ -133,6 +133,11 @@ impl Spec {
 #[serde(deny_unknown_fields)]
 struct TextureSection {
     file: Option<String>,
+    /// One image holding six cube faces (see `cube_layout`).
+    cube: Option<String>,
+    cube_layout: Option<String>,
+    /// Six face images in GL order: +x −x +y −y +z −z.
+    cube_faces: Option<Vec<String>>,
     builtin: Option<String>,
     size: Option<u32>,
     squares: Option<u32>,
@@ -468,6 +473,9 @@ fn texture_binding(
     limits: &Limits,
 ) -> Result<TextureBinding> {
     let el = format!("{el} texture");
+    if t.cube.is_some() || t.cube_faces.is_some() || t.builtin.as_deref() == Some("test-cube") {
+        return cube_binding(t, &el, name, base, srgb, limits);
+    }
     let texture: Texture = match (&t.file, &t.builtin) {
         (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)?,
         (None, Some(b)) => match b.as_str() {
@@ -503,30 +511,7 @@ fn texture_binding(
             ))
         }
     };
-    let filter = parse_enum::<Filter>(&t.filter, &el, name)?.unwrap_or(Filter::Trilinear);
-    let wrap = parse_enum::<Wrap>(&t.wrap, &el, name)?.unwrap_or_default();
-    let d = Sampler::default();
-    let sampler = Sampler {
-        filter,
-        wrap_u: parse_enum::<Wrap>(&t.wrap_u, &el, name)?.unwrap_or(wrap),
-        wrap_v: parse_enum::<Wrap>(&t.wrap_v, &el, name)?.unwrap_or(wrap),
-        border: t.border.map(Vec4::from_array).unwrap_or(d.border),
-        max_aniso: t.max_aniso.unwrap_or(d.max_aniso).max(1.0),
-        lod_bias: t.lod_bias.unwrap_or(d.lod_bias),
-        min_lod: t.min_lod.unwrap_or(d.min_lod),
-        max_lod: t.max_lod.unwrap_or(d.max_lod),
-        lod_metric: match t.lod_metric.as_deref() {
-            None | Some("norm") => LodMetric::ColumnNorm,
-            Some("component-max") => LodMetric::ComponentMax,
-            Some(other) => {
-                return Err(Error::invalid(
-                    name,
-                    &el,
-                    format!("unknown lod_metric '{other}' (expected norm or component-max)"),
-                ))
-            }
-        },
-    };
+    let sampler = sampler_of(t, &el, name)?;
     let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, &el, name)?.unwrap_or_default();
     let layout = match t.layout.as_deref() {
         None | Some("tiled") => Layout::Tiled,
@@ -552,6 +537,9 @@ fn texture_binding(
         "projective" => TexCoordFn::Projective(m),
         "spherical" => TexCoordFn::Spherical(m),
         "cylindrical" => TexCoordFn::Cylindrical(m),
+        "cube" => {
+            return Err(Error::invalid(name, &el, "coords = \"cube\" needs a cube texture ('cube', 'cube_faces' or builtin = \"test-cube\")"))
+        }
         other => {
             return Err(Error::invalid(name, &el, format!("unknown coords '{other}' (expected uv, planar, projective, spherical or cylindrical)")))
         }
@@ -574,6 +562,109 @@ fn texture_binding(
     b.transform = Mat3::from_translation(crate::math::Vec2::new(ox, oy))
         * Mat3::from_angle(rot)
         * Mat3::from_scale(crate::math::Vec2::new(sx, sy));
+    Ok(b)
+}
+
+/// The sampler settings of a texture section.
+fn sampler_of(t: &TextureSection, el: &str, name: &Path) -> Result<Sampler> {
+    let filter = parse_enum::<Filter>(&t.filter, el, name)?.unwrap_or(Filter::Trilinear);
+    let wrap = parse_enum::<Wrap>(&t.wrap, el, name)?.unwrap_or_default();
+    let d = Sampler::default();
+    Ok(Sampler {
+        filter,
+        wrap_u: parse_enum::<Wrap>(&t.wrap_u, el, name)?.unwrap_or(wrap),
+        wrap_v: parse_enum::<Wrap>(&t.wrap_v, el, name)?.unwrap_or(wrap),
+        border: t.border.map(Vec4::from_array).unwrap_or(d.border),
+        max_aniso: t.max_aniso.unwrap_or(d.max_aniso).max(1.0),
+        lod_bias: t.lod_bias.unwrap_or(d.lod_bias),
+        min_lod: t.min_lod.unwrap_or(d.min_lod),
+        max_lod: t.max_lod.unwrap_or(d.max_lod),
+        lod_metric: match t.lod_metric.as_deref() {
+            None | Some("norm") => LodMetric::ColumnNorm,
+            Some("component-max") => LodMetric::ComponentMax,
+            Some(other) => {
+                return Err(Error::invalid(
+                    name,
+                    el,
+                    format!("unknown lod_metric '{other}' (expected norm or component-max)"),
+                ))
+            }
+        },
+    })
+}
+
+/// A cubemap texture: from one image in a cross or strip layout, six face images, or the
+/// built-in test cube; looked up by the direction M·p (coords "cube", M from `matrix`).
+fn cube_binding(
+    t: &TextureSection,
+    el: &str,
+    name: &Path,
+    base: &Path,
+    srgb: bool,
+    limits: &Limits,
+) -> Result<TextureBinding> {
+    use crate::texture::CubeLayout;
+    let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, el, name)?.unwrap_or_default();
+    let cube = match (&t.cube, &t.cube_faces, t.builtin.as_deref()) {
+        (Some(file), None, None) => {
+            let img = io::image::read_texture(&resolve(base, file), srgb, limits)?;
+            let layout = parse_enum::<CubeLayout>(&t.cube_layout, el, name)?
+                .unwrap_or(CubeLayout::HorizontalCross);
+            crate::texture::CubeMap::from_layout(&img, layout, mip_filter)
+                .map_err(|e| Error::invalid(resolve(base, file), el, e))?
+        }
+        (None, Some(files), None) => {
+            if files.len() != 6 {
+                return Err(Error::invalid(
+                    name,
+                    el,
+                    format!(
+                        "cube_faces needs 6 images (+x −x +y −y +z −z), got {}",
+                        files.len()
+                    ),
+                ));
+            }
+            let faces = files
+                .iter()
+                .map(|f| io::image::read_texture(&resolve(base, f), srgb, limits))
+                .collect::<Result<Vec<_>>>()?;
+            crate::texture::CubeMap::from_faces(faces, mip_filter)
+                .map_err(|e| Error::invalid(name, el, e))?
+        }
+        (None, None, Some("test-cube")) => {
+            crate::texture::cubemap::test_cube(t.size.unwrap_or(256))
+        }
+        _ => return Err(Error::invalid(
+            name,
+            el,
+            "a cube texture needs exactly one of 'cube', 'cube_faces' or builtin = \"test-cube\"",
+        )),
+    };
+    if let Some(c) = t.coords.as_deref() {
+        if c != "cube" {
+            return Err(Error::invalid(
+                name,
+                el,
+                format!("a cube texture is read with coords = \"cube\", not '{c}'"),
+            ));
+        }
+    }
+    let frame = t
+        .matrix
+        .map(|rows| Mat4::from_cols_array_2d(&rows).transpose())
+        .unwrap_or(Mat4::IDENTITY);
+    let mut b = TextureBinding::cube(Arc::new(cube), sampler_of(t, el, name)?, frame);
+    b.space = match t.space.as_deref().unwrap_or("object") {
+        "object" => Space::Object,
+        "world" => Space::World,
+        other => {
+            return Err(Error::invalid(
+                name,
+                el,
+                format!("unknown space '{other}' (expected object or world)"),
+            ))
+        }
+    };
     Ok(b)
 }
 

@@ -2,7 +2,7 @@
 
 use crate::math::{Color, Mat3, Vec2, Vec3, Vec4};
 use crate::texture::procedural::ProceduralTexture;
-use crate::texture::{Footprint, MipMap, Sampler, Space, TexCoordFn};
+use crate::texture::{CubeMap, Footprint, MipMap, Sampler, Space, TexCoordFn};
 use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
@@ -21,11 +21,18 @@ pub enum ShadingModel {
     BlinnPhong,
 }
 
+/// The image data a binding reads.
+#[derive(Clone, Debug)]
+pub enum TextureImage {
+    Flat(Arc<MipMap>),
+    Cube(Arc<CubeMap>),
+}
+
 /// A texture as a material uses it: which image, how it is sampled, which UV set, and the
 /// texture transform M_T (§11.2.3) applied to the coordinates before the lookup.
 #[derive(Clone, Debug)]
 pub struct TextureBinding {
-    pub texture: Arc<MipMap>,
+    pub texture: TextureImage,
     pub sampler: Sampler,
     /// Which texture coordinates: a vertex UV set or a function of the surface point (§11.2).
     pub coords: TexCoordFn,
@@ -36,7 +43,27 @@ pub struct TextureBinding {
 }
 
 impl TextureBinding {
+    /// A flat (2D) texture.
     pub fn new(texture: Arc<MipMap>, sampler: Sampler) -> Self {
+        Self::with_image(TextureImage::Flat(texture), sampler)
+    }
+
+    /// A cubemap, looked up by the direction a [`TexCoordFn::Cube`] function gives.
+    pub fn cube(cube: Arc<CubeMap>, sampler: Sampler, frame: crate::math::Mat4) -> Self {
+        let mut b = Self::with_image(TextureImage::Cube(cube), sampler);
+        b.coords = TexCoordFn::Cube(frame);
+        b
+    }
+
+    /// The mipmap of a flat texture.
+    pub fn flat(&self) -> Option<&MipMap> {
+        match &self.texture {
+            TextureImage::Flat(m) => Some(m),
+            TextureImage::Cube(_) => None,
+        }
+    }
+
+    fn with_image(texture: TextureImage, sampler: Sampler) -> Self {
         TextureBinding {
             texture,
             sampler,

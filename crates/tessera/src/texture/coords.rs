@@ -34,6 +34,9 @@ pub enum TexCoordFn {
     /// factor 1/2π in the v component; the intended map, which sends z ∈ [−1, 1] to [0, 1], is
     /// implemented.)
     Cylindrical(Mat4),
+    /// Cubemap (§11.2.1): the direction d = M p (linear part of M on offsets), for a cubemap
+    /// texture; [`TexCoordFn::eval`] gives its (s, t) on the chosen face.
+    Cube(Mat4),
 }
 
 impl Default for TexCoordFn {
@@ -55,6 +58,13 @@ impl TexCoordFn {
         };
         match self {
             TexCoordFn::Uv(_) => (Vec2::ZERO, Footprint::default()),
+            TexCoordFn::Cube(m) => {
+                let (q, _, _) = apply(m);
+                (
+                    super::cubemap::face_coords(q.truncate()).1,
+                    Footprint::default(),
+                )
+            }
             TexCoordFn::Planar(m) => {
                 let (q, qx, qy) = apply(m);
                 (
@@ -144,7 +154,8 @@ impl TexCoordFn {
             TexCoordFn::Planar(m)
             | TexCoordFn::Projective(m)
             | TexCoordFn::Spherical(m)
-            | TexCoordFn::Cylindrical(m) => Some(m),
+            | TexCoordFn::Cylindrical(m)
+            | TexCoordFn::Cube(m) => Some(m),
         }
     }
 }

@@ -7,6 +7,7 @@
 //! first) are flipped on load.
 
 pub mod coords;
+pub mod cubemap;
 pub mod mipmap;
 pub mod noise;
 pub mod procedural;
@@ -14,8 +15,9 @@ pub mod sampler;
 pub mod test_image;
 
 pub use coords::{Space, TexCoordFn};
+pub use cubemap::{CubeLayout, CubeMap};
 pub use mipmap::{DownsampleFilter, MipMap};
-pub use sampler::{Filter, Footprint, LodMetric, Sampler, Wrap};
+pub use sampler::{Filter, Footprint, LodMetric, Sampler, TexelCounter, Wrap};
 
 use crate::math::Vec4;
 
