@@ -2,6 +2,9 @@
 //! index triples. Generators for the shapes used across the project live in [`generate`].
 
 pub mod generate;
+pub mod uv;
+pub mod uv_layout;
+pub mod weld;
 
 use crate::math::{Aabb, Mat4, Vec2, Vec3, Vec4};
 

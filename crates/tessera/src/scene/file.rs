@@ -201,6 +201,15 @@ struct ObjectSection {
     rotate_deg: Option<[f32; 3]>,
     scale: Option<Scale>,
     material: Option<String>,
+    /// Merge vertices closer than this (0: only identical positions).
+    weld: Option<f32>,
+    /// Assign UV set 0 from a coordinate function: spherical, cylindrical or planar.
+    uv: Option<String>,
+    /// Rows of that function's matrix (default: the identity; spherical and cylindrical maps
+    /// have their pole along z).
+    uv_matrix: Option<[[f32; 4]; 4]>,
+    /// "fixed" (default) duplicates vertices along the seam; "broken" keeps them shared.
+    uv_seams: Option<String>,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy)]
@@ -383,6 +392,63 @@ pub fn parse_scene(
                 ))
             }
         };
+        if o.weld.is_some() || o.uv.is_some() {
+            let func = match o.uv.as_deref() {
+                None => None,
+                Some(kind) => {
+                    let m = o
+                        .uv_matrix
+                        .map(|rows| Mat4::from_cols_array_2d(&rows).transpose())
+                        .unwrap_or(Mat4::IDENTITY);
+                    Some(match kind {
+                        "spherical" => TexCoordFn::Spherical(m),
+                        "cylindrical" => TexCoordFn::Cylindrical(m),
+                        "planar" => TexCoordFn::Planar(m),
+                        other => return Err(Error::invalid(
+                            name,
+                            &el,
+                            format!(
+                                "unknown uv '{other}' (expected spherical, cylindrical or planar)"
+                            ),
+                        )),
+                    })
+                }
+            };
+            let fix = match o.uv_seams.as_deref().unwrap_or("fixed") {
+                "fixed" => true,
+                "broken" => false,
+                other => {
+                    return Err(Error::invalid(
+                        name,
+                        &el,
+                        format!("unknown uv_seams '{other}' (expected fixed or broken)"),
+                    ))
+                }
+            };
+            for n in &mut scene.nodes {
+                for p in &mut n.primitives {
+                    let mut mesh = (*p.mesh).clone();
+                    if let Some(eps) = o.weld {
+                        mesh = crate::mesh::weld::weld_positions(&mesh, eps.max(0.0)).0;
+                    }
+                    if let Some(f) = &func {
+                        let r = crate::mesh::uv::assign_uvs(&mut mesh, f, fix);
+                        if r.seam_triangles > 0 {
+                            warnings.push(format!(
+                                "{el}: {} triangles cross the uv seam{}",
+                                r.seam_triangles,
+                                if fix {
+                                    format!(" ({} vertices duplicated)", r.added_vertices)
+                                } else {
+                                    " (left broken)".into()
+                                }
+                            ));
+                        }
+                    }
+                    p.mesh = Arc::new(mesh);
+                }
+            }
+        }
         if let Some(m) = &override_mat {
             for n in &mut scene.nodes {
                 for p in &mut n.primitives {

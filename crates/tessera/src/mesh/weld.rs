@@ -1,0 +1,101 @@
+//! Welding: merging vertices whose positions are equal within a tolerance, so a mesh's
+//! triangles share them (§12.1.2's shared-vertex storage).
+
+use super::Mesh;
+use crate::math::Vec3;
+use std::collections::HashMap;
+
+/// Merges vertices whose positions lie within `eps` of one another (all attributes of the
+/// first one kept), drops attributes' later copies, and remaps the triangles. Returns the
+/// number of vertices merged away. With `eps` = 0 only identical positions merge (−0 = +0).
+pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
+    let cell = if eps > 0.0 { eps * 2.0 } else { 1.0 };
+    let key = |p: Vec3| -> [i64; 3] {
+        if eps > 0.0 {
+            [
+                (p.x / cell).floor() as i64,
+                (p.y / cell).floor() as i64,
+                (p.z / cell).floor() as i64,
+            ]
+        } else {
+            // Exact: the bits of the position, with −0 folded onto +0.
+            let b = |x: f32| (if x == 0.0 { 0.0f32 } else { x }).to_bits() as i64;
+            [b(p.x), b(p.y), b(p.z)]
+        }
+    };
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    let mut remap = vec![0u32; mesh.positions.len()];
+    let mut kept: Vec<u32> = Vec::new();
+    for (i, &p) in mesh.positions.iter().enumerate() {
+        let k = key(p);
+        let mut found = None;
+        if eps > 0.0 {
+            'search: for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        if let Some(list) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
+                            for &j in list {
+                                if (mesh.positions[kept[j as usize] as usize] - p).length() <= eps {
+                                    found = Some(j);
+                                    break 'search;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        } else if let Some(list) = grid.get(&k) {
+            found = list.first().copied();
+        }
+        let id = match found {
+            Some(j) => j,
+            None => {
+                let j = kept.len() as u32;
+                kept.push(i as u32);
+                grid.entry(k).or_default().push(j);
+                j
+            }
+        };
+        remap[i] = id;
+    }
+    fn pick<T: Copy>(v: &[T], kept: &[u32]) -> Vec<T> {
+        kept.iter().map(|&i| v[i as usize]).collect()
+    }
+    let out = Mesh {
+        name: mesh.name.clone(),
+        positions: pick(&mesh.positions, &kept),
+        normals: mesh.normals.as_ref().map(|v| pick(v, &kept)),
+        uvs: mesh.uvs.iter().map(|v| pick(v, &kept)).collect(),
+        colors: mesh.colors.as_ref().map(|v| pick(v, &kept)),
+        indices: mesh
+            .indices
+            .iter()
+            .map(|t| t.map(|i| remap[i as usize]))
+            .collect(),
+    };
+    let merged = mesh.positions.len() - out.positions.len();
+    (out, merged)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::generate;
+
+    #[test]
+    fn welding_a_cube_leaves_eight_corners() {
+        let (m, merged) = weld_positions(&generate::cube(1.0), 0.0);
+        assert_eq!(m.positions.len(), 8);
+        assert_eq!(merged, 16);
+        m.validate().unwrap();
+    }
+
+    #[test]
+    fn tolerance_merges_the_sphere_seam() {
+        let s = generate::uv_sphere(1.0, 16, 8);
+        let (m, _) = weld_positions(&s, 1e-5);
+        // 16 columns (the seam column merged), 7 inner rings, and the two poles.
+        assert_eq!(m.positions.len(), 16 * 7 + 2);
+        m.validate().unwrap();
+    }
+}
