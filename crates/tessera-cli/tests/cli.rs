@@ -181,3 +181,84 @@ fn bad_scene_file_names_the_problem() {
     assert!(stderr(&o).contains("widht"), "{}", stderr(&o));
     assert_eq!(files_in(&d), vec!["s.toml"]);
 }
+
+#[test]
+fn uv_layout_draws_and_reports() {
+    let d = scratch("uv");
+    let out = d.join("layout.png");
+    let model = models().join("glTF2/BoxTextured-glTF/BoxTextured.gltf");
+    let o = tessera(&[
+        "uv-layout",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "128",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("| Mesh | 12 |"), "{table}");
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (128, 128));
+    // Spherical UVs on a mesh without texture coordinates (the STL spider), seams fixed.
+    let stl = models().join("STL/Spider_binary.stl");
+    let o = tessera(&[
+        "uv-layout",
+        stl.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "64",
+        "--uv",
+        "spherical",
+        "--weld",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Without --uv it says what is missing.
+    let o = tessera(&[
+        "uv-layout",
+        stl.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("no texture coordinates"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn example_scenes_render() {
+    let d = scratch("scenes");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    for s in [
+        "shading",
+        "perspective",
+        "phong_exponents",
+        "procedural",
+        "cubemap",
+        "seams",
+        "grazing_plane",
+    ] {
+        let out = d.join(format!("{s}.png"));
+        let scene = root.join(format!("{s}.toml"));
+        let o = tessera(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "160",
+            "--height",
+            "90",
+            "--spp",
+            "1",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{s}: {}", stderr(&o));
+        assert!(out.exists(), "{s}");
+    }
+}

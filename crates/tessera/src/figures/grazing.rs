@@ -303,16 +303,16 @@ pub struct FilterResult {
     pub min_ms: f64,
 }
 
-/// The test's scene, with the texture stored in `layout` (the file says tiled).
+/// The test's scene, with the texture stored in `layout` (the file leaves the default,
+/// row-major).
 pub fn scene(
     layout: crate::texture::Layout,
 ) -> crate::Result<crate::scene::file::SceneDescription> {
     let text = match layout {
-        crate::texture::Layout::Tiled => SCENE.to_string(),
-        crate::texture::Layout::RowMajor => SCENE.replace(
-            "wrap = \"repeat\"",
-            "wrap = \"repeat\"\nlayout = \"row-major\"",
-        ),
+        crate::texture::Layout::RowMajor => SCENE.to_string(),
+        crate::texture::Layout::Tiled => {
+            SCENE.replace("wrap = \"repeat\"", "wrap = \"repeat\"\nlayout = \"tiled\"")
+        }
     };
     crate::scene::file::parse_scene(
         &text,

@@ -15,7 +15,7 @@ use crate::scene::{
     Camera, Light, LightKind, Material, Node, Primitive, Projection, Scene, ShadingModel,
     TextureBinding,
 };
-use crate::texture::{DownsampleFilter, Filter, Layout, MipMap, Sampler, TexCoordFn, Wrap};
+use crate::texture::{DownsampleFilter, Filter, MipMap, Sampler, TexCoordFn, Wrap};
 use crate::{Error, Result};
 use base64::Engine;
 use std::collections::HashMap;
@@ -290,10 +290,11 @@ impl<'a> Ctx<'a> {
             }
         };
         let t = super::image::decode_texture(&bytes, &name, srgb, self.limits)?;
-        let t = Arc::new(
-            MipMap::new(t, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat))
-                .with_layout(Layout::Tiled),
-        );
+        let t = Arc::new(MipMap::new(
+            t,
+            DownsampleFilter::Box,
+            (Wrap::Repeat, Wrap::Repeat),
+        ));
         self.textures.insert((index, srgb), t.clone());
         Ok(t)
     }

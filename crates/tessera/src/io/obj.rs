@@ -7,7 +7,7 @@ use super::{Limits, Loaded};
 use crate::math::{Vec2, Vec3, Vec4};
 use crate::mesh::Mesh;
 use crate::scene::{Material, Primitive, ShadingModel, TextureBinding};
-use crate::texture::{DownsampleFilter, Filter, Layout, MipMap, Sampler, Wrap};
+use crate::texture::{DownsampleFilter, Filter, MipMap, Sampler, Wrap};
 use crate::{Error, Result};
 use std::collections::HashMap;
 use std::path::Path;
@@ -68,10 +68,11 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             let tex = textures.entry(map.clone()).or_insert_with(|| {
                 let file = base.join(map.replace('\\', "/"));
                 match super::image::read_texture(&file, true, limits) {
-                    Ok(t) => Some(Arc::new(
-                        MipMap::new(t, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat))
-                            .with_layout(Layout::Tiled),
-                    )),
+                    Ok(t) => Some(Arc::new(MipMap::new(
+                        t,
+                        DownsampleFilter::Box,
+                        (Wrap::Repeat, Wrap::Repeat),
+                    ))),
                     Err(e) => {
                         warnings.push(format!("material '{}': texture not loaded: {e}", m.name));
                         None

@@ -404,13 +404,15 @@ pub fn parse_scene(
                         "spherical" => TexCoordFn::Spherical(m),
                         "cylindrical" => TexCoordFn::Cylindrical(m),
                         "planar" => TexCoordFn::Planar(m),
-                        other => return Err(Error::invalid(
-                            name,
-                            &el,
-                            format!(
+                        other => {
+                            return Err(Error::invalid(
+                                name,
+                                &el,
+                                format!(
                                 "unknown uv '{other}' (expected spherical, cylindrical or planar)"
                             ),
-                        )),
+                            ))
+                        }
                     })
                 }
             };
@@ -580,8 +582,8 @@ fn texture_binding(
     let sampler = sampler_of(t, &el, name)?;
     let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, &el, name)?.unwrap_or_default();
     let layout = match t.layout.as_deref() {
-        None | Some("tiled") => Layout::Tiled,
-        Some("row-major") | Some("rows") => Layout::RowMajor,
+        Some("tiled") => Layout::Tiled,
+        None | Some("row-major") | Some("rows") => Layout::RowMajor,
         Some(other) => {
             return Err(Error::invalid(
                 name,

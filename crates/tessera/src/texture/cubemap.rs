@@ -18,7 +18,7 @@
 //! face image as image files store it (row 0 at the top), so the lookup reads our texture at
 //! (u, v) = (s, 1 − t). Each face is filtered on its own, clamped at its edges.
 
-use super::{DownsampleFilter, Footprint, Layout, MipMap, Sampler, TexelCounter, Texture, Wrap};
+use super::{DownsampleFilter, Footprint, MipMap, Sampler, TexelCounter, Texture, Wrap};
 use crate::math::{Vec2, Vec3, Vec4};
 use std::fmt;
 use std::str::FromStr;
@@ -132,10 +132,7 @@ impl CubeMap {
         Ok(CubeMap {
             faces: faces
                 .into_iter()
-                .map(|f| {
-                    MipMap::new(f, filter, (Wrap::ClampToEdge, Wrap::ClampToEdge))
-                        .with_layout(Layout::Tiled)
-                })
+                .map(|f| MipMap::new(f, filter, (Wrap::ClampToEdge, Wrap::ClampToEdge)))
                 .collect(),
         })
     }

@@ -24,11 +24,11 @@ use crate::math::Vec4;
 /// How texels are laid out in memory (chapter 12's tiled multidimensional arrays).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Layout {
-    /// Row after row.
+    /// Row after row (the default: measured faster here, see the README).
+    #[default]
     RowMajor,
     /// 8×8-texel tiles, tile after tile, rows inside a tile: a bilinear or EWA footprint
     /// touches one or a few tiles (1 KiB each) instead of several distant rows.
-    #[default]
     Tiled,
 }
 

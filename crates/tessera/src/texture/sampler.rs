@@ -138,6 +138,29 @@ impl Wrap {
         })
     }
 
+    /// `apply` for the neighbours i and i + 1 together: the result of [`Wrap::apply`] for each,
+    /// with the wrap done once (and no division when i is already in range).
+    #[inline]
+    pub fn apply_pair(self, i: i64, size: u32) -> (Option<u32>, Option<u32>) {
+        let n = size as i64;
+        match self {
+            Wrap::Repeat => {
+                let a = if (0..n).contains(&i) {
+                    i
+                } else {
+                    i.rem_euclid(n)
+                };
+                let b = if a + 1 == n { 0 } else { a + 1 };
+                (Some(a as u32), Some(b as u32))
+            }
+            Wrap::ClampToEdge => (
+                Some(i.clamp(0, n - 1) as u32),
+                Some((i + 1).clamp(0, n - 1) as u32),
+            ),
+            _ => (self.apply(i, size), self.apply(i + 1, size)),
+        }
+    }
+
     /// An index for boundary taps of a downsampling filter (the border counts as the edge).
     #[inline]
     pub(crate) fn apply_index(self, i: i64, size: u32) -> u32 {
@@ -295,10 +318,17 @@ impl Sampler {
         // b = distance past texel centre iu0 (the text's b_u = 1 − a_u).
         let (bu, bv) = (frac(up), frac(vp));
         let (au, av) = (1.0 - bu, 1.0 - bv);
-        self.fetch(t, iu0, iv0) * (au * av)
-            + self.fetch(t, iu0, iv0 + 1) * (au * bv)
-            + self.fetch(t, iu0 + 1, iv0) * (bu * av)
-            + self.fetch(t, iu0 + 1, iv0 + 1) * (bu * bv)
+        // Wrap each axis once for both neighbours (one division at most, none in the usual case).
+        let (u0, u1) = self.wrap_u.apply_pair(iu0, t.width());
+        let (v0, v1) = self.wrap_v.apply_pair(iv0, t.height());
+        let get = |i: Option<u32>, j: Option<u32>| match (i, j) {
+            (Some(i), Some(j)) => t.texel(i, j),
+            _ => self.border,
+        };
+        get(u0, v0) * (au * av)
+            + get(u0, v1) * (au * bv)
+            + get(u1, v0) * (bu * av)
+            + get(u1, v1) * (bu * bv)
     }
 
     /// §11.3.4 `mipmap_sample_trilinear` at level of detail k: bilinear lookups in levels ⌊k⌋
@@ -456,15 +486,31 @@ impl Sampler {
             if hi - lo > 4096 {
                 return self.bilinear(t, uv, count);
             }
+            let row = self.wrap_v.apply(it, t.height());
+            // Columns advance one at a time: wrap the first, then step.
+            let mut col = self.wrap_u.apply(lo, t.width());
             for is in lo..=hi {
                 let sp = is as f32 - s;
                 let r2 = a * sp * sp + bq * sp * tp + c * tp * tp;
                 if r2 < 1.0 {
                     let w = table[((r2 * scale) as usize).min(EWA_TABLE_SIZE - 1)];
-                    sum += self.fetch(t, is, it) * w;
+                    let texel = match (col, row) {
+                        (Some(i), Some(j)) => t.texel(i, j),
+                        _ => self.border,
+                    };
+                    sum += texel * w;
                     wsum += w;
                     n += 1;
                 }
+                col = match (self.wrap_u, col) {
+                    (Wrap::Repeat, Some(i)) => Some(if i + 1 == t.width() { 0 } else { i + 1 }),
+                    (Wrap::ClampToEdge, Some(i)) => Some(if (is + 1) <= 0 {
+                        0
+                    } else {
+                        (i + 1).min(t.width() - 1)
+                    }),
+                    _ => self.wrap_u.apply(is + 1, t.width()),
+                };
             }
         }
         count.add(n);
@@ -603,6 +649,26 @@ mod tests {
             .map(|i| Wrap::MirroredRepeat.apply(i, 4).unwrap())
             .collect();
         assert_eq!(mirrored, vec![3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0]);
+    }
+
+    #[test]
+    fn wrapped_pairs_agree_with_single_wraps() {
+        for w in [
+            Wrap::Repeat,
+            Wrap::ClampToEdge,
+            Wrap::ClampToBorder,
+            Wrap::MirroredRepeat,
+        ] {
+            for n in [1u32, 2, 5, 8] {
+                for i in -20i64..20 {
+                    assert_eq!(
+                        w.apply_pair(i, n),
+                        (w.apply(i, n), w.apply(i + 1, n)),
+                        "{w} {n} {i}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
