@@ -128,6 +128,16 @@ struct RenderArgs {
     /// Maximum anisotropy of the aniso and EWA filters [default: each texture's own, else 16].
     #[arg(long)]
     max_aniso: Option<f32>,
+    /// Lines to draw over the surfaces (§10.3.1), comma-separated: silhouettes, creases,
+    /// boundaries, wireframe; `drawing` = the first three; `none` [default: the scene's, else none].
+    #[arg(long, value_name = "LIST")]
+    lines: Option<String>,
+    /// Line width in pixels (antialiased).
+    #[arg(long)]
+    line_width: Option<f32>,
+    /// Edges whose faces meet at more than this angle (degrees) are creases [default: 30].
+    #[arg(long)]
+    crease_angle: Option<f32>,
     /// Face culling: none or back [default: none].
     #[arg(long)]
     cull: Option<Cull>,
@@ -253,6 +263,30 @@ fn render(args: RenderArgs) -> Result<()> {
     }
     if let Some(c) = args.cull {
         s.cull = c;
+    }
+    if let Some(list) = &args.lines {
+        let l = &mut s.lines;
+        (l.silhouettes, l.creases, l.boundaries, l.wireframe) = (false, false, false, false);
+        for item in list.split(',').map(str::trim).filter(|x| !x.is_empty()) {
+            match item {
+                "silhouettes" => l.silhouettes = true,
+                "creases" => l.creases = true,
+                "boundaries" => l.boundaries = true,
+                "wireframe" => l.wireframe = true,
+                "drawing" => (l.silhouettes, l.creases, l.boundaries) = (true, true, true),
+                "none" => {}
+                other => bail!("unknown --lines entry '{other}' (expected silhouettes, creases, boundaries, wireframe, drawing or none)"),
+            }
+        }
+    }
+    if let Some(w) = args.line_width {
+        if !(0.0..=64.0).contains(&w) {
+            bail!("--line-width must be between 0 and 64 pixels, got {w}");
+        }
+        s.lines.width = w;
+    }
+    if let Some(a) = args.crease_angle {
+        s.lines.crease_angle_deg = a;
     }
     if let Some(a) = args.max_aniso {
         if !(a >= 1.0) {

@@ -20,13 +20,21 @@ pub fn uv_sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
         let theta = PI * (1.0 - v); // polar angle from +Y
         for s in 0..=segments {
             let u = s as f32 / segments as f32;
-            let phi = TAU * u;
+            // The seam column repeats column 0 exactly, and the poles are exact points, so that
+            // duplicated vertices share their positions bit for bit.
+            let phi = TAU * (s % segments) as f32 / segments as f32;
             // u grows counter-clockwise seen from +Y, so the outside is front-facing.
-            let n = Vec3::new(
-                theta.sin() * phi.sin(),
-                theta.cos(),
-                theta.sin() * phi.cos(),
-            );
+            let n = if r == 0 {
+                -Vec3::Y
+            } else if r == rings {
+                Vec3::Y
+            } else {
+                Vec3::new(
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                    theta.sin() * phi.cos(),
+                )
+            };
             m.positions.push(n * radius);
             normals.push(n);
             uvs.push(Vec2::new(u, v));
@@ -64,11 +72,12 @@ pub fn torus(major: f32, minor: f32, segments: u32, sides: u32) -> Mesh {
     let (mut normals, mut uvs) = (Vec::new(), Vec::new());
     for i in 0..=segments {
         let u = i as f32 / segments as f32;
-        let phi = TAU * u;
+        // Seam rows and columns repeat the first ones exactly (positions shared bit for bit).
+        let phi = TAU * (i % segments) as f32 / segments as f32;
         let dir = Vec3::new(phi.sin(), 0.0, phi.cos());
         for j in 0..=sides {
             let v = j as f32 / sides as f32;
-            let psi = TAU * v;
+            let psi = TAU * (j % sides) as f32 / sides as f32;
             let n = dir * psi.cos() + Vec3::Y * psi.sin();
             m.positions.push(dir * major + n * minor);
             normals.push(n);

@@ -1,6 +1,7 @@
 //! Indexed triangle meshes (§12.1.2): shared vertices with per-vertex attributes and a list of
 //! index triples. Generators for the shapes used across the project live in [`generate`].
 
+pub mod adjacency;
 pub mod generate;
 pub mod uv;
 pub mod uv_layout;

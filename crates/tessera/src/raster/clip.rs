@@ -46,6 +46,24 @@ impl ClipVolume {
         code
     }
 
+    /// Clips the segment a→b: the parameter range [t0, t1] ⊆ [0, 1] inside the volume, or None.
+    pub fn clip_segment(&self, a: &ClipVertex, b: &ClipVertex) -> Option<(f32, f32)> {
+        let (da, db) = (self.distances(a), self.distances(b));
+        let (mut t0, mut t1) = (0.0f32, 1.0f32);
+        for k in 0..PLANES {
+            let (p, q) = (da[k], db[k]);
+            if p.is_nan() || q.is_nan() || (p < 0.0 && q < 0.0) {
+                return None;
+            }
+            if p < 0.0 {
+                t0 = t0.max(p / (p - q));
+            } else if q < 0.0 {
+                t1 = t1.min(p / (p - q));
+            }
+        }
+        (t0 <= t1).then_some((t0, t1))
+    }
+
     /// Clips the triangle into a convex polygon written to `out` (cleared first). An empty
     /// result means the triangle is entirely outside.
     pub fn clip_triangle(&self, tri: &[ClipVertex; 3], out: &mut Vec<ClipVertex>) {

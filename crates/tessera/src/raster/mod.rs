@@ -8,6 +8,7 @@
 //! the top of the image, as in image files).
 
 pub mod clip;
+pub mod lines;
 pub mod setup;
 pub mod tile;
 pub mod vertex;

@@ -5,14 +5,16 @@
 //! bit-identical whatever the number of threads.
 
 use crate::math::{Color, Mat4, Vec2, Vec3, Vec4};
+use crate::mesh::adjacency::EdgeFaces;
 use crate::raster::clip::ClipVolume;
+use crate::raster::lines::{self, LineSettings};
 use crate::raster::setup::{setup_triangle, SetupTri, Viewport};
 use crate::raster::tile::{rasterize_tile, Rect, NO_TRIANGLE};
 use crate::raster::vertex::{var, ClipVertex, NV};
 use crate::raster::{Cull, Interpolation};
 use crate::scene::material::TextureImage;
 use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel, TextureBinding};
-use crate::shading::{combine, light_terms, LightTerms};
+use crate::shading::{combine, gooch, light_terms, LightTerms};
 use crate::texture::{Filter, Footprint, Space, TexCoordFn};
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -81,6 +83,8 @@ pub struct RenderSettings {
     pub ambient: Color,
     /// Worker threads (None: rayon's default, one per core).
     pub threads: Option<usize>,
+    /// Silhouettes, creases, boundaries, wireframe (§10.3.1): none by default.
+    pub lines: LineSettings,
 }
 
 impl Default for RenderSettings {
@@ -98,6 +102,7 @@ impl Default for RenderSettings {
             background: Vec3::new(0.02, 0.02, 0.03),
             ambient: Vec3::splat(0.1),
             threads: None,
+            lines: LineSettings::default(),
         }
     }
 }
@@ -184,9 +189,33 @@ struct View {
     eye: Vec3,
     forward: Vec3,
     orthographic: bool,
+    /// The projection (for turning depth back into distance).
+    projection: crate::scene::Projection,
 }
 
 impl View {
+    /// View distance of a point with clip-space depth z/w (inverting the projection's depth
+    /// mapping: perspective z/w = r(n/d − 1) with r = f/(n − f), or 1 − n/d for an infinite far
+    /// plane; orthographic z/w = (d − n)/(f − n)).
+    #[inline]
+    fn distance(&self, z: f32) -> f32 {
+        use crate::scene::Projection;
+        match self.projection {
+            Projection::Perspective {
+                znear,
+                zfar: Some(f),
+                ..
+            } => {
+                let r = f / (znear - f);
+                znear * r / (z + r)
+            }
+            Projection::Perspective {
+                znear, zfar: None, ..
+            } => znear / (1.0 - z).max(1e-12),
+            Projection::Orthographic { znear, zfar, .. } => znear + z * (zfar - znear),
+        }
+    }
+
     /// Unit vector from p toward the eye (the text's e).
     #[inline]
     fn e(&self, p: Vec3) -> Vec3 {
@@ -235,6 +264,7 @@ fn render_inner(
             .transform_vector3(-Vec3::Z)
             .normalize_or(-Vec3::Z),
         orthographic: camera.camera.is_orthographic(),
+        projection: camera.camera.projection.clone(),
     };
     let mut stats = RenderStats::default();
 
@@ -359,9 +389,40 @@ fn render_inner(
         }
     }
 
-    // Per tile: visibility, shading, resolve.
+    // Lines (§10.3.1): feature edges → clipped sample-space segments, binned like triangles.
+    let mut segments: Vec<lines::Segment> = Vec::new();
+    let mut line_bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
+    if s.lines.any() {
+        let toward_eye = view.orthographic.then_some(-view.forward);
+        for inst in dl.instances.iter().filter(|i| i.material.lines) {
+            let adjacency = EdgeFaces::new(&inst.mesh);
+            for (a, b, _) in lines::feature_edges(inst, &adjacency, view.eye, toward_eye, &s.lines)
+            {
+                if let Some(seg) = lines::project(a, b, &view_proj, &vol, sw, sh) {
+                    segments.push(seg);
+                }
+            }
+        }
+        let pad = s.lines.width.max(0.0) * n as f32 * 0.5 + 1.0;
+        for (k, seg) in segments.iter().enumerate() {
+            let [x0, y0, x1, y1] = seg.bbox(pad);
+            let (x0, y0) = (x0.max(0), y0.max(0));
+            let (x1, y1) = (x1.min(sw as i32 - 1), y1.min(sh as i32 - 1));
+            if x0 > x1 || y0 > y1 {
+                continue;
+            }
+            for by in (y0 / ts) as usize..=((y1 / ts) as usize).min(tiles_y - 1) {
+                for bx in (x0 / ts) as usize..=((x1 / ts) as usize).min(tiles_x - 1) {
+                    line_bins[by * tiles_x + bx].push(k as u32);
+                }
+            }
+        }
+    }
+
+    // Per tile: visibility, shading, lines, resolve.
     let ctx = ShadeCtx {
         dl,
+        segments: &segments,
         pool: &pool,
         tris: &tris,
         view: &view,
@@ -380,7 +441,7 @@ fn render_inner(
                 x1: ((tx + 1) * ts).min(sw as i32),
                 y1: ((ty + 1) * ts).min(sh as i32),
             };
-            let out = shade_tile(&ctx, r, bin, n);
+            let out = shade_tile(&ctx, r, bin, &line_bins[ti], n);
             if let Some(p) = progress {
                 p(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             }
@@ -458,6 +519,7 @@ fn vertex_stage(
             lights,
             ambient,
             inst.material.shininess,
+            inst.material.bands,
         );
         v.set3(var::DIFFUSE, t.diffuse);
         v.set3(var::SPECULAR, t.specular);
@@ -467,6 +529,7 @@ fn vertex_stage(
 
 struct ShadeCtx<'a> {
     dl: &'a DrawList,
+    segments: &'a [lines::Segment],
     pool: &'a [ClipVertex],
     tris: &'a [SetupTri],
     view: &'a View,
@@ -475,35 +538,84 @@ struct ShadeCtx<'a> {
 
 /// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width), the
 /// number of samples shaded and the texels read.
-fn shade_tile(ctx: &ShadeCtx, r: Rect, bin: &[u32], n: u32) -> (Vec<Color>, usize, u64) {
+fn shade_tile(
+    ctx: &ShadeCtx,
+    r: Rect,
+    bin: &[u32],
+    line_bin: &[u32],
+    n: u32,
+) -> (Vec<Color>, usize, u64) {
     let (w, h) = (r.width(), r.height());
     let mut depth = vec![f32::INFINITY; w * h];
     let mut ids = vec![NO_TRIANGLE; w * h];
     rasterize_tile(r, ctx.tris, bin, &mut depth, &mut ids);
-    let (pw, ph) = (w / n as usize, h / n as usize);
-    let mut out = vec![Vec3::ZERO; pw * ph];
     let mut shaded = 0;
     let mut texels = 0u64;
+    // Shade every visible sample once.
+    let mut colors: Vec<Color> = Vec::with_capacity(w * h);
+    for ly in 0..h {
+        for lx in 0..w {
+            let id = ids[ly * w + lx];
+            colors.push(if id == NO_TRIANGLE {
+                ctx.s.background
+            } else {
+                shaded += 1;
+                shade_sample(
+                    ctx,
+                    &ctx.tris[id as usize],
+                    r.x0 + lx as i32,
+                    r.y0 + ly as i32,
+                    &mut texels,
+                )
+            });
+        }
+    }
+    // Lines over the shaded samples, depth-tested against the surfaces.
+    if !line_bin.is_empty() {
+        let ls = &ctx.s.lines;
+        let half = ls.width.max(0.0) * n as f32 * 0.5;
+        let pad = half + 1.0;
+        for &k in line_bin {
+            let seg = &ctx.segments[k as usize];
+            let [x0, y0, x1, y1] = seg.bbox(pad);
+            for sy in y0.max(r.y0)..=y1.min(r.y1 - 1) {
+                for sx in x0.max(r.x0)..=x1.min(r.x1 - 1) {
+                    let p = Vec2::new(sx as f32 + 0.5, sy as f32 + 0.5);
+                    let Some((c, z)) = lines::coverage(seg, p, half) else {
+                        continue;
+                    };
+                    let i = (sy - r.y0) as usize * w + (sx - r.x0) as usize;
+                    let d_surface = depth[i];
+                    // Visible if in front of the surface seen at this sample, allowing what the
+                    // surface's own depth slope spans over the line's width (a slope-scaled
+                    // offset, as polygon offset does) plus a small relative tolerance.
+                    let visible = d_surface == f32::INFINITY || {
+                        let tri = &ctx.tris[ids[i] as usize];
+                        let (dx, dy) = (tri.dl_dx, tri.dl_dy);
+                        let zx = dx[0] * tri.z[0] + dx[1] * tri.z[1] + dx[2] * tri.z[2];
+                        let zy = dy[0] * tri.z[0] + dy[1] * tri.z[1] + dy[2] * tri.z[2];
+                        let slack = (zx.abs() + zy.abs()) * (half + 1.0);
+                        z <= d_surface + slack
+                            || ctx.view.distance(z)
+                                <= ctx.view.distance(d_surface) * (1.0 + ls.depth_tolerance)
+                    };
+                    if visible {
+                        colors[i] = colors[i] * (1.0 - c) + ls.color * c;
+                    }
+                }
+            }
+        }
+    }
+    // Box-filter resolve of each pixel's N×N samples.
+    let (pw, ph) = (w / n as usize, h / n as usize);
+    let mut out = vec![Vec3::ZERO; pw * ph];
     let inv = 1.0 / (n * n) as f32;
     for py in 0..ph {
         for px in 0..pw {
             let mut sum = Vec3::ZERO;
             for sy in 0..n as usize {
                 for sx in 0..n as usize {
-                    let (lx, ly) = (px * n as usize + sx, py * n as usize + sy);
-                    let id = ids[ly * w + lx];
-                    sum += if id == NO_TRIANGLE {
-                        ctx.s.background
-                    } else {
-                        shaded += 1;
-                        shade_sample(
-                            ctx,
-                            &ctx.tris[id as usize],
-                            r.x0 + lx as i32,
-                            r.y0 + ly as i32,
-                            &mut texels,
-                        )
-                    };
+                    sum += colors[(py * n as usize + sy) * w + px * n as usize + sx];
                 }
             }
             out[py * pw + px] = sum * inv;
@@ -711,7 +823,7 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
     let c_p = if mat.metal { c_r } else { mat.specular };
     let p = f.interp3(v, var::POS);
     let normals = mat.normals.unwrap_or(s.normals);
-    if normals == NormalMode::Gouraud {
+    if normals == NormalMode::Gouraud && model != ShadingModel::Gooch {
         let t = LightTerms {
             diffuse: f.interp3(v, var::DIFFUSE),
             specular: f.interp3(v, var::SPECULAR),
@@ -754,7 +866,25 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
             }
         }
     };
-    let t = light_terms(model, n, p, e, &ctx.dl.lights, s.ambient, mat.shininess);
+    if model == ShadingModel::Gooch {
+        return gooch(
+            n,
+            p,
+            &ctx.dl.lights,
+            mat.cool + c_r * mat.gooch_alpha,
+            mat.warm + c_r * mat.gooch_beta,
+        );
+    }
+    let t = light_terms(
+        model,
+        n,
+        p,
+        e,
+        &ctx.dl.lights,
+        s.ambient,
+        mat.shininess,
+        mat.bands,
+    );
     combine(model, c_r, c_p, &t)
 }
 

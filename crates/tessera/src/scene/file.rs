@@ -65,6 +65,20 @@ struct RenderSection {
     ambient: Option<[f32; 3]>,
     color_space: Option<String>,
     default_lights: Option<bool>,
+    lines: Option<LinesSection>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct LinesSection {
+    silhouettes: Option<bool>,
+    creases: Option<bool>,
+    crease_angle_deg: Option<f32>,
+    boundaries: Option<bool>,
+    wireframe: Option<bool>,
+    width: Option<f32>,
+    color: Option<[f32; 3]>,
+    depth_tolerance: Option<f32>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -110,6 +124,12 @@ struct MaterialSection {
     normals: Option<String>,
     texture: Option<TextureSection>,
     procedural: Option<ProceduralSection>,
+    lines: Option<bool>,
+    cool: Option<[f32; 3]>,
+    warm: Option<[f32; 3]>,
+    gooch_alpha: Option<f32>,
+    gooch_beta: Option<f32>,
+    bands: Option<u32>,
 }
 
 /// A colour given as one number (grey) or RGB.
@@ -285,6 +305,19 @@ pub fn parse_scene(
     if let Some(a) = r.ambient {
         s.ambient = Vec3::from_array(a);
     }
+    if let Some(l) = &r.lines {
+        let d = crate::raster::lines::LineSettings::default();
+        s.lines = crate::raster::lines::LineSettings {
+            silhouettes: l.silhouettes.unwrap_or(false),
+            creases: l.creases.unwrap_or(false),
+            crease_angle_deg: l.crease_angle_deg.unwrap_or(d.crease_angle_deg),
+            boundaries: l.boundaries.unwrap_or(false),
+            wireframe: l.wireframe.unwrap_or(false),
+            width: l.width.unwrap_or(d.width).clamp(0.0, 64.0),
+            color: l.color.map(Vec3::from_array).unwrap_or(d.color),
+            depth_tolerance: l.depth_tolerance.unwrap_or(d.depth_tolerance).max(0.0),
+        };
+    }
     let color_space =
         parse_enum::<ColorSpace>(&r.color_space, "render.color_space", name)?.unwrap_or_default();
     let srgb = color_space == ColorSpace::Srgb;
@@ -315,6 +348,16 @@ pub fn parse_scene(
         }
         mat.metal = m.metal.unwrap_or(false);
         mat.normals = parse_enum::<NormalMode>(&m.normals, &el, name)?;
+        mat.lines = m.lines.unwrap_or(true);
+        if let Some(c) = m.cool {
+            mat.cool = Vec3::from_array(c);
+        }
+        if let Some(c) = m.warm {
+            mat.warm = Vec3::from_array(c);
+        }
+        mat.gooch_alpha = m.gooch_alpha.unwrap_or(0.0);
+        mat.gooch_beta = m.gooch_beta.unwrap_or(0.0);
+        mat.bands = m.bands.unwrap_or(3).clamp(2, 64);
         if let Some(t) = &m.texture {
             mat.base_color_texture = Some(texture_binding(t, &el, name, base, srgb, limits)?);
             if m.base_color.is_none() {

@@ -19,6 +19,11 @@ pub enum ShadingModel {
     /// Lambert plus the Blinn-Phong highlight with the half vector h (Eqs. 10.7–10.9).
     #[default]
     BlinnPhong,
+    /// Cool-to-warm (Gooch) shading (§10.3.2): k_w = (1 + n·l)/2, c = k_w c_w + (1 − k_w) c_c.
+    Gooch,
+    /// Cel (toon) shading: the diffuse factor n·l quantised to `bands` levels and a hard-edged
+    /// Blinn-Phong highlight.
+    Toon,
 }
 
 /// The image data a binding reads.
@@ -139,6 +144,18 @@ pub struct Material {
     pub metal: bool,
     /// Which normal this material is shaded with; None: the frame's setting.
     pub normals: Option<crate::render::NormalMode>,
+    /// Whether the frame's lines (silhouettes, creases, …) are drawn on surfaces of this
+    /// material (default true).
+    pub lines: bool,
+    /// Gooch shading's cool and warm colours c_c and c_w (linear; by default the text's
+    /// (0.4, 0.4, 0.7) and (0.8, 0.6, 0.6) as displayed, i.e. sRGB-decoded) and how much of the surface colour c_r joins each:
+    /// c_c + α c_r and c_w + β c_r (Gooch et al. 1998; 0 and 0 give the text's plain blend).
+    pub cool: Color,
+    pub warm: Color,
+    pub gooch_alpha: f32,
+    pub gooch_beta: f32,
+    /// Toon shading's number of diffuse bands (≥ 2).
+    pub bands: u32,
 }
 
 impl Default for Material {
@@ -153,6 +170,14 @@ impl Default for Material {
             shininess: 32.0,
             metal: false,
             normals: None,
+            lines: true,
+            // The text's display colours, decoded to our linear space so that the output
+            // (sRGB-encoded) shows them as printed.
+            cool: Vec3::new(0.4, 0.4, 0.7).map(crate::math::srgb_to_linear),
+            warm: Vec3::new(0.8, 0.6, 0.6).map(crate::math::srgb_to_linear),
+            gooch_alpha: 0.0,
+            gooch_beta: 0.0,
+            bands: 3,
         }
     }
 }
@@ -184,6 +209,8 @@ impl fmt::Display for ShadingModel {
             ShadingModel::Lambert => "lambert",
             ShadingModel::Phong => "phong",
             ShadingModel::BlinnPhong => "blinn-phong",
+            ShadingModel::Gooch => "gooch",
+            ShadingModel::Toon => "toon",
         })
     }
 }
@@ -196,8 +223,10 @@ impl FromStr for ShadingModel {
             "lambert" | "diffuse" => Ok(ShadingModel::Lambert),
             "phong" => Ok(ShadingModel::Phong),
             "blinn-phong" | "blinnphong" | "blinn" => Ok(ShadingModel::BlinnPhong),
+            "gooch" | "cool-to-warm" => Ok(ShadingModel::Gooch),
+            "toon" | "cel" => Ok(ShadingModel::Toon),
             _ => Err(format!(
-                "unknown shading model '{s}' (expected unlit, lambert, phong or blinn-phong)"
+                "unknown shading model '{s}' (expected unlit, lambert, phong, blinn-phong, gooch or toon)"
             )),
         }
     }

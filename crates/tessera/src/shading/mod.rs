@@ -42,6 +42,7 @@ pub fn light_terms(
     lights: &[Light],
     ambient: Color,
     shininess: f32,
+    bands: u32,
 ) -> LightTerms {
     let mut t = LightTerms {
         diffuse: ambient,
@@ -55,6 +56,14 @@ pub fn light_terms(
         if c_l == Vec3::ZERO {
             continue;
         }
+        if model == ShadingModel::Toon {
+            t.diffuse += c_l * toon_band(n.dot(l), bands);
+            // A hard highlight where the Blinn-Phong term passes one half.
+            if half_vector(e, l).dot(n).max(0.0).powf(shininess) > 0.5 {
+                t.specular += c_l;
+            }
+            continue;
+        }
         t.diffuse += c_l * n.dot(l).max(0.0);
         let s = match model {
             ShadingModel::Phong => e.dot(reflect(l, n)).max(0.0),
@@ -66,6 +75,22 @@ pub fn light_terms(
         }
     }
     t
+}
+
+/// Cool-to-warm shading (§10.3.2): k_w = (1 + n·l)/2, c = k_w c_warm + (1 − k_w) c_cool, with l
+/// toward the first light (or straight up without one).
+#[inline]
+pub fn gooch(n: Vec3, p: Vec3, lights: &[Light], cool: Color, warm: Color) -> Color {
+    let l = lights.first().map(|li| li.at(p).0).unwrap_or(Vec3::Y);
+    let kw = (1.0 + n.dot(l)) / 2.0;
+    warm * kw + cool * (1.0 - kw)
+}
+
+/// Toon shading's diffuse quantiser: n·l ∈ [0, 1] onto `bands` evenly spaced levels from 0 to 1.
+#[inline]
+pub fn toon_band(x: f32, bands: u32) -> f32 {
+    let b = bands.max(2) as f32;
+    ((x.clamp(0.0, 1.0) * b).floor().min(b - 1.0)) / (b - 1.0)
 }
 
 /// Eq. 10.9: c = c_r·diffuse + c_p·specular, or c_r for unlit surfaces.
@@ -103,6 +128,7 @@ mod tests {
             &[sun(l)],
             Vec3::ZERO,
             1.0,
+            3,
         );
         assert!((t.diffuse.x - 0.5).abs() < 1e-6);
         assert_eq!(t.specular, Vec3::ZERO);
@@ -113,10 +139,28 @@ mod tests {
         let l = Vec3::new(1.0, 1.0, 0.0).normalize();
         let e = Vec3::new(-1.0, 1.0, 0.0).normalize();
         for model in [ShadingModel::Phong, ShadingModel::BlinnPhong] {
-            let t = light_terms(model, Vec3::Y, Vec3::ZERO, e, &[sun(l)], Vec3::ZERO, 50.0);
+            let t = light_terms(
+                model,
+                Vec3::Y,
+                Vec3::ZERO,
+                e,
+                &[sun(l)],
+                Vec3::ZERO,
+                50.0,
+                3,
+            );
             assert!((t.specular.x - 1.0).abs() < 1e-5, "{model}");
             let off = Vec3::new(-0.8, 1.0, 0.3).normalize();
-            let t2 = light_terms(model, Vec3::Y, Vec3::ZERO, off, &[sun(l)], Vec3::ZERO, 50.0);
+            let t2 = light_terms(
+                model,
+                Vec3::Y,
+                Vec3::ZERO,
+                off,
+                &[sun(l)],
+                Vec3::ZERO,
+                50.0,
+                3,
+            );
             assert!(t2.specular.x < 0.5, "{model}");
         }
     }
@@ -136,6 +180,7 @@ mod tests {
             &[sun(l)],
             Vec3::ZERO,
             1.0,
+            3,
         );
         let b = light_terms(
             ShadingModel::BlinnPhong,
@@ -145,9 +190,28 @@ mod tests {
             &[sun(l)],
             Vec3::ZERO,
             1.0,
+            3,
         );
         assert!((p.specular.x - sigma.cos()).abs() < 1e-5);
         assert!((b.specular.x - (sigma / 2.0).cos()).abs() < 1e-5);
+    }
+
+    #[test]
+    fn gooch_blends_cool_to_warm() {
+        let (cool, warm) = (Vec3::new(0.4, 0.4, 0.7), Vec3::new(0.8, 0.6, 0.6));
+        let l = [sun(Vec3::Y)];
+        assert!((gooch(Vec3::Y, Vec3::ZERO, &l, cool, warm) - warm).length() < 1e-6);
+        assert!((gooch(-Vec3::Y, Vec3::ZERO, &l, cool, warm) - cool).length() < 1e-6);
+        assert!((gooch(Vec3::X, Vec3::ZERO, &l, cool, warm) - (cool + warm) / 2.0).length() < 1e-6);
+    }
+
+    #[test]
+    fn toon_bands() {
+        assert_eq!(toon_band(0.1, 3), 0.0);
+        assert_eq!(toon_band(0.5, 3), 0.5);
+        assert_eq!(toon_band(0.9, 3), 1.0);
+        assert_eq!(toon_band(1.0, 3), 1.0);
+        assert_eq!(toon_band(0.74, 4), 2.0 / 3.0);
     }
 
     #[test]
