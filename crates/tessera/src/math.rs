@@ -41,24 +41,38 @@ pub fn srgb8_to_linear_table() -> &'static [f32; 256] {
 }
 
 /// Linear value → 8-bit sRGB code, rounded to nearest exactly as `to_u8(linear_to_srgb(c))`
-/// would be, but by a binary search over the 255 code boundaries (decoded once) instead of a
-/// `powf` per value.
+/// would be, without a `powf` per value: a 4096-entry table gives the code at the start of the
+/// value's 1/4096 bin, and the exact code boundaries (decoded once) settle the rest.
 #[inline]
 pub fn linear_to_srgb8(c: f32) -> u8 {
     use std::sync::OnceLock;
-    static BOUNDS: OnceLock<[f32; 255]> = OnceLock::new();
-    let b = BOUNDS.get_or_init(|| {
+    struct Tables {
+        bounds: [f32; 255],
+        start: Vec<u8>,
+    }
+    static T: OnceLock<Tables> = OnceLock::new();
+    let t = T.get_or_init(|| {
         // Code k+1 begins where the encoded value reaches (k + ½)/255.
-        let mut t = [0.0; 255];
-        for (k, v) in t.iter_mut().enumerate() {
+        let mut bounds = [0.0; 255];
+        for (k, v) in bounds.iter_mut().enumerate() {
             *v = srgb_to_linear((k as f32 + 0.5) / 255.0);
         }
-        t
+        let start = (0..=4096)
+            .map(|i| bounds.partition_point(|&b| b <= i as f32 / 4096.0) as u8)
+            .collect();
+        Tables { bounds, start }
     });
-    if c.is_nan() {
+    if c.is_nan() || c <= 0.0 {
         return 0;
     }
-    b.partition_point(|&t| t <= c) as u8
+    if c >= 1.0 {
+        return 255;
+    }
+    let mut code = t.start[(c * 4096.0) as usize] as usize;
+    while code < 255 && t.bounds[code] <= c {
+        code += 1;
+    }
+    code as u8
 }
 
 /// Quantise a value in [0,1] to 8 bits with rounding (NaN → 0).

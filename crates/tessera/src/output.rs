@@ -68,15 +68,20 @@ impl Format {
 
 /// 8-bit RGB bytes of a frame, row 0 at the top.
 pub fn to_rgb8(frame: &Frame, cs: ColorSpace) -> Vec<u8> {
-    let mut out = Vec::with_capacity(frame.pixels.len() * 3);
-    for c in &frame.pixels {
-        for v in c.to_array() {
-            out.push(match cs {
-                ColorSpace::Srgb => linear_to_srgb8(v),
-                ColorSpace::Linear => to_u8(v),
-            });
-        }
-    }
+    use rayon::prelude::*;
+    let mut out = vec![0u8; frame.pixels.len() * 3];
+    out.par_chunks_mut(3 * 4096)
+        .zip(frame.pixels.par_chunks(4096))
+        .for_each(|(o, px)| {
+            for (dst, c) in o.chunks_exact_mut(3).zip(px) {
+                for (d, v) in dst.iter_mut().zip(c.to_array()) {
+                    *d = match cs {
+                        ColorSpace::Srgb => linear_to_srgb8(v),
+                        ColorSpace::Linear => to_u8(v),
+                    };
+                }
+            }
+        });
     out
 }
 

@@ -98,6 +98,13 @@ pub fn classify(normals: &[Vec3], point: Vec3, e: Vec3, cos_crease: f32) -> Edge
     }
 }
 
+/// The text's equivalent plane form of the silhouette test: with fᵢ(p) = nᵢ·(p − qᵢ) the plane
+/// of triangle i (qᵢ any of its points), the edge is a silhouette for an eye at `eye` when
+/// f₀(eye) f₁(eye) ≤ 0.
+pub fn silhouette_by_planes(n0: Vec3, q0: Vec3, n1: Vec3, q1: Vec3, eye: Vec3) -> bool {
+    n0.dot(eye - q0) * n1.dot(eye - q1) <= 0.0
+}
+
 /// The world-space segments to draw for one instance, with their kinds.
 pub fn feature_edges(
     inst: &Instance,
@@ -257,6 +264,35 @@ mod tests {
             classify(&[Vec3::Y], Vec3::ZERO, Vec3::Y, 0.5),
             EdgeKind::Boundary
         );
+    }
+
+    #[test]
+    fn plane_form_agrees_with_the_vector_form() {
+        // Random-ish pairs of triangles sharing the edge from a to b, random eyes.
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
+        };
+        for _ in 0..2000 {
+            let (a, b) = (
+                Vec3::new(rnd(), rnd(), rnd()),
+                Vec3::new(rnd(), rnd(), rnd()),
+            );
+            let (c0, c1) = (
+                Vec3::new(rnd(), rnd(), rnd()),
+                Vec3::new(rnd(), rnd(), rnd()),
+            );
+            let n0 = (b - a).cross(c0 - a).normalize();
+            let n1 = (c1 - a).cross(b - a).normalize();
+            let eye = Vec3::new(rnd(), rnd(), rnd()) * 5.0;
+            let mid = (a + b) * 0.5;
+            let vector = classify(&[n0, n1], mid, eye - mid, -2.0) == EdgeKind::Silhouette;
+            // Both planes contain the edge, so any point of it (or of either triangle) works.
+            assert_eq!(vector, silhouette_by_planes(n0, c0, n1, c1, eye));
+        }
     }
 
     #[test]
