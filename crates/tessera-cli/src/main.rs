@@ -38,6 +38,21 @@ enum Command {
     /// Draw a model's texture layout (its triangles in texture space over its texture) and
     /// report the layout's quality: overlaps, flips, area and shape distortion, seams.
     UvLayout(UvLayoutArgs),
+    /// Report a mesh's topology (§12.1.1): counts, manifoldness, orientation, components,
+    /// boundary loops, Euler characteristic and genus, with the definitions in the docs.
+    Check(CheckArgs),
+}
+
+#[derive(Args)]
+struct CheckArgs {
+    /// A model file (.gltf, .glb, .obj, .ply, .off, .stl); all its meshes are checked as one.
+    mesh: PathBuf,
+    /// Treat vertices with exactly equal positions (−0 = +0) as one vertex.
+    #[arg(long)]
+    weld: bool,
+    /// Print one JSON object instead of words.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -179,6 +194,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render(args),
         Command::Figure(args) => figure(args),
         Command::UvLayout(args) => uv_layout(args),
+        Command::Check(args) => check(args),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
@@ -594,5 +610,74 @@ fn uv_layout(args: UvLayoutArgs) -> Result<()> {
     tessera::output::write_frame(&frame, &args.output, ColorSpace::Srgb)
         .with_context(|| format!("cannot write {}", args.output.display()))?;
     eprintln!("wrote {}", args.output.display());
+    Ok(())
+}
+
+fn check(args: CheckArgs) -> Result<()> {
+    use tessera::mesh::{topology, Mesh};
+    let loaded = tessera::io::load_model(&args.mesh, &Limits::default())?;
+    let dl = loaded.scene.flatten()?;
+    // All meshes in world space, as one.
+    let mut all = Mesh::default();
+    for inst in &dl.instances {
+        let base = all.positions.len() as u32;
+        all.positions.extend(
+            inst.mesh
+                .positions
+                .iter()
+                .map(|&p| inst.model.transform_point3(p)),
+        );
+        all.indices
+            .extend(inst.mesh.indices.iter().map(|t| t.map(|i| i + base)));
+    }
+    let r = topology::report(&all, args.weld);
+    // The storage comparison of §12.1.2 for positions (f32 xyz) of the checked mesh: shared
+    // vertices plus three u32 indices per triangle, against three positions per triangle.
+    let indexed = r.vertices * 12 + r.faces * 12;
+    let separate = r.faces * 36;
+    if args.json {
+        let j = r.to_json();
+        println!(
+            "{}, \"memory_indexed_bytes\": {indexed}, \"memory_separate_bytes\": {separate}}}",
+            &j[..j.len() - 1]
+        );
+        return Ok(());
+    }
+    let yn = |b: bool| if b { "yes" } else { "no" };
+    let opt = |x: Option<i64>| {
+        x.map(|v| v.to_string())
+            .unwrap_or_else(|| "not defined".into())
+    };
+    println!(
+        "{}{}",
+        args.mesh.display(),
+        if args.weld { " (welded)" } else { "" }
+    );
+    println!(
+        "  vertices {}, faces {}, edges {}",
+        r.vertices, r.faces, r.edges
+    );
+    println!(
+        "  boundary edges {}, non-manifold edges {}, non-manifold vertices {}",
+        r.boundary_edges, r.nonmanifold_edges, r.nonmanifold_vertices
+    );
+    println!(
+        "  degenerate faces {} (dropped), zero-area faces {}, duplicate faces {}",
+        r.degenerate_faces, r.zero_area_faces, r.duplicate_faces
+    );
+    println!(
+        "  components {}, boundary loops {}, Euler characteristic {}, genus {}",
+        r.components,
+        opt(r.boundary_loops.map(|x| x as i64)),
+        r.euler_characteristic,
+        opt(r.genus)
+    );
+    println!(
+        "  watertight {}, manifold {}, manifold with boundary {}, consistently oriented {}, orientable {}",
+        yn(r.is_watertight), yn(r.is_manifold), yn(r.is_manifold_with_boundary), yn(r.is_consistently_oriented), yn(r.is_orientable)
+    );
+    println!(
+        "  storage of positions: indexed {indexed} bytes, separate triangles {separate} bytes"
+    );
     Ok(())
 }

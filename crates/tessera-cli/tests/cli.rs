@@ -262,3 +262,26 @@ fn example_scenes_render() {
         assert!(out.exists(), "{s}");
     }
 }
+
+#[test]
+fn check_reports_topology_as_json() {
+    let cube = models().join("OFF/Cube.off");
+    let o = tessera(&["check", cube.to_str().unwrap(), "--weld", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j = String::from_utf8_lossy(&o.stdout);
+    for field in [
+        "\"vertices\": 8",
+        "\"faces\": 12",
+        "\"edges\": 18",
+        "\"euler_characteristic\": 2",
+        "\"genus\": 0",
+        "\"is_manifold\": true",
+        "\"is_watertight\": true",
+        "\"boundary_loops\": 0",
+        "\"memory_indexed_bytes\": 240",
+    ] {
+        assert!(j.contains(field), "{field} missing in {j}");
+    }
+    let o = tessera(&["check", "/nonexistent.ply"]);
+    assert_eq!(o.status.code(), Some(1));
+}

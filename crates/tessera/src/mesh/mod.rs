@@ -3,6 +3,7 @@
 
 pub mod adjacency;
 pub mod generate;
+pub mod topology;
 pub mod uv;
 pub mod uv_layout;
 pub mod weld;

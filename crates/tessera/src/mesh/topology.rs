@@ -1,0 +1,524 @@
+//! Mesh topology (§12.1.1): the report of what kind of surface a triangle mesh is, with the
+//! definitions below used exactly, so results can be compared with other tools.
+//!
+//! - Polygons are fan-triangulated from their first vertex (the loaders do this). With `weld`,
+//!   vertices with exactly equal positions (−0 = +0, no tolerance) are one vertex. A triangle
+//!   that repeats a vertex is dropped and counted in `degenerate_faces`; zero-area triangles with
+//!   three distinct vertices are kept and counted in `zero_area_faces`; a triangle with the same
+//!   three vertices as an earlier one is kept and counted in `duplicate_faces`. `vertices` counts
+//!   the vertices used by a kept triangle, `faces` the kept triangles, `edges` the distinct
+//!   unordered vertex pairs that are a triangle side.
+//! - An edge's valence is the number of triangles having it as a side: 1 boundary, 2 manifold,
+//!   ≥ 3 non-manifold. A vertex's fans are the classes of its triangles linked through shared
+//!   edges at the vertex; a vertex is non-manifold when it has more than one fan or is an end of
+//!   a non-manifold edge.
+//! - `is_watertight`: at least one face and every edge of valence 2 (pinched vertices allowed).
+//!   `is_manifold`: watertight and no non-manifold vertex (the text's two conditions).
+//!   `is_manifold_with_boundary`: every edge of valence 1 or 2 and every vertex one fan (closed
+//!   manifolds included).
+//! - `is_consistently_oriented`: every valence-2 edge is traversed in opposite directions by its
+//!   two triangles. `is_orientable`: some choice of per-triangle flips makes that true
+//!   (valence ≥ 3 edges ignored).
+//! - `components`: triangles linked by shared edges. `boundary_loops`: the cycles of boundary
+//!   edges, only for manifolds with boundary. `euler_characteristic` = V − E + F. `genus`: only
+//!   for manifolds with boundary whose components are all orientable: Σ over components of
+//!   (2 − χ_c − b_c)/2, b_c the component's boundary loops.
+
+use super::Mesh;
+use std::collections::HashMap;
+
+/// The topology report. `None` where a quantity is not defined for the mesh.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TopologyReport {
+    pub vertices: usize,
+    pub faces: usize,
+    pub edges: usize,
+    pub boundary_edges: usize,
+    pub nonmanifold_edges: usize,
+    pub nonmanifold_vertices: usize,
+    pub degenerate_faces: usize,
+    pub zero_area_faces: usize,
+    pub duplicate_faces: usize,
+    pub components: usize,
+    pub boundary_loops: Option<usize>,
+    pub euler_characteristic: i64,
+    pub genus: Option<i64>,
+    pub is_manifold: bool,
+    pub is_manifold_with_boundary: bool,
+    pub is_consistently_oriented: bool,
+    pub is_orientable: bool,
+    pub is_watertight: bool,
+}
+
+/// Union–find with path halving.
+struct Dsu(Vec<u32>);
+
+impl Dsu {
+    fn new(n: usize) -> Dsu {
+        Dsu((0..n as u32).collect())
+    }
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.0[x as usize] != x {
+            let p = self.0[self.0[x as usize] as usize];
+            self.0[x as usize] = p;
+            x = p;
+        }
+        x
+    }
+    fn union(&mut self, a: u32, b: u32) {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            self.0[a as usize] = b;
+        }
+    }
+}
+
+/// Computes the report for `mesh` (its positions and triangles; other attributes are ignored).
+pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
+    // Vertex identity: index, or exact position with −0 folded onto +0.
+    let id: Vec<u32> = if weld {
+        let mut map: HashMap<[u32; 3], u32> = HashMap::new();
+        let b = |x: f32| (if x == 0.0 { 0.0f32 } else { x }).to_bits();
+        mesh.positions
+            .iter()
+            .map(|p| {
+                let n = map.len() as u32;
+                *map.entry([b(p.x), b(p.y), b(p.z)]).or_insert(n)
+            })
+            .collect()
+    } else {
+        (0..mesh.positions.len() as u32).collect()
+    };
+    let mut degenerate = 0;
+    let mut zero_area = 0;
+    let mut duplicates = 0;
+    let mut seen_faces: HashMap<[u32; 3], ()> = HashMap::new();
+    let mut tris: Vec<[u32; 3]> = Vec::with_capacity(mesh.indices.len());
+    for t in &mesh.indices {
+        let v = t.map(|i| id[i as usize]);
+        if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
+            degenerate += 1;
+            continue;
+        }
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        if (b - a).cross(c - a).length_squared() == 0.0 {
+            zero_area += 1;
+        }
+        let mut key = v;
+        key.sort_unstable();
+        if seen_faces.insert(key, ()).is_some() {
+            duplicates += 1;
+        }
+        tris.push(v);
+    }
+    let f = tris.len();
+
+    // Edges: unordered pair → (valence, first triangle's direction and index, …).
+    struct EdgeInfo {
+        faces: Vec<(u32, bool)>, // (triangle, traversed from the smaller id to the larger)
+    }
+    let mut edges: HashMap<(u32, u32), EdgeInfo> = HashMap::with_capacity(f * 3 / 2);
+    for (ti, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let key = (a.min(b), a.max(b));
+            edges
+                .entry(key)
+                .or_insert_with(|| EdgeInfo {
+                    faces: Vec::with_capacity(2),
+                })
+                .faces
+                .push((ti as u32, a < b));
+        }
+    }
+    let e = edges.len();
+    let boundary_edges = edges.values().filter(|x| x.faces.len() == 1).count();
+    let nonmanifold_edges = edges.values().filter(|x| x.faces.len() >= 3).count();
+
+    // Vertices used, and per vertex its triangles.
+    let mut incident: HashMap<u32, Vec<u32>> = HashMap::new();
+    for (ti, t) in tris.iter().enumerate() {
+        for &v in t {
+            incident.entry(v).or_default().push(ti as u32);
+        }
+    }
+    let v = incident.len();
+
+    // Fans: at vertex v, triangles sharing an edge (v, w) are linked.
+    let mut nonmanifold_vertex: HashMap<u32, bool> = HashMap::new();
+    for (&(a, b), info) in &edges {
+        if info.faces.len() >= 3 {
+            nonmanifold_vertex.insert(a, true);
+            nonmanifold_vertex.insert(b, true);
+        }
+    }
+    let mut multi_fan = false;
+    for (&vert, list) in &incident {
+        if list.len() == 1 {
+            continue;
+        }
+        let local: HashMap<u32, usize> = list.iter().enumerate().map(|(k, &t)| (t, k)).collect();
+        let mut d = Dsu::new(list.len());
+        for &t in list {
+            let tri = tris[t as usize];
+            for &w in &tri {
+                if w == vert {
+                    continue;
+                }
+                if let Some(info) = edges.get(&(vert.min(w), vert.max(w))) {
+                    for &(o, _) in &info.faces {
+                        if let Some(&k) = local.get(&o) {
+                            d.union(local[&t] as u32, k as u32);
+                        }
+                    }
+                }
+            }
+        }
+        let fans = (0..list.len() as u32).filter(|&k| d.find(k) == k).count();
+        if fans > 1 {
+            multi_fan = true;
+            nonmanifold_vertex.insert(vert, true);
+        }
+    }
+    let nonmanifold_vertices = nonmanifold_vertex.len();
+
+    // Components (triangles linked by any shared edge) and orientation.
+    let mut comp = Dsu::new(f);
+    let mut consistent = true;
+    for info in edges.values() {
+        for w in info.faces.windows(2) {
+            comp.union(w[0].0, w[1].0);
+        }
+        if info.faces.len() == 2 && info.faces[0].1 == info.faces[1].1 {
+            consistent = false;
+        }
+    }
+    let roots: Vec<u32> = (0..f as u32).map(|t| comp.find(t)).collect();
+    let mut comp_index: HashMap<u32, usize> = HashMap::new();
+    for &r in &roots {
+        let n = comp_index.len();
+        comp_index.entry(r).or_insert(n);
+    }
+    let components = comp_index.len();
+
+    // Orientability: 2-colour the triangles by flips over valence-2 edges.
+    let mut nbrs: Vec<Vec<(u32, bool)>> = vec![Vec::new(); f];
+    for info in edges.values() {
+        if info.faces.len() == 2 {
+            let ((a, da), (b, db)) = (info.faces[0], info.faces[1]);
+            // Same traversal direction: exactly one of them must flip.
+            let must_differ = da == db;
+            nbrs[a as usize].push((b, must_differ));
+            nbrs[b as usize].push((a, must_differ));
+        }
+    }
+    let mut flip: Vec<Option<bool>> = vec![None; f];
+    let mut orientable = true;
+    let mut comp_orientable = vec![true; components];
+    for start in 0..f {
+        if flip[start].is_some() {
+            continue;
+        }
+        flip[start] = Some(false);
+        let mut stack = vec![start as u32];
+        while let Some(t) = stack.pop() {
+            let ft = flip[t as usize].expect("set");
+            for &(o, differ) in &nbrs[t as usize] {
+                let want = ft ^ differ;
+                match flip[o as usize] {
+                    None => {
+                        flip[o as usize] = Some(want);
+                        stack.push(o);
+                    }
+                    Some(x) if x != want => {
+                        orientable = false;
+                        comp_orientable[comp_index[&roots[t as usize]]] = false;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    let is_watertight = f > 0 && boundary_edges == 0 && nonmanifold_edges == 0;
+    let is_manifold = is_watertight && nonmanifold_vertices == 0;
+    let is_manifold_with_boundary = nonmanifold_edges == 0 && !multi_fan;
+
+    // Boundary loops (for manifolds with boundary every boundary vertex has two boundary
+    // edges): the components of the boundary-edge graph, counted per mesh component too.
+    let (boundary_loops, genus) = if is_manifold_with_boundary {
+        let bverts: Vec<u32> = {
+            let mut s: Vec<u32> = edges
+                .iter()
+                .filter(|(_, i)| i.faces.len() == 1)
+                .flat_map(|(&(a, b), _)| [a, b])
+                .collect();
+            s.sort_unstable();
+            s.dedup();
+            s
+        };
+        let local: HashMap<u32, u32> = bverts
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| (v, k as u32))
+            .collect();
+        let mut d = Dsu::new(bverts.len());
+        let mut loop_comp: HashMap<u32, usize> = HashMap::new();
+        for (&(a, b), info) in &edges {
+            if info.faces.len() == 1 {
+                d.union(local[&a], local[&b]);
+            }
+        }
+        for (&(a, _), info) in &edges {
+            if info.faces.len() == 1 {
+                loop_comp.insert(
+                    d.find(local[&a]),
+                    comp_index[&roots[info.faces[0].0 as usize]],
+                );
+            }
+        }
+        let loops = loop_comp.len();
+        // Per-component χ and loops.
+        let mut cv = vec![0i64; components];
+        let mut ce = vec![0i64; components];
+        let mut cf = vec![0i64; components];
+        let mut cb = vec![0i64; components];
+        for (&vert, list) in &incident {
+            let _ = vert;
+            cv[comp_index[&roots[list[0] as usize]]] += 1;
+        }
+        for info in edges.values() {
+            ce[comp_index[&roots[info.faces[0].0 as usize]]] += 1;
+        }
+        for t in 0..f {
+            cf[comp_index[&roots[t]]] += 1;
+        }
+        for &c in loop_comp.values() {
+            cb[c] += 1;
+        }
+        let genus = comp_orientable.iter().all(|&o| o).then(|| {
+            (0..components)
+                .map(|c| (2 - (cv[c] - ce[c] + cf[c]) - cb[c]) / 2)
+                .sum()
+        });
+        (Some(loops), genus)
+    } else {
+        (None, None)
+    };
+
+    TopologyReport {
+        vertices: v,
+        faces: f,
+        edges: e,
+        boundary_edges,
+        nonmanifold_edges,
+        nonmanifold_vertices,
+        degenerate_faces: degenerate,
+        zero_area_faces: zero_area,
+        duplicate_faces: duplicates,
+        components,
+        boundary_loops,
+        euler_characteristic: v as i64 - e as i64 + f as i64,
+        genus,
+        is_manifold,
+        is_manifold_with_boundary,
+        is_consistently_oriented: consistent,
+        is_orientable: orientable,
+        is_watertight,
+    }
+}
+
+impl TopologyReport {
+    /// One JSON object with the report's field names (null where not defined).
+    pub fn to_json(&self) -> String {
+        let opt = |x: Option<i64>| x.map(|v| v.to_string()).unwrap_or_else(|| "null".into());
+        format!(
+            "{{\"vertices\": {}, \"faces\": {}, \"edges\": {}, \"boundary_edges\": {}, \"nonmanifold_edges\": {}, \"nonmanifold_vertices\": {}, \"degenerate_faces\": {}, \"zero_area_faces\": {}, \"duplicate_faces\": {}, \"components\": {}, \"boundary_loops\": {}, \"euler_characteristic\": {}, \"genus\": {}, \"is_manifold\": {}, \"is_manifold_with_boundary\": {}, \"is_consistently_oriented\": {}, \"is_orientable\": {}, \"is_watertight\": {}}}",
+            self.vertices, self.faces, self.edges, self.boundary_edges, self.nonmanifold_edges, self.nonmanifold_vertices,
+            self.degenerate_faces, self.zero_area_faces, self.duplicate_faces, self.components,
+            opt(self.boundary_loops.map(|x| x as i64)), self.euler_characteristic, opt(self.genus),
+            self.is_manifold, self.is_manifold_with_boundary, self.is_consistently_oriented, self.is_orientable, self.is_watertight
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+    use crate::mesh::generate;
+
+    fn mesh(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Mesh {
+        Mesh {
+            positions,
+            indices,
+            ..Default::default()
+        }
+    }
+
+    fn tetrahedron() -> Mesh {
+        mesh(
+            vec![Vec3::new(0.0, 0.0, 0.0), Vec3::X, Vec3::Y, Vec3::Z],
+            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        )
+    }
+
+    #[test]
+    fn tetrahedron_is_a_sphere() {
+        let r = report(&tetrahedron(), false);
+        assert_eq!(
+            (
+                r.vertices,
+                r.edges,
+                r.faces,
+                r.euler_characteristic,
+                r.genus
+            ),
+            (4, 6, 4, 2, Some(0))
+        );
+        assert!(r.is_manifold && r.is_watertight && r.is_consistently_oriented && r.is_orientable);
+        assert_eq!(r.boundary_loops, Some(0));
+    }
+
+    #[test]
+    fn welded_cube_and_torus() {
+        let r = report(&generate::cube(1.0), true);
+        assert_eq!(
+            (r.vertices, r.edges, r.faces, r.genus),
+            (8, 18, 12, Some(0))
+        );
+        assert!(r.is_manifold && r.is_consistently_oriented);
+        // Unwelded, the cube is six separate squares with boundaries.
+        let u = report(&generate::cube(1.0), false);
+        assert_eq!(
+            (u.components, u.boundary_loops, u.is_watertight),
+            (6, Some(6), false)
+        );
+        let t = report(&generate::torus(1.0, 0.3, 24, 12), true);
+        assert_eq!((t.euler_characteristic, t.genus), (0, Some(1)));
+        assert!(t.is_manifold);
+    }
+
+    #[test]
+    fn mobius_band_is_not_orientable() {
+        // A strip of n quads whose ends are joined with a half twist.
+        let n = 12;
+        let mut p = Vec::new();
+        for i in 0..n {
+            let a = std::f32::consts::TAU * i as f32 / n as f32;
+            let t = a / 2.0;
+            let c = Vec3::new(a.cos(), a.sin(), 0.0);
+            let d = Vec3::new(a.cos() * t.cos(), a.sin() * t.cos(), t.sin()) * 0.3;
+            p.push(c - d);
+            p.push(c + d);
+        }
+        let mut idx = Vec::new();
+        for i in 0..n {
+            let (a0, a1) = (2 * i, 2 * i + 1);
+            // The last quad joins the first edge flipped (the twist).
+            let (b0, b1) = if i + 1 == n {
+                (1, 0)
+            } else {
+                (2 * i + 2, 2 * i + 3)
+            };
+            idx.push([a0, b0, b1]);
+            idx.push([a0, b1, a1]);
+        }
+        let r = report(&mesh(p, idx), false);
+        assert!(!r.is_orientable && !r.is_consistently_oriented);
+        assert!(r.is_manifold_with_boundary && !r.is_watertight);
+        assert_eq!(
+            r.boundary_loops,
+            Some(1),
+            "a Möbius band has one boundary curve"
+        );
+        assert_eq!(r.genus, None);
+        assert_eq!(r.euler_characteristic, 0);
+    }
+
+    #[test]
+    fn bowtie_and_fin_are_non_manifold() {
+        // Two triangles sharing only a vertex.
+        let bow = mesh(
+            vec![
+                Vec3::ZERO,
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(-1.0, 0.0, 0.0),
+                Vec3::new(-1.0, -1.0, 0.0),
+            ],
+            vec![[0, 1, 2], [0, 3, 4]],
+        );
+        let r = report(&bow, false);
+        assert_eq!(
+            (r.nonmanifold_vertices, r.nonmanifold_edges, r.components),
+            (1, 0, 2)
+        );
+        assert!(!r.is_manifold_with_boundary && r.boundary_loops.is_none());
+        // Three triangles on one edge.
+        let fin = mesh(
+            vec![
+                Vec3::ZERO,
+                Vec3::X,
+                Vec3::Y,
+                Vec3::Z,
+                Vec3::new(0.0, -1.0, 0.0),
+            ],
+            vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+        );
+        let r = report(&fin, false);
+        assert_eq!((r.nonmanifold_edges, r.nonmanifold_vertices), (1, 2));
+        assert!(!r.is_manifold_with_boundary && !r.is_watertight);
+    }
+
+    #[test]
+    fn flipped_face_and_open_cylinder() {
+        let mut t = tetrahedron();
+        t.indices[3] = [1, 3, 2];
+        let r = report(&t, false);
+        assert!(!r.is_consistently_oriented && r.is_orientable && r.is_manifold);
+        // An open cylinder: 2 boundary loops, χ = 0, genus 0.
+        let n = 16u32;
+        let mut p = Vec::new();
+        for i in 0..n {
+            let a = std::f32::consts::TAU * i as f32 / n as f32;
+            p.push(Vec3::new(a.cos(), 0.0, a.sin()));
+            p.push(Vec3::new(a.cos(), 1.0, a.sin()));
+        }
+        let mut idx = Vec::new();
+        for i in 0..n {
+            let (a, b) = (2 * i, 2 * ((i + 1) % n));
+            idx.push([a, a + 1, b + 1]);
+            idx.push([a, b + 1, b]);
+        }
+        let r = report(&mesh(p, idx), false);
+        assert_eq!(
+            (r.boundary_loops, r.euler_characteristic, r.genus),
+            (Some(2), 0, Some(0))
+        );
+        assert!(r.is_manifold_with_boundary && r.is_consistently_oriented);
+    }
+
+    #[test]
+    fn degenerate_zero_area_and_duplicates_are_counted() {
+        let m = mesh(
+            vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(2.0, 0.0, 0.0)],
+            vec![[0, 1, 2], [0, 0, 1], [0, 1, 3], [2, 0, 1]],
+        );
+        let r = report(&m, false);
+        assert_eq!(
+            (
+                r.degenerate_faces,
+                r.zero_area_faces,
+                r.duplicate_faces,
+                r.faces
+            ),
+            (1, 1, 1, 3)
+        );
+        let j = r.to_json();
+        assert!(
+            j.contains("\"degenerate_faces\": 1") && j.contains("\"genus\": null"),
+            "{j}"
+        );
+    }
+}
