@@ -41,6 +41,21 @@ enum Command {
     /// Report a mesh's topology (§12.1.1): counts, manifoldness, orientation, components,
     /// boundary loops, Euler characteristic and genus, with the definitions in the docs.
     Check(CheckArgs),
+    /// Repair a mesh (remove degenerate and duplicate triangles, orient consistently and
+    /// outward) and write it as OBJ or PLY.
+    Repair(RepairArgs),
+}
+
+#[derive(Args)]
+struct RepairArgs {
+    /// A model file; all its meshes are repaired and written as one.
+    mesh: PathBuf,
+    /// Output mesh (.obj or .ply), written atomically.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Merge vertices with exactly equal positions first.
+    #[arg(long)]
+    weld: bool,
 }
 
 #[derive(Args)]
@@ -195,6 +210,7 @@ fn main() -> ExitCode {
         Command::Figure(args) => figure(args),
         Command::UvLayout(args) => uv_layout(args),
         Command::Check(args) => check(args),
+        Command::Repair(args) => repair(args),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
@@ -613,12 +629,11 @@ fn uv_layout(args: UvLayoutArgs) -> Result<()> {
     Ok(())
 }
 
-fn check(args: CheckArgs) -> Result<()> {
-    use tessera::mesh::{topology, Mesh};
-    let loaded = tessera::io::load_model(&args.mesh, &Limits::default())?;
+/// All of a model's meshes in world space, as one (positions and triangles).
+fn whole_mesh(path: &Path) -> Result<tessera::mesh::Mesh> {
+    let loaded = tessera::io::load_model(path, &Limits::default())?;
     let dl = loaded.scene.flatten()?;
-    // All meshes in world space, as one.
-    let mut all = Mesh::default();
+    let mut all = tessera::mesh::Mesh::default();
     for inst in &dl.instances {
         let base = all.positions.len() as u32;
         all.positions.extend(
@@ -630,6 +645,24 @@ fn check(args: CheckArgs) -> Result<()> {
         all.indices
             .extend(inst.mesh.indices.iter().map(|t| t.map(|i| i + base)));
     }
+    Ok(all)
+}
+
+fn repair(args: RepairArgs) -> Result<()> {
+    let all = whole_mesh(&args.mesh)?;
+    let (fixed, r) = tessera::mesh::repair::repair(&all, args.weld);
+    tessera::io::write::write_mesh(&fixed, &args.output)?;
+    println!(
+        "merged {} vertices, removed {} degenerate and {} duplicate triangles, flipped {} for consistency and {} outward; {} components not orientable",
+        r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.flipped_for_consistency, r.flipped_outward, r.non_orientable_components
+    );
+    eprintln!("wrote {}", args.output.display());
+    Ok(())
+}
+
+fn check(args: CheckArgs) -> Result<()> {
+    use tessera::mesh::topology;
+    let all = whole_mesh(&args.mesh)?;
     let r = topology::report(&all, args.weld);
     // The storage comparison of §12.1.2 for positions (f32 xyz) of the checked mesh: shared
     // vertices plus three u32 indices per triangle, against three positions per triangle.

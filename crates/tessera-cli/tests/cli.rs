@@ -285,3 +285,25 @@ fn check_reports_topology_as_json() {
     let o = tessera(&["check", "/nonexistent.ply"]);
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn repair_writes_a_consistently_oriented_mesh() {
+    let d = scratch("repair");
+    let out = d.join("spider.ply");
+    let model = models().join("OBJ/spider.obj");
+    let o = tessera(&[
+        "repair",
+        model.to_str().unwrap(),
+        "--weld",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("removed 56 degenerate"));
+    let o = tessera(&["check", out.to_str().unwrap(), "--weld", "--json"]);
+    let j = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        j.contains("\"is_consistently_oriented\": true") && j.contains("\"degenerate_faces\": 0"),
+        "{j}"
+    );
+}

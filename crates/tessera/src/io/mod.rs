@@ -7,6 +7,7 @@ pub mod obj;
 pub mod off;
 pub mod ply;
 pub mod stl;
+pub mod write;
 
 use crate::scene::Scene;
 use crate::{Error, Result};

@@ -3,6 +3,8 @@
 
 pub mod adjacency;
 pub mod generate;
+pub mod halfedge;
+pub mod repair;
 pub mod topology;
 pub mod uv;
 pub mod uv_layout;

@@ -1,0 +1,218 @@
+//! Mesh repair: remove degenerate and duplicate triangles, orient every orientable component
+//! consistently (flipping its minority of triangles), and turn closed components outward (by
+//! the sign of their enclosed volume). Each step reports what it changed.
+
+use super::Mesh;
+use std::collections::HashMap;
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RepairReport {
+    pub vertices_merged: usize,
+    pub degenerate_removed: usize,
+    pub duplicates_removed: usize,
+    /// Triangles flipped to make their component consistently oriented.
+    pub flipped_for_consistency: usize,
+    /// Triangles flipped because their closed component faced inward.
+    pub flipped_outward: usize,
+    /// Components that cannot be oriented (left as they were, e.g. a Möbius band).
+    pub non_orientable_components: usize,
+}
+
+/// Repairs a copy of `mesh`; with `weld`, exactly coincident vertices are merged first.
+pub fn repair(mesh: &Mesh, weld: bool) -> (Mesh, RepairReport) {
+    let mut r = RepairReport::default();
+    let mut m = if weld {
+        let (w, merged) = super::weld::weld_positions(mesh, 0.0);
+        r.vertices_merged = merged;
+        w
+    } else {
+        mesh.clone()
+    };
+    // Degenerate and duplicate triangles.
+    let before = m.indices.len();
+    m.indices
+        .retain(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
+    r.degenerate_removed = before - m.indices.len();
+    let mut seen = std::collections::HashSet::new();
+    let before = m.indices.len();
+    m.indices.retain(|t| {
+        let mut k = *t;
+        k.sort_unstable();
+        seen.insert(k)
+    });
+    r.duplicates_removed = before - m.indices.len();
+
+    // Orientation: over valence-2 edges, neighbours must traverse their edge in opposite
+    // directions; propagate flips component by component.
+    let f = m.indices.len();
+    let mut edges: HashMap<(u32, u32), Vec<(u32, bool)>> = HashMap::new();
+    for (ti, t) in m.indices.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push((ti as u32, a < b));
+        }
+    }
+    let mut nbrs: Vec<Vec<(u32, bool)>> = vec![Vec::new(); f];
+    let mut all_nbrs: Vec<Vec<u32>> = vec![Vec::new(); f];
+    let mut open = vec![false; f];
+    for faces in edges.values() {
+        if faces.len() == 2 {
+            let ((a, da), (b, db)) = (faces[0], faces[1]);
+            nbrs[a as usize].push((b, da == db));
+            nbrs[b as usize].push((a, da == db));
+        } else {
+            for &(t, _) in faces {
+                open[t as usize] = true;
+            }
+        }
+        for w in faces.windows(2) {
+            all_nbrs[w[0].0 as usize].push(w[1].0);
+            all_nbrs[w[1].0 as usize].push(w[0].0);
+        }
+    }
+    let mut flip: Vec<Option<bool>> = vec![None; f];
+    let mut visited = vec![false; f];
+    for start in 0..f {
+        if visited[start] {
+            continue;
+        }
+        // The component (by any shared edge).
+        let mut comp = vec![start as u32];
+        visited[start] = true;
+        let mut i = 0;
+        while i < comp.len() {
+            for &o in &all_nbrs[comp[i] as usize] {
+                if !visited[o as usize] {
+                    visited[o as usize] = true;
+                    comp.push(o);
+                }
+            }
+            i += 1;
+        }
+        // 2-colouring by flips (valence-2 edges only; a component may split into several
+        // pieces here when joined only through non-manifold edges).
+        let mut ok = true;
+        for &s in &comp {
+            if flip[s as usize].is_some() {
+                continue;
+            }
+            flip[s as usize] = Some(false);
+            let mut stack = vec![s];
+            let mut piece = vec![s];
+            while let Some(t) = stack.pop() {
+                let ft = flip[t as usize].expect("set");
+                for &(o, differ) in &nbrs[t as usize] {
+                    let want = ft ^ differ;
+                    match flip[o as usize] {
+                        None => {
+                            flip[o as usize] = Some(want);
+                            stack.push(o);
+                            piece.push(o);
+                        }
+                        Some(x) if x != want => ok = false,
+                        _ => {}
+                    }
+                }
+            }
+            // Flip the minority of the piece.
+            let flips = piece
+                .iter()
+                .filter(|&&t| flip[t as usize] == Some(true))
+                .count();
+            if flips * 2 > piece.len() {
+                for &t in &piece {
+                    flip[t as usize] = flip[t as usize].map(|x| !x);
+                }
+            }
+        }
+        if !ok {
+            r.non_orientable_components += 1;
+            for &t in &comp {
+                flip[t as usize] = Some(false);
+            }
+            continue;
+        }
+        for &t in &comp {
+            if flip[t as usize] == Some(true) {
+                m.indices[t as usize].swap(1, 2);
+                r.flipped_for_consistency += 1;
+            }
+        }
+        // Closed component: outward by the sign of its volume Σ p0·(p1 × p2) / 6.
+        if comp.iter().all(|&t| !open[t as usize]) {
+            let vol: f64 = comp
+                .iter()
+                .map(|&t| {
+                    let [a, b, c] =
+                        m.indices[t as usize].map(|i| m.positions[i as usize].as_dvec3());
+                    a.dot(b.cross(c))
+                })
+                .sum();
+            if vol < 0.0 {
+                for &t in &comp {
+                    m.indices[t as usize].swap(1, 2);
+                }
+                r.flipped_outward += comp.len();
+            }
+        }
+    }
+    (m, r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{generate, topology};
+
+    #[test]
+    fn flipped_faces_are_restored_and_closed_meshes_face_out() {
+        let (mut m, _) = crate::mesh::weld::weld_positions(&generate::uv_sphere(1.0, 16, 8), 0.0);
+        // Flip a few faces, and turn everything inside out for good measure.
+        for t in [0usize, 5, 17, 40] {
+            m.indices[t].swap(1, 2);
+        }
+        let inside_out: Vec<[u32; 3]> = m.indices.iter().map(|t| [t[0], t[2], t[1]]).collect();
+        for mesh in [
+            m.clone(),
+            Mesh {
+                indices: inside_out,
+                ..m.clone()
+            },
+        ] {
+            assert!(!topology::report(&mesh, false).is_consistently_oriented);
+            let (fixed, rep) = repair(&mesh, false);
+            let t = topology::report(&fixed, false);
+            assert!(t.is_consistently_oriented && t.is_manifold, "{rep:?}");
+            // Outward: positive volume.
+            let vol: f32 = fixed
+                .indices
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| fixed.positions[i as usize]);
+                    a.dot(b.cross(c))
+                })
+                .sum();
+            assert!(vol > 0.0);
+        }
+    }
+
+    #[test]
+    fn degenerate_and_duplicates_are_removed() {
+        let mut m = generate::cube(1.0);
+        m.indices.push(m.indices[0]);
+        m.indices.push([0, 0, 1]);
+        let (fixed, r) = repair(&m, true);
+        assert_eq!(
+            (
+                r.degenerate_removed,
+                r.duplicates_removed,
+                r.vertices_merged
+            ),
+            (1, 1, 16)
+        );
+        assert_eq!(fixed.indices.len(), 12);
+    }
+}
