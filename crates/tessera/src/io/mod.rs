@@ -133,3 +133,13 @@ pub fn single_scene(mesh: crate::mesh::Mesh) -> Scene {
         }],
     )
 }
+
+/// The mesh, named after the file it came from (its stem, or `fallback`).
+pub(crate) fn named(mut mesh: crate::mesh::Mesh, path: &Path, fallback: &str) -> crate::mesh::Mesh {
+    mesh.name = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(fallback)
+        .to_string();
+    mesh
+}

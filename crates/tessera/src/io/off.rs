@@ -1,28 +1,19 @@
 //! OFF (Object File Format): `OFF` (or `COFF`, `NOFF`, `CNOFF`) header, counts, vertices, then
 //! polygons as `n i_0 … i_{n−1}`, fan-triangulated. Comments start with '#'.
 
-use super::{Limits, Loaded};
+use super::{named, Limits, Loaded};
 use crate::math::{Vec3, Vec4};
 use crate::mesh::Mesh;
-use crate::scene::{Material, Primitive};
 use crate::{Error, Result};
 use std::path::Path;
-use std::sync::Arc;
 
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let bytes = super::read_file(path, 1 << 32)?;
     let text = std::str::from_utf8(&bytes)
         .map_err(|e| Error::invalid(path, "file", format!("not UTF-8 text: {e}")))?;
     let mesh = parse(text, path, limits)?;
-    let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("off");
     Ok(Loaded {
-        scene: super::single_node_scene(
-            name,
-            vec![Primitive {
-                mesh: Arc::new(mesh),
-                material: Arc::new(Material::default()),
-            }],
-        ),
+        scene: super::single_scene(named(mesh, path, "off")),
         warnings: Vec::new(),
     })
 }

@@ -6,11 +6,9 @@
 use super::{Limits, Loaded};
 use crate::math::{srgb_to_linear, Vec2, Vec3, Vec4};
 use crate::mesh::Mesh;
-use crate::scene::{Material, Primitive};
 use crate::{Error, Result};
 use ply_rs_bw::ply::{DefaultElement, Property};
 use std::path::Path;
-use std::sync::Arc;
 
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let bytes = super::read_file(path, 1 << 32)?;
@@ -96,15 +94,8 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     m.validate()
         .map_err(|p| Error::invalid(path, "faces", p.to_string()))?;
     m.ensure_normals();
-    let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("ply");
     Ok(Loaded {
-        scene: super::single_node_scene(
-            name,
-            vec![Primitive {
-                mesh: Arc::new(m),
-                material: Arc::new(Material::default()),
-            }],
-        ),
+        scene: super::single_scene(super::named(m, path, "ply")),
         warnings,
     })
 }

@@ -3,26 +3,17 @@
 //! whole. Each facet becomes its own three vertices (STL shares none); normals are recomputed
 //! from the vertices, since files' stored normals are often wrong.
 
-use super::{Limits, Loaded};
+use super::{named, Limits, Loaded};
 use crate::math::Vec3;
 use crate::mesh::Mesh;
-use crate::scene::{Material, Primitive};
 use crate::{Error, Result};
 use std::path::Path;
-use std::sync::Arc;
 
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let bytes = super::read_file(path, 1 << 32)?;
     let mesh = parse(&bytes, path, limits)?;
-    let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("stl");
     Ok(Loaded {
-        scene: super::single_node_scene(
-            name,
-            vec![Primitive {
-                mesh: Arc::new(mesh),
-                material: Arc::new(Material::default()),
-            }],
-        ),
+        scene: super::single_scene(named(mesh, path, "stl")),
         warnings: Vec::new(),
     })
 }

@@ -99,24 +99,8 @@ pub fn repair(mesh: &Mesh, weld: bool) -> (Mesh, RepairReport) {
             if flip[s as usize].is_some() {
                 continue;
             }
-            flip[s as usize] = Some(false);
-            let mut stack = vec![s];
-            let mut piece = vec![s];
-            while let Some(t) = stack.pop() {
-                let ft = flip[t as usize].expect("set");
-                for &(o, differ) in &nbrs[t as usize] {
-                    let want = ft ^ differ;
-                    match flip[o as usize] {
-                        None => {
-                            flip[o as usize] = Some(want);
-                            stack.push(o);
-                            piece.push(o);
-                        }
-                        Some(x) if x != want => ok = false,
-                        _ => {}
-                    }
-                }
-            }
+            let (piece, piece_ok) = super::topology::propagate_flips(&nbrs, &mut flip, s);
+            ok &= piece_ok;
             // Flip the minority of the piece.
             let flips = piece
                 .iter()

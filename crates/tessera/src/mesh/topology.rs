@@ -73,6 +73,36 @@ impl Dsu {
     }
 }
 
+/// Propagates orientation flips from triangle `start` over `nbrs` (pairs of (neighbour, whether
+/// the two must differ in flip)), setting `flip` for every triangle reached. Returns the
+/// triangles reached and whether the constraints were all satisfiable (orientable).
+pub(crate) fn propagate_flips(
+    nbrs: &[Vec<(u32, bool)>],
+    flip: &mut [Option<bool>],
+    start: u32,
+) -> (Vec<u32>, bool) {
+    flip[start as usize] = Some(false);
+    let mut stack = vec![start];
+    let mut piece = vec![start];
+    let mut ok = true;
+    while let Some(t) = stack.pop() {
+        let ft = flip[t as usize].expect("set before pushing");
+        for &(o, differ) in &nbrs[t as usize] {
+            let want = ft ^ differ;
+            match flip[o as usize] {
+                None => {
+                    flip[o as usize] = Some(want);
+                    stack.push(o);
+                    piece.push(o);
+                }
+                Some(x) if x != want => ok = false,
+                _ => {}
+            }
+        }
+    }
+    (piece, ok)
+}
+
 /// Computes the report for `mesh` (its positions and triangles; other attributes are ignored).
 pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
     // Vertex identity: index, or exact position with −0 folded onto +0.
@@ -219,24 +249,10 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
         if flip[start].is_some() {
             continue;
         }
-        flip[start] = Some(false);
-        let mut stack = vec![start as u32];
-        while let Some(t) = stack.pop() {
-            let ft = flip[t as usize].expect("set");
-            for &(o, differ) in &nbrs[t as usize] {
-                let want = ft ^ differ;
-                match flip[o as usize] {
-                    None => {
-                        flip[o as usize] = Some(want);
-                        stack.push(o);
-                    }
-                    Some(x) if x != want => {
-                        orientable = false;
-                        comp_orientable[comp_index[&roots[t as usize]]] = false;
-                    }
-                    _ => {}
-                }
-            }
+        let (_, ok) = propagate_flips(&nbrs, &mut flip, start as u32);
+        if !ok {
+            orientable = false;
+            comp_orientable[comp_index[&roots[start]]] = false;
         }
     }
 
