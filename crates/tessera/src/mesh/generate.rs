@@ -170,6 +170,140 @@ pub fn cube(size: f32) -> Mesh {
     m
 }
 
+/// An icosphere: the icosahedron subdivided `level` times (each triangle into four), vertices
+/// pushed onto the sphere of `radius`. Shared vertices throughout (no seams), so it is a closed
+/// manifold of genus 0: V − E + F = 2. No texture coordinates.
+pub fn icosphere(radius: f32, level: u32) -> Mesh {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut pos: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut tris: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level.min(8) {
+        let mut mid: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
+        let mut midpoint = |a: u32, b: u32, pos: &mut Vec<Vec3>| -> u32 {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                pos.push(((pos[a as usize] + pos[b as usize]) * 0.5).normalize());
+                pos.len() as u32 - 1
+            })
+        };
+        let mut next = Vec::with_capacity(tris.len() * 4);
+        for [a, b, c] in tris {
+            let (ab, bc, ca) = (
+                midpoint(a, b, &mut pos),
+                midpoint(b, c, &mut pos),
+                midpoint(c, a, &mut pos),
+            );
+            next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        tris = next;
+    }
+    Mesh {
+        name: "icosphere".into(),
+        normals: Some(pos.clone()),
+        positions: pos.iter().map(|&p| p * radius).collect(),
+        indices: tris,
+        ..Default::default()
+    }
+}
+
+/// A cylinder about +Y from y = 0 to y = `height`, `segments` around, open at both ends (two
+/// boundary loops) or with `caps` (fan caps around centre vertices: closed). Shared vertices
+/// around the seam, so no texture coordinates.
+pub fn cylinder(radius: f32, height: f32, segments: u32, caps: bool) -> Mesh {
+    let n = segments.max(3);
+    let mut m = Mesh {
+        name: "cylinder".into(),
+        ..Default::default()
+    };
+    for i in 0..n {
+        let a = TAU * i as f32 / n as f32;
+        let (x, z) = (a.sin() * radius, a.cos() * radius);
+        m.positions.push(Vec3::new(x, 0.0, z));
+        m.positions.push(Vec3::new(x, height, z));
+    }
+    for i in 0..n {
+        let (a, b) = (2 * i, 2 * ((i + 1) % n));
+        m.indices.push([a, b, b + 1]);
+        m.indices.push([a, b + 1, a + 1]);
+    }
+    if caps {
+        let (bottom, top) = (m.positions.len() as u32, m.positions.len() as u32 + 1);
+        m.positions.push(Vec3::ZERO);
+        m.positions.push(Vec3::new(0.0, height, 0.0));
+        for i in 0..n {
+            let (a, b) = (2 * i, 2 * ((i + 1) % n));
+            m.indices.push([bottom, b, a]);
+            m.indices.push([top, a + 1, b + 1]);
+        }
+    }
+    m
+}
+
+/// A Möbius band: a strip of `segments` quads around a circle of `radius`, `width` wide,
+/// turning half a turn, its ends joined with the twist. One boundary curve; not orientable.
+pub fn mobius(radius: f32, width: f32, segments: u32) -> Mesh {
+    let n = segments.max(3);
+    let mut m = Mesh {
+        name: "mobius".into(),
+        ..Default::default()
+    };
+    for i in 0..n {
+        let a = TAU * i as f32 / n as f32;
+        let t = a / 2.0;
+        let c = Vec3::new(a.cos(), 0.0, a.sin()) * radius;
+        let d = Vec3::new(a.cos() * t.cos(), t.sin(), a.sin() * t.cos()) * (width / 2.0);
+        m.positions.push(c - d);
+        m.positions.push(c + d);
+    }
+    for i in 0..n {
+        let (a0, a1) = (2 * i, 2 * i + 1);
+        let (b0, b1) = if i + 1 == n {
+            (1, 0)
+        } else {
+            (2 * i + 2, 2 * i + 3)
+        };
+        m.indices.push([a0, b0, b1]);
+        m.indices.push([a0, b1, a1]);
+    }
+    m
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,6 +329,31 @@ mod tests {
         ] {
             m.validate().unwrap();
             assert_outward(&m);
+        }
+    }
+
+    #[test]
+    fn more_generators_have_the_expected_topology() {
+        use crate::mesh::topology::report;
+        let r = report(&icosphere(1.0, 2), false);
+        assert_eq!(
+            (r.faces, r.euler_characteristic, r.genus),
+            (320, 2, Some(0))
+        );
+        assert!(r.is_manifold && r.is_consistently_oriented);
+        let open = report(&cylinder(1.0, 2.0, 12, false), false);
+        assert_eq!(
+            (open.boundary_loops, open.euler_characteristic, open.genus),
+            (Some(2), 0, Some(0))
+        );
+        let closed = report(&cylinder(1.0, 2.0, 12, true), false);
+        assert!(closed.is_manifold && closed.is_consistently_oriented);
+        assert_eq!(closed.genus, Some(0));
+        let mb = report(&mobius(1.0, 0.4, 16), false);
+        assert!(!mb.is_orientable && mb.is_manifold_with_boundary);
+        assert_eq!(mb.boundary_loops, Some(1));
+        for m in [icosphere(1.0, 1), cylinder(1.0, 1.0, 8, true)] {
+            m.validate().unwrap();
         }
     }
 

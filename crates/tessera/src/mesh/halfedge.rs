@@ -7,7 +7,6 @@
 //! half-edges without twins and is counted; every walk is bounded by the number of half-edges.
 
 use super::Mesh;
-use std::collections::HashMap;
 
 /// No half-edge (boundary, or not connected).
 pub const NONE: u32 = u32::MAX;
@@ -40,26 +39,29 @@ impl HalfEdgeMesh {
         for t in &tris {
             vertex.extend_from_slice(t);
         }
-        let mut by_edge: HashMap<(u32, u32), Vec<u32>> = HashMap::with_capacity(n);
-        for h in 0..n as u32 {
-            let (a, b) = (vertex[h as usize], vertex[next(h) as usize]);
-            by_edge.entry((a, b)).or_default().push(h);
-        }
+        // Pair half-edges by sorting them on their unordered edge: an edge with exactly one
+        // half-edge each way gets twins; one half-edge alone is a boundary; anything else is
+        // left unpaired and counted.
+        let (sides, runs) = super::topology::sorted_sides(&tris);
         let mut twin = vec![NONE; n];
         let mut unpaired = 0;
-        for (&(a, b), hs) in &by_edge {
-            if a > b && by_edge.contains_key(&(b, a)) {
-                continue; // handled from the other direction
-            }
-            let back = by_edge.get(&(b, a));
-            match (hs.len(), back.map(|v| v.len()).unwrap_or(0)) {
-                (1, 1) => {
-                    let g = back.expect("present")[0];
-                    twin[hs[0] as usize] = g;
-                    twin[g as usize] = hs[0];
-                }
-                (1, 0) => {} // boundary
-                _ => unpaired += 1,
+        for w in runs.windows(2) {
+            let run = &sides[w[0] as usize..w[1] as usize];
+            if run.len() == 2 && run[0].3 != run[1].3 {
+                // The half-edge of side k of triangle t is 3t + k; find k from the vertices.
+                let he = |s: &(u32, u32, u32, bool)| {
+                    let t = s.2;
+                    let (from, _) = if s.3 { (s.0, s.1) } else { (s.1, s.0) };
+                    let k = (0..3)
+                        .find(|&k| vertex[(3 * t + k) as usize] == from)
+                        .expect("side of its triangle");
+                    3 * t + k
+                };
+                let (a, b) = (he(&run[0]), he(&run[1]));
+                twin[a as usize] = b;
+                twin[b as usize] = a;
+            } else if run.len() != 1 {
+                unpaired += 1;
             }
         }
         let mut outgoing = vec![NONE; mesh.positions.len()];

@@ -3,7 +3,6 @@
 //! the sign of their enclosed volume). Each step reports what it changed.
 
 use super::Mesh;
-use std::collections::HashMap;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RepairReport {
@@ -45,34 +44,24 @@ pub fn repair(mesh: &Mesh, weld: bool) -> (Mesh, RepairReport) {
     // Orientation: over valence-2 edges, neighbours must traverse their edge in opposite
     // directions; propagate flips component by component.
     let f = m.indices.len();
-    let mut edges: HashMap<(u32, u32), Vec<(u32, bool)>> = HashMap::new();
-    for (ti, t) in m.indices.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            edges
-                .entry((a.min(b), a.max(b)))
-                .or_default()
-                .push((ti as u32, a < b));
-        }
-    }
-    let mut nbrs: Vec<Vec<(u32, bool)>> = vec![Vec::new(); f];
-    let mut all_nbrs: Vec<Vec<u32>> = vec![Vec::new(); f];
+    let (sides, runs) = super::topology::sorted_sides(&m.indices);
+    let nbrs = super::topology::flip_constraints(f, &sides, &runs);
+    // Any shared edge links triangles into components; edges of valence ≠ 2 make them open.
     let mut open = vec![false; f];
-    for faces in edges.values() {
-        if faces.len() == 2 {
-            let ((a, da), (b, db)) = (faces[0], faces[1]);
-            nbrs[a as usize].push((b, da == db));
-            nbrs[b as usize].push((a, da == db));
-        } else {
-            for &(t, _) in faces {
-                open[t as usize] = true;
+    let mut pairs = Vec::new();
+    for w in runs.windows(2) {
+        let run = &sides[w[0] as usize..w[1] as usize];
+        if run.len() != 2 {
+            for s in run {
+                open[s.2 as usize] = true;
             }
         }
-        for w in faces.windows(2) {
-            all_nbrs[w[0].0 as usize].push(w[1].0);
-            all_nbrs[w[1].0 as usize].push(w[0].0);
+        for p in run.windows(2) {
+            pairs.push((p[0].2, p[1].2));
+            pairs.push((p[1].2, p[0].2));
         }
     }
+    let all_nbrs = super::topology::Csr::new(f, &pairs);
     let mut flip: Vec<Option<bool>> = vec![None; f];
     let mut visited = vec![false; f];
     for start in 0..f {
@@ -84,7 +73,7 @@ pub fn repair(mesh: &Mesh, weld: bool) -> (Mesh, RepairReport) {
         visited[start] = true;
         let mut i = 0;
         while i < comp.len() {
-            for &o in &all_nbrs[comp[i] as usize] {
+            for &o in all_nbrs.of(comp[i]) {
                 if !visited[o as usize] {
                     visited[o as usize] = true;
                     comp.push(o);

@@ -73,11 +73,79 @@ impl Dsu {
     }
 }
 
-/// Propagates orientation flips from triangle `start` over `nbrs` (pairs of (neighbour, whether
-/// the two must differ in flip)), setting `flip` for every triangle reached. Returns the
-/// triangles reached and whether the constraints were all satisfiable (orientable).
+/// Compressed adjacency lists: the neighbours of item i are `items[start[i]..start[i + 1]]`.
+pub(crate) struct Csr<T> {
+    start: Vec<u32>,
+    items: Vec<T>,
+}
+
+impl<T: Copy + Default> Csr<T> {
+    /// From (owner, item) pairs for `n` owners.
+    pub(crate) fn new(n: usize, pairs: &[(u32, T)]) -> Csr<T> {
+        let mut start = vec![0u32; n + 1];
+        for &(o, _) in pairs {
+            start[o as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut items = vec![T::default(); pairs.len()];
+        for &(o, it) in pairs {
+            items[fill[o as usize] as usize] = it;
+            fill[o as usize] += 1;
+        }
+        Csr { start, items }
+    }
+
+    pub(crate) fn of(&self, i: u32) -> &[T] {
+        &self.items[self.start[i as usize] as usize..self.start[i as usize + 1] as usize]
+    }
+}
+
+/// One triangle side: (smaller vertex, larger vertex, triangle, traversed smaller → larger).
+type Side = (u32, u32, u32, bool);
+
+/// All sides of `tris` sorted by edge, and the start of each edge's run (plus the end).
+pub(crate) fn sorted_sides(tris: &[[u32; 3]]) -> (Vec<Side>, Vec<u32>) {
+    let mut sides: Vec<Side> = Vec::with_capacity(tris.len() * 3);
+    for (ti, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            sides.push((a.min(b), a.max(b), ti as u32, a < b));
+        }
+    }
+    sides.sort_unstable_by_key(|s| ((s.0 as u64) << 32) | s.1 as u64);
+    let mut runs = Vec::with_capacity(sides.len() / 2 + 1);
+    for i in 0..sides.len() {
+        if i == 0 || (sides[i].0, sides[i].1) != (sides[i - 1].0, sides[i - 1].1) {
+            runs.push(i as u32);
+        }
+    }
+    runs.push(sides.len() as u32);
+    (sides, runs)
+}
+
+/// Over valence-2 edges, each triangle's neighbours and whether the two must differ in flip
+/// (they traverse their shared edge the same way).
+pub(crate) fn flip_constraints(f: usize, sides: &[Side], runs: &[u32]) -> Csr<(u32, bool)> {
+    let mut pairs = Vec::new();
+    for w in runs.windows(2) {
+        if w[1] - w[0] == 2 {
+            let (a, b) = (sides[w[0] as usize], sides[w[0] as usize + 1]);
+            let differ = a.3 == b.3;
+            pairs.push((a.2, (b.2, differ)));
+            pairs.push((b.2, (a.2, differ)));
+        }
+    }
+    Csr::new(f, &pairs)
+}
+
+/// Propagates orientation flips from triangle `start` over the constraints, setting `flip` for
+/// every triangle reached. Returns the triangles reached and whether the constraints were all
+/// satisfiable (orientable).
 pub(crate) fn propagate_flips(
-    nbrs: &[Vec<(u32, bool)>],
+    nbrs: &Csr<(u32, bool)>,
     flip: &mut [Option<bool>],
     start: u32,
 ) -> (Vec<u32>, bool) {
@@ -87,7 +155,7 @@ pub(crate) fn propagate_flips(
     let mut ok = true;
     while let Some(t) = stack.pop() {
         let ft = flip[t as usize].expect("set before pushing");
-        for &(o, differ) in &nbrs[t as usize] {
+        for &(o, differ) in nbrs.of(t) {
             let want = ft ^ differ;
             match flip[o as usize] {
                 None => {
@@ -104,25 +172,28 @@ pub(crate) fn propagate_flips(
 }
 
 /// Computes the report for `mesh` (its positions and triangles; other attributes are ignored).
+/// Edges are found by sorting triangle sides, so the cost is O(n log n) with small constants.
 pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
     // Vertex identity: index, or exact position with −0 folded onto +0.
-    let id: Vec<u32> = if weld {
-        let mut map: HashMap<[u32; 3], u32> = HashMap::new();
+    let (id, nv): (Vec<u32>, usize) = if weld {
+        let mut map: HashMap<[u32; 3], u32> = HashMap::with_capacity(mesh.positions.len());
         let b = |x: f32| (if x == 0.0 { 0.0f32 } else { x }).to_bits();
-        mesh.positions
+        let id = mesh
+            .positions
             .iter()
             .map(|p| {
                 let n = map.len() as u32;
                 *map.entry([b(p.x), b(p.y), b(p.z)]).or_insert(n)
             })
-            .collect()
+            .collect();
+        (id, map.len())
     } else {
-        (0..mesh.positions.len() as u32).collect()
+        (
+            (0..mesh.positions.len() as u32).collect(),
+            mesh.positions.len(),
+        )
     };
-    let mut degenerate = 0;
-    let mut zero_area = 0;
-    let mut duplicates = 0;
-    let mut seen_faces: HashMap<[u32; 3], ()> = HashMap::new();
+    let (mut degenerate, mut zero_area) = (0, 0);
     let mut tris: Vec<[u32; 3]> = Vec::with_capacity(mesh.indices.len());
     for t in &mesh.indices {
         let v = t.map(|i| id[i as usize]);
@@ -134,114 +205,107 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
         if (b - a).cross(c - a).length_squared() == 0.0 {
             zero_area += 1;
         }
-        let mut key = v;
-        key.sort_unstable();
-        if seen_faces.insert(key, ()).is_some() {
-            duplicates += 1;
-        }
         tris.push(v);
     }
+    // Duplicates: triangles with the same vertex set as an earlier one.
+    let duplicates = {
+        let mut keys: Vec<[u32; 3]> = tris
+            .iter()
+            .map(|t| {
+                let mut k = *t;
+                k.sort_unstable();
+                k
+            })
+            .collect();
+        keys.sort_unstable();
+        keys.windows(2).filter(|w| w[0] == w[1]).count()
+    };
     let f = tris.len();
-
-    // Edges: unordered pair → (valence, first triangle's direction and index, …).
-    struct EdgeInfo {
-        faces: Vec<(u32, bool)>, // (triangle, traversed from the smaller id to the larger)
-    }
-    let mut edges: HashMap<(u32, u32), EdgeInfo> = HashMap::with_capacity(f * 3 / 2);
-    for (ti, t) in tris.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            let key = (a.min(b), a.max(b));
-            edges
-                .entry(key)
-                .or_insert_with(|| EdgeInfo {
-                    faces: Vec::with_capacity(2),
-                })
-                .faces
-                .push((ti as u32, a < b));
-        }
-    }
-    let e = edges.len();
-    let boundary_edges = edges.values().filter(|x| x.faces.len() == 1).count();
-    let nonmanifold_edges = edges.values().filter(|x| x.faces.len() >= 3).count();
+    let (sides, runs) = sorted_sides(&tris);
+    let e = runs.len() - 1;
+    let valence = |k: usize| (runs[k + 1] - runs[k]) as usize;
+    let boundary_edges = (0..e).filter(|&k| valence(k) == 1).count();
+    let nonmanifold_edges = (0..e).filter(|&k| valence(k) >= 3).count();
 
     // Vertices used, and per vertex its triangles.
-    let mut incident: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut inc_pairs = Vec::with_capacity(f * 3);
     for (ti, t) in tris.iter().enumerate() {
         for &v in t {
-            incident.entry(v).or_default().push(ti as u32);
+            inc_pairs.push((v, ti as u32));
         }
     }
-    let v = incident.len();
+    let incident: Csr<u32> = Csr::new(nv, &inc_pairs);
+    let used: Vec<u32> = (0..nv as u32)
+        .filter(|&v| !incident.of(v).is_empty())
+        .collect();
+    let v = used.len();
 
-    // Fans: at vertex v, triangles sharing an edge (v, w) are linked.
-    let mut nonmanifold_vertex: HashMap<u32, bool> = HashMap::new();
-    for (&(a, b), info) in &edges {
-        if info.faces.len() >= 3 {
-            nonmanifold_vertex.insert(a, true);
-            nonmanifold_vertex.insert(b, true);
+    // Non-manifold vertices: ends of non-manifold edges, and vertices with several fans. At v,
+    // two of its triangles are in one fan when linked through shared edges (v, w): sort the
+    // (w, triangle) pairs of v and join the triangles with equal w.
+    let mut nonmanifold_vertex = vec![false; nv];
+    for k in 0..e {
+        if valence(k) >= 3 {
+            let s = sides[runs[k] as usize];
+            nonmanifold_vertex[s.0 as usize] = true;
+            nonmanifold_vertex[s.1 as usize] = true;
         }
     }
     let mut multi_fan = false;
-    for (&vert, list) in &incident {
-        if list.len() == 1 {
+    let mut buf: Vec<(u32, u32)> = Vec::new();
+    for &vert in &used {
+        let list = incident.of(vert);
+        if list.len() < 2 {
             continue;
         }
-        let local: HashMap<u32, usize> = list.iter().enumerate().map(|(k, &t)| (t, k)).collect();
+        buf.clear();
+        for (li, &t) in list.iter().enumerate() {
+            for &w in &tris[t as usize] {
+                if w != vert {
+                    buf.push((w, li as u32));
+                }
+            }
+        }
+        buf.sort_unstable();
         let mut d = Dsu::new(list.len());
-        for &t in list {
-            let tri = tris[t as usize];
-            for &w in &tri {
-                if w == vert {
-                    continue;
-                }
-                if let Some(info) = edges.get(&(vert.min(w), vert.max(w))) {
-                    for &(o, _) in &info.faces {
-                        if let Some(&k) = local.get(&o) {
-                            d.union(local[&t] as u32, k as u32);
-                        }
-                    }
-                }
+        for pair in buf.windows(2) {
+            if pair[0].0 == pair[1].0 {
+                d.union(pair[0].1, pair[1].1);
             }
         }
         let fans = (0..list.len() as u32).filter(|&k| d.find(k) == k).count();
         if fans > 1 {
             multi_fan = true;
-            nonmanifold_vertex.insert(vert, true);
+            nonmanifold_vertex[vert as usize] = true;
         }
     }
-    let nonmanifold_vertices = nonmanifold_vertex.len();
+    let nonmanifold_vertices = nonmanifold_vertex.iter().filter(|&&x| x).count();
 
     // Components (triangles linked by any shared edge) and orientation.
     let mut comp = Dsu::new(f);
     let mut consistent = true;
-    for info in edges.values() {
-        for w in info.faces.windows(2) {
-            comp.union(w[0].0, w[1].0);
+    for k in 0..e {
+        let run = &sides[runs[k] as usize..runs[k + 1] as usize];
+        for w in run.windows(2) {
+            comp.union(w[0].2, w[1].2);
         }
-        if info.faces.len() == 2 && info.faces[0].1 == info.faces[1].1 {
+        if run.len() == 2 && run[0].3 == run[1].3 {
             consistent = false;
         }
     }
     let roots: Vec<u32> = (0..f as u32).map(|t| comp.find(t)).collect();
-    let mut comp_index: HashMap<u32, usize> = HashMap::new();
+    let mut comp_of_root = vec![u32::MAX; f];
+    let mut components = 0usize;
     for &r in &roots {
-        let n = comp_index.len();
-        comp_index.entry(r).or_insert(n);
-    }
-    let components = comp_index.len();
-
-    // Orientability: 2-colour the triangles by flips over valence-2 edges.
-    let mut nbrs: Vec<Vec<(u32, bool)>> = vec![Vec::new(); f];
-    for info in edges.values() {
-        if info.faces.len() == 2 {
-            let ((a, da), (b, db)) = (info.faces[0], info.faces[1]);
-            // Same traversal direction: exactly one of them must flip.
-            let must_differ = da == db;
-            nbrs[a as usize].push((b, must_differ));
-            nbrs[b as usize].push((a, must_differ));
+        if comp_of_root[r as usize] == u32::MAX {
+            comp_of_root[r as usize] = components as u32;
+            components += 1;
         }
     }
+    let comp_of = |t: u32| comp_of_root[roots[t as usize] as usize] as usize;
+
+    // Orientability: 2-colour the triangles by flips over valence-2 edges.
+    let nbrs = flip_constraints(f, &sides, &runs);
     let mut flip: Vec<Option<bool>> = vec![None; f];
     let mut orientable = true;
     let mut comp_orientable = vec![true; components];
@@ -252,7 +316,7 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
         let (_, ok) = propagate_flips(&nbrs, &mut flip, start as u32);
         if !ok {
             orientable = false;
-            comp_orientable[comp_index[&roots[start]]] = false;
+            comp_orientable[comp_of(start as u32)] = false;
         }
     }
 
@@ -261,53 +325,37 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
     let is_manifold_with_boundary = nonmanifold_edges == 0 && !multi_fan;
 
     // Boundary loops (for manifolds with boundary every boundary vertex has two boundary
-    // edges): the components of the boundary-edge graph, counted per mesh component too.
+    // edges): the components of the boundary-edge graph, each in its mesh component.
     let (boundary_loops, genus) = if is_manifold_with_boundary {
-        let bverts: Vec<u32> = {
-            let mut s: Vec<u32> = edges
-                .iter()
-                .filter(|(_, i)| i.faces.len() == 1)
-                .flat_map(|(&(a, b), _)| [a, b])
-                .collect();
-            s.sort_unstable();
-            s.dedup();
-            s
-        };
-        let local: HashMap<u32, u32> = bverts
-            .iter()
-            .enumerate()
-            .map(|(k, &v)| (v, k as u32))
-            .collect();
-        let mut d = Dsu::new(bverts.len());
-        let mut loop_comp: HashMap<u32, usize> = HashMap::new();
-        for (&(a, b), info) in &edges {
-            if info.faces.len() == 1 {
-                d.union(local[&a], local[&b]);
+        let mut d = Dsu::new(nv);
+        for k in 0..e {
+            if valence(k) == 1 {
+                let s = sides[runs[k] as usize];
+                d.union(s.0, s.1);
             }
         }
-        for (&(a, _), info) in &edges {
-            if info.faces.len() == 1 {
-                loop_comp.insert(
-                    d.find(local[&a]),
-                    comp_index[&roots[info.faces[0].0 as usize]],
-                );
+        let mut loop_comp: HashMap<u32, usize> = HashMap::new();
+        for k in 0..e {
+            if valence(k) == 1 {
+                let s = sides[runs[k] as usize];
+                loop_comp.insert(d.find(s.0), comp_of(s.2));
             }
         }
         let loops = loop_comp.len();
-        // Per-component χ and loops.
-        let mut cv = vec![0i64; components];
-        let mut ce = vec![0i64; components];
-        let mut cf = vec![0i64; components];
-        let mut cb = vec![0i64; components];
-        for (&vert, list) in &incident {
-            let _ = vert;
-            cv[comp_index[&roots[list[0] as usize]]] += 1;
+        let (mut cv, mut ce, mut cf, mut cb) = (
+            vec![0i64; components],
+            vec![0i64; components],
+            vec![0i64; components],
+            vec![0i64; components],
+        );
+        for &vert in &used {
+            cv[comp_of(incident.of(vert)[0])] += 1;
         }
-        for info in edges.values() {
-            ce[comp_index[&roots[info.faces[0].0 as usize]]] += 1;
+        for k in 0..e {
+            ce[comp_of(sides[runs[k] as usize].2)] += 1;
         }
-        for t in 0..f {
-            cf[comp_index[&roots[t]]] += 1;
+        for t in 0..f as u32 {
+            cf[comp_of(t)] += 1;
         }
         for &c in loop_comp.values() {
             cb[c] += 1;

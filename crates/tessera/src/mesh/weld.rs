@@ -77,6 +77,56 @@ pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
     (out, merged)
 }
 
+/// Like [`weld_positions`], but a vertex merges only with one whose normal, texture
+/// coordinates and colour are also equal (within `eps`), so UV seams and hard edges stay split.
+pub fn weld_with_attributes(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
+    // Weld positions first, then keep apart the vertices of one position whose attributes differ.
+    let mut key_of: HashMap<Vec<i64>, u32> = HashMap::new();
+    let q = |x: f32| {
+        if eps > 0.0 {
+            (x / (eps * 2.0)).round() as i64
+        } else {
+            (if x == 0.0 { 0.0f32 } else { x }).to_bits() as i64
+        }
+    };
+    let mut remap = vec![0u32; mesh.positions.len()];
+    let mut kept: Vec<u32> = Vec::new();
+    for i in 0..mesh.positions.len() {
+        let mut k: Vec<i64> = mesh.positions[i].to_array().iter().map(|&x| q(x)).collect();
+        if let Some(n) = &mesh.normals {
+            k.extend(n[i].to_array().iter().map(|&x| q(x)));
+        }
+        for set in &mesh.uvs {
+            k.extend(set[i].to_array().iter().map(|&x| q(x)));
+        }
+        if let Some(c) = &mesh.colors {
+            k.extend(c[i].to_array().iter().map(|&x| q(x)));
+        }
+        let id = *key_of.entry(k).or_insert_with(|| {
+            kept.push(i as u32);
+            kept.len() as u32 - 1
+        });
+        remap[i] = id;
+    }
+    fn pick<T: Copy>(v: &[T], kept: &[u32]) -> Vec<T> {
+        kept.iter().map(|&i| v[i as usize]).collect()
+    }
+    let out = Mesh {
+        name: mesh.name.clone(),
+        positions: pick(&mesh.positions, &kept),
+        normals: mesh.normals.as_ref().map(|v| pick(v, &kept)),
+        uvs: mesh.uvs.iter().map(|v| pick(v, &kept)).collect(),
+        colors: mesh.colors.as_ref().map(|v| pick(v, &kept)),
+        indices: mesh
+            .indices
+            .iter()
+            .map(|t| t.map(|i| remap[i as usize]))
+            .collect(),
+    };
+    let merged = mesh.positions.len() - out.positions.len();
+    (out, merged)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,6 +138,23 @@ mod tests {
         assert_eq!(m.positions.len(), 8);
         assert_eq!(merged, 16);
         m.validate().unwrap();
+    }
+
+    #[test]
+    fn attribute_welding_keeps_seams_and_hard_edges() {
+        // The cube's 24 vertices differ in normal per face: nothing merges.
+        assert_eq!(weld_with_attributes(&generate::cube(1.0), 0.0).1, 0);
+        // The sphere's seam column has different u: it stays split, but its poles repeat
+        // (same position, normal and v, different u): nothing merges there either.
+        let s = generate::uv_sphere(1.0, 8, 4);
+        let (m, merged) = weld_with_attributes(&s, 0.0);
+        assert_eq!(merged, 0);
+        m.validate().unwrap();
+        // Without attributes, every duplicate merges.
+        let mut plain = s.clone();
+        plain.normals = None;
+        plain.uvs.clear();
+        assert!(weld_with_attributes(&plain, 0.0).1 > 0);
     }
 
     #[test]
