@@ -68,6 +68,11 @@ struct CheckArgs {
     /// Print one JSON object instead of words.
     #[arg(long)]
     json: bool,
+    /// Also draw the mesh with its problems highlighted: boundary edges red, non-manifold
+    /// edges magenta, non-manifold vertices yellow, inconsistently oriented faces orange; a
+    /// legend of colour swatches with their counts at the top left (in that order).
+    #[arg(long, value_name = "PNG")]
+    render: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -664,6 +669,9 @@ fn check(args: CheckArgs) -> Result<()> {
     use tessera::mesh::topology;
     let all = whole_mesh(&args.mesh)?;
     let r = topology::report(&all, args.weld);
+    if let Some(out) = &args.render {
+        render_problems(&all, args.weld, out)?;
+    }
     // The storage comparison of §12.1.2 for positions (f32 xyz) of the checked mesh: shared
     // vertices plus three u32 indices per triangle, against three positions per triangle.
     let indexed = r.vertices * 12 + r.faces * 12;
@@ -712,5 +720,96 @@ fn check(args: CheckArgs) -> Result<()> {
     println!(
         "  storage of positions: indexed {indexed} bytes, separate triangles {separate} bytes"
     );
+    Ok(())
+}
+
+fn render_problems(mesh: &tessera::mesh::Mesh, weld: bool, out: &Path) -> Result<()> {
+    use std::sync::Arc;
+    use tessera::math::{Mat4, Vec3, Vec4};
+    use tessera::scene::{DrawList, Instance, Material, ShadingModel};
+    tessera::output::Format::from_path(out)?;
+    let p = tessera::mesh::topology::problems(mesh, weld);
+    let bad: std::collections::HashSet<usize> = p.inconsistent_faces.iter().copied().collect();
+    let part = |keep: bool| tessera::mesh::Mesh {
+        positions: mesh.positions.clone(),
+        indices: mesh
+            .indices
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| bad.contains(k) == keep)
+            .map(|(_, t)| *t)
+            .collect(),
+        ..Default::default()
+    };
+    let mat = |c: Vec3| {
+        Arc::new(Material {
+            model: ShadingModel::Lambert,
+            base_color: c.extend(1.0),
+            lines: false,
+            ..Default::default()
+        })
+    };
+    let (red, magenta, yellow, orange) = (
+        Vec3::new(0.9, 0.05, 0.05),
+        Vec3::new(0.8, 0.0, 0.8),
+        Vec3::new(1.0, 0.85, 0.0),
+        Vec3::new(1.0, 0.45, 0.05),
+    );
+    let mut dl = DrawList::default();
+    for (m, c) in [(part(false), Vec3::splat(0.7)), (part(true), orange)] {
+        if !m.indices.is_empty() {
+            let mut m = m;
+            m.ensure_normals();
+            dl.instances
+                .push(Instance::new(Arc::new(m), mat(c), Mat4::IDENTITY));
+        }
+    }
+    if dl.instances.is_empty() {
+        bail!("the mesh has no faces to draw");
+    }
+    let size = dl.bounds().radius().max(1e-6) * 0.012;
+    dl.lines
+        .extend(p.boundary_edges.iter().map(|&(a, b)| (a, b, red)));
+    dl.lines
+        .extend(p.nonmanifold_edges.iter().map(|&(a, b)| (a, b, magenta)));
+    for &v in &p.nonmanifold_vertices {
+        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+            dl.lines.push((v - axis * size, v + axis * size, yellow));
+        }
+    }
+    let mut s = tessera::render::RenderSettings {
+        width: 960,
+        height: 720,
+        spp: 4,
+        background: Vec3::splat(0.95),
+        ..Default::default()
+    };
+    s.lines.width = 2.5;
+    let cam = tessera::scene::file::auto_camera(&dl, s.width as f32 / s.height as f32);
+    dl.lights = tessera::scene::file::default_lights(&cam);
+    let (mut frame, _) = tessera::render::render(&dl, &cam, &s, None)?;
+    // Legend: swatch and count per problem kind.
+    let counts = [
+        p.boundary_edges.len(),
+        p.nonmanifold_edges.len(),
+        p.nonmanifold_vertices.len(),
+        p.inconsistent_faces.len(),
+    ];
+    for (k, (&c, n)) in [red, magenta, yellow, orange]
+        .iter()
+        .zip(counts)
+        .enumerate()
+    {
+        let y = 12 + k as u32 * 26;
+        tessera::figures::fill_rect(&mut frame, 12, y, 20, 20, c);
+        tessera::figures::draw_number(&mut frame, 42, y + 2, n, 3, Vec3::splat(0.1));
+    }
+    tessera::output::write_frame(&frame, out, ColorSpace::Srgb)
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    eprintln!(
+        "wrote {}: boundary edges (red) {}, non-manifold edges (magenta) {}, non-manifold vertices (yellow) {}, inconsistently oriented faces (orange) {}",
+        out.display(), counts[0], counts[1], counts[2], counts[3]
+    );
+    let _ = Vec4::ZERO;
     Ok(())
 }

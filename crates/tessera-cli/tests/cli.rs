@@ -284,6 +284,25 @@ fn check_reports_topology_as_json() {
     }
     let o = tessera(&["check", "/nonexistent.ply"]);
     assert_eq!(o.status.code(), Some(1));
+    // --render draws the problems (Wuson: 412 boundary edges, 6 non-manifold vertices).
+    let d = scratch("check");
+    let png = d.join("problems.png");
+    let wuson = models().join("PLY/Wuson.ply");
+    let o = tessera(&[
+        "check",
+        wuson.to_str().unwrap(),
+        "--weld",
+        "--render",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("boundary edges (red) 412")
+            && stderr(&o).contains("non-manifold vertices (yellow) 6"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(image::open(&png).unwrap().width(), 960);
 }
 
 #[test]

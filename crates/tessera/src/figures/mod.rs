@@ -24,3 +24,49 @@ pub fn psnr(values: &[u8], reference: &[f64], width: usize, rows: Option<(usize,
         10.0 * (255.0 * 255.0 / mse).log10()
     }
 }
+
+/// Draws the decimal number `n` into `frame` with the built-in 3×5 digit font, each font pixel
+/// `scale` pixels wide, top-left corner at (x, y) (for legends and labels).
+pub fn draw_number(
+    frame: &mut crate::render::Frame,
+    x: u32,
+    y: u32,
+    n: usize,
+    scale: u32,
+    color: crate::math::Color,
+) {
+    let digits: Vec<usize> = n.to_string().bytes().map(|b| (b - b'0') as usize).collect();
+    for (k, &d) in digits.iter().enumerate() {
+        let x0 = x + k as u32 * 4 * scale;
+        for (row, bits) in crate::texture::test_image::DIGITS[d].iter().enumerate() {
+            for col in 0..3u32 {
+                if bits >> (2 - col) & 1 == 1 {
+                    fill_rect(
+                        frame,
+                        x0 + col * scale,
+                        y + row as u32 * scale,
+                        scale,
+                        scale,
+                        color,
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Fills a rectangle of `frame` (clipped to it).
+pub fn fill_rect(
+    frame: &mut crate::render::Frame,
+    x: u32,
+    y: u32,
+    w: u32,
+    h: u32,
+    color: crate::math::Color,
+) {
+    for yy in y..(y + h).min(frame.height) {
+        for xx in x..(x + w).min(frame.width) {
+            frame.pixels[(yy * frame.width + xx) as usize] = color;
+        }
+    }
+}

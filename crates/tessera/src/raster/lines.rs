@@ -158,6 +158,7 @@ pub struct Segment {
     pub b: Vec2,
     pub za: f32,
     pub zb: f32,
+    pub color: Color,
 }
 
 impl Segment {
@@ -215,6 +216,7 @@ pub fn project(
         b: sb,
         za,
         zb,
+        color: Vec3::ZERO,
     })
 }
 
@@ -302,6 +304,7 @@ mod tests {
             b: Vec2::new(10.0, 5.0),
             za: 0.2,
             zb: 0.4,
+            color: Vec3::ZERO,
         };
         let (c, z) = coverage(&s, Vec2::new(5.0, 5.0), 1.0).unwrap();
         assert_eq!(c, 1.0);

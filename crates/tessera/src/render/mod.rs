@@ -392,29 +392,36 @@ fn render_inner(
     // Lines (§10.3.1): feature edges → clipped sample-space segments, binned like triangles.
     let mut segments: Vec<lines::Segment> = Vec::new();
     let mut line_bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
+    for &(a, b, color) in &dl.lines {
+        if let Some(mut seg) = lines::project(a, b, &view_proj, &vol, sw, sh) {
+            seg.color = color;
+            segments.push(seg);
+        }
+    }
     if s.lines.any() {
         let toward_eye = view.orthographic.then_some(-view.forward);
         for inst in dl.instances.iter().filter(|i| i.material.lines) {
             let adjacency = EdgeFaces::new(&inst.mesh);
             for (a, b, _) in lines::feature_edges(inst, &adjacency, view.eye, toward_eye, &s.lines)
             {
-                if let Some(seg) = lines::project(a, b, &view_proj, &vol, sw, sh) {
+                if let Some(mut seg) = lines::project(a, b, &view_proj, &vol, sw, sh) {
+                    seg.color = s.lines.color;
                     segments.push(seg);
                 }
             }
         }
-        let pad = s.lines.width.max(0.0) * n as f32 * 0.5 + 1.0;
-        for (k, seg) in segments.iter().enumerate() {
-            let [x0, y0, x1, y1] = seg.bbox(pad);
-            let (x0, y0) = (x0.max(0), y0.max(0));
-            let (x1, y1) = (x1.min(sw as i32 - 1), y1.min(sh as i32 - 1));
-            if x0 > x1 || y0 > y1 {
-                continue;
-            }
-            for by in (y0 / ts) as usize..=((y1 / ts) as usize).min(tiles_y - 1) {
-                for bx in (x0 / ts) as usize..=((x1 / ts) as usize).min(tiles_x - 1) {
-                    line_bins[by * tiles_x + bx].push(k as u32);
-                }
+    }
+    let pad = s.lines.width.max(0.0) * n as f32 * 0.5 + 1.0;
+    for (k, seg) in segments.iter().enumerate() {
+        let [x0, y0, x1, y1] = seg.bbox(pad);
+        let (x0, y0) = (x0.max(0), y0.max(0));
+        let (x1, y1) = (x1.min(sw as i32 - 1), y1.min(sh as i32 - 1));
+        if x0 > x1 || y0 > y1 {
+            continue;
+        }
+        for by in (y0 / ts) as usize..=((y1 / ts) as usize).min(tiles_y - 1) {
+            for bx in (x0 / ts) as usize..=((x1 / ts) as usize).min(tiles_x - 1) {
+                line_bins[by * tiles_x + bx].push(k as u32);
             }
         }
     }
@@ -600,7 +607,7 @@ fn shade_tile(
                                 <= ctx.view.distance(d_surface) * (1.0 + ls.depth_tolerance)
                     };
                     if visible {
-                        colors[i] = colors[i] * (1.0 - c) + ls.color * c;
+                        colors[i] = colors[i] * (1.0 - c) + seg.color * c;
                     }
                 }
             }

@@ -93,6 +93,9 @@ pub struct DrawList {
     pub lights: Vec<Light>,
     /// Cameras in the order the graph was walked.
     pub cameras: Vec<PlacedCamera>,
+    /// Extra world-space line segments with their colours, always drawn (depth-tested like
+    /// the frame's feature lines, at their width): for annotating meshes.
+    pub lines: Vec<(Vec3, Vec3, crate::math::Color)>,
 }
 
 /// Deeper hierarchies than this are refused (a guard against hostile files).
@@ -194,6 +197,7 @@ impl DrawList {
         self.instances.extend(other.instances);
         self.lights.extend(other.lights);
         self.cameras.extend(other.cameras);
+        self.lines.extend(other.lines);
     }
 
     /// Applies a further transform to everything (placing a loaded model in a scene file).

@@ -5,7 +5,7 @@ use super::Texture;
 use crate::math::{srgb_to_linear, Vec4};
 
 /// 3×5 bitmaps of the digits 0–9, one row of three bits per entry, top row first.
-const DIGITS: [[u8; 5]; 10] = [
+pub(crate) const DIGITS: [[u8; 5]; 10] = [
     [0b111, 0b101, 0b101, 0b101, 0b111],
     [0b010, 0b110, 0b010, 0b010, 0b111],
     [0b111, 0b001, 0b111, 0b100, 0b111],
