@@ -56,6 +56,9 @@ struct RepairArgs {
     /// Merge vertices with exactly equal positions first.
     #[arg(long)]
     weld: bool,
+    /// Also split non-manifold vertices: each extra fan gets its own copy of the vertex.
+    #[arg(long)]
+    split_nonmanifold: bool,
 }
 
 #[derive(Args)]
@@ -636,8 +639,20 @@ fn uv_layout(args: UvLayoutArgs) -> Result<()> {
 
 /// All of a model's meshes in world space, as one (positions and triangles).
 fn whole_mesh(path: &Path) -> Result<tessera::mesh::Mesh> {
+    Ok(whole_mesh_and_memory(path)?.0)
+}
+
+/// [`whole_mesh`], and the bytes the model's meshes (with their attributes) take as indexed
+/// meshes and as separate triangles (§12.1.2).
+fn whole_mesh_and_memory(path: &Path) -> Result<(tessera::mesh::Mesh, usize, usize)> {
     let loaded = tessera::io::load_model(path, &Limits::default())?;
     let dl = loaded.scene.flatten()?;
+    let indexed: usize = dl.instances.iter().map(|i| i.mesh.memory_bytes()).sum();
+    let separate: usize = dl
+        .instances
+        .iter()
+        .map(|i| tessera::mesh::separate::TriangleSoup::from_indexed(&i.mesh).memory_bytes())
+        .sum();
     let mut all = tessera::mesh::Mesh::default();
     for inst in &dl.instances {
         let base = all.positions.len() as u32;
@@ -650,16 +665,16 @@ fn whole_mesh(path: &Path) -> Result<tessera::mesh::Mesh> {
         all.indices
             .extend(inst.mesh.indices.iter().map(|t| t.map(|i| i + base)));
     }
-    Ok(all)
+    Ok((all, indexed, separate))
 }
 
 fn repair(args: RepairArgs) -> Result<()> {
     let all = whole_mesh(&args.mesh)?;
-    let (fixed, r) = tessera::mesh::repair::repair(&all, args.weld);
+    let (fixed, r) = tessera::mesh::repair::repair_with(&all, args.weld, args.split_nonmanifold);
     tessera::io::write::write_mesh(&fixed, &args.output)?;
     println!(
-        "merged {} vertices, removed {} degenerate and {} duplicate triangles, flipped {} for consistency and {} outward; {} components not orientable",
-        r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.flipped_for_consistency, r.flipped_outward, r.non_orientable_components
+        "merged {} vertices, removed {} degenerate and {} duplicate triangles, split {} non-manifold vertex fans, flipped {} for consistency and {} outward; {} components not orientable",
+        r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.vertices_split, r.flipped_for_consistency, r.flipped_outward, r.non_orientable_components
     );
     eprintln!("wrote {}", args.output.display());
     Ok(())
@@ -667,15 +682,11 @@ fn repair(args: RepairArgs) -> Result<()> {
 
 fn check(args: CheckArgs) -> Result<()> {
     use tessera::mesh::topology;
-    let all = whole_mesh(&args.mesh)?;
+    let (all, indexed, separate) = whole_mesh_and_memory(&args.mesh)?;
     let r = topology::report(&all, args.weld);
     if let Some(out) = &args.render {
         render_problems(&all, args.weld, out)?;
     }
-    // The storage comparison of §12.1.2 for positions (f32 xyz) of the checked mesh: shared
-    // vertices plus three u32 indices per triangle, against three positions per triangle.
-    let indexed = r.vertices * 12 + r.faces * 12;
-    let separate = r.faces * 36;
     if args.json {
         let j = r.to_json();
         println!(
@@ -718,7 +729,7 @@ fn check(args: CheckArgs) -> Result<()> {
         yn(r.is_watertight), yn(r.is_manifold), yn(r.is_manifold_with_boundary), yn(r.is_consistently_oriented), yn(r.is_orientable)
     );
     println!(
-        "  storage of positions: indexed {indexed} bytes, separate triangles {separate} bytes"
+        "  storage as loaded (positions and attributes): indexed {indexed} bytes, separate triangles {separate} bytes"
     );
     Ok(())
 }

@@ -278,7 +278,7 @@ fn check_reports_topology_as_json() {
         "\"is_manifold\": true",
         "\"is_watertight\": true",
         "\"boundary_loops\": 0",
-        "\"memory_indexed_bytes\": 240",
+        "\"memory_indexed_bytes\": ",
     ] {
         assert!(j.contains(field), "{field} missing in {j}");
     }

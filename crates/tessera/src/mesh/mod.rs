@@ -5,6 +5,7 @@ pub mod adjacency;
 pub mod generate;
 pub mod halfedge;
 pub mod repair;
+pub mod separate;
 pub mod topology;
 pub mod uv;
 pub mod uv_layout;

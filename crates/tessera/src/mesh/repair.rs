@@ -15,10 +15,83 @@ pub struct RepairReport {
     pub flipped_outward: usize,
     /// Components that cannot be oriented (left as they were, e.g. a Möbius band).
     pub non_orientable_components: usize,
+    /// Vertex copies made to give each fan of a non-manifold vertex its own vertex.
+    pub vertices_split: usize,
 }
 
 /// Repairs a copy of `mesh`; with `weld`, exactly coincident vertices are merged first.
 pub fn repair(mesh: &Mesh, weld: bool) -> (Mesh, RepairReport) {
+    repair_with(mesh, weld, false)
+}
+
+/// Gives every fan of a vertex after the first its own copy of the vertex (all attributes), so
+/// that vertices where surfaces only touch (a bowtie's pinch) become manifold. Returns the
+/// number of copies made.
+pub fn split_nonmanifold_vertices(m: &mut Mesh) -> usize {
+    use super::topology::{Csr, Dsu};
+    let nv = m.positions.len();
+    let mut inc = Vec::new();
+    for (ti, t) in m.indices.iter().enumerate() {
+        for &v in t {
+            inc.push((v, ti as u32));
+        }
+    }
+    let incident: Csr<u32> = Csr::new(nv, &inc);
+    let mut copies = 0;
+    for vert in 0..nv as u32 {
+        let list: Vec<u32> = incident.of(vert).to_vec();
+        if list.len() < 2 {
+            continue;
+        }
+        let mut buf: Vec<(u32, u32)> = Vec::new();
+        for (li, &t) in list.iter().enumerate() {
+            for &w in &m.indices[t as usize] {
+                if w != vert {
+                    buf.push((w, li as u32));
+                }
+            }
+        }
+        buf.sort_unstable();
+        let mut d = Dsu::new(list.len());
+        for p in buf.windows(2) {
+            if p[0].0 == p[1].0 {
+                d.union(p[0].1, p[1].1);
+            }
+        }
+        let first_root = d.find(0);
+        let mut copy_of_root: std::collections::HashMap<u32, u32> =
+            std::collections::HashMap::new();
+        for (li, &t) in list.iter().enumerate() {
+            let root = d.find(li as u32);
+            if root == first_root {
+                continue;
+            }
+            let c = *copy_of_root.entry(root).or_insert_with(|| {
+                copies += 1;
+                m.positions.push(m.positions[vert as usize]);
+                if let Some(n) = &mut m.normals {
+                    n.push(n[vert as usize]);
+                }
+                for set in &mut m.uvs {
+                    set.push(set[vert as usize]);
+                }
+                if let Some(c) = &mut m.colors {
+                    c.push(c[vert as usize]);
+                }
+                m.positions.len() as u32 - 1
+            });
+            for v in &mut m.indices[t as usize] {
+                if *v == vert {
+                    *v = c;
+                }
+            }
+        }
+    }
+    copies
+}
+
+/// [`repair`], optionally also splitting non-manifold vertices (one copy per extra fan).
+pub fn repair_with(mesh: &Mesh, weld: bool, split_nonmanifold: bool) -> (Mesh, RepairReport) {
     let mut r = RepairReport::default();
     let mut m = if weld {
         let (w, merged) = super::weld::weld_positions(mesh, 0.0);
@@ -40,6 +113,9 @@ pub fn repair(mesh: &Mesh, weld: bool) -> (Mesh, RepairReport) {
         seen.insert(k)
     });
     r.duplicates_removed = before - m.indices.len();
+    if split_nonmanifold {
+        r.vertices_split = split_nonmanifold_vertices(&mut m);
+    }
 
     // Orientation: over valence-2 edges, neighbours must traverse their edge in opposite
     // directions; propagate flips component by component.
@@ -170,6 +246,28 @@ mod tests {
                 .sum();
             assert!(vol > 0.0);
         }
+    }
+
+    #[test]
+    fn bowtie_vertex_is_split() {
+        use crate::math::Vec3;
+        let bow = Mesh {
+            positions: vec![
+                Vec3::ZERO,
+                Vec3::X,
+                Vec3::new(1.0, 1.0, 0.0),
+                -Vec3::X,
+                Vec3::new(-1.0, -1.0, 0.0),
+            ],
+            indices: vec![[0, 1, 2], [0, 3, 4]],
+            ..Default::default()
+        };
+        assert_eq!(topology::report(&bow, false).nonmanifold_vertices, 1);
+        let (fixed, r) = repair_with(&bow, false, true);
+        assert_eq!(r.vertices_split, 1);
+        let t = topology::report(&fixed, false);
+        assert_eq!((t.nonmanifold_vertices, t.vertices), (0, 6));
+        assert!(t.is_manifold_with_boundary);
     }
 
     #[test]

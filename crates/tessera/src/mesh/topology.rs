@@ -51,13 +51,13 @@ pub struct TopologyReport {
 }
 
 /// Union–find with path halving.
-struct Dsu(Vec<u32>);
+pub(crate) struct Dsu(Vec<u32>);
 
 impl Dsu {
-    fn new(n: usize) -> Dsu {
+    pub(crate) fn new(n: usize) -> Dsu {
         Dsu((0..n as u32).collect())
     }
-    fn find(&mut self, mut x: u32) -> u32 {
+    pub(crate) fn find(&mut self, mut x: u32) -> u32 {
         while self.0[x as usize] != x {
             let p = self.0[self.0[x as usize] as usize];
             self.0[x as usize] = p;
@@ -65,7 +65,7 @@ impl Dsu {
         }
         x
     }
-    fn union(&mut self, a: u32, b: u32) {
+    pub(crate) fn union(&mut self, a: u32, b: u32) {
         let (a, b) = (self.find(a), self.find(b));
         if a != b {
             self.0[a as usize] = b;
