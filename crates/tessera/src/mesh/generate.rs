@@ -272,6 +272,7 @@ pub fn cylinder(radius: f32, height: f32, segments: u32, caps: bool) -> Mesh {
             m.indices.push([top, a + 1, b + 1]);
         }
     }
+    m.ensure_normals();
     m
 }
 
@@ -301,6 +302,7 @@ pub fn mobius(radius: f32, width: f32, segments: u32) -> Mesh {
         m.indices.push([a0, b0, b1]);
         m.indices.push([a0, b1, a1]);
     }
+    m.ensure_normals();
     m
 }
 

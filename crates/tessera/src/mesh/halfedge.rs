@@ -89,6 +89,13 @@ impl HalfEdgeMesh {
         self.vertex[next(h) as usize]
     }
 
+    /// The faces on the edge of half-edge h: its own and, unless h is a boundary (or unpaired),
+    /// its twin's.
+    pub fn edge_faces(&self, h: u32) -> (u32, Option<u32>) {
+        let t = self.twin[h as usize];
+        (self.face(h), (t != NONE).then(|| self.face(t)))
+    }
+
     /// The faces sharing a side with face f (None across boundaries or unpaired edges).
     pub fn face_neighbours(&self, f: u32) -> [Option<u32>; 3] {
         [0, 1, 2].map(|k| {

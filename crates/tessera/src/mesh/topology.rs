@@ -584,6 +584,60 @@ mod tests {
         assert!(t.is_manifold);
     }
 
+    /// The boundary surface of a set of unit voxels: a quad (two triangles, outward) for every
+    /// voxel face with no voxel behind it, vertices shared on the integer grid.
+    fn voxel_surface(voxels: &[(i32, i32, i32)]) -> Mesh {
+        let set: std::collections::HashSet<_> = voxels.iter().copied().collect();
+        let mut ids: HashMap<(i32, i32, i32), u32> = HashMap::new();
+        let mut m = Mesh::default();
+        let mut id = |p: (i32, i32, i32), m: &mut Mesh| {
+            *ids.entry(p).or_insert_with(|| {
+                m.positions
+                    .push(Vec3::new(p.0 as f32, p.1 as f32, p.2 as f32));
+                m.positions.len() as u32 - 1
+            })
+        };
+        for &(x, y, z) in voxels {
+            // (neighbour offset, the face's four corners counter-clockwise seen from outside)
+            let faces: [((i32, i32, i32), [(i32, i32, i32); 4]); 6] = [
+                ((1, 0, 0), [(1, 0, 0), (1, 1, 0), (1, 1, 1), (1, 0, 1)]),
+                ((-1, 0, 0), [(0, 0, 0), (0, 0, 1), (0, 1, 1), (0, 1, 0)]),
+                ((0, 1, 0), [(0, 1, 0), (0, 1, 1), (1, 1, 1), (1, 1, 0)]),
+                ((0, -1, 0), [(0, 0, 0), (1, 0, 0), (1, 0, 1), (0, 0, 1)]),
+                ((0, 0, 1), [(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]),
+                ((0, 0, -1), [(0, 0, 0), (0, 1, 0), (1, 1, 0), (1, 0, 0)]),
+            ];
+            for (d, corners) in faces {
+                if set.contains(&(x + d.0, y + d.1, z + d.2)) {
+                    continue;
+                }
+                let c = corners.map(|(a, b, c)| id((x + a, y + b, z + c), &mut m));
+                m.indices.push([c[0], c[1], c[2]]);
+                m.indices.push([c[0], c[2], c[3]]);
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn genus_two_surface() {
+        // A 3 × 5 × 1 slab of voxels with two holes: a double torus.
+        let voxels: Vec<(i32, i32, i32)> = (0..3)
+            .flat_map(|x| (0..5).map(move |y| (x, y, 0)))
+            .filter(|&(x, y, _)| !(x == 1 && (y == 1 || y == 3)))
+            .collect();
+        let r = report(&voxel_surface(&voxels), false);
+        assert!(r.is_manifold && r.is_consistently_oriented, "{r:?}");
+        assert_eq!((r.euler_characteristic, r.genus), (-2, Some(2)));
+        // One hole: a torus; a solid block: a sphere.
+        let one: Vec<_> = voxels.iter().copied().chain([(1, 3, 0)]).collect();
+        assert_eq!(report(&voxel_surface(&one), false).genus, Some(1));
+        let solid: Vec<_> = (0..3)
+            .flat_map(|x| (0..5).map(move |y| (x, y, 0)))
+            .collect();
+        assert_eq!(report(&voxel_surface(&solid), false).genus, Some(0));
+    }
+
     #[test]
     fn mobius_band_is_not_orientable() {
         // A strip of n quads whose ends are joined with a half twist.
