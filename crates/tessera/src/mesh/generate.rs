@@ -242,6 +242,44 @@ pub fn icosphere(radius: f32, level: u32) -> Mesh {
     }
 }
 
+/// The frame turning +Y into the pole (z) of the text's spherical and cylindrical maps.
+fn y_pole() -> crate::math::Mat4 {
+    crate::math::Mat4::from_cols_array_2d(&[
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+    ])
+}
+
+/// [`icosphere`] with spherical texture coordinates (pole +Y), vertices duplicated along the
+/// seam and at the poles so the texture does not wrap across triangles.
+pub fn icosphere_textured(radius: f32, level: u32) -> Mesh {
+    let mut m = icosphere(radius, level);
+    super::uv::assign_uvs(
+        &mut m,
+        &crate::texture::TexCoordFn::Spherical(y_pole()),
+        true,
+    );
+    m
+}
+
+/// [`cylinder`] with cylindrical texture coordinates (u around +Y, v up the side), the seam
+/// duplicated; the caps take the same map (their centres at the poles).
+pub fn cylinder_textured(radius: f32, height: f32, segments: u32, caps: bool) -> Mesh {
+    let mut m = cylinder(radius, height, segments, caps);
+    // Map y ∈ [0, height] onto the map's z ∈ [−1, 1].
+    let frame = y_pole()
+        * crate::math::Mat4::from_translation(Vec3::new(0.0, -1.0, 0.0))
+        * crate::math::Mat4::from_scale(Vec3::new(1.0, 2.0 / height.max(1e-9), 1.0));
+    super::uv::assign_uvs(
+        &mut m,
+        &crate::texture::TexCoordFn::Cylindrical(frame),
+        true,
+    );
+    m
+}
+
 /// A cylinder about +Y from y = 0 to y = `height`, `segments` around, open at both ends (two
 /// boundary loops) or with `caps` (fan caps around centre vertices: closed). Shared vertices
 /// around the seam, so no texture coordinates.
@@ -332,6 +370,26 @@ mod tests {
             m.validate().unwrap();
             assert_outward(&m);
         }
+    }
+
+    #[test]
+    fn textured_variants_have_uvs_and_no_seam_wrap() {
+        for m in [
+            icosphere_textured(1.0, 2),
+            cylinder_textured(1.0, 2.0, 16, false),
+        ] {
+            m.validate().unwrap();
+            let uv = &m.uvs[0];
+            for t in &m.indices {
+                let us = t.map(|i| uv[i as usize].x);
+                let span = us.iter().cloned().fold(f32::MIN, f32::max)
+                    - us.iter().cloned().fold(f32::MAX, f32::min);
+                assert!(span <= 0.5, "{} triangle wraps: {us:?}", m.name);
+            }
+        }
+        let c = cylinder_textured(1.0, 2.0, 16, false);
+        let vs: Vec<f32> = c.uvs[0].iter().map(|q| q.y).collect();
+        assert!(vs.iter().any(|&v| v.abs() < 1e-5) && vs.iter().any(|&v| (v - 1.0).abs() < 1e-5));
     }
 
     #[test]
