@@ -280,6 +280,37 @@ pub fn cylinder_textured(radius: f32, height: f32, segments: u32, caps: bool) ->
     m
 }
 
+/// [`mobius`] with texture coordinates: u along the band, v across it. At the join the band
+/// meets itself flipped, so the last quad uses copies of the first two vertices with u = 1 and v
+/// swapped (the texture continues across the join instead of wrapping back).
+pub fn mobius_textured(radius: f32, width: f32, segments: u32) -> Mesh {
+    let mut m = mobius(radius, width, segments);
+    let n = segments.max(3);
+    let mut uv: Vec<Vec2> = (0..2 * n)
+        .map(|k| Vec2::new((k / 2) as f32 / n as f32, (k % 2) as f32))
+        .collect();
+    let (c0, c1) = (m.positions.len() as u32, m.positions.len() as u32 + 1);
+    for (src, v) in [(1usize, 0.0), (0usize, 1.0)] {
+        m.positions.push(m.positions[src]);
+        if let Some(nr) = &mut m.normals {
+            nr.push(nr[src]);
+        }
+        uv.push(Vec2::new(1.0, v));
+    }
+    let last = m.indices.len() - 2;
+    for t in &mut m.indices[last..] {
+        for i in t.iter_mut() {
+            *i = match *i {
+                1 => c0,
+                0 => c1,
+                other => other,
+            };
+        }
+    }
+    m.uvs = vec![uv];
+    m
+}
+
 /// A cylinder about +Y from y = 0 to y = `height`, `segments` around, open at both ends (two
 /// boundary loops) or with `caps` (fan caps around centre vertices: closed). Shared vertices
 /// around the seam, so no texture coordinates.
@@ -386,6 +417,16 @@ mod tests {
                     - us.iter().cloned().fold(f32::MAX, f32::min);
                 assert!(span <= 0.5, "{} triangle wraps: {us:?}", m.name);
             }
+        }
+        let mb = mobius_textured(1.0, 0.4, 12);
+        mb.validate().unwrap();
+        for t in &mb.indices {
+            let us = t.map(|i| mb.uvs[0][i as usize].x);
+            assert!(
+                us.iter().cloned().fold(f32::MIN, f32::max)
+                    - us.iter().cloned().fold(f32::MAX, f32::min)
+                    <= 0.2
+            );
         }
         let c = cylinder_textured(1.0, 2.0, 16, false);
         let vs: Vec<f32> = c.uvs[0].iter().map(|q| q.y).collect();

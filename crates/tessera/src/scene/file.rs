@@ -412,7 +412,7 @@ pub fn parse_scene(
                     "icosphere" => generate::icosphere_textured(o.radius.unwrap_or(1.0), o.divisions.unwrap_or(3).min(7)),
                     "cylinder" => generate::cylinder_textured(o.radius.unwrap_or(1.0), o.size.unwrap_or(2.0), o.segments.unwrap_or(48), true),
                     "tube" => generate::cylinder_textured(o.radius.unwrap_or(1.0), o.size.unwrap_or(2.0), o.segments.unwrap_or(48), false),
-                    "mobius" => generate::mobius(o.radius.unwrap_or(1.0), o.size.unwrap_or(0.5), o.segments.unwrap_or(64)),
+                    "mobius" => generate::mobius_textured(o.radius.unwrap_or(1.0), o.size.unwrap_or(0.5), o.segments.unwrap_or(64)),
                     other => {
                         return Err(Error::invalid(
                             name,
