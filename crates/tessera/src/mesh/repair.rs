@@ -28,7 +28,7 @@ pub fn repair(mesh: &Mesh, weld: bool) -> (Mesh, RepairReport) {
 /// that vertices where surfaces only touch (a bowtie's pinch) become manifold. Returns the
 /// number of copies made.
 pub fn split_nonmanifold_vertices(m: &mut Mesh) -> usize {
-    use super::topology::{Csr, Dsu};
+    use super::topology::Csr;
     let nv = m.positions.len();
     let mut inc = Vec::new();
     for (ti, t) in m.indices.iter().enumerate() {
@@ -43,26 +43,13 @@ pub fn split_nonmanifold_vertices(m: &mut Mesh) -> usize {
         if list.len() < 2 {
             continue;
         }
-        let mut buf: Vec<(u32, u32)> = Vec::new();
-        for (li, &t) in list.iter().enumerate() {
-            for &w in &m.indices[t as usize] {
-                if w != vert {
-                    buf.push((w, li as u32));
-                }
-            }
-        }
-        buf.sort_unstable();
-        let mut d = Dsu::new(list.len());
-        for p in buf.windows(2) {
-            if p[0].0 == p[1].0 {
-                d.union(p[0].1, p[1].1);
-            }
-        }
-        let first_root = d.find(0);
+        let mut buf = Vec::new();
+        let (labels, _) = super::topology::fans(vert, &list, &m.indices, &mut buf);
+        let first_root = labels[0];
         let mut copy_of_root: std::collections::HashMap<u32, u32> =
             std::collections::HashMap::new();
         for (li, &t) in list.iter().enumerate() {
-            let root = d.find(li as u32);
+            let root = labels[li];
             if root == first_root {
                 continue;
             }

@@ -171,6 +171,39 @@ pub(crate) fn propagate_flips(
     (piece, ok)
 }
 
+/// The fans of vertex `vert` whose triangles are `list` (indices into `tris`): for each
+/// triangle of `list`, a label shared by the triangles of the same fan (linked through shared
+/// edges at the vertex), and the number of fans. `buf` is scratch space.
+pub(crate) fn fans(
+    vert: u32,
+    list: &[u32],
+    tris: &[[u32; 3]],
+    buf: &mut Vec<(u32, u32)>,
+) -> (Vec<u32>, usize) {
+    buf.clear();
+    for (li, &t) in list.iter().enumerate() {
+        for &w in &tris[t as usize] {
+            if w != vert {
+                buf.push((w, li as u32));
+            }
+        }
+    }
+    buf.sort_unstable();
+    let mut d = Dsu::new(list.len());
+    for p in buf.windows(2) {
+        if p[0].0 == p[1].0 {
+            d.union(p[0].1, p[1].1);
+        }
+    }
+    let labels: Vec<u32> = (0..list.len() as u32).map(|k| d.find(k)).collect();
+    let count = labels
+        .iter()
+        .enumerate()
+        .filter(|&(k, &l)| l == k as u32)
+        .count();
+    (labels, count)
+}
+
 /// Computes the report for `mesh` (its positions and triangles; other attributes are ignored).
 /// Edges are found by sorting triangle sides, so the cost is O(n log n) with small constants.
 pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
@@ -258,23 +291,8 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
         if list.len() < 2 {
             continue;
         }
-        buf.clear();
-        for (li, &t) in list.iter().enumerate() {
-            for &w in &tris[t as usize] {
-                if w != vert {
-                    buf.push((w, li as u32));
-                }
-            }
-        }
-        buf.sort_unstable();
-        let mut d = Dsu::new(list.len());
-        for pair in buf.windows(2) {
-            if pair[0].0 == pair[1].0 {
-                d.union(pair[0].1, pair[1].1);
-            }
-        }
-        let fans = (0..list.len() as u32).filter(|&k| d.find(k) == k).count();
-        if fans > 1 {
+        let (_, n_fans) = fans(vert, list, &tris, &mut buf);
+        if n_fans > 1 {
             multi_fan = true;
             nonmanifold_vertex[vert as usize] = true;
         }
@@ -465,22 +483,8 @@ pub fn problems(mesh: &Mesh, weld: bool) -> Problems {
         if list.len() < 2 {
             continue;
         }
-        let mut buf: Vec<(u32, u32)> = Vec::new();
-        for (li, &t) in list.iter().enumerate() {
-            for &w in &tris[t as usize] {
-                if w != vert {
-                    buf.push((w, li as u32));
-                }
-            }
-        }
-        buf.sort_unstable();
-        let mut d = Dsu::new(list.len());
-        for p in buf.windows(2) {
-            if p[0].0 == p[1].0 {
-                d.union(p[0].1, p[1].1);
-            }
-        }
-        if (0..list.len() as u32).filter(|&k| d.find(k) == k).count() > 1 {
+        let mut buf = Vec::new();
+        if fans(vert, list, &tris, &mut buf).1 > 1 {
             nm_vertex[vert as usize] = true;
         }
     }

@@ -5,6 +5,28 @@ use super::Mesh;
 use crate::math::Vec3;
 use std::collections::HashMap;
 
+/// The mesh keeping vertices `kept` (with all their attributes), triangles remapped by `remap`,
+/// and how many vertices went.
+fn rebuild(mesh: &Mesh, kept: &[u32], remap: &[u32]) -> (Mesh, usize) {
+    fn pick<T: Copy>(v: &[T], kept: &[u32]) -> Vec<T> {
+        kept.iter().map(|&i| v[i as usize]).collect()
+    }
+    let out = Mesh {
+        name: mesh.name.clone(),
+        positions: pick(&mesh.positions, kept),
+        normals: mesh.normals.as_ref().map(|v| pick(v, kept)),
+        uvs: mesh.uvs.iter().map(|v| pick(v, kept)).collect(),
+        colors: mesh.colors.as_ref().map(|v| pick(v, kept)),
+        indices: mesh
+            .indices
+            .iter()
+            .map(|t| t.map(|i| remap[i as usize]))
+            .collect(),
+    };
+    let merged = mesh.positions.len() - out.positions.len();
+    (out, merged)
+}
+
 /// Merges vertices whose positions lie within `eps` of one another (all attributes of the
 /// first one kept), drops attributes' later copies, and remaps the triangles. Returns the
 /// number of vertices merged away. With `eps` = 0 only identical positions merge (−0 = +0).
@@ -58,23 +80,7 @@ pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
         };
         remap[i] = id;
     }
-    fn pick<T: Copy>(v: &[T], kept: &[u32]) -> Vec<T> {
-        kept.iter().map(|&i| v[i as usize]).collect()
-    }
-    let out = Mesh {
-        name: mesh.name.clone(),
-        positions: pick(&mesh.positions, &kept),
-        normals: mesh.normals.as_ref().map(|v| pick(v, &kept)),
-        uvs: mesh.uvs.iter().map(|v| pick(v, &kept)).collect(),
-        colors: mesh.colors.as_ref().map(|v| pick(v, &kept)),
-        indices: mesh
-            .indices
-            .iter()
-            .map(|t| t.map(|i| remap[i as usize]))
-            .collect(),
-    };
-    let merged = mesh.positions.len() - out.positions.len();
-    (out, merged)
+    rebuild(mesh, &kept, &remap)
 }
 
 /// Like [`weld_positions`], but a vertex merges only with one whose normal, texture
@@ -108,23 +114,7 @@ pub fn weld_with_attributes(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
         });
         remap[i] = id;
     }
-    fn pick<T: Copy>(v: &[T], kept: &[u32]) -> Vec<T> {
-        kept.iter().map(|&i| v[i as usize]).collect()
-    }
-    let out = Mesh {
-        name: mesh.name.clone(),
-        positions: pick(&mesh.positions, &kept),
-        normals: mesh.normals.as_ref().map(|v| pick(v, &kept)),
-        uvs: mesh.uvs.iter().map(|v| pick(v, &kept)).collect(),
-        colors: mesh.colors.as_ref().map(|v| pick(v, &kept)),
-        indices: mesh
-            .indices
-            .iter()
-            .map(|t| t.map(|i| remap[i as usize]))
-            .collect(),
-    };
-    let merged = mesh.positions.len() - out.positions.len();
-    (out, merged)
+    rebuild(mesh, &kept, &remap)
 }
 
 #[cfg(test)]
