@@ -36,6 +36,25 @@ fn cube_from_a_corner_draws_exactly_the_visible_feature_edges() {
         (count(EdgeKind::Silhouette), count(EdgeKind::Crease)),
         (6, 6)
     );
+    // The same with an orthographic camera looking along the diagonal (e = direction to it).
+    let ortho = feature_edges(
+        &inst,
+        &EdgeFaces::new(&cube),
+        eye,
+        Some(eye.normalize()),
+        &s,
+    );
+    assert_eq!(
+        ortho.iter().filter(|e| e.2 == EdgeKind::Silhouette).count(),
+        6
+    );
+    // Seen straight along +z the four side faces are edge-on (e·n = 0, which counts), and every
+    // cube edge borders one of them: all 12 are silhouettes.
+    let front = feature_edges(&inst, &EdgeFaces::new(&cube), eye, Some(Vec3::Z), &s);
+    assert_eq!(
+        front.iter().filter(|e| e.2 == EdgeKind::Silhouette).count(),
+        12
+    );
 
     // Render: white faces, black 2-pixel lines; the far corner's creases must not show.
     let (w, h) = (200u32, 200u32);
