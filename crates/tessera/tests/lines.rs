@@ -49,7 +49,8 @@ fn cube_from_a_corner_draws_exactly_the_visible_feature_edges() {
         6
     );
     // Seen straight along +z the four side faces are edge-on (e·n = 0, which counts), and every
-    // cube edge borders one of them: all 12 are silhouettes.
+    // cube edge borders one of them: all 12 are silhouettes, and so are the 4 side faces'
+    // diagonals (both triangles edge-on: 0·0 ≤ 0); all 16 project onto the square's outline.
     let front = feature_edges(&inst, &EdgeFaces::new(&cube), eye, Some(Vec3::Z), &s);
     assert_eq!(
         front.iter().filter(|e| e.2 == EdgeKind::Silhouette).count(),
