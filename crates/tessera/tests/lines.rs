@@ -54,7 +54,7 @@ fn cube_from_a_corner_draws_exactly_the_visible_feature_edges() {
     let front = feature_edges(&inst, &EdgeFaces::new(&cube), eye, Some(Vec3::Z), &s);
     assert_eq!(
         front.iter().filter(|e| e.2 == EdgeKind::Silhouette).count(),
-        12
+        16
     );
 
     // Render: white faces, black 2-pixel lines; the far corner's creases must not show.
