@@ -644,30 +644,8 @@ mod tests {
 
     #[test]
     fn mobius_band_is_not_orientable() {
-        // A strip of n quads whose ends are joined with a half twist.
-        let n = 12;
-        let mut p = Vec::new();
-        for i in 0..n {
-            let a = std::f32::consts::TAU * i as f32 / n as f32;
-            let t = a / 2.0;
-            let c = Vec3::new(a.cos(), a.sin(), 0.0);
-            let d = Vec3::new(a.cos() * t.cos(), a.sin() * t.cos(), t.sin()) * 0.3;
-            p.push(c - d);
-            p.push(c + d);
-        }
-        let mut idx = Vec::new();
-        for i in 0..n {
-            let (a0, a1) = (2 * i, 2 * i + 1);
-            // The last quad joins the first edge flipped (the twist).
-            let (b0, b1) = if i + 1 == n {
-                (1, 0)
-            } else {
-                (2 * i + 2, 2 * i + 3)
-            };
-            idx.push([a0, b0, b1]);
-            idx.push([a0, b1, a1]);
-        }
-        let r = report(&mesh(p, idx), false);
+        // The generator's band: a strip of quads whose ends are joined with a half twist.
+        let r = report(&generate::mobius(1.0, 0.6, 12), false);
         assert!(!r.is_orientable && !r.is_consistently_oriented);
         assert!(r.is_manifold_with_boundary && !r.is_watertight);
         assert_eq!(
@@ -721,20 +699,7 @@ mod tests {
         let r = report(&t, false);
         assert!(!r.is_consistently_oriented && r.is_orientable && r.is_manifold);
         // An open cylinder: 2 boundary loops, χ = 0, genus 0.
-        let n = 16u32;
-        let mut p = Vec::new();
-        for i in 0..n {
-            let a = std::f32::consts::TAU * i as f32 / n as f32;
-            p.push(Vec3::new(a.cos(), 0.0, a.sin()));
-            p.push(Vec3::new(a.cos(), 1.0, a.sin()));
-        }
-        let mut idx = Vec::new();
-        for i in 0..n {
-            let (a, b) = (2 * i, 2 * ((i + 1) % n));
-            idx.push([a, a + 1, b + 1]);
-            idx.push([a, b + 1, b]);
-        }
-        let r = report(&mesh(p, idx), false);
+        let r = report(&generate::cylinder(1.0, 1.0, 16, false), false);
         assert_eq!(
             (r.boundary_loops, r.euler_characteristic, r.genus),
             (Some(2), 0, Some(0))

@@ -45,6 +45,18 @@ impl Default for TexCoordFn {
     }
 }
 
+/// The change of the azimuth u = (π + atan2(y, x))/2π (the spherical and cylindrical maps'
+/// u) for a change (dx, dy) at (x, y); 0 on the axis, where u is undefined.
+#[inline]
+fn azimuth_derivative(x: f32, y: f32, dx: f32, dy: f32) -> f32 {
+    let rho2 = x * x + y * y;
+    if rho2 > 0.0 {
+        (x * dy - y * dx) / (TAU * rho2)
+    } else {
+        0.0
+    }
+}
+
 impl TexCoordFn {
     /// (u, v) and the footprint at point p with screen derivatives dp/dx, dp/dy (all in the
     /// space the function is defined in). Not for [`TexCoordFn::Uv`] (returns zeros).
@@ -99,14 +111,7 @@ impl TexCoordFn {
                     0.0
                 };
                 let v = (PI - c.acos()) / PI;
-                let rho2 = q.x * q.x + q.y * q.y;
-                let du = |d: Vec3| {
-                    if rho2 > 0.0 {
-                        (q.x * d.y - q.y * d.x) / (TAU * rho2)
-                    } else {
-                        0.0
-                    }
-                };
+                let du = |d: Vec3| azimuth_derivative(q.x, q.y, d.x, d.y);
                 let s = (1.0 - c * c).sqrt();
                 let dv = |d: Vec3| {
                     if r > 0.0 && s > 1e-7 {
@@ -128,14 +133,7 @@ impl TexCoordFn {
                 let (q, qx, qy) = apply(m);
                 let u = (PI + q.y.atan2(q.x)) / TAU;
                 let v = (1.0 + q.z) / 2.0;
-                let rho2 = q.x * q.x + q.y * q.y;
-                let du = |d: Vec4| {
-                    if rho2 > 0.0 {
-                        (q.x * d.y - q.y * d.x) / (TAU * rho2)
-                    } else {
-                        0.0
-                    }
-                };
+                let du = |d: Vec4| azimuth_derivative(q.x, q.y, d.x, d.y);
                 (
                     Vec2::new(u, v),
                     Footprint {
