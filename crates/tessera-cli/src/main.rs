@@ -176,6 +176,20 @@ struct RenderArgs {
     /// Edges whose faces meet at more than this angle (degrees) are creases [default: 30].
     #[arg(long)]
     crease_angle: Option<f32>,
+    /// Shadow maps (§11.4.4) for every light that has no shadow set-up of its own in the scene.
+    #[arg(long)]
+    shadows: bool,
+    /// Shadow map side in texels (per cube face for point lights) [default: 2048]; implies
+    /// --shadows.
+    #[arg(long, value_name = "N")]
+    shadow_resolution: Option<u32>,
+    /// Constant shadow bias ε in world units [default: one shadow texel]; implies --shadows.
+    #[arg(long, value_name = "EPS")]
+    shadow_bias: Option<f32>,
+    /// Percentage-closer filtering: an odd kernel size K (K×K taps) or `poisson` (16 taps)
+    /// [default: 3]; implies --shadows.
+    #[arg(long, value_name = "K")]
+    pcf: Option<String>,
     /// Face culling: none or back [default: none].
     #[arg(long)]
     cull: Option<Cull>,
@@ -333,6 +347,32 @@ fn render(args: RenderArgs) -> Result<()> {
             bail!("--max-aniso must be at least 1, got {a}");
         }
         s.max_aniso = Some(a);
+    }
+    if args.shadows
+        || args.shadow_resolution.is_some()
+        || args.shadow_bias.is_some()
+        || args.pcf.is_some()
+    {
+        let mut st = s.shadows.unwrap_or_default();
+        if let Some(r) = args.shadow_resolution {
+            st.resolution = r;
+        }
+        if let Some(b) = args.shadow_bias {
+            st.bias = Some(b);
+        }
+        if let Some(p) = &args.pcf {
+            st.pcf = match p.as_str() {
+                "poisson" => tessera::render::shadow::Pcf::Poisson {
+                    taps: 16,
+                    radius: 1.5,
+                },
+                k => tessera::render::shadow::Pcf::Box(k.parse().map_err(|_| {
+                    anyhow::anyhow!("--pcf must be an odd kernel size or 'poisson', got '{k}'")
+                })?),
+            };
+        }
+        st.validate()?;
+        s.shadows = Some(st);
     }
     if args.threads.is_some() {
         s.threads = args.threads;

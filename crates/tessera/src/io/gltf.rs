@@ -186,6 +186,7 @@ fn light(l: &gltf::khr_lights_punctual::Light) -> Light {
         position: Vec3::ZERO,
         direction: -Vec3::Z,
         range: l.range(),
+        shadow: None,
     }
 }
 

@@ -14,13 +14,15 @@ use crate::raster::vertex::{var, ClipVertex, NV};
 use crate::raster::{Cull, Interpolation};
 use crate::scene::material::TextureImage;
 use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel, TextureBinding};
-use crate::shading::{combine, gooch, light_terms, LightTerms};
+use crate::shading::{combine, gooch, light_terms, light_terms_shadowed, LightTerms};
 use crate::texture::{Filter, Footprint, Space, TexCoordFn};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::fmt;
 use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+pub mod shadow;
 
 /// Which normal the shading models see (§10.2.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -85,6 +87,9 @@ pub struct RenderSettings {
     pub threads: Option<usize>,
     /// Silhouettes, creases, boundaries, wireframe (§10.3.1): none by default.
     pub lines: LineSettings,
+    /// Shadow maps (§11.4.4) for every light that has no set-up of its own (None: only lights
+    /// with their own `shadow` cast shadows).
+    pub shadows: Option<shadow::ShadowSettings>,
 }
 
 impl Default for RenderSettings {
@@ -103,6 +108,7 @@ impl Default for RenderSettings {
             ambient: Vec3::splat(0.1),
             threads: None,
             lines: LineSettings::default(),
+            shadows: None,
         }
     }
 }
@@ -147,6 +153,9 @@ impl RenderSettings {
                 "{}×{} pixels with a {n}×{n} sample grid is more than {MAX_SIDE} samples on a side",
                 self.width, self.height
             )));
+        }
+        if let Some(st) = &self.shadows {
+            st.validate()?;
         }
         if self.threads == Some(0) {
             return Err(Error::Parameter("threads must be at least 1".into()));
@@ -268,6 +277,9 @@ fn render_inner(
     };
     let mut stats = RenderStats::default();
 
+    // Shadow pass: one depth image per shadowed light, from the light.
+    let shadow_maps = shadow::render_shadow_maps(dl, s.shadows.as_ref(), Some((camera, aspect)))?;
+
     // Vertex stage.
     let mut pool: Vec<ClipVertex> = Vec::new();
     let mut offsets = Vec::with_capacity(dl.instances.len());
@@ -298,96 +310,22 @@ fn render_inner(
     };
     let perspective = s.interpolation == Interpolation::Perspective;
     let cull_back = s.cull == Cull::Back;
-    let mut tris: Vec<SetupTri> = Vec::new();
-    for (ii, inst) in dl.instances.iter().enumerate() {
-        let base = offsets[ii];
-        stats.triangles += inst.mesh.indices.len();
-        let chunks: Vec<(Vec<SetupTri>, Vec<ClipVertex>, usize, usize)> = inst
-            .mesh
-            .indices
-            .par_chunks(8192)
-            .map(|chunk| {
-                let mut out = Vec::with_capacity(chunk.len());
-                let mut extra: Vec<ClipVertex> = Vec::new();
-                let (mut clipped, mut non_finite) = (0, 0);
-                let mut poly = Vec::with_capacity(9);
-                for idx in chunk {
-                    let gi = idx.map(|i| base + i);
-                    let v = gi.map(|i| &pool[i as usize]);
-                    if !(v[0].clip.is_finite() && v[1].clip.is_finite() && v[2].clip.is_finite()) {
-                        non_finite += 1;
-                        continue;
-                    }
-                    let codes = [vol.outcode(v[0]), vol.outcode(v[1]), vol.outcode(v[2])];
-                    if codes[0] & codes[1] & codes[2] != 0 {
-                        continue; // entirely outside one plane
-                    }
-                    if codes[0] | codes[1] | codes[2] == 0 {
-                        out.extend(setup_triangle(
-                            &vp,
-                            gi,
-                            v,
-                            perspective,
-                            cull_back,
-                            ii as u32,
-                        ));
-                        continue;
-                    }
-                    clipped += 1;
-                    vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
-                    if poly.len() < 3 {
-                        continue;
-                    }
-                    // New vertices are numbered locally with the top bit set; fixed up below.
-                    let first = extra.len() as u32 | LOCAL;
-                    extra.extend_from_slice(&poly);
-                    for k in 1..poly.len() - 1 {
-                        let ids = [first, first + k as u32, first + k as u32 + 1];
-                        let vs = [&poly[0], &poly[k], &poly[k + 1]];
-                        out.extend(setup_triangle(
-                            &vp,
-                            ids,
-                            vs,
-                            perspective,
-                            cull_back,
-                            ii as u32,
-                        ));
-                    }
-                }
-                (out, extra, clipped, non_finite)
-            })
-            .collect();
-        for (mut t, extra, clipped, non_finite) in chunks {
-            let shift = pool.len() as u32;
-            for tri in &mut t {
-                for v in &mut tri.v {
-                    if *v & LOCAL != 0 {
-                        *v = (*v & !LOCAL) + shift;
-                    }
-                }
-            }
-            pool.extend(extra);
-            tris.extend(t);
-            stats.clipped += clipped;
-            stats.non_finite += non_finite;
-        }
-    }
-    stats.rasterized = tris.len();
+    let tris = setup_triangles(
+        &dl.instances,
+        &mut pool,
+        &offsets,
+        &vp,
+        &vol,
+        perspective,
+        cull_back,
+        &mut stats,
+    );
 
     // Binning into tiles of TILE×TILE pixels.
     let ts = (TILE * n) as i32;
     let tiles_x = s.width.div_ceil(TILE) as usize;
     let tiles_y = s.height.div_ceil(TILE) as usize;
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
-    for (t, tri) in tris.iter().enumerate() {
-        let (bx0, by0) = ((tri.bbox[0] / ts) as usize, (tri.bbox[1] / ts) as usize);
-        let (bx1, by1) = ((tri.bbox[2] / ts) as usize, (tri.bbox[3] / ts) as usize);
-        for by in by0..=by1.min(tiles_y - 1) {
-            for bx in bx0..=bx1.min(tiles_x - 1) {
-                bins[by * tiles_x + bx].push(t as u32);
-            }
-        }
-    }
+    let bins = bin_triangles(&tris, ts, tiles_x, tiles_y);
 
     // Lines (§10.3.1): feature edges → clipped sample-space segments, binned like triangles.
     let mut segments: Vec<lines::Segment> = Vec::new();
@@ -434,6 +372,7 @@ fn render_inner(
         tris: &tris,
         view: &view,
         s,
+        shadows: &shadow_maps,
     };
     let done = AtomicUsize::new(0);
     let total = bins.len();
@@ -477,6 +416,110 @@ fn render_inner(
         },
         stats,
     ))
+}
+
+/// Clipping and setup of every instance's triangles, in parallel chunks (clipped triangles
+/// bring new vertices, appended to `pool`); `offsets[i]` is where instance i's vertices start.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn setup_triangles(
+    instances: &[Instance],
+    pool: &mut Vec<ClipVertex>,
+    offsets: &[u32],
+    vp: &Viewport,
+    vol: &ClipVolume,
+    perspective: bool,
+    cull_back: bool,
+    stats: &mut RenderStats,
+) -> Vec<SetupTri> {
+    let mut tris: Vec<SetupTri> = Vec::new();
+    for (ii, inst) in instances.iter().enumerate() {
+        let base = offsets[ii];
+        stats.triangles += inst.mesh.indices.len();
+        let chunks: Vec<(Vec<SetupTri>, Vec<ClipVertex>, usize, usize)> = inst
+            .mesh
+            .indices
+            .par_chunks(8192)
+            .map(|chunk| {
+                let mut out = Vec::with_capacity(chunk.len());
+                let mut extra: Vec<ClipVertex> = Vec::new();
+                let (mut clipped, mut non_finite) = (0, 0);
+                let mut poly = Vec::with_capacity(9);
+                for idx in chunk {
+                    let gi = idx.map(|i| base + i);
+                    let v = gi.map(|i| &pool[i as usize]);
+                    if !(v[0].clip.is_finite() && v[1].clip.is_finite() && v[2].clip.is_finite()) {
+                        non_finite += 1;
+                        continue;
+                    }
+                    let codes = [vol.outcode(v[0]), vol.outcode(v[1]), vol.outcode(v[2])];
+                    if codes[0] & codes[1] & codes[2] != 0 {
+                        continue; // entirely outside one plane
+                    }
+                    if codes[0] | codes[1] | codes[2] == 0 {
+                        out.extend(setup_triangle(vp, gi, v, perspective, cull_back, ii as u32));
+                        continue;
+                    }
+                    clipped += 1;
+                    vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
+                    if poly.len() < 3 {
+                        continue;
+                    }
+                    // New vertices are numbered locally with the top bit set; fixed up below.
+                    let first = extra.len() as u32 | LOCAL;
+                    extra.extend_from_slice(&poly);
+                    for k in 1..poly.len() - 1 {
+                        let ids = [first, first + k as u32, first + k as u32 + 1];
+                        let vs = [&poly[0], &poly[k], &poly[k + 1]];
+                        out.extend(setup_triangle(
+                            vp,
+                            ids,
+                            vs,
+                            perspective,
+                            cull_back,
+                            ii as u32,
+                        ));
+                    }
+                }
+                (out, extra, clipped, non_finite)
+            })
+            .collect();
+        for (mut t, extra, clipped, non_finite) in chunks {
+            let shift = pool.len() as u32;
+            for tri in &mut t {
+                for v in &mut tri.v {
+                    if *v & LOCAL != 0 {
+                        *v = (*v & !LOCAL) + shift;
+                    }
+                }
+            }
+            pool.extend(extra);
+            tris.extend(t);
+            stats.clipped += clipped;
+            stats.non_finite += non_finite;
+        }
+    }
+    stats.rasterized += tris.len();
+    tris
+}
+
+/// Bins triangles into tiles of `ts`×`ts` samples by their bounding boxes, in order.
+pub(crate) fn bin_triangles(
+    tris: &[SetupTri],
+    ts: i32,
+    tiles_x: usize,
+    tiles_y: usize,
+) -> Vec<Vec<u32>> {
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
+    for (t, tri) in tris.iter().enumerate() {
+        let (bx0, by0) = ((tri.bbox[0] / ts) as usize, (tri.bbox[1] / ts) as usize);
+        let (bx1, by1) = ((tri.bbox[2] / ts) as usize, (tri.bbox[3] / ts) as usize);
+        for by in by0..=by1.min(tiles_y - 1) {
+            for bx in bx0..=bx1.min(tiles_x - 1) {
+                bins[by * tiles_x + bx].push(t as u32);
+            }
+        }
+    }
+    bins
 }
 
 /// Marks a vertex index local to a setup chunk.
@@ -541,6 +584,7 @@ struct ShadeCtx<'a> {
     tris: &'a [SetupTri],
     view: &'a View,
     s: &'a RenderSettings,
+    shadows: &'a [Option<shadow::ShadowMap>],
 }
 
 /// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width), the
@@ -831,20 +875,33 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
     let p = f.interp3(v, var::POS);
     let normals = mat.normals.unwrap_or(s.normals);
     if normals == NormalMode::Gouraud && model != ShadingModel::Gooch {
-        let t = LightTerms {
+        let mut t = LightTerms {
             diffuse: f.interp3(v, var::DIFFUSE),
             specular: f.interp3(v, var::SPECULAR),
         };
+        // Shadows with Gouraud shading: the interpolated lit part (everything but the ambient
+        // term) scaled by the mean visibility of the shadowed lights at the sample (exact with
+        // one light).
+        let (sum, count) = ctx.shadows.iter().zip(&ctx.dl.lights).fold(
+            (0.0, 0),
+            |(sum, count), (m, light)| match m {
+                Some(m) => (
+                    sum + m.visibility(p, geometric_normal(v), light.at(p).0),
+                    count + 1,
+                ),
+                None => (sum, count),
+            },
+        );
+        if count > 0 {
+            let vis = sum / count as f32;
+            t.diffuse = s.ambient + (t.diffuse - s.ambient) * vis;
+            t.specular *= vis;
+        }
         return combine(model, c_r, c_p, &t);
     }
     let e = ctx.view.e(p);
     // The plane's normal, turned toward the viewer.
-    let (p0, p1, p2) = (
-        v[0].get3(var::POS),
-        v[1].get3(var::POS),
-        v[2].get3(var::POS),
-    );
-    let g = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+    let g = geometric_normal(v);
     let n = match normals {
         NormalMode::Flat => {
             if g.dot(e) < 0.0 {
@@ -882,7 +939,7 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
             mat.warm + c_r * mat.gooch_beta,
         );
     }
-    let t = light_terms(
+    let t = light_terms_shadowed(
         model,
         n,
         p,
@@ -891,8 +948,23 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
         s.ambient,
         mat.shininess,
         mat.bands,
+        |k, l| match &ctx.shadows[k] {
+            Some(m) => m.visibility(p, g, l),
+            None => 1.0,
+        },
     );
     combine(model, c_r, c_p, &t)
+}
+
+/// The unit normal of the triangle's plane (either orientation).
+#[inline]
+fn geometric_normal(v: [&ClipVertex; 3]) -> Vec3 {
+    let (p0, p1, p2) = (
+        v[0].get3(var::POS),
+        v[1].get3(var::POS),
+        v[2].get3(var::POS),
+    );
+    (p1 - p0).cross(p2 - p0).normalize_or_zero()
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@ use crate::math::{Mat3, Mat4, Vec3, Vec4};
 use crate::mesh::generate;
 use crate::output::ColorSpace;
 use crate::raster::{Cull, Interpolation};
+use crate::render::shadow::{Pcf, ShadowFit, ShadowSettings};
 use crate::render::{NormalMode, RenderSettings};
 use crate::texture::{
     test_image, DownsampleFilter, Filter, Layout, LodMetric, MipMap, Sampler, Space, TexCoordFn,
@@ -66,6 +67,42 @@ struct RenderSection {
     color_space: Option<String>,
     default_lights: Option<bool>,
     lines: Option<LinesSection>,
+    /// Shadow maps for every light without its own `shadow` set-up.
+    shadows: Option<ShadowSpec>,
+}
+
+/// `shadow = true` (defaults) or a table of settings.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(untagged)]
+enum ShadowSpec {
+    On(bool),
+    Table(ShadowSection),
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+struct ShadowSection {
+    resolution: Option<u32>,
+    bias: Option<f32>,
+    slope_bias: Option<f32>,
+    /// An odd kernel size (box PCF) or "poisson".
+    pcf: Option<PcfSpec>,
+    taps: Option<u32>,
+    radius: Option<f32>,
+    /// "scene" (default), "view", or "explicit" with center/half_extent/distance/near/far.
+    fit: Option<String>,
+    center: Option<[f32; 3]>,
+    half_extent: Option<f32>,
+    distance: Option<f32>,
+    near: Option<f32>,
+    far: Option<f32>,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(untagged)]
+enum PcfSpec {
+    Size(u32),
+    Name(String),
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -110,6 +147,7 @@ struct LightSection {
     range: Option<f32>,
     inner_cone_deg: Option<f32>,
     outer_cone_deg: Option<f32>,
+    shadow: Option<ShadowSpec>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -305,6 +343,7 @@ pub fn parse_scene(
     if let Some(a) = r.ambient {
         s.ambient = Vec3::from_array(a);
     }
+    s.shadows = shadow_settings(r.shadows.as_ref(), "render", name)?;
     if let Some(l) = &r.lines {
         let d = crate::raster::lines::LineSettings::default();
         s.lines = crate::raster::lines::LineSettings {
@@ -927,7 +966,93 @@ fn light(l: &LightSection, el: &str, name: &Path) -> Result<Light> {
         position,
         direction,
         range: l.range,
+        shadow: shadow_settings(l.shadow.as_ref(), el, name)?,
     })
+}
+
+/// A shadow-map set-up from `shadow = true | { … }` (false or absent: None).
+fn shadow_settings(
+    spec: Option<&ShadowSpec>,
+    el: &str,
+    name: &Path,
+) -> Result<Option<ShadowSettings>> {
+    let t = match spec {
+        None | Some(ShadowSpec::On(false)) => return Ok(None),
+        Some(ShadowSpec::On(true)) => ShadowSection::default(),
+        Some(ShadowSpec::Table(t)) => t.clone(),
+    };
+    let el = format!("{el} shadow");
+    let d = ShadowSettings::default();
+    let pcf =
+        match &t.pcf {
+            None => match t.taps {
+                Some(taps) => Pcf::Poisson {
+                    taps,
+                    radius: t.radius.unwrap_or(1.5),
+                },
+                None => d.pcf,
+            },
+            Some(PcfSpec::Size(k)) => Pcf::Box(*k),
+            Some(PcfSpec::Name(n)) if n == "poisson" => Pcf::Poisson {
+                taps: t.taps.unwrap_or(16),
+                radius: t.radius.unwrap_or(1.5),
+            },
+            Some(PcfSpec::Name(n)) if n == "none" => Pcf::Box(1),
+            Some(PcfSpec::Name(other)) => return Err(Error::invalid(
+                name,
+                &el,
+                format!(
+                    "unknown pcf '{other}' (expected an odd kernel size, \"poisson\" or \"none\")"
+                ),
+            )),
+        };
+    let fit = match t.fit.as_deref() {
+        None if t.center.is_none() => ShadowFit::Scene,
+        Some("scene") => ShadowFit::Scene,
+        Some("view") => ShadowFit::View,
+        None | Some("explicit") => {
+            let (Some(c), Some(e), Some(dist), Some(n), Some(f)) =
+                (t.center, t.half_extent, t.distance, t.near, t.far)
+            else {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    "an explicit fit needs center, half_extent, distance, near and far",
+                ));
+            };
+            if !(e > 0.0 && n < f) {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    "needs half_extent > 0 and near < far",
+                ));
+            }
+            ShadowFit::Explicit {
+                center: Vec3::from_array(c),
+                half_extent: e,
+                distance: dist,
+                near: n,
+                far: f,
+            }
+        }
+        Some(other) => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown fit '{other}' (expected scene, view or explicit)"),
+            ))
+        }
+    };
+    let st = ShadowSettings {
+        resolution: t.resolution.unwrap_or(d.resolution),
+        bias: t.bias,
+        slope_bias: t.slope_bias.unwrap_or(d.slope_bias),
+        pcf,
+        fit,
+    };
+    st.validate()
+        .map_err(|e| Error::invalid(name, &el, e.to_string()))?;
+    Ok(Some(st))
 }
 
 fn camera(c: &CameraSection, draw: &DrawList, name: &Path) -> Result<PlacedCamera> {

@@ -30,6 +30,9 @@ pub struct Light {
     pub direction: Vec3,
     /// Distance past which a point or spot light has no effect (None: unlimited).
     pub range: Option<f32>,
+    /// Shadow-map set-up (§11.4.4); None: the light casts no shadows (unless the frame asks
+    /// for them on every light).
+    pub shadow: Option<crate::render::shadow::ShadowSettings>,
 }
 
 impl Default for Light {
@@ -42,6 +45,7 @@ impl Default for Light {
             position: Vec3::ZERO,
             direction: -Vec3::Z,
             range: None,
+            shadow: None,
         }
     }
 }

@@ -44,6 +44,28 @@ pub fn light_terms(
     shininess: f32,
     bands: u32,
 ) -> LightTerms {
+    light_terms_shadowed(model, n, p, e, lights, ambient, shininess, bands, |_, _| {
+        1.0
+    })
+}
+
+/// [`light_terms`] with each light's colour scaled by its visibility at p, `visibility(k, l)`
+/// for light k with unit vector l toward it (1: lit, 0: in shadow; a shadow map's answer). As
+/// in the peer's convention, the visibility scales both the diffuse and the highlight term of
+/// that light, and never the ambient term.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn light_terms_shadowed(
+    model: ShadingModel,
+    n: Vec3,
+    p: Vec3,
+    e: Vec3,
+    lights: &[Light],
+    ambient: Color,
+    shininess: f32,
+    bands: u32,
+    visibility: impl Fn(usize, Vec3) -> f32,
+) -> LightTerms {
     let mut t = LightTerms {
         diffuse: ambient,
         specular: Vec3::ZERO,
@@ -51,11 +73,16 @@ pub fn light_terms(
     if model == ShadingModel::Unlit {
         return t;
     }
-    for light in lights {
+    for (k, light) in lights.iter().enumerate() {
         let (l, c_l) = light.at(p);
         if c_l == Vec3::ZERO {
             continue;
         }
+        let vis = visibility(k, l);
+        if vis <= 0.0 {
+            continue;
+        }
+        let c_l = c_l * vis;
         if model == ShadingModel::Toon {
             t.diffuse += c_l * toon_band(n.dot(l), bands);
             // A hard highlight where the Blinn-Phong term passes one half.

@@ -1,0 +1,598 @@
+//! Shadow maps (§11.4.4): the scene's depth seen from a light, rendered by the same rasterizer
+//! with no shading, and the lookup that decides whether a surface point is lit.
+//!
+//! - Directional lights get an orthographic map, spot lights a perspective one covering their
+//!   cone, point lights a cube of six 90° perspective maps (faces chosen by the OpenGL cubemap
+//!   rule of §11.2.1: the largest-magnitude coordinate of the direction from the light).
+//! - Each texel stores the distance from the light's image plane to the nearest surface, along
+//!   the light's view axis, so the text's test "lit if d − d_map < ε" is made in world units
+//!   whatever the projection.
+//! - Depths are reconstructed with nearest-neighbour lookups, as the text prescribes: one 0/1
+//!   test per tap; percentage-closer filtering averages the 0/1 results of several taps.
+//! - The shadow bias ε is a constant plus a slope-scaled term:
+//!   ε = bias + slope_bias · t · tan θ · (1 + r), with t the world size of one shadow texel at
+//!   the point, θ the angle between the surface normal and the direction to the light (tan θ
+//!   capped at 10) and r the PCF kernel's reach in texels. A surface tilted away from the light
+//!   spans more depth within one texel, and a PCF tap r texels away sees the receiver itself
+//!   that much nearer the light, so both need a larger tolerance.
+
+use super::{bin_triangles, setup_triangles, RenderStats};
+use crate::math::{Aabb, Mat4, Vec2, Vec3, Vec4};
+use crate::raster::clip::ClipVolume;
+use crate::raster::setup::Viewport;
+use crate::raster::tile::{rasterize_tile, Rect, NO_TRIANGLE};
+use crate::raster::vertex::{ClipVertex, NV};
+use crate::scene::{DrawList, Light, LightKind, PlacedCamera};
+use crate::{Error, Result};
+use rayon::prelude::*;
+
+/// How the 0/1 shadow tests around the projected point are averaged (percentage-closer
+/// filtering).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pcf {
+    /// k×k taps at whole-texel offsets around the nearest texel (k odd; 1 is a single test).
+    Box(u32),
+    /// `taps` points of a fixed Poisson-disk pattern (minimum spacing, deterministic) scaled to
+    /// `radius` texels.
+    Poisson { taps: u32, radius: f32 },
+}
+
+/// Which region a directional light's orthographic map covers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShadowFit {
+    /// The bounding sphere of everything drawn (stable as the camera moves; the default).
+    Scene,
+    /// The part of the scene's bounding box inside the camera's view frustum (sharper when the
+    /// camera sees only part of a large scene).
+    View,
+    /// A square of half-side `half_extent` around `center`, seen from `center + l·distance`
+    /// (l toward the light) with depth range [near, far]: the peer's convention.
+    Explicit {
+        center: Vec3,
+        half_extent: f32,
+        distance: f32,
+        near: f32,
+        far: f32,
+    },
+}
+
+/// A light's shadow-map set-up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowSettings {
+    /// Texels on a side (per cube face for point lights).
+    pub resolution: u32,
+    /// Constant part of ε in world units; None: one shadow texel's world size at the point.
+    pub bias: Option<f32>,
+    /// Slope-scaled part of ε, in shadow texels per unit of tan θ.
+    pub slope_bias: f32,
+    pub pcf: Pcf,
+    pub fit: ShadowFit,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        ShadowSettings {
+            resolution: 2048,
+            bias: None,
+            slope_bias: 1.0,
+            pcf: Pcf::Box(3),
+            fit: ShadowFit::Scene,
+        }
+    }
+}
+
+/// The largest shadow map side accepted (per face).
+pub const MAX_SHADOW_RESOLUTION: u32 = 16384;
+
+impl ShadowSettings {
+    pub fn validate(&self) -> Result<()> {
+        if self.resolution == 0 || self.resolution > MAX_SHADOW_RESOLUTION {
+            return Err(Error::Parameter(format!(
+                "shadow map resolution must be in 1..={MAX_SHADOW_RESOLUTION}, got {}",
+                self.resolution
+            )));
+        }
+        match self.pcf {
+            Pcf::Box(k) if k == 0 || k % 2 == 0 || k > 33 => {
+                return Err(Error::Parameter(format!(
+                    "PCF kernel size must be odd and at most 33, got {k}"
+                )))
+            }
+            Pcf::Poisson { taps, radius }
+                if taps == 0 || taps > 64 || !(radius.is_finite() && radius >= 0.0) =>
+            {
+                return Err(Error::Parameter(format!(
+                    "Poisson PCF needs 1..=64 taps and a radius ≥ 0, got {taps} taps, radius {radius}"
+                )))
+            }
+            _ => {}
+        }
+        if !self.slope_bias.is_finite() || self.bias.is_some_and(|b| !b.is_finite()) {
+            return Err(Error::Parameter("shadow bias must be finite".into()));
+        }
+        Ok(())
+    }
+}
+
+/// One depth image from the light.
+#[derive(Clone, Debug)]
+pub struct ShadowFace {
+    /// World → the light's clip space (z/w ∈ [0, 1]).
+    pub view_proj: Mat4,
+    /// World → the light's view space (looking down −Z).
+    pub view: Mat4,
+    pub resolution: u32,
+    /// Distance along the view axis of the nearest surface per texel, row 0 at the top
+    /// (+∞ where nothing was drawn).
+    pub depth: Vec<f32>,
+    /// World size of one texel: at unit distance for a perspective face, everywhere for an
+    /// orthographic one.
+    pub texel: f32,
+    pub perspective: bool,
+}
+
+/// A light's shadow map: one face, or six for a point light.
+#[derive(Clone, Debug)]
+pub struct ShadowMap {
+    pub faces: Vec<ShadowFace>,
+    pub settings: ShadowSettings,
+    /// Point lights: the light's position (faces chosen by direction from it).
+    pub cube_center: Option<Vec3>,
+}
+
+/// The bounding box of everything drawn, in world space.
+pub fn scene_bounds(dl: &DrawList) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    for inst in &dl.instances {
+        let ib = inst.mesh.bounds_transformed(&inst.model);
+        if !ib.is_empty() && ib.min.is_finite() && ib.max.is_finite() {
+            b.grow(ib.min);
+            b.grow(ib.max);
+        }
+    }
+    b
+}
+
+fn corners(b: &Aabb) -> [Vec3; 8] {
+    std::array::from_fn(|k| {
+        Vec3::new(
+            if k & 1 == 0 { b.min.x } else { b.max.x },
+            if k & 2 == 0 { b.min.y } else { b.max.y },
+            if k & 4 == 0 { b.min.z } else { b.max.z },
+        )
+    })
+}
+
+/// An "up" vector not parallel to `dir`.
+fn up_for(dir: Vec3) -> Vec3 {
+    if dir.normalize_or_zero().y.abs() > 0.99 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    }
+}
+
+/// The six cube faces' view directions and up vectors, in the OpenGL face order +x −x +y −y
+/// +z −z (the ups are those of OpenGL's cubemap convention; any fixed choice would do, since
+/// a point is looked up through the same matrices it was rendered with).
+const CUBE_FACES: [(Vec3, Vec3); 6] = [
+    (Vec3::X, Vec3::NEG_Y),
+    (Vec3::NEG_X, Vec3::NEG_Y),
+    (Vec3::Y, Vec3::Z),
+    (Vec3::NEG_Y, Vec3::NEG_Z),
+    (Vec3::Z, Vec3::NEG_Y),
+    (Vec3::NEG_Z, Vec3::NEG_Y),
+];
+
+/// The cube face a direction falls on (the largest-magnitude coordinate, §11.2.1).
+#[inline]
+fn cube_face(d: Vec3) -> usize {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        usize::from(d.x < 0.0)
+    } else if a.y >= a.z {
+        2 + usize::from(d.y < 0.0)
+    } else {
+        4 + usize::from(d.z < 0.0)
+    }
+}
+
+/// Depth range [near, far] along `forward` from `eye` that holds the box, padded a little.
+fn depth_range(eye: Vec3, forward: Vec3, b: &Aabb) -> (f32, f32) {
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for c in corners(b) {
+        let d = (c - eye).dot(forward);
+        lo = lo.min(d);
+        hi = hi.max(d);
+    }
+    let pad = (hi - lo).max(1e-3) * 0.01;
+    (lo - pad, hi + pad)
+}
+
+/// The light's projections: (view, projection, perspective) per face.
+fn light_projections(
+    light: &Light,
+    st: &ShadowSettings,
+    bounds: &Aabb,
+    camera: Option<(&PlacedCamera, f32)>,
+) -> Vec<(Mat4, Mat4, bool)> {
+    match light.kind {
+        LightKind::Directional => {
+            let l = -light.direction.normalize_or(Vec3::NEG_Y);
+            let (center, half, dist, near, far) = match st.fit {
+                ShadowFit::Explicit {
+                    center,
+                    half_extent,
+                    distance,
+                    near,
+                    far,
+                } => (center, half_extent, distance, near, far),
+                ShadowFit::Scene => {
+                    let c = bounds.center();
+                    let r = bounds.radius().max(1e-3);
+                    (c, r * 1.01, r * 2.0, r * 0.98, r * 3.02)
+                }
+                ShadowFit::View => {
+                    let clipped = camera
+                        .map(|(cam, aspect)| view_part(bounds, cam, aspect))
+                        .unwrap_or(*bounds);
+                    // A square around the visible box's corners, in the light's frame.
+                    let c = clipped.center();
+                    let r = bounds.radius().max(1e-3);
+                    let eye = c + l * r * 2.0;
+                    let view = Mat4::look_at_rh(eye, c, up_for(l));
+                    let mut half = 0.0f32;
+                    for k in corners(&clipped) {
+                        let q = view.transform_point3(k);
+                        half = half.max(q.x.abs()).max(q.y.abs());
+                    }
+                    let (n, f) = depth_range(eye, -l, bounds);
+                    (c, half.max(1e-3) * 1.01, r * 2.0, n, f)
+                }
+            };
+            let eye = center + l * dist;
+            let view = Mat4::look_at_rh(eye, center, up_for(l));
+            let proj = Mat4::orthographic_rh(-half, half, -half, half, near, far);
+            vec![(view, proj, false)]
+        }
+        LightKind::Spot { outer, .. } => {
+            let fwd = light.direction.normalize_or(Vec3::NEG_Y);
+            let view = Mat4::look_at_rh(light.position, light.position + fwd, up_for(fwd));
+            let (n, f) = depth_range(light.position, fwd, bounds);
+            let far = f.max(1e-2);
+            let near = n.max(far * 1e-4);
+            let fov = (2.0 * outer + 0.02).min(3.0);
+            vec![(view, Mat4::perspective_rh(fov, 1.0, near, far), true)]
+        }
+        LightKind::Point => {
+            let p = light.position;
+            let mut far = 1e-2f32;
+            for c in corners(bounds) {
+                far = far.max((c - p).length() * 1.01);
+            }
+            let near = (far * 1e-4).max(1e-4);
+            CUBE_FACES
+                .iter()
+                .map(|&(dir, up)| {
+                    let view = Mat4::look_at_rh(p, p + dir, up);
+                    (
+                        view,
+                        Mat4::perspective_rh(std::f32::consts::FRAC_PI_2, 1.0, near, far),
+                        true,
+                    )
+                })
+                .collect()
+        }
+    }
+}
+
+/// The part of box `b` the camera can see: the box of b's corners and the camera frustum's
+/// corners (far plane pulled in to the box), clipped to b.
+fn view_part(b: &Aabb, cam: &PlacedCamera, aspect: f32) -> Aabb {
+    let proj = cam.camera.projection_matrix(aspect);
+    let inv = (proj * cam.world_from_camera.inverse()).inverse();
+    if !inv.is_finite() {
+        return *b;
+    }
+    let mut out = Aabb::EMPTY;
+    for k in 0..8 {
+        let ndc = Vec4::new(
+            if k & 1 == 0 { -1.0 } else { 1.0 },
+            if k & 2 == 0 { -1.0 } else { 1.0 },
+            if k & 4 == 0 { 0.0 } else { 0.999_999 },
+            1.0,
+        );
+        let w = inv * ndc;
+        if w.w.abs() < 1e-12 {
+            return *b;
+        }
+        let p = (w / w.w).truncate();
+        out.grow(p.clamp(b.min, b.max));
+    }
+    if out.is_empty() {
+        *b
+    } else {
+        out
+    }
+}
+
+/// Renders the shadow map of `light` (the depth pass: vertex transform, clipping, setup,
+/// binning and depth test of the frame's rasterizer, with no shading).
+pub fn render_shadow_map(
+    dl: &DrawList,
+    light: &Light,
+    st: &ShadowSettings,
+    camera: Option<(&PlacedCamera, f32)>,
+) -> Result<ShadowMap> {
+    st.validate()?;
+    let bounds = scene_bounds(dl);
+    let res = st.resolution;
+    let faces = if bounds.is_empty() {
+        Vec::new()
+    } else {
+        light_projections(light, st, &bounds, camera)
+            .into_iter()
+            .map(|(view, proj, perspective)| depth_pass(dl, view, proj, perspective, res))
+            .collect()
+    };
+    Ok(ShadowMap {
+        faces,
+        settings: *st,
+        cube_center: (light.kind == LightKind::Point).then_some(light.position),
+    })
+}
+
+/// Tile side of the depth pass, in texels.
+const SHADOW_TILE: i32 = 64;
+
+fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32) -> ShadowFace {
+    let view_proj = proj * view;
+    let mut pool: Vec<ClipVertex> = Vec::new();
+    let mut offsets = Vec::with_capacity(dl.instances.len());
+    for inst in &dl.instances {
+        offsets.push(pool.len() as u32);
+        let m = view_proj * inst.model;
+        pool.par_extend(inst.mesh.positions.par_iter().map(|p| ClipVertex {
+            clip: m * p.extend(1.0),
+            var: [0.0; NV],
+        }));
+    }
+    let vp = Viewport {
+        width: res,
+        height: res,
+    };
+    let vol = ClipVolume {
+        gx: (res as f32 + 8192.0) / res as f32,
+        gy: (res as f32 + 8192.0) / res as f32,
+    };
+    let mut stats = RenderStats::default();
+    let tris = setup_triangles(
+        &dl.instances,
+        &mut pool,
+        &offsets,
+        &vp,
+        &vol,
+        false,
+        false,
+        &mut stats,
+    );
+    let tiles = res.div_ceil(SHADOW_TILE as u32) as usize;
+    let bins = bin_triangles(&tris, SHADOW_TILE, tiles, tiles);
+    // Clip-space depth z/w back to distance along the view axis.
+    let m = proj.to_cols_array_2d();
+    let (a, b) = (m[2][2], m[3][2]);
+    let to_distance = move |z: f32| {
+        if perspective {
+            // z/w = (a·z_v + b)/(−z_v) with d = −z_v: d = b/(z + a).
+            b / (z + a)
+        } else {
+            // z/w = a·z_v + b: d = (b − z)/a.
+            (b - z) / a
+        }
+    };
+    let tile_depths: Vec<(Rect, Vec<f32>)> = bins
+        .par_iter()
+        .enumerate()
+        .map(|(ti, bin)| {
+            let (tx, ty) = ((ti % tiles) as i32, (ti / tiles) as i32);
+            let r = Rect {
+                x0: tx * SHADOW_TILE,
+                y0: ty * SHADOW_TILE,
+                x1: ((tx + 1) * SHADOW_TILE).min(res as i32),
+                y1: ((ty + 1) * SHADOW_TILE).min(res as i32),
+            };
+            let n = r.width() * r.height();
+            let mut depth = vec![f32::INFINITY; n];
+            if !bin.is_empty() {
+                let mut ids = vec![NO_TRIANGLE; n];
+                rasterize_tile(r, &tris, bin, &mut depth, &mut ids);
+                for d in &mut depth {
+                    if d.is_finite() {
+                        *d = to_distance(*d);
+                    }
+                }
+            }
+            (r, depth)
+        })
+        .collect();
+    let mut depth = vec![f32::INFINITY; (res * res) as usize];
+    for (r, d) in tile_depths {
+        let w = r.width();
+        for (row, chunk) in d.chunks(w).enumerate() {
+            let at = (r.y0 as usize + row) * res as usize + r.x0 as usize;
+            depth[at..at + w].copy_from_slice(chunk);
+        }
+    }
+    // World size of one texel: 2/(res·P00) at unit distance (perspective) or everywhere
+    // (orthographic: P00 = 2/(right − left)).
+    let texel = 2.0 / (res as f32 * m[0][0]);
+    ShadowFace {
+        view_proj,
+        view,
+        resolution: res,
+        depth,
+        texel,
+        perspective,
+    }
+}
+
+/// A fixed 64-point Poisson-disk pattern in the unit disk (points at least ~0.2 apart), made
+/// once by dart throwing with a fixed-seed generator, so results are deterministic.
+fn poisson_disk() -> &'static [Vec2] {
+    use std::sync::OnceLock;
+    static DISK: OnceLock<Vec<Vec2>> = OnceLock::new();
+    DISK.get_or_init(|| {
+        let mut pts: Vec<Vec2> = Vec::with_capacity(64);
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            // SplitMix64.
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut min_d = 0.22f32;
+        let mut tries = 0;
+        while pts.len() < 64 {
+            let c = Vec2::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0);
+            tries += 1;
+            if tries > 20000 {
+                min_d *= 0.9;
+                tries = 0;
+            }
+            if c.length_squared() > 1.0 || pts.iter().any(|q| q.distance(c) < min_d) {
+                continue;
+            }
+            pts.push(c);
+        }
+        pts
+    })
+}
+
+impl ShadowMap {
+    /// The fraction of the light reaching world point `p` with geometric normal `n` (unit,
+    /// any side), `l` the unit vector toward the light: 1 lit, 0 shadowed, in between at a
+    /// PCF-filtered boundary.
+    #[inline]
+    pub fn visibility(&self, p: Vec3, n: Vec3, l: Vec3) -> f32 {
+        let face = match self.cube_center {
+            Some(c) => match self.faces.get(cube_face(p - c)) {
+                Some(f) => f,
+                None => return 1.0,
+            },
+            None => match self.faces.first() {
+                Some(f) => f,
+                None => return 1.0,
+            },
+        };
+        let clip = face.view_proj * p.extend(1.0);
+        if clip.w <= 0.0 {
+            return 1.0;
+        }
+        let ndc = clip.truncate() / clip.w;
+        // Outside the map or beyond its far plane: lit (nothing there was rendered).
+        if !(ndc.x >= -1.0 && ndc.x <= 1.0 && ndc.y >= -1.0 && ndc.y <= 1.0 && ndc.z <= 1.0) {
+            return 1.0;
+        }
+        let d = -face.view.transform_point3(p).z;
+        let st = &self.settings;
+        let texel = if face.perspective {
+            face.texel * d
+        } else {
+            face.texel
+        };
+        let cos_t = n.dot(l).abs().clamp(1e-4, 1.0);
+        let tan_t = ((1.0 - cos_t * cos_t).sqrt() / cos_t).min(10.0);
+        // A tap r texels away from the projected point sees the receiver itself up to
+        // r·t·tan θ nearer the light, so the slope term grows with the kernel's reach.
+        let reach = match st.pcf {
+            Pcf::Box(k) => (k / 2) as f32,
+            Pcf::Poisson { radius, .. } => radius,
+        };
+        let eps = st.bias.unwrap_or(texel) + st.slope_bias * texel * tan_t * (1.0 + reach);
+        let res = face.resolution as f32;
+        // Sample space: x right, y down (row 0 at the top), texel centres at half-integers.
+        let sx = (ndc.x + 1.0) * 0.5 * res;
+        let sy = (1.0 - ndc.y) * 0.5 * res;
+        let last = face.resolution as i32 - 1;
+        let test = |ix: i32, iy: i32| -> f32 {
+            let (ix, iy) = (ix.clamp(0, last), iy.clamp(0, last));
+            let d_map = face.depth[(iy * face.resolution as i32 + ix) as usize];
+            // The text's test: lit if d − d_map < ε (written so that an empty texel, +∞, is lit).
+            if d - eps <= d_map {
+                1.0
+            } else {
+                0.0
+            }
+        };
+        match st.pcf {
+            Pcf::Box(k) => {
+                let (cx, cy) = (sx.floor() as i32, sy.floor() as i32);
+                let h = (k / 2) as i32;
+                let mut lit = 0.0;
+                for oy in -h..=h {
+                    for ox in -h..=h {
+                        lit += test(cx + ox, cy + oy);
+                    }
+                }
+                lit / (k * k) as f32
+            }
+            Pcf::Poisson { taps, radius } => {
+                let disk = poisson_disk();
+                let mut lit = 0.0;
+                for q in &disk[..taps as usize] {
+                    let (x, y) = (sx + q.x * radius, sy + q.y * radius);
+                    lit += test(x.floor() as i32, y.floor() as i32);
+                }
+                lit / taps as f32
+            }
+        }
+    }
+}
+
+/// The shadow maps of a frame's lights (None for a light without shadows).
+pub fn render_shadow_maps(
+    dl: &DrawList,
+    default: Option<&ShadowSettings>,
+    camera: Option<(&PlacedCamera, f32)>,
+) -> Result<Vec<Option<ShadowMap>>> {
+    dl.lights
+        .iter()
+        .map(|light| match light.shadow.as_ref().or(default) {
+            Some(st) => render_shadow_map(dl, light, st, camera).map(Some),
+            None => Ok(None),
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cube_face_follows_the_largest_coordinate() {
+        assert_eq!(cube_face(Vec3::new(2.0, 1.0, -1.0)), 0);
+        assert_eq!(cube_face(Vec3::new(-2.0, 1.0, -1.0)), 1);
+        assert_eq!(cube_face(Vec3::new(0.1, 1.0, -0.5)), 2);
+        assert_eq!(cube_face(Vec3::new(0.1, -1.0, -0.5)), 3);
+        assert_eq!(cube_face(Vec3::new(0.1, 0.2, 0.5)), 4);
+        assert_eq!(cube_face(Vec3::new(0.1, 0.2, -0.5)), 5);
+        // Each face's view direction lands on that face.
+        for (k, (dir, _)) in CUBE_FACES.iter().enumerate() {
+            assert_eq!(cube_face(*dir), k);
+        }
+    }
+
+    #[test]
+    fn poisson_disk_points_are_spread() {
+        let d = poisson_disk();
+        assert_eq!(d.len(), 64);
+        for (i, a) in d.iter().enumerate() {
+            assert!(a.length() <= 1.0);
+            for b in &d[i + 1..] {
+                assert!(a.distance(*b) > 0.1, "{a} {b}");
+            }
+        }
+    }
+}
