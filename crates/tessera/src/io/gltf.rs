@@ -11,6 +11,9 @@
 use super::{Limits, Loaded};
 use crate::math::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use crate::mesh::Mesh;
+use crate::scene::material::{
+    Channel, MapSource, MetallicRoughness, NormalMap, NormalSpace, ParamMap,
+};
 use crate::scene::{
     Camera, Light, LightKind, Material, Node, Primitive, Projection, Scene, ShadingModel,
     TextureBinding,
@@ -224,46 +227,109 @@ impl<'a> Ctx<'a> {
             mat.base_color = Vec4::from_array(pbr.base_color_factor());
         }
         if let Some(info) = pbr.base_color_texture() {
-            let tex = info.texture();
-            let image = tex.source().index();
-            {
-                let texture = self.image(image, true)?;
-                {
-                    let s = tex.sampler();
-                    // glTF's minification filter picks ours (its magnification filter is then
-                    // the level-0 lookup of the same family).
-                    use gltf::texture::{MagFilter, MinFilter};
-                    let filter = match (s.min_filter(), s.mag_filter()) {
-                        (Some(MinFilter::Nearest), _) => Filter::Nearest,
-                        (Some(MinFilter::Linear), _) => Filter::Bilinear,
-                        (
-                            Some(MinFilter::NearestMipmapNearest | MinFilter::LinearMipmapNearest),
-                            _,
-                        ) => Filter::NearestLevel,
-                        (None, Some(MagFilter::Nearest)) => Filter::Nearest,
-                        _ => Filter::Trilinear,
-                    };
-                    let mut b = TextureBinding::new(
-                        texture,
-                        Sampler {
-                            filter,
-                            wrap_u: wrap(s.wrap_s()),
-                            wrap_v: wrap(s.wrap_t()),
-                            ..Default::default()
-                        },
-                    );
-                    b.coords = TexCoordFn::Uv(info.tex_coord() as usize);
-                    if let Some(tt) = info.texture_transform() {
-                        b.transform = texture_transform(tt.offset(), tt.rotation(), tt.scale());
-                        if let Some(set) = tt.tex_coord() {
-                            b.coords = TexCoordFn::Uv(set as usize);
-                        }
-                    }
-                    mat.base_color_texture = Some(b);
-                }
+            let b = self.binding(
+                &info.texture(),
+                info.tex_coord(),
+                info.texture_transform(),
+                true,
+            )?;
+            mat.base_color_texture = Some(b);
+        }
+        // §11.4.1–11.4.2 maps as glTF defines them: metalness (B) and roughness (G) per
+        // sample, the normal map in the tangent frame with its scale, occlusion (R) with its
+        // strength on the ambient term, emission = factor × texture.
+        if let Some(info) = pbr.metallic_roughness_texture() {
+            let texture = self.binding(
+                &info.texture(),
+                info.tex_coord(),
+                info.texture_transform(),
+                false,
+            )?;
+            if !m.unlit() {
+                mat.base_color = Vec4::from_array(pbr.base_color_factor());
+                mat.metallic_roughness = Some(MetallicRoughness {
+                    metallic: pbr.metallic_factor(),
+                    roughness: pbr.roughness_factor(),
+                    texture,
+                });
             }
         }
+        if let Some(nt) = m.normal_texture() {
+            let texture = self.binding(&nt.texture(), nt.tex_coord(), None, false)?;
+            mat.normal_map = Some(NormalMap {
+                texture,
+                space: NormalSpace::Tangent,
+                scale: nt.scale(),
+            });
+        }
+        if let Some(ot) = m.occlusion_texture() {
+            let texture = self.binding(&ot.texture(), ot.tex_coord(), None, false)?;
+            mat.occlusion_map = Some((
+                ParamMap {
+                    source: MapSource::Texture(texture),
+                    channel: Channel::R,
+                    invert: false,
+                },
+                ot.strength(),
+            ));
+        }
+        mat.emission = Vec3::from_array(m.emissive_factor());
+        if let Some(info) = m.emissive_texture() {
+            let texture = self.binding(
+                &info.texture(),
+                info.tex_coord(),
+                info.texture_transform(),
+                true,
+            )?;
+            mat.emission_map = Some(ParamMap {
+                source: MapSource::Texture(texture),
+                channel: Channel::Rgb,
+                invert: false,
+            });
+        }
         Ok(mat)
+    }
+
+    /// A binding of texture `tex` through UV set `tex_coord` (KHR_texture_transform applied),
+    /// decoded from sRGB for colour data.
+    fn binding(
+        &mut self,
+        tex: &gltf::Texture,
+        tex_coord: u32,
+        transform: Option<gltf::texture::TextureTransform>,
+        srgb: bool,
+    ) -> Result<TextureBinding> {
+        let texture = self.image(tex.source().index(), srgb)?;
+        let s = tex.sampler();
+        // glTF's minification filter picks ours (its magnification filter is then the level-0
+        // lookup of the same family).
+        use gltf::texture::{MagFilter, MinFilter};
+        let filter = match (s.min_filter(), s.mag_filter()) {
+            (Some(MinFilter::Nearest), _) => Filter::Nearest,
+            (Some(MinFilter::Linear), _) => Filter::Bilinear,
+            (Some(MinFilter::NearestMipmapNearest | MinFilter::LinearMipmapNearest), _) => {
+                Filter::NearestLevel
+            }
+            (None, Some(MagFilter::Nearest)) => Filter::Nearest,
+            _ => Filter::Trilinear,
+        };
+        let mut b = TextureBinding::new(
+            texture,
+            Sampler {
+                filter,
+                wrap_u: wrap(s.wrap_s()),
+                wrap_v: wrap(s.wrap_t()),
+                ..Default::default()
+            },
+        );
+        b.coords = TexCoordFn::Uv(tex_coord as usize);
+        if let Some(tt) = transform {
+            b.transform = texture_transform(tt.offset(), tt.rotation(), tt.scale());
+            if let Some(set) = tt.tex_coord() {
+                b.coords = TexCoordFn::Uv(set as usize);
+            }
+        }
+        Ok(b)
     }
 
     /// Decodes image `index` (once per colour space).
@@ -410,6 +476,11 @@ impl<'a> Ctx<'a> {
                 None => break,
             }
         }
+        // TANGENT: xyz along +u (unchanged by our v flip) and w the handedness; glTF's bitangent
+        // w·(n × t) points up the image, which is +v in our convention too.
+        let tangents = reader
+            .read_tangents()
+            .map(|it| it.map(Vec4::from_array).collect::<Vec<_>>());
         let colors = reader
             .read_colors(0)
             .map(|c| c.into_rgba_f32().map(Vec4::from_array).collect::<Vec<_>>());
@@ -448,6 +519,7 @@ impl<'a> Ctx<'a> {
             normals,
             uvs,
             colors,
+            tangents,
             indices,
         };
         m.validate()

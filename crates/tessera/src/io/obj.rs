@@ -144,6 +144,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             normals,
             uvs,
             colors,
+            tangents: None,
             indices,
         };
         m.validate()

@@ -157,6 +157,7 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
         normals: (normals.len() == nv as usize).then_some(normals),
         uvs: Vec::new(),
         colors: (colors.len() == nv as usize && nv > 0).then_some(colors),
+        tangents: None,
         indices,
     };
     m.validate()

@@ -89,6 +89,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             Vec::new()
         },
         colors: (colors.len() == n && n > 0).then_some(colors),
+        tangents: None,
         indices,
     };
     m.validate()

@@ -6,6 +6,7 @@ pub mod generate;
 pub mod halfedge;
 pub mod repair;
 pub mod separate;
+pub mod tangents;
 pub mod topology;
 pub mod uv;
 pub mod uv_layout;
@@ -24,6 +25,9 @@ pub struct Mesh {
     pub uvs: Vec<Vec<Vec2>>,
     /// Linear RGBA vertex colours.
     pub colors: Option<Vec<Vec4>>,
+    /// Tangent frames for tangent-space normal maps: xyz along increasing u, w = ±1 the
+    /// handedness, bitangent = w · (n × t) (glTF TANGENT; or [`tangents::generate`]).
+    pub tangents: Option<Vec<Vec4>>,
     pub indices: Vec<[u32; 3]>,
 }
 
@@ -103,6 +107,9 @@ impl Mesh {
         }
         if let Some(c) = &self.colors {
             check("COLOR", c.len())?;
+        }
+        if let Some(t) = &self.tangents {
+            check("TANGENT", t.len())?;
         }
         if let Some(vertex) = self.positions.iter().position(|p| !p.is_finite()) {
             return Err(MeshProblem::NonFinitePosition { vertex });

@@ -65,6 +65,9 @@ pub fn split_nonmanifold_vertices(m: &mut Mesh) -> usize {
                 if let Some(c) = &mut m.colors {
                     c.push(c[vert as usize]);
                 }
+                if let Some(t) = &mut m.tangents {
+                    t.push(t[vert as usize]);
+                }
                 m.positions.len() as u32 - 1
             });
             for v in &mut m.indices[t as usize] {

@@ -117,6 +117,9 @@ fn copy_vertex(mesh: &mut Mesh, i: usize) {
     if let Some(c) = &mut mesh.colors {
         c.push(c[i]);
     }
+    if let Some(t) = &mut mesh.tangents {
+        t.push(t[i]);
+    }
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@ fn rebuild(mesh: &Mesh, kept: &[u32], remap: &[u32]) -> (Mesh, usize) {
         normals: mesh.normals.as_ref().map(|v| pick(v, kept)),
         uvs: mesh.uvs.iter().map(|v| pick(v, kept)).collect(),
         colors: mesh.colors.as_ref().map(|v| pick(v, kept)),
+        tangents: mesh.tangents.as_ref().map(|v| pick(v, kept)),
         indices: mesh
             .indices
             .iter()

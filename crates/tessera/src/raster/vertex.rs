@@ -4,7 +4,7 @@
 use crate::math::{Vec3, Vec4};
 
 /// Number of interpolated attributes per vertex.
-pub const NV: usize = 20;
+pub const NV: usize = 24;
 
 /// Where each attribute sits in [`ClipVertex::var`].
 pub mod var {
@@ -22,6 +22,8 @@ pub mod var {
     pub const DIFFUSE: usize = 14;
     /// Gouraud shading: the highlight factor Σ c_l (h·n)^p at the vertex (3).
     pub const SPECULAR: usize = 17;
+    /// World-space tangent (3) and handedness (1), for tangent-space normal maps.
+    pub const TANGENT: usize = 20;
 }
 
 /// A vertex after the vertex stage: homogeneous clip-space position (x, y, z, w) with

@@ -4,7 +4,7 @@
 //! Tiles are independent and each processes its triangles in submission order, so the image is
 //! bit-identical whatever the number of threads.
 
-use crate::math::{Color, Mat4, Vec2, Vec3, Vec4};
+use crate::math::{Color, Mat3, Mat4, Vec2, Vec3, Vec4};
 use crate::mesh::adjacency::EdgeFaces;
 use crate::raster::clip::ClipVolume;
 use crate::raster::lines::{self, LineSettings};
@@ -12,17 +12,20 @@ use crate::raster::setup::{setup_triangle, SetupTri, Viewport};
 use crate::raster::tile::{rasterize_tile, Rect, NO_TRIANGLE};
 use crate::raster::vertex::{var, ClipVertex, NV};
 use crate::raster::{Cull, Interpolation};
-use crate::scene::material::TextureImage;
+use crate::scene::material::{ShininessMapping, TextureImage};
 use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel, TextureBinding};
 use crate::shading::{combine, gooch, light_terms, light_terms_shadowed, LightTerms};
-use crate::texture::{Filter, Footprint, Space, TexCoordFn};
+use crate::texture::{Filter, Space, TexCoordFn};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::fmt;
 use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+mod maps;
 pub mod shadow;
+
+pub use maps::surface_derivatives;
 
 /// Which normal the shading models see (§10.2.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -558,6 +561,18 @@ fn vertex_stage(
         v.var[var::UV1] = uv[i].x;
         v.var[var::UV1 + 1] = uv[i].y;
     }
+    if let Some(t) = &m.tangents {
+        // Tangents lie in the surface: they transform with the model matrix itself; a
+        // mirroring transform flips the handedness of (t, b, n).
+        let lin = Mat3::from_mat4(inst.model);
+        let w = if lin.determinant() < 0.0 {
+            -t[i].w
+        } else {
+            t[i].w
+        };
+        v.set3(var::TANGENT, lin * t[i].truncate());
+        v.var[var::TANGENT + 3] = w;
+    }
     let c = m.colors.as_ref().map(|c| c[i]).unwrap_or(Vec4::ONE);
     v.var[var::COLOR..var::COLOR + 4].copy_from_slice(&c.to_array());
     if gouraud {
@@ -803,7 +818,7 @@ fn sample_binding(
     if let Some(a) = s.max_aniso {
         sampler.max_aniso = a;
     }
-    let mip = match &tb.texture {
+    match &tb.texture {
         TextureImage::Cube(cube) => {
             let m = match tb.coords {
                 TexCoordFn::Cube(m) => m,
@@ -811,29 +826,19 @@ fn sample_binding(
             };
             let (p, dpdx, dpdy) = point_in(tb.space, f, v, inst);
             let d = m.transform_point3(p);
-            return cube.sample(
+            cube.sample(
                 &sampler,
                 d,
                 m.transform_vector3(dpdx),
                 m.transform_vector3(dpdy),
                 texels,
-            );
+            )
         }
-        TextureImage::Flat(mip) => mip,
-    };
-    let (uv, fp) = match tb.coords {
-        TexCoordFn::Uv(set) => {
-            let at = if set == 1 { var::UV1 } else { var::UV0 };
-            let (uv, dx, dy) = f.uv_with_derivatives(v, at);
-            (uv, Footprint { dx, dy })
+        TextureImage::Flat(mip) => {
+            let (uv, fp) = maps::binding_coords(tb, f, v, inst).unwrap_or_default();
+            sampler.sample_counted(mip, uv, &fp, texels)
         }
-        ref func => {
-            let (p, dpdx, dpdy) = point_in(tb.space, f, v, inst);
-            func.eval(p, dpdx, dpdy)
-        }
-    };
-    let (uv, fp) = tb.transform_footprint(uv, &fp);
-    sampler.sample_counted(mip, uv, &fp, texels)
+    }
 }
 
 #[inline]
@@ -867,13 +872,47 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
         };
         base *= pb.texture.eval(pb.matrix.transform_point3(q)).extend(1.0);
     }
-    let c_r = base.truncate();
-    if model == ShadingModel::Unlit {
-        return c_r;
+    // Shading parameters (§11.4.1): constants, or read from maps.
+    let mut c_r = base.truncate();
+    let mut c_p = if mat.metal { c_r } else { mat.specular };
+    let mut shininess = mat.shininess;
+    if let Some(mr) = &mat.metallic_roughness {
+        let t = sample_binding(&mr.texture, &f, v, inst, s, texels);
+        (c_r, c_p, shininess) = crate::scene::material::metallic_roughness_to_phong(
+            c_r,
+            mr.metallic * t.z,
+            mr.roughness * t.y,
+        );
     }
-    let c_p = if mat.metal { c_r } else { mat.specular };
+    if let Some(pm) = &mat.specular_map {
+        c_p *= maps::eval_param(pm, &f, v, inst, s, texels).truncate();
+    }
+    if let Some((pm, mapping)) = &mat.shininess_map {
+        let x = maps::scalar(maps::eval_param(pm, &f, v, inst, s, texels)).clamp(0.0, 1.0);
+        shininess = match *mapping {
+            ShininessMapping::Range { lo, hi } => lo * (hi / lo).powf(x),
+            ShininessMapping::Roughness { factor } => {
+                crate::scene::material::roughness_to_exponent(factor * x)
+            }
+        };
+    }
+    let emission = match &mat.emission_map {
+        Some(pm) => mat.emission * maps::eval_param(pm, &f, v, inst, s, texels).truncate(),
+        None => mat.emission,
+    };
+    if model == ShadingModel::Unlit {
+        return c_r + emission;
+    }
+    let ambient = match &mat.occlusion_map {
+        Some((pm, strength)) => {
+            let ao = maps::scalar(maps::eval_param(pm, &f, v, inst, s, texels));
+            s.ambient * (1.0 + strength * (ao - 1.0))
+        }
+        None => s.ambient,
+    };
     let p = f.interp3(v, var::POS);
     let normals = mat.normals.unwrap_or(s.normals);
+    let g = geometric_normal(v);
     if normals == NormalMode::Gouraud && model != ShadingModel::Gooch {
         let mut t = LightTerms {
             diffuse: f.interp3(v, var::DIFFUSE),
@@ -885,10 +924,7 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
         let (sum, count) = ctx.shadows.iter().zip(&ctx.dl.lights).fold(
             (0.0, 0),
             |(sum, count), (m, light)| match m {
-                Some(m) => (
-                    sum + m.visibility(p, geometric_normal(v), light.at(p).0),
-                    count + 1,
-                ),
+                Some(m) => (sum + m.visibility(p, g, light.at(p).0), count + 1),
                 None => (sum, count),
             },
         );
@@ -897,39 +933,32 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
             t.diffuse = s.ambient + (t.diffuse - s.ambient) * vis;
             t.specular *= vis;
         }
-        return combine(model, c_r, c_p, &t);
+        return combine(model, c_r, c_p, &t) + emission;
     }
     let e = ctx.view.e(p);
-    // The plane's normal, turned toward the viewer.
-    let g = geometric_normal(v);
-    let n = match normals {
-        NormalMode::Flat => {
-            if g.dot(e) < 0.0 {
-                -g
-            } else {
-                g
-            }
-        }
+    // The normal on the side the vertex normals face (or the plane normal), and whether the
+    // eye sees the other side: two-sided lighting flips it toward the eye afterwards.
+    let (n0, flip) = match normals {
+        NormalMode::Flat => (g, g.dot(e) < 0.0),
         _ => {
             let n = f.interp3(v, var::NORMAL).normalize_or_zero();
             if n == Vec3::ZERO {
-                if g.dot(e) < 0.0 {
-                    -g
-                } else {
-                    g
-                }
+                (g, g.dot(e) < 0.0)
             } else {
-                // Two-sided: the plane normal on the side the vertex normals point to; if the
-                // eye is behind it, we see the back of the surface and light that side.
                 let gs = if g.dot(n) < 0.0 { -g } else { g };
-                if gs.dot(e) < 0.0 {
-                    -n
-                } else {
-                    n
-                }
+                (n, gs.dot(e) < 0.0)
             }
         }
     };
+    // Normal and bump maps (§11.4.2) perturb the normal in its own frame, before the flip.
+    let mut n0 = n0;
+    if let Some(nm) = &mat.normal_map {
+        n0 = maps::apply_normal_map(nm, n0, &f, v, inst, s, texels);
+    }
+    if let Some(bm) = &mat.bump_map {
+        n0 = maps::apply_bump(bm, n0, &f, v, inst, s, texels);
+    }
+    let n = if flip { -n0 } else { n0 };
     if model == ShadingModel::Gooch {
         return gooch(
             n,
@@ -937,7 +966,7 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
             &ctx.dl.lights,
             mat.cool + c_r * mat.gooch_alpha,
             mat.warm + c_r * mat.gooch_beta,
-        );
+        ) + emission;
     }
     let t = light_terms_shadowed(
         model,
@@ -945,15 +974,15 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
         p,
         e,
         &ctx.dl.lights,
-        s.ambient,
-        mat.shininess,
+        ambient,
+        shininess,
         mat.bands,
         |k, l| match &ctx.shadows[k] {
             Some(m) => m.visibility(p, g, l),
             None => 1.0,
         },
     );
-    combine(model, c_r, c_p, &t)
+    combine(model, c_r, c_p, &t) + emission
 }
 
 /// The unit normal of the triangle's plane (either orientation).

@@ -17,6 +17,9 @@ use crate::output::ColorSpace;
 use crate::raster::{Cull, Interpolation};
 use crate::render::shadow::{Pcf, ShadowFit, ShadowSettings};
 use crate::render::{NormalMode, RenderSettings};
+use crate::scene::material::{
+    BumpMap, Channel, MapSource, NormalMap, NormalSpace, ParamMap, ShininessMapping,
+};
 use crate::texture::{
     test_image, DownsampleFilter, Filter, Layout, LodMetric, MipMap, Sampler, Space, TexCoordFn,
     Texture, Wrap,
@@ -162,6 +165,18 @@ struct MaterialSection {
     normals: Option<String>,
     texture: Option<TextureSection>,
     procedural: Option<ProceduralSection>,
+    /// Maps of §11.4.1–11.4.2 (a texture section, or `procedural = { … }` inside it).
+    specular_map: Option<TextureSection>,
+    shininess_map: Option<TextureSection>,
+    occlusion_map: Option<TextureSection>,
+    emission: Option<[f32; 3]>,
+    emission_map: Option<TextureSection>,
+    normal_map: Option<TextureSection>,
+    bump_map: Option<TextureSection>,
+    /// Mirror reflection k_m of the environment (§11.4.5).
+    reflectivity: Option<Spec>,
+    /// Environment reflection blurred to the material's exponent instead of a mirror.
+    glossy: Option<bool>,
     lines: Option<bool>,
     cool: Option<[f32; 3]>,
     warm: Option<[f32; 3]>,
@@ -220,6 +235,17 @@ struct TextureSection {
     offset: Option<[f32; 2]>,
     scale: Option<[f32; 2]>,
     rotation_deg: Option<f32>,
+    // Parameter maps (§11.4): which channel, inverted, or a procedural source instead of an
+    // image; the bump/occlusion strength or normal-map scale; the exponent range.
+    channel: Option<String>,
+    invert: Option<bool>,
+    procedural: Option<ProceduralSection>,
+    strength: Option<f32>,
+    normal_space: Option<String>,
+    range: Option<[f32; 2]>,
+    roughness: Option<f32>,
+    /// builtin = "bumps-normal": the relief depth per unit of (u, v).
+    depth: Option<f32>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -409,6 +435,93 @@ pub fn parse_scene(
                 mat.base_color = Vec4::ONE;
             }
         }
+        let map = |t: &TextureSection, what: &str, srgb_map: bool| {
+            param_map(
+                t,
+                &format!("{el} {what}"),
+                name,
+                base,
+                srgb_map && srgb,
+                limits,
+            )
+        };
+        if let Some(t) = &m.specular_map {
+            mat.specular_map = Some(map(t, "specular_map", true)?);
+        }
+        if let Some(t) = &m.shininess_map {
+            let pm = map(t, "shininess_map", false)?;
+            let mapping = match (t.range, t.roughness) {
+                (Some(_), Some(_)) => {
+                    return Err(Error::invalid(
+                        name,
+                        &el,
+                        "shininess_map takes 'range' or 'roughness', not both",
+                    ))
+                }
+                (_, Some(f)) => ShininessMapping::Roughness { factor: f },
+                (r, None) => {
+                    let [lo, hi] = r.unwrap_or([1.0, mat.shininess]);
+                    if !(lo > 0.0 && hi > 0.0) {
+                        return Err(Error::invalid(
+                            name,
+                            &el,
+                            "shininess_map range must be positive",
+                        ));
+                    }
+                    ShininessMapping::Range { lo, hi }
+                }
+            };
+            mat.shininess_map = Some((pm, mapping));
+        }
+        if let Some(t) = &m.occlusion_map {
+            mat.occlusion_map = Some((map(t, "occlusion_map", false)?, t.strength.unwrap_or(1.0)));
+        }
+        if let Some(e) = m.emission {
+            mat.emission = Vec3::from_array(e);
+        }
+        if let Some(t) = &m.emission_map {
+            mat.emission_map = Some(map(t, "emission_map", true)?);
+            if m.emission.is_none() {
+                mat.emission = Vec3::ONE;
+            }
+        }
+        if let Some(t) = &m.normal_map {
+            let el = format!("{el} normal_map");
+            if t.procedural.is_some() {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    "a normal map is an image; use bump_map for a procedural height",
+                ));
+            }
+            let space = match t.normal_space.as_deref().unwrap_or("tangent") {
+                "tangent" => NormalSpace::Tangent,
+                "object" => NormalSpace::Object,
+                other => {
+                    return Err(Error::invalid(
+                        name,
+                        &el,
+                        format!("unknown normal_space '{other}' (expected tangent or object)"),
+                    ))
+                }
+            };
+            mat.normal_map = Some(NormalMap {
+                texture: texture_binding(t, &el, name, base, false, limits)?,
+                space,
+                scale: t.strength.unwrap_or(1.0),
+            });
+        }
+        if let Some(t) = &m.bump_map {
+            let height = map(t, "bump_map", false)?;
+            mat.bump_map = Some(BumpMap {
+                height,
+                strength: t.strength.unwrap_or(0.05),
+            });
+        }
+        if let Some(k) = m.reflectivity {
+            mat.reflectivity = k.rgb();
+        }
+        mat.glossy_reflection = m.glossy.unwrap_or(false);
         if materials.insert(m.name.clone(), Arc::new(mat)).is_some() {
             return Err(Error::invalid(
                 name,
@@ -566,6 +679,7 @@ pub fn parse_scene(
     if draw.lights.is_empty() && r.default_lights.unwrap_or(true) {
         draw.lights = default_lights(&camera);
     }
+    draw.prepare_tangents();
     Ok(SceneDescription {
         draw,
         camera,
@@ -600,6 +714,7 @@ pub fn scene_from_model(
     if draw.lights.is_empty() {
         draw.lights = default_lights(&camera);
     }
+    draw.prepare_tangents();
     Ok(SceneDescription {
         draw,
         camera,
@@ -649,11 +764,23 @@ fn texture_binding(
                     Vec3::from_array(b).extend(1.0),
                 )
             }
+            "bumps-height" | "bumps-normal" => {
+                let size = t.size.unwrap_or(512);
+                if size > 16384 {
+                    return Err(Error::invalid(name, &el, "size is larger than 16384"));
+                }
+                let f = t.squares.unwrap_or(8) as f32;
+                if t.builtin.as_deref() == Some("bumps-height") {
+                    test_image::bumps_height_texture(size, f)
+                } else {
+                    test_image::bumps_normal_texture(size, f, t.depth.unwrap_or(0.02))
+                }
+            }
             other => {
                 return Err(Error::invalid(
                     name,
                     &el,
-                    format!("unknown builtin '{other}' (expected test-image or checker)"),
+                    format!("unknown builtin '{other}' (expected test-image, checker, bumps-height or bumps-normal)"),
                 ))
             }
         },
@@ -720,6 +847,36 @@ fn texture_binding(
 }
 
 /// The sampler settings of a texture section.
+/// A parameter map: an image texture (decoded from sRGB if `srgb`) or, with `procedural`, a
+/// procedural texture; `channel` and `invert` select what is read.
+fn param_map(
+    t: &TextureSection,
+    el: &str,
+    name: &Path,
+    base: &Path,
+    srgb: bool,
+    limits: &Limits,
+) -> Result<ParamMap> {
+    let source = match &t.procedural {
+        Some(p) => {
+            if t.file.is_some() || t.builtin.is_some() {
+                return Err(Error::invalid(
+                    name,
+                    el,
+                    "takes an image ('file' or 'builtin') or 'procedural', not both",
+                ));
+            }
+            MapSource::Procedural(procedural_binding(p, el, name)?)
+        }
+        None => MapSource::Texture(texture_binding(t, el, name, base, srgb, limits)?),
+    };
+    Ok(ParamMap {
+        source,
+        channel: parse_enum::<Channel>(&t.channel, el, name)?.unwrap_or_default(),
+        invert: t.invert.unwrap_or(false),
+    })
+}
+
 fn sampler_of(t: &TextureSection, el: &str, name: &Path) -> Result<Sampler> {
     let filter = parse_enum::<Filter>(&t.filter, el, name)?.unwrap_or(Filter::Trilinear);
     let wrap = parse_enum::<Wrap>(&t.wrap, el, name)?.unwrap_or_default();
@@ -983,29 +1140,30 @@ fn shadow_settings(
     };
     let el = format!("{el} shadow");
     let d = ShadowSettings::default();
-    let pcf =
-        match &t.pcf {
-            None => match t.taps {
-                Some(taps) => Pcf::Poisson {
-                    taps,
-                    radius: t.radius.unwrap_or(1.5),
-                },
-                None => d.pcf,
-            },
-            Some(PcfSpec::Size(k)) => Pcf::Box(*k),
-            Some(PcfSpec::Name(n)) if n == "poisson" => Pcf::Poisson {
-                taps: t.taps.unwrap_or(16),
+    let pcf = match &t.pcf {
+        None => match t.taps {
+            Some(taps) => Pcf::Poisson {
+                taps,
                 radius: t.radius.unwrap_or(1.5),
             },
-            Some(PcfSpec::Name(n)) if n == "none" => Pcf::Box(1),
-            Some(PcfSpec::Name(other)) => return Err(Error::invalid(
+            None => d.pcf,
+        },
+        Some(PcfSpec::Size(k)) => Pcf::Box(*k),
+        Some(PcfSpec::Name(n)) if n == "poisson" => Pcf::Poisson {
+            taps: t.taps.unwrap_or(16),
+            radius: t.radius.unwrap_or(1.5),
+        },
+        Some(PcfSpec::Name(n)) if n == "none" => Pcf::Box(1),
+        Some(PcfSpec::Name(other)) => {
+            return Err(Error::invalid(
                 name,
                 &el,
                 format!(
                     "unknown pcf '{other}' (expected an odd kernel size, \"poisson\" or \"none\")"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     let fit = match t.fit.as_deref() {
         None if t.center.is_none() => ShadowFit::Scene,
         Some("scene") => ShadowFit::Scene,

@@ -127,6 +127,103 @@ pub struct ProceduralBinding {
     pub matrix: crate::math::Mat4,
 }
 
+/// Where a mapped parameter's value comes from.
+#[derive(Clone, Debug)]
+pub enum MapSource {
+    Texture(TextureBinding),
+    Procedural(ProceduralBinding),
+}
+
+/// Which part of a map's RGBA value a parameter reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Channel {
+    /// The colour (for colour parameters; a scalar parameter reads its mean).
+    #[default]
+    Rgb,
+    R,
+    G,
+    B,
+    A,
+    /// Rec. 709 luminance 0.2126 R + 0.7152 G + 0.0722 B.
+    Luminance,
+}
+
+impl FromStr for Channel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "rgb" => Ok(Channel::Rgb),
+            "r" | "red" => Ok(Channel::R),
+            "g" | "green" => Ok(Channel::G),
+            "b" | "blue" => Ok(Channel::B),
+            "a" | "alpha" => Ok(Channel::A),
+            "luminance" | "l" | "y" => Ok(Channel::Luminance),
+            _ => Err(format!(
+                "unknown channel '{s}' (expected rgb, r, g, b, a or luminance)"
+            )),
+        }
+    }
+}
+
+/// A material parameter read from a texture or a procedural texture instead of a constant
+/// (§11.4.1): the selected channel, optionally inverted (1 − x), as the text's mug takes its
+/// roughness from an inverted copy of its diffuse texture.
+#[derive(Clone, Debug)]
+pub struct ParamMap {
+    pub source: MapSource,
+    pub channel: Channel,
+    pub invert: bool,
+}
+
+/// How a scalar map value v ∈ [0, 1] becomes the Phong exponent p.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShininessMapping {
+    /// Geometric interpolation p = lo · (hi/lo)^v: equal steps of v are equal ratios of p,
+    /// which is how highlight size changes look even.
+    Range { lo: f32, hi: f32 },
+    /// v is a roughness r (scaled by `factor`), turned into p as
+    /// [`Material::from_metallic_roughness`] does (glTF's roughness channel).
+    Roughness { factor: f32 },
+}
+
+/// glTF `metallicRoughnessTexture`: metalness from the blue channel and roughness from the
+/// green, times the factors, per sample; the diffuse and highlight colours and the exponent
+/// follow as in [`Material::from_metallic_roughness`], from the material's unscaled base colour.
+#[derive(Clone, Debug)]
+pub struct MetallicRoughness {
+    pub metallic: f32,
+    pub roughness: f32,
+    pub texture: TextureBinding,
+}
+
+/// Which space a normal map's normals are written in (§11.4.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NormalSpace {
+    /// The surface's tangent frame (t, b, n): (0, 0, 1) is the unperturbed normal.
+    #[default]
+    Tangent,
+    /// The object's own coordinates, transformed to world space like vertex normals.
+    Object,
+}
+
+/// A normal map: texel (r, g, b) ∈ [0, 1]³ holds the normal 2·(r, g, b) − 1; `scale` multiplies
+/// its x and y before renormalising (glTF `normalTexture.scale`).
+#[derive(Clone, Debug)]
+pub struct NormalMap {
+    pub texture: TextureBinding,
+    pub space: NormalSpace,
+    pub scale: f32,
+}
+
+/// A bump map (§11.4.2): a height field h (a scalar map) over the surface, displacing it by
+/// `strength`·h along the normal for shading only: the normal is that of the displaced surface.
+#[derive(Clone, Debug)]
+pub struct BumpMap {
+    pub height: ParamMap,
+    /// World (texture maps: per unit of h) displacement of h = 1.
+    pub strength: f32,
+}
+
 #[derive(Clone, Debug)]
 pub struct Material {
     pub name: String,
@@ -156,6 +253,25 @@ pub struct Material {
     pub gooch_beta: f32,
     /// Toon shading's number of diffuse bands (≥ 2).
     pub bands: u32,
+    /// Multiplies the highlight colour c_p (§11.4.1).
+    pub specular_map: Option<ParamMap>,
+    /// Sets the Phong exponent p per sample (§11.4.1).
+    pub shininess_map: Option<(ParamMap, ShininessMapping)>,
+    /// glTF metallic-roughness texture (the base colour is then unscaled).
+    pub metallic_roughness: Option<MetallicRoughness>,
+    /// Ambient occlusion: the ambient term is scaled by 1 + strength·(v − 1).
+    pub occlusion_map: Option<(ParamMap, f32)>,
+    /// Emitted colour added to the shaded colour, times the emission map if any.
+    pub emission: Color,
+    pub emission_map: Option<ParamMap>,
+    pub normal_map: Option<NormalMap>,
+    pub bump_map: Option<BumpMap>,
+    /// Mirror reflection of the environment (§11.4.5): c += k_m · env(r), with r the view
+    /// vector reflected about the shading normal.
+    pub reflectivity: Color,
+    /// Glossy environment reflection: the environment prefiltered to this material's exponent
+    /// instead of a sharp mirror image (needs an environment).
+    pub glossy_reflection: bool,
 }
 
 impl Default for Material {
@@ -178,6 +294,16 @@ impl Default for Material {
             gooch_alpha: 0.0,
             gooch_beta: 0.0,
             bands: 3,
+            specular_map: None,
+            shininess_map: None,
+            metallic_roughness: None,
+            occlusion_map: None,
+            emission: Color::ZERO,
+            emission_map: None,
+            normal_map: None,
+            bump_map: None,
+            reflectivity: Color::ZERO,
+            glossy_reflection: false,
         }
     }
 }
@@ -189,17 +315,42 @@ impl Material {
     /// p = 2/α² − 2 (the usual match of a Blinn-Phong lobe to a microfacet one), clamped to
     /// [1, 4096].
     pub fn from_metallic_roughness(base: Vec4, metallic: f32, roughness: f32) -> Self {
-        let m = metallic.clamp(0.0, 1.0);
-        let alpha = roughness.clamp(0.03, 1.0).powi(2);
-        let p = (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 4096.0);
-        let rgb = base.truncate();
+        let (c_r, c_p, p) = metallic_roughness_to_phong(base.truncate(), metallic, roughness);
         Material {
-            base_color: (rgb * (1.0 - m)).extend(base.w),
-            specular: Vec3::splat(0.04).lerp(rgb, m),
+            base_color: c_r.extend(base.w),
+            specular: c_p,
             shininess: p,
             ..Default::default()
         }
     }
+
+    /// Whether shading needs the surface's tangent frame (normal or bump maps).
+    pub fn needs_tangent_frame(&self) -> bool {
+        self.normal_map.is_some() || self.bump_map.is_some()
+    }
+}
+
+/// The mapping of [`Material::from_metallic_roughness`]: (c_r, c_p, p) from the base colour,
+/// metalness and roughness.
+#[inline]
+pub fn metallic_roughness_to_phong(
+    base: Color,
+    metallic: f32,
+    roughness: f32,
+) -> (Color, Color, f32) {
+    let m = metallic.clamp(0.0, 1.0);
+    (
+        base * (1.0 - m),
+        Vec3::splat(0.04).lerp(base, m),
+        roughness_to_exponent(roughness),
+    )
+}
+
+/// Roughness r → Phong exponent: α = r², p = 2/α² − 2, clamped to [1, 4096].
+#[inline]
+pub fn roughness_to_exponent(roughness: f32) -> f32 {
+    let alpha = roughness.clamp(0.03, 1.0).powi(2);
+    (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 4096.0)
 }
 
 impl fmt::Display for ShadingModel {

@@ -98,6 +98,40 @@ pub struct DrawList {
     pub lines: Vec<(Vec3, Vec3, crate::math::Color)>,
 }
 
+impl DrawList {
+    /// Gives tangent frames (MikkTSpace, [`crate::mesh::tangents`]) to the meshes whose
+    /// material reads a tangent-space normal map through UV set 0 and that have none; each
+    /// shared mesh is processed once. Returns notes on what was done.
+    pub fn prepare_tangents(&mut self) -> Vec<String> {
+        use crate::scene::material::NormalSpace;
+        use crate::texture::TexCoordFn;
+        let mut done: std::collections::HashMap<*const Mesh, Arc<Mesh>> = Default::default();
+        let mut notes = Vec::new();
+        for inst in &mut self.instances {
+            let wants = inst.material.normal_map.as_ref().is_some_and(|nm| {
+                nm.space == NormalSpace::Tangent && matches!(nm.texture.coords, TexCoordFn::Uv(0))
+            });
+            if !wants || inst.mesh.tangents.is_some() || inst.mesh.uvs.is_empty() {
+                continue;
+            }
+            let key = Arc::as_ptr(&inst.mesh);
+            let mesh = done.entry(key).or_insert_with(|| {
+                let mut m = (*inst.mesh).clone();
+                let split = crate::mesh::tangents::generate(&mut m, 0);
+                if split > 0 {
+                    notes.push(format!(
+                        "mesh '{}': {split} vertices duplicated where MikkTSpace frames differ",
+                        m.name
+                    ));
+                }
+                Arc::new(m)
+            });
+            inst.mesh = mesh.clone();
+        }
+        notes
+    }
+}
+
 /// Deeper hierarchies than this are refused (a guard against hostile files).
 pub const MAX_NODE_DEPTH: usize = 1024;
 

@@ -2,7 +2,7 @@
 //! checkerboard.
 
 use super::Texture;
-use crate::math::{srgb_to_linear, Vec4};
+use crate::math::{srgb_to_linear, Vec3, Vec4};
 
 /// 3×5 bitmaps of the digits 0–9, one row of three bits per entry, top row first.
 pub(crate) const DIGITS: [[u8; 5]; 10] = [
@@ -130,4 +130,46 @@ mod tests {
             .any(|(i, j)| t.texel(i, j).x > 0.99);
         assert!(any_white);
     }
+}
+
+/// The height field of the built-in bump textures: h(u, v) = ½ + ½ sin(2πfu) sin(2πfv), in
+/// [0, 1], periodic over the unit square for whole f.
+#[inline]
+pub fn bumps_height(u: f32, v: f32, f: f32) -> f32 {
+    use std::f32::consts::TAU;
+    0.5 + 0.5 * (TAU * f * u).sin() * (TAU * f * v).sin()
+}
+
+/// [`bumps_height`] sampled at texel centres, as a grey texture (linear values).
+pub fn bumps_height_texture(size: u32, f: f32) -> Texture {
+    let texels = texel_centres(size)
+        .map(|(u, v)| Vec4::new(1.0, 1.0, 1.0, 1.0) * bumps_height(u, v, f))
+        .map(|c| Vec4::new(c.x, c.y, c.z, 1.0))
+        .collect();
+    Texture::new(size, size, texels)
+}
+
+/// The tangent-space normal map of the surface z = depth · h(u, v) over (u, v) (the unit square
+/// as unit lengths), from the exact derivatives of [`bumps_height`]: n ∝ (−depth·h_u,
+/// −depth·h_v, 1), stored as (n + 1)/2. On a surface where one unit of u and v spans L world
+/// units, it shows the relief of a height L·depth·h.
+pub fn bumps_normal_texture(size: u32, f: f32, depth: f32) -> Texture {
+    use std::f32::consts::TAU;
+    let texels = texel_centres(size)
+        .map(|(u, v)| {
+            let (a, b) = (TAU * f * u, TAU * f * v);
+            let hu = 0.5 * TAU * f * a.cos() * b.sin();
+            let hv = 0.5 * TAU * f * a.sin() * b.cos();
+            let n = Vec3::new(-depth * hu, -depth * hv, 1.0).normalize();
+            ((n + Vec3::ONE) * 0.5).extend(1.0)
+        })
+        .collect();
+    Texture::new(size, size, texels)
+}
+
+/// (u, v) of every texel centre, row j = 0 (v near 0) first.
+fn texel_centres(size: u32) -> impl Iterator<Item = (f32, f32)> {
+    let s = size as f32;
+    (0..size)
+        .flat_map(move |j| (0..size).map(move |i| ((i as f32 + 0.5) / s, (j as f32 + 0.5) / s)))
 }
