@@ -1,5 +1,6 @@
 //! Image files → textures: PNG, JPEG and Radiance HDR through the `image` crate, with its
-//! limits set so that a header claiming a huge image is refused before anything is allocated.
+//! limits set so that a header claiming a huge image is refused before anything is allocated,
+//! and OpenEXR through the `exr` crate, its header checked against the same limits first.
 
 use super::Limits;
 use crate::math::Vec4;
@@ -14,8 +15,60 @@ pub fn read_texture(path: &Path, srgb: bool, limits: &Limits) -> Result<Texture>
     decode_texture(&bytes, path, srgb, limits)
 }
 
+/// Decodes an OpenEXR image (its first RGBA layer, largest resolution level; linear float),
+/// checking every layer's size against the limits before any pixel is allocated.
+fn decode_exr(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Texture> {
+    use crate::Error;
+    use exr::prelude::{read, ReadChannels, ReadLayers, RgbaChannels, Vec2};
+    let bad = |e: exr::error::Error| Error::invalid(path, "OpenEXR data", e.to_string());
+    let meta =
+        exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).map_err(bad)?;
+    for h in meta.headers.iter() {
+        let (w, ht) = (h.layer_size.width(), h.layer_size.height());
+        if w as u64 > limits.max_image_side as u64
+            || ht as u64 > limits.max_image_side as u64
+            || (w as u64 * ht as u64 * 16) > limits.max_image_bytes
+        {
+            return Err(Error::limit(
+                path,
+                format!("image size ({w}×{ht})"),
+                format!(
+                    "{} pixels a side and {} bytes",
+                    limits.max_image_side, limits.max_image_bytes
+                ),
+            ));
+        }
+    }
+    let img = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |size: Vec2<usize>, _: &RgbaChannels| (size.width(), vec![Vec4::ZERO; size.area()]),
+            |(w, px): &mut (usize, Vec<Vec4>),
+             at: Vec2<usize>,
+             (r, g, b, a): (f32, f32, f32, f32)| {
+                px[at.y() * *w + at.x()] = Vec4::new(r, g, b, a);
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .map_err(bad)?;
+    let (w, px) = img.layer_data.channel_data.pixels;
+    let h = px.len() / w.max(1);
+    // EXR rows run top to bottom; ours bottom to top.
+    let mut texels = Vec::with_capacity(px.len());
+    for j in 0..h {
+        texels.extend_from_slice(&px[(h - 1 - j) * w..(h - j) * w]);
+    }
+    Ok(Texture::new(w as u32, h as u32, texels))
+}
+
 /// Decodes an image held in memory (`path` only names it in errors).
 pub fn decode_texture(bytes: &[u8], path: &Path, srgb: bool, limits: &Limits) -> Result<Texture> {
+    if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        return decode_exr(bytes, path, limits);
+    }
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| Error::io(path, e))?;

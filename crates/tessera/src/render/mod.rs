@@ -198,6 +198,8 @@ pub struct RenderStats {
 
 /// What the shader needs of the view.
 struct View {
+    /// Sample space → world at depth ½ (for view rays).
+    world_from_sample: Mat4,
     eye: Vec3,
     forward: Vec3,
     orthographic: bool,
@@ -226,6 +228,33 @@ impl View {
             } => znear / (1.0 - z).max(1e-12),
             Projection::Orthographic { znear, zfar, .. } => znear + z * (zfar - znear),
         }
+    }
+
+    /// The view ray's unit direction through sample-space point (x, y).
+    #[inline]
+    fn ray(&self, x: f32, y: f32) -> Vec3 {
+        if self.orthographic {
+            return self.forward;
+        }
+        let w = self.world_from_sample * Vec4::new(x, y, 0.0, 1.0);
+        ((w.truncate() / w.w) - self.eye).normalize_or(self.forward)
+    }
+
+    /// The environment seen along the view ray of sample (sx, sy), filtered over the
+    /// sample's footprint of directions.
+    #[inline]
+    fn background(
+        &self,
+        env: &crate::texture::Environment,
+        sx: i32,
+        sy: i32,
+        texels: &mut u64,
+    ) -> Color {
+        let (x, y) = (sx as f32 + 0.5, sy as f32 + 0.5);
+        let d = self.ray(x, y);
+        let dx = self.ray(x + 1.0, y) - d;
+        let dy = self.ray(x, y + 1.0) - d;
+        env.lookup(d, dx, dy, texels)
     }
 
     /// Unit vector from p toward the eye (the text's e).
@@ -269,7 +298,10 @@ fn render_inner(
     let proj = camera.camera.projection_matrix(aspect);
     let view_m = camera.world_from_camera.inverse();
     let view_proj = proj * view_m;
+    let sample_to_ndc = Mat4::from_translation(Vec3::new(-1.0, 1.0, 0.5))
+        * Mat4::from_scale(Vec3::new(2.0 / sw as f32, -2.0 / sh as f32, 1.0));
     let view = View {
+        world_from_sample: view_proj.inverse() * sample_to_ndc,
         eye: camera.world_from_camera.transform_point3(Vec3::ZERO),
         forward: camera
             .world_from_camera
@@ -623,7 +655,13 @@ fn shade_tile(
         for lx in 0..w {
             let id = ids[ly * w + lx];
             colors.push(if id == NO_TRIANGLE {
-                ctx.s.background
+                match &ctx.dl.environment {
+                    Some(env) if env.background => {
+                        ctx.view
+                            .background(env, r.x0 + lx as i32, r.y0 + ly as i32, &mut texels)
+                    }
+                    _ => ctx.s.background,
+                }
             } else {
                 shaded += 1;
                 shade_sample(
@@ -968,7 +1006,7 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
             mat.warm + c_r * mat.gooch_beta,
         ) + emission;
     }
-    let t = light_terms_shadowed(
+    let mut t = light_terms_shadowed(
         model,
         n,
         p,
@@ -982,7 +1020,75 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
             None => 1.0,
         },
     );
-    combine(model, c_r, c_p, &t) + emission
+    let mut c = emission;
+    if let Some(env) = &ctx.dl.environment {
+        // Diffuse light from the whole environment: Lambert's E(n)/π (a uniform environment of
+        // radiance L adds L, like an ambient term of L).
+        if env.diffuse {
+            t.diffuse += env.irradiance(n) * std::f32::consts::FRAC_1_PI;
+        }
+        // Reflection mapping (§11.4.5): c += k_m · env(r), r the view direction mirrored
+        // about n, filtered over the screen footprint of r (or blurred to the lobe of p).
+        if mat.reflectivity != Vec3::ZERO {
+            let r = crate::shading::reflect(e, n);
+            let env_c = if mat.glossy_reflection {
+                env.glossy(r, shininess, texels)
+            } else {
+                let (drx, dry) = reflection_derivatives(ctx, &f, v, p, n, flip);
+                env.lookup(r, drx, dry, texels)
+            };
+            c += mat.reflectivity * env_c;
+        }
+    }
+    combine(model, c_r, c_p, &t) + c
+}
+
+/// Screen derivatives of the reflected view vector r = 2(e·n)n − e: with e and n changing
+/// across the sample, dr = 2[(de·n + e·dn) n + (e·n) dn] − de, where de follows from the
+/// point's derivatives (perspective: de = −(dp − e(e·dp))/|eye − p|) and dn from the
+/// interpolated normal's (projected off n, divided by its length).
+fn reflection_derivatives(
+    ctx: &ShadeCtx,
+    f: &Fragment,
+    v: [&ClipVertex; 3],
+    p: Vec3,
+    n: Vec3,
+    flip: bool,
+) -> (Vec3, Vec3) {
+    let (_, dpdx, dpdy) = f.pos_with_derivatives(v);
+    let e = ctx.view.e(p);
+    let dist = (ctx.view.eye - p).length().max(1e-12);
+    let de = |dp: Vec3| {
+        if ctx.view.orthographic {
+            Vec3::ZERO
+        } else {
+            -(dp - e * e.dot(dp)) / dist
+        }
+    };
+    let nn = f.interp3(v, var::NORMAL);
+    let len = nn.length();
+    let dn = |w: &[f32; 3]| {
+        if len < 1e-12 {
+            return Vec3::ZERO;
+        }
+        let at = var::NORMAL;
+        let d = Vec3::new(
+            w[0] * v[0].var[at] + w[1] * v[1].var[at] + w[2] * v[2].var[at],
+            w[0] * v[0].var[at + 1] + w[1] * v[1].var[at + 1] + w[2] * v[2].var[at + 1],
+            w[0] * v[0].var[at + 2] + w[1] * v[1].var[at + 2] + w[2] * v[2].var[at + 2],
+        );
+        let d = (d - n * n.dot(d)) / len;
+        if flip {
+            -d
+        } else {
+            d
+        }
+    };
+    let dr = |de: Vec3, dn: Vec3| 2.0 * ((de.dot(n) + e.dot(dn)) * n + e.dot(n) * dn) - de;
+    (
+        dr(de(dpdx), dn(&f.dweights_dx)),
+        dr(de(dpdy), dn(&f.dweights_dy)),
+    )
 }
 
 /// The unit normal of the triangle's plane (either orientation).

@@ -52,6 +52,19 @@ struct SceneFile {
     materials: Vec<MaterialSection>,
     #[serde(default, rename = "object")]
     objects: Vec<ObjectSection>,
+    environment: Option<EnvironmentSection>,
+}
+
+/// `[environment]`: the map (`image`, a texture section: a latitude–longitude `file` or
+/// `builtin = "sky"`, or a cube), its intensity, rotation about +Y and uses.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct EnvironmentSection {
+    image: TextureSection,
+    intensity: Option<f32>,
+    rotate_deg: Option<f32>,
+    background: Option<bool>,
+    diffuse: Option<bool>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -679,6 +692,9 @@ pub fn parse_scene(
     if draw.lights.is_empty() && r.default_lights.unwrap_or(true) {
         draw.lights = default_lights(&camera);
     }
+    if let Some(e) = &f.environment {
+        draw.environment = Some(Arc::new(environment(e, name, base, srgb, limits)?));
+    }
     draw.prepare_tangents();
     Ok(SceneDescription {
         draw,
@@ -764,6 +780,13 @@ fn texture_binding(
                     Vec3::from_array(b).extend(1.0),
                 )
             }
+            "sky" => {
+                let size = t.size.unwrap_or(1024);
+                if size > 16384 {
+                    return Err(Error::invalid(name, &el, "size is larger than 16384"));
+                }
+                test_image::sky(size)
+            }
             "bumps-height" | "bumps-normal" => {
                 let size = t.size.unwrap_or(512);
                 if size > 16384 {
@@ -780,7 +803,7 @@ fn texture_binding(
                 return Err(Error::invalid(
                     name,
                     &el,
-                    format!("unknown builtin '{other}' (expected test-image, checker, bumps-height or bumps-normal)"),
+                    format!("unknown builtin '{other}' (expected test-image, checker, sky, bumps-height or bumps-normal)"),
                 ))
             }
         },
@@ -1125,6 +1148,44 @@ fn light(l: &LightSection, el: &str, name: &Path) -> Result<Light> {
         range: l.range,
         shadow: shadow_settings(l.shadow.as_ref(), el, name)?,
     })
+}
+
+/// An environment from its section (§11.4.5).
+fn environment(
+    e: &EnvironmentSection,
+    name: &Path,
+    base: &Path,
+    srgb: bool,
+    limits: &Limits,
+) -> Result<crate::texture::Environment> {
+    use crate::scene::material::TextureImage;
+    use crate::texture::{EnvImage, Environment};
+    let el = "environment";
+    let b = texture_binding(&e.image, el, name, base, srgb, limits)?;
+    let mut sampler = b.sampler;
+    let image = match b.texture {
+        TextureImage::Flat(mip) => {
+            // Around the horizon the map wraps; over the poles it does not.
+            sampler.wrap_u = Wrap::Repeat;
+            sampler.wrap_v = Wrap::ClampToEdge;
+            EnvImage::LatLong(mip)
+        }
+        TextureImage::Cube(c) => EnvImage::Cube(c),
+    };
+    let intensity = e.intensity.unwrap_or(1.0);
+    if !(intensity.is_finite() && intensity >= 0.0) {
+        return Err(Error::invalid(
+            name,
+            el,
+            "intensity must be a finite number ≥ 0",
+        ));
+    }
+    // rotate_deg turns the environment about +Y: world → map is the inverse rotation.
+    let rotation = Mat3::from_rotation_y(-e.rotate_deg.unwrap_or(0.0).to_radians());
+    let mut env = Environment::new(image, sampler, rotation, intensity);
+    env.background = e.background.unwrap_or(true);
+    env.diffuse = e.diffuse.unwrap_or(true);
+    Ok(env)
 }
 
 /// A shadow-map set-up from `shadow = true | { … }` (false or absent: None).

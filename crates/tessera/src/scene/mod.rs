@@ -96,6 +96,8 @@ pub struct DrawList {
     /// Extra world-space line segments with their colours, always drawn (depth-tested like
     /// the frame's feature lines, at their width): for annotating meshes.
     pub lines: Vec<(Vec3, Vec3, crate::math::Color)>,
+    /// Light from far away by direction (§11.4.5): background, reflections, diffuse light.
+    pub environment: Option<Arc<crate::texture::Environment>>,
 }
 
 impl DrawList {

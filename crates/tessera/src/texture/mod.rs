@@ -8,6 +8,7 @@
 
 pub mod coords;
 pub mod cubemap;
+pub mod environment;
 pub mod mipmap;
 pub mod noise;
 pub mod procedural;
@@ -16,6 +17,7 @@ pub mod test_image;
 
 pub use coords::{Space, TexCoordFn};
 pub use cubemap::{CubeLayout, CubeMap};
+pub use environment::{EnvImage, Environment};
 pub use mipmap::{DownsampleFilter, MipMap};
 pub use sampler::{Filter, Footprint, LodMetric, Sampler, TexelCounter, Wrap};
 

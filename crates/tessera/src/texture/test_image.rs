@@ -173,3 +173,37 @@ fn texel_centres(size: u32) -> impl Iterator<Item = (f32, f32)> {
     (0..size)
         .flat_map(move |j| (0..size).map(move |i| ((i as f32 + 0.5) / s, (j as f32 + 0.5) / s)))
 }
+
+/// A built-in high-dynamic-range sky as a latitude–longitude map (`w`×`w/2`, linear radiance,
+/// the layout of [`super::environment`]): a blue gradient from a pale horizon to the zenith, a
+/// dim brown ground, and a sun of radiance 200 and angular radius ~2.5° at elevation 35°,
+/// azimuth between −Z and +X. Deterministic, for demos and tests.
+pub fn sky(w: u32) -> Texture {
+    use std::f32::consts::PI;
+    let h = (w / 2).max(1);
+    let sun = Vec3::new(0.5, 0.574, -0.65).normalize();
+    let mut texels = Vec::with_capacity((w * h) as usize);
+    for j in 0..h {
+        for i in 0..w {
+            let (u, v) = ((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / h as f32);
+            let phi = 2.0 * PI * u - PI;
+            let th = PI * (1.0 - v);
+            let q = Vec3::new(th.sin() * phi.cos(), th.sin() * phi.sin(), th.cos());
+            let d = Vec3::new(q.y, q.z, -q.x);
+            let c = if d.y >= 0.0 {
+                let t = d.y.powf(0.4);
+                Vec3::new(0.9, 0.95, 1.0).lerp(Vec3::new(0.15, 0.35, 0.85), t)
+            } else {
+                let t = (-d.y).powf(0.5);
+                Vec3::new(0.35, 0.3, 0.25).lerp(Vec3::new(0.12, 0.1, 0.08), t)
+            };
+            let c = if d.dot(sun) > 0.999 {
+                Vec3::splat(200.0)
+            } else {
+                c
+            };
+            texels.push(c.extend(1.0));
+        }
+    }
+    Texture::new(w, h, texels)
+}
