@@ -190,6 +190,13 @@ struct RenderArgs {
     /// [default: 3]; implies --shadows.
     #[arg(long, value_name = "K")]
     pcf: Option<String>,
+    /// An environment map (§11.4.5): a latitude–longitude image (.hdr, .exr, .png, .jpg) or
+    /// `sky` (built in). It fills the background and lights the surfaces; replaces the scene's.
+    #[arg(long, value_name = "IMAGE")]
+    environment: Option<String>,
+    /// Scales the environment's radiance [default: 1].
+    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    env_intensity: f32,
     /// Face culling: none or back [default: none].
     #[arg(long)]
     cull: Option<Cull>,
@@ -376,6 +383,10 @@ fn render(args: RenderArgs) -> Result<()> {
     }
     if args.threads.is_some() {
         s.threads = args.threads;
+    }
+    if let Some(spec) = &args.environment {
+        let env = tessera::scene::file::environment_from_image(spec, args.env_intensity, &limits)?;
+        scene.draw.environment = Some(std::sync::Arc::new(env));
     }
     if let Some(cs) = args.color_space {
         scene.color_space = cs;

@@ -2,6 +2,7 @@
 //! index triples. Generators for the shapes used across the project live in [`generate`].
 
 pub mod adjacency;
+pub mod displace;
 pub mod generate;
 pub mod halfedge;
 pub mod repair;

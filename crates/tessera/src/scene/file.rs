@@ -215,7 +215,7 @@ impl Spec {
     }
 }
 
-#[derive(Deserialize, Debug)]
+#[derive(Deserialize, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct TextureSection {
     file: Option<String>,
@@ -259,6 +259,9 @@ struct TextureSection {
     roughness: Option<f32>,
     /// builtin = "bumps-normal": the relief depth per unit of (u, v).
     depth: Option<f32>,
+    /// Displacement: subdivision levels, or the longest edge wanted (object units).
+    subdivide: Option<u32>,
+    max_edge: Option<f32>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -307,6 +310,9 @@ struct ObjectSection {
     uv_matrix: Option<[[f32; 4]; 4]>,
     /// "fixed" (default) duplicates vertices along the seam; "broken" keeps them shared.
     uv_seams: Option<String>,
+    /// Displacement map (§11.4.3): a texture section (or `procedural`) with `strength`,
+    /// `subdivide` levels or `max_edge`.
+    displacement: Option<TextureSection>,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy)]
@@ -663,6 +669,27 @@ pub fn parse_scene(
                 }
             }
         }
+        if let Some(t) = &o.displacement {
+            let el = format!("{el} displacement");
+            let height = param_map(t, &el, name, base, false, limits)?;
+            let strength = t.strength.unwrap_or(0.1);
+            for n in &mut scene.nodes {
+                for p in &mut n.primitives {
+                    let mut mesh = (*p.mesh).clone();
+                    let levels = match (t.subdivide, t.max_edge) {
+                        (Some(l), _) => l,
+                        (None, Some(e)) => crate::mesh::displace::levels_for_edge(&mesh, e),
+                        (None, None) => 0,
+                    };
+                    mesh = crate::mesh::displace::subdivide(&mesh, levels)
+                        .map_err(|e| Error::limit(name, format!("{el}: tessellation"), e))?;
+                    crate::mesh::displace::displace(&mut mesh, |_, pos, uv| {
+                        strength * displacement_height(&height, pos, uv)
+                    });
+                    p.mesh = Arc::new(mesh);
+                }
+            }
+        }
         if let Some(m) = &override_mat {
             for n in &mut scene.nodes {
                 for p in &mut n.primitives {
@@ -870,6 +897,43 @@ fn texture_binding(
 }
 
 /// The sampler settings of a texture section.
+/// A displacement map's height at an object-space vertex: the texture at its UVs (level 0,
+/// bilinear, after M_T) or the procedural at M·p (solid) or M·(u, v, 0).
+fn displacement_height(pm: &ParamMap, pos: Vec3, uv: crate::math::Vec2) -> f32 {
+    use crate::scene::material::MapSource;
+    let c = match &pm.source {
+        MapSource::Texture(tb) => match tb.flat() {
+            Some(mip) => {
+                let mut s = tb.sampler;
+                s.filter = Filter::Bilinear;
+                s.sample(mip, tb.transform_uv(uv), &Default::default())
+            }
+            None => Vec4::ZERO,
+        },
+        MapSource::Procedural(pb) => {
+            let q = if pb.solid {
+                pos
+            } else {
+                Vec3::new(uv.x, uv.y, 0.0)
+            };
+            pb.texture.eval(pb.matrix.transform_point3(q)).extend(1.0)
+        }
+    };
+    let c = match pm.channel {
+        Channel::R => c.x,
+        Channel::G => c.y,
+        Channel::B => c.z,
+        Channel::A => c.w,
+        Channel::Luminance => 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z,
+        Channel::Rgb => (c.x + c.y + c.z) / 3.0,
+    };
+    if pm.invert {
+        1.0 - c
+    } else {
+        c
+    }
+}
+
 /// A parameter map: an image texture (decoded from sRGB if `srgb`) or, with `procedural`, a
 /// procedural texture; `channel` and `invert` select what is read.
 fn param_map(
@@ -1148,6 +1212,36 @@ fn light(l: &LightSection, el: &str, name: &Path) -> Result<Light> {
         range: l.range,
         shadow: shadow_settings(l.shadow.as_ref(), el, name)?,
     })
+}
+
+/// An environment from the command line: a latitude–longitude image file (PNG/JPEG decoded
+/// from sRGB, HDR/EXR linear) or `sky` for the built-in sky, trilinear-filtered.
+pub fn environment_from_image(
+    spec: &str,
+    intensity: f32,
+    limits: &Limits,
+) -> Result<crate::texture::Environment> {
+    let image = if spec == "sky" {
+        TextureSection {
+            builtin: Some("sky".into()),
+            filter: Some("trilinear".into()),
+            ..Default::default()
+        }
+    } else {
+        TextureSection {
+            file: Some(spec.into()),
+            filter: Some("trilinear".into()),
+            ..Default::default()
+        }
+    };
+    let e = EnvironmentSection {
+        image,
+        intensity: Some(intensity),
+        rotate_deg: None,
+        background: None,
+        diffuse: None,
+    };
+    environment(&e, Path::new("--environment"), Path::new("."), true, limits)
 }
 
 /// An environment from its section (§11.4.5).
