@@ -326,3 +326,55 @@ fn repair_writes_a_consistently_oriented_mesh() {
         "{j}"
     );
 }
+
+#[test]
+fn shadows_and_environment_from_the_command_line() {
+    let d = scratch("shadow-env");
+    let plain = d.join("plain.png");
+    let lit = d.join("lit.png");
+    let base = ["render", "--width", "160", "--height", "90", "-q"];
+    let o = tessera(&[&base[..], &["-o", plain.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tessera(
+        &[
+            &base[..],
+            &[
+                "--shadows",
+                "--pcf",
+                "5",
+                "--environment",
+                "sky",
+                "-o",
+                lit.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (a, b) = (
+        image::open(&plain).unwrap().to_rgb8(),
+        image::open(&lit).unwrap().to_rgb8(),
+    );
+    // The sky replaces the flat background at the top of the image.
+    assert_ne!(a.get_pixel(80, 2), b.get_pixel(80, 2));
+    // Bad settings are usage errors with a message, and write nothing.
+    let bad = d.join("bad.png");
+    let o = tessera(&[&base[..], &["--pcf", "4", "-o", bad.to_str().unwrap()]].concat());
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("odd"), "{}", stderr(&o));
+    let o = tessera(
+        &[
+            &base[..],
+            &[
+                "--environment",
+                "/nonexistent.hdr",
+                "-o",
+                bad.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("nonexistent.hdr"), "{}", stderr(&o));
+    assert!(!bad.exists());
+}

@@ -164,3 +164,38 @@ material = "m"
     let (f0, _) = render(&d0.draw, &d0.camera, &d0.settings, None).unwrap();
     assert!(f0.pixel(32, 32).length() < 1e-6);
 }
+
+#[test]
+fn cube_environment_background_follows_the_gl_faces() {
+    // Looking down +X, −X, +Y (… ) the background must show that face's tint: the test cube
+    // tints +x red, −x cyan, +y green, −y magenta, +z blue, −z yellow.
+    let dirs: [([f32; 3], [f32; 3], fn(Vec3) -> bool); 4] = [
+        ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], |c| c.x > c.y && c.x > c.z),
+        ([-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], |c| {
+            c.y > c.x && c.z > c.x
+        }),
+        ([0.0, 1.0, 0.0], [0.0, 0.0, -1.0], |c| {
+            c.y > c.x && c.y > c.z
+        }),
+        ([0.0, 0.0, -1.0], [0.0, 1.0, 0.0], |c| {
+            c.x > c.z && c.y > c.z
+        }),
+    ];
+    for (dir, up, tint) in dirs {
+        let text = format!(
+            "[render]\nwidth = 9\nheight = 9\ndefault_lights = false\n[camera]\neye = [0, 0, 0]\ntarget = [{}, {}, {}]\nup = [{}, {}, {}]\nyfov_deg = 10\n[environment]\nimage = {{ builtin = \"test-cube\" }}\n",
+            dir[0], dir[1], dir[2], up[0], up[1], up[2]
+        );
+        let d = parse_scene(
+            &text,
+            Path::new("t.toml"),
+            Path::new("."),
+            &Limits::default(),
+        )
+        .unwrap();
+        let (f, _) = render(&d.draw, &d.camera, &d.settings, None).unwrap();
+        // Average the view: the face's numbers are white, its background tinted.
+        let mean = f.pixels.iter().copied().sum::<Vec3>() / f.pixels.len() as f32;
+        assert!(tint(mean), "looking along {dir:?}: {mean}");
+    }
+}

@@ -65,6 +65,10 @@ struct EnvironmentSection {
     rotate_deg: Option<f32>,
     background: Option<bool>,
     diffuse: Option<bool>,
+    /// Mirror the map left–right: cubemaps follow OpenGL's face table, which is left-handed
+    /// (seen from inside in our right-handed world their images read mirrored); skyboxes
+    /// authored for a right-handed viewer need this.
+    mirror_x: Option<bool>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -1240,6 +1244,7 @@ pub fn environment_from_image(
         rotate_deg: None,
         background: None,
         diffuse: None,
+        mirror_x: None,
     };
     environment(&e, Path::new("--environment"), Path::new("."), true, limits)
 }
@@ -1275,7 +1280,10 @@ fn environment(
         ));
     }
     // rotate_deg turns the environment about +Y: world → map is the inverse rotation.
-    let rotation = Mat3::from_rotation_y(-e.rotate_deg.unwrap_or(0.0).to_radians());
+    let mut rotation = Mat3::from_rotation_y(-e.rotate_deg.unwrap_or(0.0).to_radians());
+    if e.mirror_x.unwrap_or(false) {
+        rotation = Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0)) * rotation;
+    }
     let mut env = Environment::new(image, sampler, rotation, intensity);
     env.background = e.background.unwrap_or(true);
     env.diffuse = e.diffuse.unwrap_or(true);

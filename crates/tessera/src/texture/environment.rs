@@ -30,7 +30,7 @@ pub enum EnvImage {
 pub struct Environment {
     pub image: EnvImage,
     pub sampler: Sampler,
-    /// World → map directions (a rotation).
+    /// World → map directions (a rotation, or a rotation and a mirror).
     pub rotation: Mat3,
     /// Scales the map's values (radiance).
     pub intensity: f32,
