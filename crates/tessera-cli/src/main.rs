@@ -44,6 +44,34 @@ enum Command {
     /// Repair a mesh (remove degenerate and duplicate triangles, orient consistently and
     /// outward) and write it as OBJ or PLY.
     Repair(RepairArgs),
+    /// Time a scene's frames: loading, texture decoding and mipmaps once (reported as setup),
+    /// then warm-up frames, then timed frames, each a whole frame (shadow maps, vertices,
+    /// rasterization, shading, resolve); prints min / median / max milliseconds.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// A scene file (.toml) or a model.
+    scene: PathBuf,
+    /// Filter for every texture (as `render --filter`; `aniso` = anisotropic, at most 16×).
+    #[arg(long)]
+    filter: Option<String>,
+    /// Timed frames.
+    #[arg(long, default_value_t = 10)]
+    frames: usize,
+    /// Untimed frames first.
+    #[arg(long, default_value_t = 3)]
+    warmup: usize,
+    /// Worker threads [default: one per core].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Write the last frame here (.png or .exr).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, …).
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -240,6 +268,7 @@ fn main() -> ExitCode {
         Command::UvLayout(args) => uv_layout(args),
         Command::Check(args) => check(args),
         Command::Repair(args) => repair(args),
+        Command::Bench(args) => bench(args),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
@@ -249,6 +278,104 @@ fn main() -> ExitCode {
         }
         Err(_) => ExitCode::from(1),
     }
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    use tessera::texture::Filter;
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    if let Some(o) = &args.output {
+        tessera::output::Format::from_path(o)?;
+    }
+    let limits = Limits::default();
+    let t0 = Instant::now();
+    let mut scene = if args
+        .scene
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+    {
+        load_scene_file(&args.scene, &limits)?
+    } else {
+        scene_from_model(
+            &args.scene,
+            tessera::render::RenderSettings::default(),
+            &limits,
+            false,
+        )?
+    };
+    let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let s = &mut scene.settings;
+    if let Some(f) = &args.filter {
+        match f.as_str() {
+            "aniso" | "aniso16" | "anisotropic" => {
+                s.filter_override = Some(Filter::Anisotropic);
+                s.max_aniso = Some(16.0);
+            }
+            other => {
+                s.filter_override = Some(other.parse().map_err(|e: String| anyhow::anyhow!(e))?)
+            }
+        }
+    }
+    s.threads = None;
+    let settings = scene.settings.clone();
+    let (times, last) = tessera::render::with_threads(args.threads, || {
+        let mut times = Vec::with_capacity(args.frames);
+        let mut last = None;
+        for k in 0..args.warmup + args.frames {
+            let t = Instant::now();
+            let (frame, _) = tessera::render::render(&scene.draw, &scene.camera, &settings, None)?;
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            if k >= args.warmup {
+                times.push(ms);
+            }
+            last = Some(frame);
+        }
+        Ok::<_, tessera::Error>((times, last))
+    })??;
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    let median = if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
+    };
+    let mean = sorted.iter().sum::<f64>() / n as f64;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let filter = args.filter.clone().unwrap_or_else(|| "scene".into());
+    if args.json {
+        let list: Vec<String> = times.iter().map(|t| format!("{t:.3}")).collect();
+        println!(
+            "{{\"scene\": {:?}, \"filter\": {:?}, \"width\": {}, \"height\": {}, \"spp\": {}, \"threads\": {threads}, \"frames\": {n}, \"warmup\": {}, \"setup_ms\": {setup_ms:.3}, \"min_ms\": {:.3}, \"median_ms\": {median:.3}, \"mean_ms\": {mean:.3}, \"max_ms\": {:.3}, \"frame_ms\": [{}]}}",
+            args.scene.display().to_string(),
+            filter,
+            settings.width,
+            settings.height,
+            settings.spp,
+            args.warmup,
+            sorted[0],
+            sorted[n - 1],
+            list.join(", ")
+        );
+    } else {
+        println!(
+            "{}: {}×{}, {} spp, filter {filter}, {threads} threads: setup {setup_ms:.1} ms; {n} frames after {} warm-up: min {:.2} ms, median {median:.2} ms, max {:.2} ms",
+            args.scene.display(),
+            settings.width,
+            settings.height,
+            settings.spp,
+            args.warmup,
+            sorted[0],
+            sorted[n - 1]
+        );
+    }
+    if let (Some(o), Some(f)) = (&args.output, &last) {
+        tessera::output::write_frame(f, o, scene.color_space)?;
+    }
+    Ok(())
 }
 
 fn load(args: &RenderArgs, limits: &Limits) -> Result<SceneDescription> {

@@ -12,6 +12,7 @@ pub mod topology;
 pub mod uv;
 pub mod uv_layout;
 pub mod weld;
+pub mod workloads;
 
 use crate::math::{Aabb, Mat4, Vec2, Vec3, Vec4};
 

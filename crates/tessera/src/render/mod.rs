@@ -286,6 +286,20 @@ pub fn render(
     }
 }
 
+/// Runs `f` on a pool of `threads` workers (None: rayon's global pool), so that repeated
+/// [`render`] calls inside it (with `threads: None`) share one pool.
+pub fn with_threads<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Send) -> Result<R> {
+    match threads {
+        Some(0) => Err(Error::Parameter("threads must be at least 1".into())),
+        Some(t) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .map_err(|e| Error::Parameter(format!("cannot start {t} threads: {e}")))?
+            .install(f)),
+        None => Ok(f()),
+    }
+}
+
 fn render_inner(
     dl: &DrawList,
     camera: &PlacedCamera,

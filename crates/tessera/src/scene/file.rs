@@ -263,6 +263,8 @@ struct TextureSection {
     roughness: Option<f32>,
     /// builtin = "bumps-normal": the relief depth per unit of (u, v).
     depth: Option<f32>,
+    /// builtin = "tiles": fine checks per tile.
+    sub: Option<u32>,
     /// Displacement: subdivision levels, or the longest edge wanted (object units).
     subdivide: Option<u32>,
     max_edge: Option<f32>,
@@ -314,6 +316,16 @@ struct ObjectSection {
     uv_matrix: Option<[[f32; 4]; 4]>,
     /// "fixed" (default) duplicates vertices along the seam; "broken" keeps them shared.
     uv_seams: Option<String>,
+    /// bumpy_sphere: grid size and UV repeats; quad: half side; screen_stack: quad count, the
+    /// camera's aspect, vertical field of view and z.
+    slices: Option<u32>,
+    stacks: Option<u32>,
+    repeat: Option<[f32; 2]>,
+    half: Option<f32>,
+    count: Option<u32>,
+    aspect: Option<f32>,
+    fov_deg: Option<f32>,
+    eye_z: Option<f32>,
     /// Displacement map (§11.4.3): a texture section (or `procedural`) with `strength`,
     /// `subdivide` levels or `max_edge`.
     displacement: Option<TextureSection>,
@@ -588,12 +600,28 @@ pub fn parse_scene(
                     "cylinder" => generate::cylinder_textured(o.radius.unwrap_or(1.0), o.size.unwrap_or(2.0), o.segments.unwrap_or(48), true),
                     "tube" => generate::cylinder_textured(o.radius.unwrap_or(1.0), o.size.unwrap_or(2.0), o.segments.unwrap_or(48), false),
                     "mobius" => generate::mobius_textured(o.radius.unwrap_or(1.0), o.size.unwrap_or(0.5), o.segments.unwrap_or(64)),
+                    // The benchmark workloads' generators (issue 7; the peer's make_assets.py).
+                    "bumpy_sphere" => {
+                        let (sl, st) = (o.slices.unwrap_or(1000), o.stacks.unwrap_or(501));
+                        if sl as u64 * st as u64 > 16_000_000 {
+                            return Err(Error::invalid(name, &el, "slices × stacks is more than 16 million"));
+                        }
+                        let [u, v] = o.repeat.unwrap_or([8.0, 4.0]);
+                        crate::mesh::workloads::bumpy_sphere(sl, st, u, v)
+                    }
+                    "quad" => crate::mesh::workloads::quad(o.half.unwrap_or(1.0), 0.0, o.uv_scale.unwrap_or(0.25)),
+                    "screen_stack" => crate::mesh::workloads::screen_stack(
+                        o.count.unwrap_or(64).min(4096),
+                        o.aspect.unwrap_or(16.0 / 9.0),
+                        o.fov_deg.unwrap_or(60.0),
+                        o.eye_z.unwrap_or(5.0),
+                    ),
                     other => {
                         return Err(Error::invalid(
                             name,
                             &el,
                             format!(
-                                "unknown shape '{other}' (expected sphere, torus, plane, cube, icosphere, cylinder, tube or mobius)"
+                                "unknown shape '{other}' (expected sphere, torus, plane, cube, icosphere, cylinder, tube, mobius, bumpy_sphere, quad or screen_stack)"
                             ),
                         ))
                     }
@@ -811,6 +839,13 @@ fn texture_binding(
                     Vec3::from_array(b).extend(1.0),
                 )
             }
+            "tiles" => {
+                let size = t.size.unwrap_or(1024);
+                if size > 16384 {
+                    return Err(Error::invalid(name, &el, "size is larger than 16384"));
+                }
+                test_image::tiles(size, t.squares.unwrap_or(16), t.sub.unwrap_or(8))
+            }
             "sky" => {
                 let size = t.size.unwrap_or(1024);
                 if size > 16384 {
@@ -834,7 +869,7 @@ fn texture_binding(
                 return Err(Error::invalid(
                     name,
                     &el,
-                    format!("unknown builtin '{other}' (expected test-image, checker, sky, bumps-height or bumps-normal)"),
+                    format!("unknown builtin '{other}' (expected test-image, checker, tiles, sky, bumps-height or bumps-normal)"),
                 ))
             }
         },

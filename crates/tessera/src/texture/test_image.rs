@@ -207,3 +207,33 @@ pub fn sky(w: u32) -> Texture {
     }
     Texture::new(w, h, texels)
 }
+
+/// The peer's `tex_tiles` (its make_assets.py), texel for texel: `tiles`×`tiles` coloured tiles
+/// (8-bit colour 64 + (h & 255)·191/255 per channel from the integer hash
+/// h = (ti·73856093) ^ (tj·19349663), h = (h ^ (h >> 7)) & 0xFFFFFF), each modulated ×1.15 /
+/// ×0.85 by a `sub`×`sub` checker, with 2-texel dark (24) lines between tiles; values are the
+/// 8-bit codes / 255, linear. Row j = 0 is v = 0.
+pub fn tiles(size: u32, tiles: u32, sub: u32) -> Texture {
+    let size = size.max(1);
+    let tpx = (size / tiles.max(1)).max(1);
+    let spx = (tpx / sub.max(1)).max(1);
+    let mut texels = Vec::with_capacity((size * size) as usize);
+    for j in 0..size {
+        for i in 0..size {
+            let (ti, tj) = ((i / tpx) as i64, (j / tpx) as i64);
+            let mut h = (ti * 73_856_093) ^ (tj * 19_349_663);
+            h = (h ^ (h >> 7)) & 0xFF_FFFF;
+            let ch = |shift: i64| (64 + ((h >> shift) & 0xFF) * 191 / 255) as f64;
+            let fine = ((i / spx) + (j / spx)) % 2 == 0;
+            let k = if fine { 1.15 } else { 0.85 };
+            let line = (i % tpx) < 2 || (j % tpx) < 2;
+            // numpy's rint rounds half to even.
+            let q = |x: f64| {
+                let v = if line { 24.0 } else { x * k };
+                (v.round_ties_even().clamp(0.0, 255.0) / 255.0) as f32
+            };
+            texels.push(Vec4::new(q(ch(0)), q(ch(8)), q(ch(16)), 1.0));
+        }
+    }
+    Texture::new(size, size, texels)
+}
