@@ -451,10 +451,10 @@ fn render_inner(
         let (tx, ty) = ((ti % tiles_x) as u32, (ti / tiles_x) as u32);
         let px0 = tx * TILE;
         let py0 = ty * TILE;
-        let tw = TILE.min(s.width - px0);
-        for (k, c) in colors.into_iter().enumerate() {
-            let (x, y) = (px0 + k as u32 % tw, py0 + k as u32 / tw);
-            pixels[(y * s.width + x) as usize] = c;
+        let tw = TILE.min(s.width - px0) as usize;
+        for (row, chunk) in colors.chunks_exact(tw).enumerate() {
+            let at = (py0 as usize + row) * s.width as usize + px0 as usize;
+            pixels[at..at + tw].copy_from_slice(chunk);
         }
     }
     Ok((

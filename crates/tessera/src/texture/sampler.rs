@@ -123,7 +123,14 @@ impl Wrap {
     pub fn apply(self, i: i64, size: u32) -> Option<u32> {
         let n = size as i64;
         Some(match self {
-            Wrap::Repeat => i.rem_euclid(n) as u32,
+            Wrap::Repeat => {
+                if size.is_power_of_two() {
+                    // Two's complement: the low bits are i mod n for negative i too.
+                    (i & (n - 1)) as u32
+                } else {
+                    i.rem_euclid(n) as u32
+                }
+            }
             Wrap::ClampToEdge => i.clamp(0, n - 1) as u32,
             Wrap::ClampToBorder => {
                 if i < 0 || i >= n {
@@ -147,6 +154,8 @@ impl Wrap {
             Wrap::Repeat => {
                 let a = if (0..n).contains(&i) {
                     i
+                } else if size.is_power_of_two() {
+                    i & (n - 1)
                 } else {
                     i.rem_euclid(n)
                 };
@@ -178,6 +187,31 @@ fn floor_index(x: f32) -> i64 {
     } else {
         x.floor().clamp(-(1i64 << 40) as f32, (1i64 << 40) as f32) as i64
     }
+}
+
+/// log₂ x for the level of detail, without a libm call: the exponent from the float's bits
+/// and log₂ of the mantissa m ∈ [1, 2) interpolated linearly in a table of 1024 + 1 exact
+/// values; within 2·10⁻⁷ of `f32::log2` for normal positive x (plus rounding where the result
+/// is large; a test checks it), far below what changes a blend weight. Zero, subnormal,
+/// negative, infinite and NaN input fall back to `f32::log2`.
+#[inline]
+pub fn fast_log2(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32;
+    if e == 0 || e == 0xff || (bits >> 31) != 0 {
+        return x.log2();
+    }
+    let t = log2_table();
+    let mant = bits & 0x007f_ffff;
+    let i = (mant >> 13) as usize; // top 10 bits
+    let f = (mant & 0x1fff) as f32 * (1.0 / 8192.0);
+    (e - 127) as f32 + (t[i] + f * (t[i + 1] - t[i]))
+}
+
+fn log2_table() -> &'static [f32; 1025] {
+    use std::sync::OnceLock;
+    static T: OnceLock<[f32; 1025]> = OnceLock::new();
+    T.get_or_init(|| std::array::from_fn(|i| (1.0 + i as f64 / 1024.0).log2() as f32))
 }
 
 /// Fraction past the floor, 0 for non-finite input.
@@ -279,11 +313,12 @@ impl Sampler {
     pub fn lod(&self, t0: &Texture, fp: &Footprint) -> f32 {
         let size = Vec2::new(t0.width() as f32, t0.height() as f32);
         let (x, y) = (fp.dx * size, fp.dy * size);
-        let d = match self.lod_metric {
-            LodMetric::ColumnNorm => x.length().max(y.length()),
-            LodMetric::ComponentMax => x.abs().max_element().max(y.abs().max_element()),
+        // log₂ D = ½ log₂ D² for the column norms: no square roots.
+        let log2_d = match self.lod_metric {
+            LodMetric::ColumnNorm => 0.5 * fast_log2(x.length_squared().max(y.length_squared())),
+            LodMetric::ComponentMax => fast_log2(x.abs().max_element().max(y.abs().max_element())),
         };
-        self.clamp_lod(d.log2() + self.lod_bias)
+        self.clamp_lod(log2_d + self.lod_bias)
     }
 
     #[inline]
@@ -387,7 +422,7 @@ impl Sampler {
         if !n.is_finite() || n <= 1.0 {
             return self.trilinear(mip, uv, self.lod(t0, fp), count);
         }
-        let k = self.clamp_lod((major / n).log2() + self.lod_bias);
+        let k = self.clamp_lod(fast_log2(major / n) + self.lod_bias);
         let count_n = n as u32;
         let mut acc = Vec4::ZERO;
         for i in 0..count_n {
@@ -426,7 +461,7 @@ impl Sampler {
         let t0 = mip.base();
         let size0 = t0.width().max(t0.height()) as f32;
         let k = self
-            .clamp_lod((minor * size0).log2() + self.lod_bias)
+            .clamp_lod(fast_log2(minor * size0) + self.lod_bias)
             .max(0.0);
         let k0 = k.floor();
         let b = k - k0;
@@ -821,6 +856,21 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn fast_log2_matches_the_library_log2() {
+        let mut worst = 0.0f32;
+        let mut x = 1e-30f32;
+        while x < 1e30 {
+            // 2e-7, plus two float ulps of the result when it is large.
+            let tol = 2e-7 + x.log2().abs() * 2.0 * f32::EPSILON;
+            worst = worst.max((fast_log2(x) - x.log2()).abs() / tol);
+            x *= 1.000_37;
+        }
+        assert!(worst <= 1.0, "{worst} × the tolerance");
+        assert_eq!(fast_log2(0.0), f32::NEG_INFINITY);
+        assert!(fast_log2(f32::NAN).is_nan());
     }
 
     #[test]
