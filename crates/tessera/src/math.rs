@@ -115,8 +115,118 @@ impl Aabb {
     }
 }
 
+/// log₂ x without a libm call (levels of detail, highlights): the exponent from the float's bits
+/// and log₂ of the mantissa m ∈ [1, 2) interpolated linearly in a table of 1024 + 1 exact
+/// values; within 2·10⁻⁷ of `f32::log2` for normal positive x (plus rounding where the result
+/// is large; a test checks it), far below what changes a blend weight. Zero, subnormal,
+/// negative, infinite and NaN input fall back to `f32::log2`.
+#[inline]
+pub fn fast_log2(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32;
+    if e == 0 || e == 0xff || (bits >> 31) != 0 {
+        return x.log2();
+    }
+    let t = log2_table();
+    let mant = bits & 0x007f_ffff;
+    let i = (mant >> 13) as usize; // top 10 bits
+    let f = (mant & 0x1fff) as f32 * (1.0 / 8192.0);
+    (e - 127) as f32 + (t[i] + f * (t[i + 1] - t[i]))
+}
+
+fn log2_table() -> &'static [f32; 1025] {
+    use std::sync::OnceLock;
+    static T: OnceLock<[f32; 1025]> = OnceLock::new();
+    T.get_or_init(|| std::array::from_fn(|i| (1.0 + i as f64 / 1024.0).log2() as f32))
+}
+
+/// 2^x without a libm call: 2^n (n the nearest integer) from the float's exponent bits times
+/// 2^f, f ∈ [−½, ½], from a degree-6 polynomial (Taylor series of e^{f ln 2}); relative error below 3·10⁻⁷ (a test
+/// checks it). Below −126 it returns 0, above 127 infinity; NaN stays NaN.
+#[inline]
+pub fn fast_exp2(x: f32) -> f32 {
+    if x.is_nan() {
+        return x;
+    }
+    if x < -126.0 {
+        return 0.0;
+    }
+    if x >= 127.5 {
+        return f32::INFINITY;
+    }
+    if x >= 128.0 {
+        return f32::INFINITY;
+    }
+    // Round to the nearest integer, so the fraction is in [−½, ½] and the series short.
+    let fl = x.round();
+    let f = x - fl;
+    const L: f32 = std::f32::consts::LN_2;
+    let y = f * L;
+    let p = 1.0
+        + y * (1.0
+            + y * (0.5
+                + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (1.0 / 720.0))))));
+    f32::from_bits((((fl as i32) + 127) as u32) << 23) * p
+}
+
+/// x^p for x ≥ 0 (the Phong highlight's power): exp2(p log₂ x) with the two functions above;
+/// 0^p = 0 for p > 0, x^0 = 1.
+#[inline]
+pub fn fast_powf(x: f32, p: f32) -> f32 {
+    if p == 0.0 {
+        return 1.0;
+    }
+    if x <= 0.0 {
+        return 0.0;
+    }
+    fast_exp2(p * fast_log2(x))
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn fast_log2_matches_the_library_log2() {
+        let mut worst = 0.0f32;
+        let mut x = 1e-30f32;
+        while x < 1e30 {
+            // 2e-7, plus two float ulps of the result when it is large.
+            let tol = 2e-7 + x.log2().abs() * 2.0 * f32::EPSILON;
+            worst = worst.max((fast_log2(x) - x.log2()).abs() / tol);
+            x *= 1.000_37;
+        }
+        assert!(worst <= 1.0, "{worst} × the tolerance");
+        assert_eq!(fast_log2(0.0), f32::NEG_INFINITY);
+        assert!(fast_log2(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn fast_exp2_and_powf_match_the_library() {
+        let mut worst = 0.0f32;
+        let mut x = -125.0f32;
+        while x < 127.0 {
+            let (a, b) = (fast_exp2(x), x.exp2());
+            worst = worst.max(((a - b) / b).abs());
+            x += 0.0137;
+        }
+        assert!(worst < 3e-7, "exp2 relative error {worst}");
+        let mut worst = 0.0f32;
+        for p in [1.0f32, 4.0, 16.0, 48.0, 100.0, 1000.0] {
+            for k in 1..1000 {
+                let x = k as f32 / 1000.0;
+                let (a, b) = (fast_powf(x, p), x.powf(p));
+                if b > 1e-30 {
+                    worst = worst.max(((a - b) / b).abs() / p.max(1.0));
+                }
+            }
+        }
+        assert!(
+            worst < 1e-5,
+            "powf relative error per unit exponent {worst}"
+        );
+        assert_eq!(fast_powf(0.0, 5.0), 0.0);
+        assert_eq!(fast_powf(0.3, 0.0), 1.0);
+    }
+
     use super::*;
 
     #[test]

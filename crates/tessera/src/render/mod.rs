@@ -329,22 +329,19 @@ fn render_inner(
     // Shadow pass: one depth image per shadowed light, from the light.
     let shadow_maps = shadow::render_shadow_maps(dl, s.shadows.as_ref(), Some((camera, aspect)))?;
 
-    // Vertex stage.
-    let mut pool: Vec<ClipVertex> = Vec::new();
+    // Vertex stage, into the calling thread's vertex buffer of the previous frame (its
+    // memory reused: a large mesh's vertices are tens of megabytes, and fresh pages cost).
+    let mut pool: Vec<ClipVertex> = take_scratch(&VERTEX_SCRATCH);
     let mut offsets = Vec::with_capacity(dl.instances.len());
     for inst in &dl.instances {
         offsets.push(pool.len() as u32);
         let model = s.shading_override.unwrap_or(inst.material.model);
         let gouraud = inst.material.normals.unwrap_or(s.normals) == NormalMode::Gouraud;
-        let verts: Vec<ClipVertex> = (0..inst.mesh.positions.len())
-            .into_par_iter()
-            .map(|i| {
-                vertex_stage(
-                    inst, i, &view_proj, &view, gouraud, model, &dl.lights, s.ambient,
-                )
-            })
-            .collect();
-        pool.extend(verts);
+        pool.par_extend((0..inst.mesh.positions.len()).into_par_iter().map(|i| {
+            vertex_stage(
+                inst, i, &view_proj, &view, gouraud, model, &dl.lights, s.ambient,
+            )
+        }));
     }
 
     // Clipping and setup, in parallel chunks; clipped triangles bring new vertices.
@@ -457,6 +454,8 @@ fn render_inner(
             pixels[at..at + tw].copy_from_slice(chunk);
         }
     }
+    drop(ctx);
+    put_scratch(&VERTEX_SCRATCH, pool);
     Ok((
         Frame {
             width: s.width,
@@ -465,6 +464,31 @@ fn render_inner(
         },
         stats,
     ))
+}
+
+thread_local! {
+    /// Per thread, the vertex buffer of the last frame (and of the last shadow pass), kept
+    /// for its capacity.
+    pub(crate) static VERTEX_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+    pub(crate) static SHADOW_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The scratch buffer, emptied (its capacity kept).
+pub(crate) fn take_scratch(
+    key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
+) -> Vec<ClipVertex> {
+    let mut v = key.with(|s| std::mem::take(&mut *s.borrow_mut()));
+    v.clear();
+    v
+}
+
+pub(crate) fn put_scratch(
+    key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
+    v: Vec<ClipVertex>,
+) {
+    key.with(|s| *s.borrow_mut() = v);
 }
 
 /// Clipping and setup of every instance's triangles, in parallel chunks (clipped triangles

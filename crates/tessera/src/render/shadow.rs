@@ -347,7 +347,7 @@ const SHADOW_TILE: i32 = 64;
 
 fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32) -> ShadowFace {
     let view_proj = proj * view;
-    let mut pool: Vec<ClipVertex> = Vec::new();
+    let mut pool: Vec<ClipVertex> = super::take_scratch(&super::SHADOW_SCRATCH);
     let mut offsets = Vec::with_capacity(dl.instances.len());
     for inst in &dl.instances {
         offsets.push(pool.len() as u32);
@@ -423,6 +423,8 @@ fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32
             depth[at..at + w].copy_from_slice(chunk);
         }
     }
+    drop(tris);
+    super::put_scratch(&super::SHADOW_SCRATCH, pool);
     // World size of one texel: 2/(res·P00) at unit distance (perspective) or everywhere
     // (orthographic: P00 = 2/(right − left)).
     let texel = 2.0 / (res as f32 * m[0][0]);
@@ -495,15 +497,22 @@ impl ShadowMap {
         if !(ndc.x >= -1.0 && ndc.x <= 1.0 && ndc.y >= -1.0 && ndc.y <= 1.0 && ndc.z <= 1.0) {
             return 1.0;
         }
-        let d = -face.view.transform_point3(p).z;
+        // Distance along the light's axis: minus the view-space z (the third row of the view
+        // matrix dotted with p).
+        let v = &face.view;
+        let d = -(v.x_axis.z * p.x + v.y_axis.z * p.y + v.z_axis.z * p.z + v.w_axis.z);
         let st = &self.settings;
         let texel = if face.perspective {
             face.texel * d
         } else {
             face.texel
         };
-        let cos_t = n.dot(l).abs().clamp(1e-4, 1.0);
-        let tan_t = ((1.0 - cos_t * cos_t).sqrt() / cos_t).min(10.0);
+        let tan_t = if st.slope_bias == 0.0 {
+            0.0
+        } else {
+            let cos_t = n.dot(l).abs().clamp(1e-4, 1.0);
+            ((1.0 - cos_t * cos_t).sqrt() / cos_t).min(10.0)
+        };
         // A tap r texels away from the projected point sees the receiver itself up to
         // r·t·tan θ nearer the light, so the slope term grows with the kernel's reach.
         let reach = match st.pcf {

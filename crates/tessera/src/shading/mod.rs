@@ -98,7 +98,7 @@ pub fn light_terms_shadowed(
             _ => continue,
         };
         if s > 0.0 {
-            t.specular += c_l * s.powf(shininess);
+            t.specular += c_l * crate::math::fast_powf(s, shininess);
         }
     }
     t

@@ -170,6 +170,31 @@ impl Wrap {
         }
     }
 
+    /// [`Wrap::apply_pair`] for the modes that always land in the image (not clamp-to-border).
+    #[inline]
+    fn pair_in_image(self, i: i64, size: u32) -> (u32, u32) {
+        let n = size as i64;
+        match self {
+            Wrap::Repeat => {
+                let a = if (0..n).contains(&i) {
+                    i
+                } else if size.is_power_of_two() {
+                    i & (n - 1)
+                } else {
+                    i.rem_euclid(n)
+                };
+                (a as u32, if a + 1 == n { 0 } else { a as u32 + 1 })
+            }
+            Wrap::ClampToEdge | Wrap::ClampToBorder => {
+                (i.clamp(0, n - 1) as u32, (i + 1).clamp(0, n - 1) as u32)
+            }
+            Wrap::MirroredRepeat => (
+                self.apply(i, size).unwrap_or(0),
+                self.apply(i + 1, size).unwrap_or(0),
+            ),
+        }
+    }
+
     /// An index for boundary taps of a downsampling filter (the border counts as the edge).
     #[inline]
     pub(crate) fn apply_index(self, i: i64, size: u32) -> u32 {
@@ -189,30 +214,7 @@ fn floor_index(x: f32) -> i64 {
     }
 }
 
-/// log₂ x for the level of detail, without a libm call: the exponent from the float's bits
-/// and log₂ of the mantissa m ∈ [1, 2) interpolated linearly in a table of 1024 + 1 exact
-/// values; within 2·10⁻⁷ of `f32::log2` for normal positive x (plus rounding where the result
-/// is large; a test checks it), far below what changes a blend weight. Zero, subnormal,
-/// negative, infinite and NaN input fall back to `f32::log2`.
-#[inline]
-pub fn fast_log2(x: f32) -> f32 {
-    let bits = x.to_bits();
-    let e = ((bits >> 23) & 0xff) as i32;
-    if e == 0 || e == 0xff || (bits >> 31) != 0 {
-        return x.log2();
-    }
-    let t = log2_table();
-    let mant = bits & 0x007f_ffff;
-    let i = (mant >> 13) as usize; // top 10 bits
-    let f = (mant & 0x1fff) as f32 * (1.0 / 8192.0);
-    (e - 127) as f32 + (t[i] + f * (t[i + 1] - t[i]))
-}
-
-fn log2_table() -> &'static [f32; 1025] {
-    use std::sync::OnceLock;
-    static T: OnceLock<[f32; 1025]> = OnceLock::new();
-    T.get_or_init(|| std::array::from_fn(|i| (1.0 + i as f64 / 1024.0).log2() as f32))
-}
+pub use crate::math::fast_log2;
 
 /// Fraction past the floor, 0 for non-finite input.
 #[inline]
@@ -349,6 +351,24 @@ impl Sampler {
         count.add(4);
         let up = uv.x * t.width() as f32 - 0.5;
         let vp = uv.y * t.height() as f32 - 0.5;
+        // The common case, decided once: finite coordinates within ±2^40 texels and no border
+        // colour: indices without Options.
+        const BIG: f32 = (1u64 << 40) as f32;
+        if self.wrap_u != Wrap::ClampToBorder
+            && self.wrap_v != Wrap::ClampToBorder
+            && up.abs() < BIG
+            && vp.abs() < BIG
+        {
+            let (fu, fv) = (up.floor(), vp.floor());
+            let (bu, bv) = (up - fu, vp - fv);
+            let (au, av) = (1.0 - bu, 1.0 - bv);
+            let (u0, u1) = self.wrap_u.pair_in_image(fu as i64, t.width());
+            let (v0, v1) = self.wrap_v.pair_in_image(fv as i64, t.height());
+            return t.texel(u0, v0) * (au * av)
+                + t.texel(u0, v1) * (au * bv)
+                + t.texel(u1, v0) * (bu * av)
+                + t.texel(u1, v1) * (bu * bv);
+        }
         let (iu0, iv0) = (floor_index(up), floor_index(vp));
         // b = distance past texel centre iu0 (the text's b_u = 1 − a_u).
         let (bu, bv) = (frac(up), frac(vp));
@@ -856,21 +876,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn fast_log2_matches_the_library_log2() {
-        let mut worst = 0.0f32;
-        let mut x = 1e-30f32;
-        while x < 1e30 {
-            // 2e-7, plus two float ulps of the result when it is large.
-            let tol = 2e-7 + x.log2().abs() * 2.0 * f32::EPSILON;
-            worst = worst.max((fast_log2(x) - x.log2()).abs() / tol);
-            x *= 1.000_37;
-        }
-        assert!(worst <= 1.0, "{worst} × the tolerance");
-        assert_eq!(fast_log2(0.0), f32::NEG_INFINITY);
-        assert!(fast_log2(f32::NAN).is_nan());
     }
 
     #[test]
