@@ -45,6 +45,39 @@ pub fn rasterize_tile(r: Rect, tris: &[SetupTri], bin: &[u32], depth: &mut [f32]
         let dzdx =
             (dex[0] as f64 * zk[0] + dex[1] as f64 * zk[1] + dex[2] as f64 * zk[2]) * inv_area;
         let mut row_e = tri.edges_at(x0, y0);
+        // Trivial accept: an edge function is affine, so if it includes all four corner
+        // samples of the box it includes every sample in it. With all three edges so, the
+        // box is inside the triangle and only depth needs testing.
+        let inside = |e: [i64; 3]| tri.covers(&e);
+        let corners_in = inside(row_e)
+            && inside(tri.edges_at(x1, y0))
+            && inside(tri.edges_at(x0, y1))
+            && inside(tri.edges_at(x1, y1));
+        if corners_in {
+            for sy in y0..=y1 {
+                let base = (sy - r.y0) as usize * w + (x0 - r.x0) as usize;
+                let n = (x1 - x0 + 1) as usize;
+                // The same depth arithmetic as the general loop below, sample for sample.
+                let e = row_e;
+                let mut z =
+                    (e[0] as f64 * zk[0] + e[1] as f64 * zk[1] + e[2] as f64 * zk[2]) * inv_area;
+                for (d, id) in depth[base..base + n]
+                    .iter_mut()
+                    .zip(&mut ids[base..base + n])
+                {
+                    let zf = z as f32;
+                    if zf < *d {
+                        *d = zf;
+                        *id = t;
+                    }
+                    z += dzdx;
+                }
+                row_e[0] += dey[0];
+                row_e[1] += dey[1];
+                row_e[2] += dey[2];
+            }
+            continue;
+        }
         for sy in y0..=y1 {
             let mut e = row_e;
             let mut z =

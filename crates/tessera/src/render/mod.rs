@@ -748,7 +748,10 @@ fn shade_tile(
             }
         }
     }
-    // Box-filter resolve of each pixel's N×N samples.
+    // Box-filter resolve of each pixel's N×N samples (one sample: the samples are the pixels).
+    if n == 1 {
+        return (colors, shaded, texels);
+    }
     let (pw, ph) = (w / n as usize, h / n as usize);
     let mut out = vec![Vec3::ZERO; pw * ph];
     let inv = 1.0 / (n * n) as f32;
@@ -785,6 +788,13 @@ impl Fragment {
     /// q = Σ λ_j/w_j.
     #[inline]
     pub fn new(tri: &SetupTri, sx: i32, sy: i32) -> Fragment {
+        Self::with_derivatives(tri, sx, sy, true)
+    }
+
+    /// [`Fragment::new`]; without `derivatives` the ∂b_k are left zero (for surfaces that read
+    /// no texture, which need none).
+    #[inline]
+    pub fn with_derivatives(tri: &SetupTri, sx: i32, sy: i32, derivatives: bool) -> Fragment {
         let e = tri.edges_at(sx, sy);
         let lam = tri.barycentrics(&e);
         let (dlx, dly) = tri.barycentric_steps();
@@ -796,6 +806,13 @@ impl Fragment {
             lam[1] * iw[1] * inv_q,
             lam[2] * iw[2] * inv_q,
         ];
+        if !derivatives {
+            return Fragment {
+                weights,
+                dweights_dx: [0.0; 3],
+                dweights_dy: [0.0; 3],
+            };
+        }
         let dqx = dlx[0] * iw[0] + dlx[1] * iw[1] + dlx[2] * iw[2];
         let dqy = dly[0] * iw[0] + dly[1] * iw[1] + dly[2] * iw[2];
         let mut dweights_dx = [0.0; 3];
@@ -919,10 +936,15 @@ fn sample_binding(
 
 #[inline]
 fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u64) -> Color {
-    let f = Fragment::new(tri, sx, sy);
-    let v = tri.v.map(|i| &ctx.pool[i as usize]);
     let inst = &ctx.dl.instances[tri.instance as usize];
     let mat = &inst.material;
+    let f = Fragment::with_derivatives(
+        tri,
+        sx,
+        sy,
+        mat.reads_textures() || ctx.dl.environment.is_some(),
+    );
+    let v = tri.v.map(|i| &ctx.pool[i as usize]);
     let s = ctx.s;
     let model = s.shading_override.unwrap_or(mat.model);
 

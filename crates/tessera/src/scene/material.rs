@@ -324,6 +324,20 @@ impl Material {
         }
     }
 
+    /// Whether shading reads any texture or map (and so needs screen derivatives).
+    #[inline]
+    pub fn reads_textures(&self) -> bool {
+        self.base_color_texture.is_some()
+            || self.base_color_procedural.is_some()
+            || self.specular_map.is_some()
+            || self.shininess_map.is_some()
+            || self.metallic_roughness.is_some()
+            || self.occlusion_map.is_some()
+            || self.emission_map.is_some()
+            || self.normal_map.is_some()
+            || self.bump_map.is_some()
+    }
+
     /// Whether shading needs the surface's tangent frame (normal or bump maps).
     pub fn needs_tangent_frame(&self) -> bool {
         self.normal_map.is_some() || self.bump_map.is_some()
