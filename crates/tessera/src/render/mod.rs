@@ -15,7 +15,7 @@ use crate::raster::{Cull, Interpolation};
 use crate::scene::material::{ShininessMapping, TextureImage};
 use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel, TextureBinding};
 use crate::shading::{combine, gooch, light_terms, light_terms_shadowed, LightTerms};
-use crate::texture::{Filter, Space, TexCoordFn};
+use crate::texture::{Filter, Footprint, Space, TexCoordFn};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::fmt;
@@ -419,6 +419,11 @@ fn render_inner(
         view: &view,
         s,
         shadows: &shadow_maps,
+        fast: dl
+            .instances
+            .iter()
+            .map(|inst| FastUnlit::for_instance(inst, s))
+            .collect(),
     };
     let done = AtomicUsize::new(0);
     let total = bins.len();
@@ -670,6 +675,95 @@ struct ShadeCtx<'a> {
     view: &'a View,
     s: &'a RenderSettings,
     shadows: &'a [Option<shadow::ShadowMap>],
+    /// Per instance, the specialised run shader its material allows, if any.
+    fast: Vec<Option<FastUnlit<'a>>>,
+}
+
+/// The run shader for the commonest simple surface: unlit, colour from one flat texture read
+/// through UV set 0 (no texture transform, no vertex colours, no other maps). Along a run of
+/// samples of one triangle on a row, the perspective-correct interpolants q = Σ λ_k/w_k and
+/// N_a = Σ λ_k a_k/w_k are affine in x, so each sample costs one reciprocal: a = N_a/q, and the
+/// Jacobian follows from the quotient rule, ∂a/∂x = (∂N_a/∂x − a ∂q/∂x)/q (the same formulas
+/// as [`Fragment`], arranged for stepping).
+struct FastUnlit<'a> {
+    mip: &'a crate::texture::MipMap,
+    sampler: crate::texture::Sampler,
+    base: Vec4,
+    emission: Color,
+}
+
+impl<'a> FastUnlit<'a> {
+    fn for_instance(inst: &'a Instance, s: &RenderSettings) -> Option<Self> {
+        let m = &inst.material;
+        let model = s.shading_override.unwrap_or(m.model);
+        let tb = m.base_color_texture.as_ref()?;
+        let simple = model == ShadingModel::Unlit
+            && inst.mesh.colors.is_none()
+            && !inst.mesh.uvs.is_empty()
+            && matches!(tb.coords, TexCoordFn::Uv(0))
+            && tb.transform == Mat3::IDENTITY
+            && m.base_color_procedural.is_none()
+            && m.specular_map.is_none()
+            && m.shininess_map.is_none()
+            && m.metallic_roughness.is_none()
+            && m.emission_map.is_none();
+        if !simple {
+            return None;
+        }
+        let mut sampler = tb.sampler;
+        if let Some(filter) = s.filter_override {
+            sampler.filter = filter;
+        }
+        if let Some(a) = s.max_aniso {
+            sampler.max_aniso = a;
+        }
+        Some(FastUnlit {
+            mip: tb.flat()?,
+            sampler,
+            base: m.base_color,
+            emission: m.emission,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn shade_run(
+        &self,
+        ctx: &ShadeCtx,
+        tri: &SetupTri,
+        sy: i32,
+        sx0: i32,
+        sx1: i32,
+        out: &mut Vec<Color>,
+        texels: &mut u64,
+    ) {
+        let v = tri.v.map(|i| &ctx.pool[i as usize]);
+        let lam = tri.barycentrics(&tri.edges_at(sx0, sy));
+        let (dlx, dly) = tri.barycentric_steps();
+        let iw = tri.inv_w;
+        let uk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0]);
+        let vk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0 + 1]);
+        let dot = |a: &[f32; 3], b: &[f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let (mut q, mut nu, mut nv) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
+        let (dq, dnu, dnv) = (dot(&dlx, &iw), dot(&dlx, &uk), dot(&dlx, &vk));
+        let (dq_y, dnu_y, dnv_y) = (dot(&dly, &iw), dot(&dly, &uk), dot(&dly, &vk));
+        for _ in sx0..sx1 {
+            let inv = 1.0 / q;
+            let (u, vv) = (nu * inv, nv * inv);
+            let fp = Footprint {
+                dx: Vec2::new((dnu - u * dq) * inv, (dnv - vv * dq) * inv),
+                dy: Vec2::new((dnu_y - u * dq_y) * inv, (dnv_y - vv * dq_y) * inv),
+            };
+            let c = self.base
+                * self
+                    .sampler
+                    .sample_counted(self.mip, Vec2::new(u, vv), &fp, texels);
+            out.push(c.truncate() + self.emission);
+            q += dq;
+            nu += dnu;
+            nv += dnv;
+        }
+    }
 }
 
 /// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width), the
@@ -687,29 +781,41 @@ fn shade_tile(
     rasterize_tile(r, ctx.tris, bin, &mut depth, &mut ids);
     let mut shaded = 0;
     let mut texels = 0u64;
-    // Shade every visible sample once.
+    // Shade every visible sample once, a run of samples of one triangle along a row at a time.
     let mut colors: Vec<Color> = Vec::with_capacity(w * h);
     for ly in 0..h {
-        for lx in 0..w {
-            let id = ids[ly * w + lx];
-            colors.push(if id == NO_TRIANGLE {
-                match &ctx.dl.environment {
-                    Some(env) if env.background => {
-                        ctx.view
-                            .background(env, r.x0 + lx as i32, r.y0 + ly as i32, &mut texels)
-                    }
-                    _ => ctx.s.background,
+        let row = &ids[ly * w..(ly + 1) * w];
+        let sy = r.y0 + ly as i32;
+        let mut lx = 0;
+        while lx < w {
+            let id = row[lx];
+            let mut end = lx + 1;
+            while end < w && row[end] == id {
+                end += 1;
+            }
+            let (sx0, sx1) = (r.x0 + lx as i32, r.x0 + end as i32);
+            if id == NO_TRIANGLE {
+                for sx in sx0..sx1 {
+                    colors.push(match &ctx.dl.environment {
+                        Some(env) if env.background => {
+                            ctx.view.background(env, sx, sy, &mut texels)
+                        }
+                        _ => ctx.s.background,
+                    });
                 }
             } else {
-                shaded += 1;
-                shade_sample(
-                    ctx,
-                    &ctx.tris[id as usize],
-                    r.x0 + lx as i32,
-                    r.y0 + ly as i32,
-                    &mut texels,
-                )
-            });
+                shaded += end - lx;
+                let tri = &ctx.tris[id as usize];
+                match &ctx.fast[tri.instance as usize] {
+                    Some(fast) => fast.shade_run(ctx, tri, sy, sx0, sx1, &mut colors, &mut texels),
+                    None => {
+                        for sx in sx0..sx1 {
+                            colors.push(shade_sample(ctx, tri, sx, sy, &mut texels));
+                        }
+                    }
+                }
+            }
+            lx = end;
         }
     }
     // Lines over the shaded samples, depth-tested against the surfaces.
