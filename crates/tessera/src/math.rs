@@ -158,7 +158,7 @@ pub fn fast_exp2(x: f32) -> f32 {
         return f32::INFINITY;
     }
     // Round to the nearest integer, so the fraction is in [−½, ½] and the series short.
-    let fl = x.round();
+    let fl = x.round_ties_even();
     let f = x - fl;
     const L: f32 = std::f32::consts::LN_2;
     let y = f * L;

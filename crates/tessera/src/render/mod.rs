@@ -15,13 +15,14 @@ use crate::raster::{Cull, Interpolation};
 use crate::scene::material::{ShininessMapping, TextureImage};
 use crate::scene::{DrawList, Instance, Light, PlacedCamera, ShadingModel, TextureBinding};
 use crate::shading::{combine, gooch, light_terms, light_terms_shadowed, LightTerms};
-use crate::texture::{Filter, Footprint, Space, TexCoordFn};
+use crate::texture::{Filter, Space, TexCoordFn};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::fmt;
 use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+mod fast;
 mod maps;
 pub mod shadow;
 
@@ -422,7 +423,7 @@ fn render_inner(
         fast: dl
             .instances
             .iter()
-            .map(|inst| FastUnlit::for_instance(inst, s))
+            .map(|inst| fast::RunShader::for_instance(inst, s, dl))
             .collect(),
     };
     let done = AtomicUsize::new(0);
@@ -667,7 +668,7 @@ fn vertex_stage(
     v
 }
 
-struct ShadeCtx<'a> {
+pub(crate) struct ShadeCtx<'a> {
     dl: &'a DrawList,
     segments: &'a [lines::Segment],
     pool: &'a [ClipVertex],
@@ -676,94 +677,7 @@ struct ShadeCtx<'a> {
     s: &'a RenderSettings,
     shadows: &'a [Option<shadow::ShadowMap>],
     /// Per instance, the specialised run shader its material allows, if any.
-    fast: Vec<Option<FastUnlit<'a>>>,
-}
-
-/// The run shader for the commonest simple surface: unlit, colour from one flat texture read
-/// through UV set 0 (no texture transform, no vertex colours, no other maps). Along a run of
-/// samples of one triangle on a row, the perspective-correct interpolants q = Σ λ_k/w_k and
-/// N_a = Σ λ_k a_k/w_k are affine in x, so each sample costs one reciprocal: a = N_a/q, and the
-/// Jacobian follows from the quotient rule, ∂a/∂x = (∂N_a/∂x − a ∂q/∂x)/q (the same formulas
-/// as [`Fragment`], arranged for stepping).
-struct FastUnlit<'a> {
-    mip: &'a crate::texture::MipMap,
-    sampler: crate::texture::Sampler,
-    base: Vec4,
-    emission: Color,
-}
-
-impl<'a> FastUnlit<'a> {
-    fn for_instance(inst: &'a Instance, s: &RenderSettings) -> Option<Self> {
-        let m = &inst.material;
-        let model = s.shading_override.unwrap_or(m.model);
-        let tb = m.base_color_texture.as_ref()?;
-        let simple = model == ShadingModel::Unlit
-            && inst.mesh.colors.is_none()
-            && !inst.mesh.uvs.is_empty()
-            && matches!(tb.coords, TexCoordFn::Uv(0))
-            && tb.transform == Mat3::IDENTITY
-            && m.base_color_procedural.is_none()
-            && m.specular_map.is_none()
-            && m.shininess_map.is_none()
-            && m.metallic_roughness.is_none()
-            && m.emission_map.is_none();
-        if !simple {
-            return None;
-        }
-        let mut sampler = tb.sampler;
-        if let Some(filter) = s.filter_override {
-            sampler.filter = filter;
-        }
-        if let Some(a) = s.max_aniso {
-            sampler.max_aniso = a;
-        }
-        Some(FastUnlit {
-            mip: tb.flat()?,
-            sampler,
-            base: m.base_color,
-            emission: m.emission,
-        })
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn shade_run(
-        &self,
-        ctx: &ShadeCtx,
-        tri: &SetupTri,
-        sy: i32,
-        sx0: i32,
-        sx1: i32,
-        out: &mut Vec<Color>,
-        texels: &mut u64,
-    ) {
-        let v = tri.v.map(|i| &ctx.pool[i as usize]);
-        let lam = tri.barycentrics(&tri.edges_at(sx0, sy));
-        let (dlx, dly) = tri.barycentric_steps();
-        let iw = tri.inv_w;
-        let uk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0]);
-        let vk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0 + 1]);
-        let dot = |a: &[f32; 3], b: &[f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let (mut q, mut nu, mut nv) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
-        let (dq, dnu, dnv) = (dot(&dlx, &iw), dot(&dlx, &uk), dot(&dlx, &vk));
-        let (dq_y, dnu_y, dnv_y) = (dot(&dly, &iw), dot(&dly, &uk), dot(&dly, &vk));
-        for _ in sx0..sx1 {
-            let inv = 1.0 / q;
-            let (u, vv) = (nu * inv, nv * inv);
-            let fp = Footprint {
-                dx: Vec2::new((dnu - u * dq) * inv, (dnv - vv * dq) * inv),
-                dy: Vec2::new((dnu_y - u * dq_y) * inv, (dnv_y - vv * dq_y) * inv),
-            };
-            let c = self.base
-                * self
-                    .sampler
-                    .sample_counted(self.mip, Vec2::new(u, vv), &fp, texels);
-            out.push(c.truncate() + self.emission);
-            q += dq;
-            nu += dnu;
-            nv += dnv;
-        }
-    }
+    fast: Vec<Option<fast::RunShader<'a>>>,
 }
 
 /// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width), the
@@ -1054,13 +968,19 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
     let s = ctx.s;
     let model = s.shading_override.unwrap_or(mat.model);
 
-    let color = Vec4::new(
-        f.interp(v, var::COLOR),
-        f.interp(v, var::COLOR + 1),
-        f.interp(v, var::COLOR + 2),
-        f.interp(v, var::COLOR + 3),
-    );
-    let mut base = mat.base_color * color;
+    // Vertex colours, when the mesh has them (interpolating the constant white of a mesh
+    // without would only add rounding).
+    let mut base = if inst.mesh.colors.is_some() {
+        mat.base_color
+            * Vec4::new(
+                f.interp(v, var::COLOR),
+                f.interp(v, var::COLOR + 1),
+                f.interp(v, var::COLOR + 2),
+                f.interp(v, var::COLOR + 3),
+            )
+    } else {
+        mat.base_color
+    };
     if let Some(tb) = &mat.base_color_texture {
         base *= sample_binding(tb, &f, v, inst, s, texels);
     }

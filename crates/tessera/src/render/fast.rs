@@ -1,0 +1,249 @@
+//! Run shaders: the fragment path specialised for the commonest simple materials, shading a
+//! run of samples of one triangle along a row at a time (see [`super::shade_tile`]). Materials
+//! outside these cases take the general per-sample path, [`super::shade_sample`]. The lit
+//! shader interpolates exactly as the general path does (the two agree bit for bit); the unlit
+//! one steps the perspective-correct interpolants along the run (the same formulas in another
+//! order, so results differ by float rounding).
+
+use super::{geometric_normal, Fragment, NormalMode, RenderSettings, ShadeCtx};
+use crate::math::{Color, Mat3, Vec2, Vec3, Vec4};
+use crate::raster::setup::SetupTri;
+use crate::raster::vertex::var;
+use crate::scene::{DrawList, Instance, ShadingModel};
+use crate::shading::{combine, light_terms_shadowed};
+use crate::texture::{Footprint, TexCoordFn};
+
+/// The specialised shader an instance's material allows.
+pub(crate) enum RunShader<'a> {
+    Unlit(FastUnlit<'a>),
+    Lit(FastLit<'a>),
+}
+
+impl<'a> RunShader<'a> {
+    pub(crate) fn for_instance(
+        inst: &'a Instance,
+        s: &RenderSettings,
+        dl: &DrawList,
+    ) -> Option<Self> {
+        FastUnlit::for_instance(inst, s)
+            .map(RunShader::Unlit)
+            .or_else(|| FastLit::for_instance(inst, s, dl).map(RunShader::Lit))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(crate) fn shade_run(
+        &self,
+        ctx: &ShadeCtx,
+        tri: &SetupTri,
+        sy: i32,
+        sx0: i32,
+        sx1: i32,
+        out: &mut Vec<Color>,
+        texels: &mut u64,
+    ) {
+        match self {
+            RunShader::Unlit(u) => u.shade_run(ctx, tri, sy, sx0, sx1, out, texels),
+            RunShader::Lit(l) => l.shade_run(ctx, tri, sy, sx0, sx1, out, texels),
+        }
+    }
+}
+
+/// The run shader for the commonest simple surface: unlit, colour from one flat texture read
+/// through UV set 0 (no texture transform, no vertex colours, no other maps). Along a run of
+/// samples of one triangle on a row, the perspective-correct interpolants q = Σ λ_k/w_k and
+/// N_a = Σ λ_k a_k/w_k are affine in x, so each sample costs one reciprocal: a = N_a/q, and the
+/// Jacobian follows from the quotient rule, ∂a/∂x = (∂N_a/∂x − a ∂q/∂x)/q (the same formulas
+/// as [`Fragment`], arranged for stepping).
+pub(crate) struct FastUnlit<'a> {
+    mip: &'a crate::texture::MipMap,
+    sampler: crate::texture::Sampler,
+    base: Vec4,
+    emission: Color,
+}
+
+impl<'a> FastUnlit<'a> {
+    fn for_instance(inst: &'a Instance, s: &RenderSettings) -> Option<Self> {
+        let m = &inst.material;
+        let model = s.shading_override.unwrap_or(m.model);
+        let tb = m.base_color_texture.as_ref()?;
+        let simple = model == ShadingModel::Unlit
+            && inst.mesh.colors.is_none()
+            && !inst.mesh.uvs.is_empty()
+            && matches!(tb.coords, TexCoordFn::Uv(0))
+            && tb.transform == Mat3::IDENTITY
+            && m.base_color_procedural.is_none()
+            && m.specular_map.is_none()
+            && m.shininess_map.is_none()
+            && m.metallic_roughness.is_none()
+            && m.emission_map.is_none();
+        if !simple {
+            return None;
+        }
+        let mut sampler = tb.sampler;
+        if let Some(filter) = s.filter_override {
+            sampler.filter = filter;
+        }
+        if let Some(a) = s.max_aniso {
+            sampler.max_aniso = a;
+        }
+        Some(FastUnlit {
+            mip: tb.flat()?,
+            sampler,
+            base: m.base_color,
+            emission: m.emission,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn shade_run(
+        &self,
+        ctx: &ShadeCtx,
+        tri: &SetupTri,
+        sy: i32,
+        sx0: i32,
+        sx1: i32,
+        out: &mut Vec<Color>,
+        texels: &mut u64,
+    ) {
+        let v = tri.v.map(|i| &ctx.pool[i as usize]);
+        let lam = tri.barycentrics(&tri.edges_at(sx0, sy));
+        let (dlx, dly) = tri.barycentric_steps();
+        let iw = tri.inv_w;
+        let uk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0]);
+        let vk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0 + 1]);
+        let dot = |a: &[f32; 3], b: &[f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let (mut q, mut nu, mut nv) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
+        let (dq, dnu, dnv) = (dot(&dlx, &iw), dot(&dlx, &uk), dot(&dlx, &vk));
+        let (dq_y, dnu_y, dnv_y) = (dot(&dly, &iw), dot(&dly, &uk), dot(&dly, &vk));
+        for _ in sx0..sx1 {
+            let inv = 1.0 / q;
+            let (u, vv) = (nu * inv, nv * inv);
+            let fp = Footprint {
+                dx: Vec2::new((dnu - u * dq) * inv, (dnv - vv * dq) * inv),
+                dy: Vec2::new((dnu_y - u * dq_y) * inv, (dnv_y - vv * dq_y) * inv),
+            };
+            let c = self.base
+                * self
+                    .sampler
+                    .sample_counted(self.mip, Vec2::new(u, vv), &fp, texels);
+            out.push(c.truncate() + self.emission);
+            q += dq;
+            nu += dnu;
+            nv += dnv;
+        }
+    }
+}
+
+/// The run shader for lit surfaces with per-pixel (Phong) normals: Lambert, Phong or
+/// Blinn-Phong, colour from a constant or one flat texture through UV set 0, any lights and
+/// shadow maps, no other maps, no vertex colours, no environment.
+pub(crate) struct FastLit<'a> {
+    tex: Option<(&'a crate::texture::MipMap, crate::texture::Sampler)>,
+    inst: &'a Instance,
+    model: ShadingModel,
+}
+
+impl<'a> FastLit<'a> {
+    fn for_instance(inst: &'a Instance, s: &RenderSettings, dl: &DrawList) -> Option<Self> {
+        let m = &inst.material;
+        let model = s.shading_override.unwrap_or(m.model);
+        let lit = matches!(
+            model,
+            ShadingModel::Lambert | ShadingModel::Phong | ShadingModel::BlinnPhong
+        );
+        let simple = lit
+            && m.normals.unwrap_or(s.normals) == NormalMode::Phong
+            && inst.mesh.colors.is_none()
+            && inst.mesh.normals.is_some()
+            && dl.environment.is_none()
+            && m.base_color_procedural.is_none()
+            && m.specular_map.is_none()
+            && m.shininess_map.is_none()
+            && m.metallic_roughness.is_none()
+            && m.occlusion_map.is_none()
+            && m.emission_map.is_none()
+            && m.normal_map.is_none()
+            && m.bump_map.is_none();
+        if !simple {
+            return None;
+        }
+        let tex = match &m.base_color_texture {
+            None => None,
+            Some(tb) => {
+                if !(matches!(tb.coords, TexCoordFn::Uv(0))
+                    && tb.transform == Mat3::IDENTITY
+                    && !inst.mesh.uvs.is_empty())
+                {
+                    return None;
+                }
+                let mut sampler = tb.sampler;
+                if let Some(filter) = s.filter_override {
+                    sampler.filter = filter;
+                }
+                if let Some(a) = s.max_aniso {
+                    sampler.max_aniso = a;
+                }
+                Some((tb.flat()?, sampler))
+            }
+        };
+        Some(FastLit { tex, inst, model })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn shade_run(
+        &self,
+        ctx: &ShadeCtx,
+        tri: &SetupTri,
+        sy: i32,
+        sx0: i32,
+        sx1: i32,
+        out: &mut Vec<Color>,
+        texels: &mut u64,
+    ) {
+        let mat = &self.inst.material;
+        let s = ctx.s;
+        let v = tri.v.map(|i| &ctx.pool[i as usize]);
+        // Constant over the triangle: its plane's normal.
+        let g = geometric_normal(v);
+        for sx in sx0..sx1 {
+            // The general path's interpolation, sample for sample (so the two agree bit for
+            // bit); what is saved is the per-sample work that does not depend on the sample.
+            let f = Fragment::with_derivatives(tri, sx, sy, self.tex.is_some());
+            let mut base = mat.base_color;
+            if let Some((mip, sampler)) = &self.tex {
+                let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
+                base *= sampler.sample_counted(mip, uv, &Footprint { dx, dy }, texels);
+            }
+            let c_r = base.truncate();
+            let c_p = if mat.metal { c_r } else { mat.specular };
+            let p = f.interp3(v, var::POS);
+            let e = ctx.view.e(p);
+            let n0 = f.interp3(v, var::NORMAL).normalize_or_zero();
+            let (n0, flip) = if n0 == Vec3::ZERO {
+                (g, g.dot(e) < 0.0)
+            } else {
+                let gs = if g.dot(n0) < 0.0 { -g } else { g };
+                (n0, gs.dot(e) < 0.0)
+            };
+            let n = if flip { -n0 } else { n0 };
+            let t = light_terms_shadowed(
+                self.model,
+                n,
+                p,
+                e,
+                &ctx.dl.lights,
+                s.ambient,
+                mat.shininess,
+                mat.bands,
+                |k, l| match &ctx.shadows[k] {
+                    Some(m) => m.visibility(p, g, l),
+                    None => 1.0,
+                },
+            );
+            out.push(combine(self.model, c_r, c_p, &t) + mat.emission);
+        }
+    }
+}
