@@ -462,6 +462,7 @@ fn render_inner(
     }
     drop(ctx);
     put_scratch(&VERTEX_SCRATCH, pool);
+    TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);
     Ok((
         Frame {
             width: s.width,
@@ -510,7 +511,12 @@ pub(crate) fn setup_triangles(
     cull_back: bool,
     stats: &mut RenderStats,
 ) -> Vec<SetupTri> {
-    let mut tris: Vec<SetupTri> = Vec::new();
+    // Buffers of the previous frame, reused for their capacity (fresh pages for a million
+    // triangles' setup cost as much as the setup): the result, and the per-chunk buffers.
+    let mut tris: Vec<SetupTri> = TRI_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
+    tris.clear();
+    let free = std::sync::Mutex::new(CHUNK_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut())));
+    let mut used: Vec<Vec<SetupTri>> = Vec::new();
     for (ii, inst) in instances.iter().enumerate() {
         let base = offsets[ii];
         stats.triangles += inst.mesh.indices.len();
@@ -519,7 +525,13 @@ pub(crate) fn setup_triangles(
             .indices
             .par_chunks(8192)
             .map(|chunk| {
-                let mut out = Vec::with_capacity(chunk.len());
+                let mut out = free
+                    .lock()
+                    .map(|mut f| f.pop())
+                    .ok()
+                    .flatten()
+                    .unwrap_or_default();
+                out.clear();
                 let mut extra: Vec<ClipVertex> = Vec::new();
                 let (mut clipped, mut non_finite) = (0, 0);
                 let mut poly = Vec::with_capacity(9);
@@ -572,13 +584,26 @@ pub(crate) fn setup_triangles(
                 }
             }
             pool.extend(extra);
-            tris.extend(t);
+            tris.extend_from_slice(&t);
+            used.push(t);
             stats.clipped += clipped;
             stats.non_finite += non_finite;
         }
     }
     stats.rasterized += tris.len();
+    let mut free = free.into_inner().unwrap_or_default();
+    free.append(&mut used);
+    CHUNK_SCRATCH.with(|s| *s.borrow_mut() = free);
     tris
+}
+
+thread_local! {
+    /// The triangle buffer of the last frame and the per-chunk setup buffers, kept for their
+    /// capacity (see [`setup_triangles`]).
+    pub(crate) static TRI_SCRATCH: std::cell::RefCell<Vec<SetupTri>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+    static CHUNK_SCRATCH: std::cell::RefCell<Vec<Vec<SetupTri>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Bins triangles into tiles of `ts`×`ts` samples by their bounding boxes, in order.

@@ -423,7 +423,7 @@ fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32
             depth[at..at + w].copy_from_slice(chunk);
         }
     }
-    drop(tris);
+    super::TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);
     super::put_scratch(&super::SHADOW_SCRATCH, pool);
     // World size of one texel: 2/(res·P00) at unit distance (perspective) or everywhere
     // (orthographic: P00 = 2/(right − left)).
