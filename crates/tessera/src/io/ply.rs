@@ -1,75 +1,361 @@
-//! PLY (ASCII and binary, through `ply-rs-bw`): `vertex` elements with x, y, z and optionally
-//! nx, ny, nz, texture coordinates (u/v, s/t or texture_u/texture_v) and red/green/blue[/alpha]
-//! colours (8-bit values are sRGB-decoded); `face` elements with a `vertex_indices` (or
-//! `vertex_index`) list, fan-triangulated.
+//! PLY (ASCII, binary little- and big-endian), read by our own parser: `vertex` elements with
+//! x, y, z and optionally nx, ny, nz, texture coordinates (u/v, s/t or texture_u/texture_v)
+//! and red/green/blue[/alpha] colours (8-bit values are sRGB-decoded); `face` elements with a
+//! `vertex_indices` (or `vertex_index`) list, fan-triangulated; other elements are skipped.
+//! The header's counts are checked against the file's size before anything is allocated, and
+//! every read is bounds-checked: a short or malformed file is an error naming the element.
 
 use super::{Limits, Loaded};
 use crate::math::{srgb_to_linear, Vec2, Vec3, Vec4};
 use crate::mesh::Mesh;
 use crate::{Error, Result};
-use ply_rs_bw::ply::{DefaultElement, Property};
 use std::path::Path;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(s: &str) -> Option<Scalar> {
+        Some(match s {
+            "char" | "int8" => Scalar::I8,
+            "uchar" | "uint8" => Scalar::U8,
+            "short" | "int16" => Scalar::I16,
+            "ushort" | "uint16" => Scalar::U16,
+            "int" | "int32" => Scalar::I32,
+            "uint" | "uint32" => Scalar::U32,
+            "float" | "float32" => Scalar::F32,
+            "double" | "float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Prop {
+    name: String,
+    /// The count's type for a list property.
+    list: Option<Scalar>,
+    ty: Scalar,
+}
+
+#[derive(Clone, Debug)]
+struct Element {
+    name: String,
+    count: usize,
+    props: Vec<Prop>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Format {
+    Ascii,
+    Le,
+    Be,
+}
+
+/// Reads the body one value at a time, in the file's format.
+struct Reader<'a> {
+    data: &'a [u8],
+    at: usize,
+    format: Format,
+}
+
+impl Reader<'_> {
+    /// The next value as f64, or None at the end of the data or on a malformed number.
+    #[inline]
+    fn next(&mut self, ty: Scalar) -> Option<f64> {
+        if self.format == Format::Ascii {
+            let d = self.data;
+            let mut i = self.at;
+            while i < d.len() && d[i].is_ascii_whitespace() {
+                i += 1;
+            }
+            let start = i;
+            while i < d.len() && !d[i].is_ascii_whitespace() {
+                i += 1;
+            }
+            self.at = i;
+            if start == i {
+                return None;
+            }
+            let tok = std::str::from_utf8(&d[start..i]).ok()?;
+            return match ty {
+                Scalar::F32 | Scalar::F64 => tok.parse::<f64>().ok(),
+                _ => tok
+                    .parse::<i64>()
+                    .ok()
+                    .map(|v| v as f64)
+                    .or_else(|| tok.parse::<f64>().ok()),
+            };
+        }
+        let n = ty.size();
+        let b = self.data.get(self.at..self.at + n)?;
+        self.at += n;
+        let le = self.format == Format::Le;
+        macro_rules! get {
+            ($t:ty, $k:expr) => {{
+                let arr: [u8; $k] = b.try_into().ok()?;
+                (if le {
+                    <$t>::from_le_bytes(arr)
+                } else {
+                    <$t>::from_be_bytes(arr)
+                }) as f64
+            }};
+        }
+        Some(match ty {
+            Scalar::I8 => b[0] as i8 as f64,
+            Scalar::U8 => b[0] as f64,
+            Scalar::I16 => get!(i16, 2),
+            Scalar::U16 => get!(u16, 2),
+            Scalar::I32 => get!(i32, 4),
+            Scalar::U32 => get!(u32, 4),
+            Scalar::F32 => get!(f32, 4),
+            Scalar::F64 => get!(f64, 8),
+        })
+    }
+}
+
+fn parse_header(text: &str, path: &Path) -> Result<(Format, Vec<Element>)> {
+    let bad = |line: usize, what: &str| {
+        Error::invalid(path, format!("header line {line}"), what.to_string())
+    };
+    let mut format = None;
+    let mut elements: Vec<Element> = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.first().copied() {
+            Some("format") => {
+                format = Some(match t.get(1).copied() {
+                    Some("ascii") => Format::Ascii,
+                    Some("binary_little_endian") => Format::Le,
+                    Some("binary_big_endian") => Format::Be,
+                    _ => return Err(bad(n + 1, "unknown format")),
+                })
+            }
+            Some("element") => {
+                let (Some(name), Some(count)) =
+                    (t.get(1), t.get(2).and_then(|c| c.parse::<usize>().ok()))
+                else {
+                    return Err(bad(n + 1, "an element needs a name and a count"));
+                };
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    props: Vec::new(),
+                });
+            }
+            Some("property") => {
+                let Some(el) = elements.last_mut() else {
+                    return Err(bad(n + 1, "a property before any element"));
+                };
+                let prop = if t.get(1) == Some(&"list") {
+                    match (
+                        t.get(2).and_then(|s| Scalar::parse(s)),
+                        t.get(3).and_then(|s| Scalar::parse(s)),
+                        t.get(4),
+                    ) {
+                        (Some(c), Some(ty), Some(name)) => Prop {
+                            name: name.to_string(),
+                            list: Some(c),
+                            ty,
+                        },
+                        _ => return Err(bad(n + 1, "a malformed list property")),
+                    }
+                } else {
+                    match (t.get(1).and_then(|s| Scalar::parse(s)), t.get(2)) {
+                        (Some(ty), Some(name)) => Prop {
+                            name: name.to_string(),
+                            list: None,
+                            ty,
+                        },
+                        _ => return Err(bad(n + 1, "a malformed property")),
+                    }
+                };
+                el.props.push(prop);
+            }
+            _ => {}
+        }
+    }
+    let format = format.ok_or_else(|| Error::invalid(path, "header", "no 'format' line"))?;
+    Ok((format, elements))
+}
 
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let bytes = super::read_file(path, 1 << 32)?;
     check_header_counts(&bytes, path, limits)?;
     let mut warnings = Vec::new();
     let bytes = repair_header(bytes, path, &mut warnings);
-    let parser = ply_rs_bw::parser::Parser::<DefaultElement>::new();
-    let ply = parser
-        .read_ply(&mut std::io::Cursor::new(&bytes))
-        .map_err(|e| Error::invalid(path, "PLY data", e.to_string()))?;
-    let verts = ply
-        .payload
-        .get("vertex")
-        .ok_or_else(|| Error::invalid(path, "element 'vertex'", "missing"))?;
-    let f = |e: &DefaultElement, k: &str| e.get(k).and_then(Property::to_f32_lossy);
-    let mut positions = Vec::with_capacity(verts.len());
-    let mut normals = Vec::new();
-    let mut uvs = Vec::new();
-    let mut colors = Vec::new();
-    for (i, v) in verts.iter().enumerate() {
-        let (Some(x), Some(y), Some(z)) = (f(v, "x"), f(v, "y"), f(v, "z")) else {
-            return Err(Error::invalid(
+    if !bytes.starts_with(b"ply") {
+        return Err(Error::invalid(path, "header", "does not start with 'ply'"));
+    }
+    let end = bytes
+        .windows(10)
+        .position(|w| w == b"end_header")
+        .ok_or_else(|| Error::invalid(path, "header", "no 'end_header' line"))?;
+    // The body starts after the end_header line's newline (\n or \r\n).
+    let mut body = end + 10;
+    while body < bytes.len() && (bytes[body] == b'\r' || bytes[body] == b' ') {
+        body += 1;
+    }
+    if body < bytes.len() && bytes[body] == b'\n' {
+        body += 1;
+    }
+    let header = String::from_utf8_lossy(&bytes[..end]).into_owned();
+    let (format, elements) = parse_header(&header, path)?;
+    let mut r = Reader {
+        data: &bytes,
+        at: body,
+        format,
+    };
+    let (mut positions, mut normals, mut uvs, mut colors) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut indices: Vec<[u32; 3]> = Vec::new();
+    let mut saw_vertex = false;
+    let mut list: Vec<u32> = Vec::new();
+    for el in &elements {
+        let short = |i: usize| {
+            Error::invalid(
                 path,
-                format!("vertex {i}"),
-                "lacks x, y or z",
-            ));
+                format!("element '{}' {i}", el.name),
+                "the data ends early or a value is malformed",
+            )
         };
-        positions.push(Vec3::new(x, y, z));
-        if let (Some(a), Some(b), Some(c)) = (f(v, "nx"), f(v, "ny"), f(v, "nz")) {
-            normals.push(Vec3::new(a, b, c));
-        }
-        let uv = [("u", "v"), ("s", "t"), ("texture_u", "texture_v")]
-            .iter()
-            .find_map(|(a, b)| Some(Vec2::new(f(v, a)?, f(v, b)?)));
-        if let Some(uv) = uv {
-            uvs.push(uv);
-        }
-        if let (Some(r), Some(g), Some(b)) = (v.get("red"), v.get("green"), v.get("blue")) {
-            let ch = |p: &Property| match p {
-                Property::UChar(c) => srgb_to_linear(*c as f32 / 255.0),
-                other => other.to_f32_lossy().unwrap_or(1.0),
+        let find = |names: &[&str]| {
+            el.props
+                .iter()
+                .position(|p| p.list.is_none() && names.contains(&p.name.as_str()))
+        };
+        if el.name == "vertex" {
+            saw_vertex = true;
+            let (Some(ix), Some(iy), Some(iz)) = (find(&["x"]), find(&["y"]), find(&["z"])) else {
+                return Err(Error::invalid(path, "element 'vertex'", "lacks x, y or z"));
             };
-            let a = v.get("alpha").map(|p| match p {
-                Property::UChar(c) => *c as f32 / 255.0,
-                other => other.to_f32_lossy().unwrap_or(1.0),
+            let nrm = (find(&["nx"]), find(&["ny"]), find(&["nz"]));
+            let uv = [("u", "v"), ("s", "t"), ("texture_u", "texture_v")]
+                .iter()
+                .find_map(|(a, b)| Some((find(&[a])?, find(&[b])?)));
+            let rgb = (find(&["red"]), find(&["green"]), find(&["blue"]));
+            let alpha = find(&["alpha"]);
+            positions.reserve(el.count);
+            let mut vals = vec![0.0f64; el.props.len()];
+            for i in 0..el.count {
+                for (k, p) in el.props.iter().enumerate() {
+                    match p.list {
+                        None => vals[k] = r.next(p.ty).ok_or_else(|| short(i))?,
+                        Some(ct) => {
+                            let c = r.next(ct).ok_or_else(|| short(i))?;
+                            for _ in 0..(c.max(0.0) as usize) {
+                                r.next(p.ty).ok_or_else(|| short(i))?;
+                            }
+                        }
+                    }
+                }
+                positions.push(Vec3::new(vals[ix] as f32, vals[iy] as f32, vals[iz] as f32));
+                if let (Some(a), Some(b), Some(c)) = nrm {
+                    normals.push(Vec3::new(vals[a] as f32, vals[b] as f32, vals[c] as f32));
+                }
+                if let Some((a, b)) = uv {
+                    uvs.push(Vec2::new(vals[a] as f32, vals[b] as f32));
+                }
+                if let (Some(a), Some(b), Some(c)) = rgb {
+                    let ch = |k: usize| {
+                        if el.props[k].ty == Scalar::U8 {
+                            srgb_to_linear(vals[k] as f32 / 255.0)
+                        } else {
+                            vals[k] as f32
+                        }
+                    };
+                    let al = alpha.map(|k| {
+                        if el.props[k].ty == Scalar::U8 {
+                            vals[k] as f32 / 255.0
+                        } else {
+                            vals[k] as f32
+                        }
+                    });
+                    colors.push(Vec4::new(ch(a), ch(b), ch(c), al.unwrap_or(1.0)));
+                }
+            }
+        } else if el.name == "face" {
+            let li = el.props.iter().position(|p| {
+                p.list.is_some() && (p.name == "vertex_indices" || p.name == "vertex_index")
             });
-            colors.push(Vec4::new(ch(r), ch(g), ch(b), a.unwrap_or(1.0)));
+            if li.is_none() && el.count > 0 {
+                return Err(Error::invalid(path, "face 0", "has no vertex_indices list"));
+            }
+            indices.reserve(el.count);
+            for i in 0..el.count {
+                for (k, p) in el.props.iter().enumerate() {
+                    match p.list {
+                        None => {
+                            r.next(p.ty).ok_or_else(|| short(i))?;
+                        }
+                        Some(ct) => {
+                            let c = r.next(ct).ok_or_else(|| short(i))?;
+                            if !(0.0..=1e6).contains(&c) {
+                                return Err(Error::invalid(
+                                    path,
+                                    format!("face {i}"),
+                                    format!("list length {c}"),
+                                ));
+                            }
+                            list.clear();
+                            for _ in 0..c as usize {
+                                let v = r.next(p.ty).ok_or_else(|| short(i))?;
+                                if Some(k) == li {
+                                    if !(0.0..=u32::MAX as f64).contains(&v) {
+                                        return Err(Error::invalid(
+                                            path,
+                                            format!("face {i}"),
+                                            format!("vertex index {v}"),
+                                        ));
+                                    }
+                                    list.push(v as u32);
+                                }
+                            }
+                            if Some(k) == li {
+                                super::fan(&list, &mut indices);
+                            }
+                        }
+                    }
+                }
+            }
+        } else {
+            // Skip other elements value by value.
+            for i in 0..el.count {
+                for p in &el.props {
+                    match p.list {
+                        None => {
+                            r.next(p.ty).ok_or_else(|| short(i))?;
+                        }
+                        Some(ct) => {
+                            let c = r.next(ct).ok_or_else(|| short(i))?;
+                            for _ in 0..(c.clamp(0.0, 1e9) as usize) {
+                                r.next(p.ty).ok_or_else(|| short(i))?;
+                            }
+                        }
+                    }
+                }
+            }
         }
     }
-    let mut indices = Vec::new();
-    if let Some(faces) = ply.payload.get("face") {
-        for (i, face) in faces.iter().enumerate() {
-            let list = face
-                .get("vertex_indices")
-                .or_else(|| face.get("vertex_index"))
-                .and_then(Property::to_u32_list)
-                .ok_or_else(|| {
-                    Error::invalid(path, format!("face {i}"), "has no vertex_indices list")
-                })?;
-            super::fan(&list, &mut indices);
-        }
+    if !saw_vertex {
+        return Err(Error::invalid(path, "element 'vertex'", "missing"));
     }
     if indices.is_empty() {
         return Err(Error::invalid(
@@ -192,4 +478,111 @@ fn check_header_counts(bytes: &[u8], path: &Path, limits: &Limits) -> Result<()>
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(name: &str, bytes: &[u8]) -> std::path::PathBuf {
+        let p = std::env::temp_dir().join(format!("tessera-ply-{}-{name}", std::process::id()));
+        std::fs::write(&p, bytes).unwrap();
+        p
+    }
+
+    fn mesh(l: &Loaded) -> &Mesh {
+        &l.scene.nodes[l.scene.roots[0]].primitives[0].mesh
+    }
+
+    #[test]
+    fn ascii_binary_le_and_be_read_the_same_quad() {
+        let header = |fmt: &str| {
+            format!(
+                "ply\nformat {fmt} 1.0\ncomment a quad\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement material 1\nproperty list uchar float values\nelement face 1\nproperty uchar flags\nproperty list uchar int vertex_indices\nend_header\n"
+            )
+        };
+        let verts = [
+            [0.0f32, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        let mut ascii = header("ascii");
+        for v in &verts {
+            ascii.push_str(&format!("{} {} {} 255 128 0\n", v[0], v[1], v[2]));
+        }
+        ascii.push_str("2 0.5 0.25\n7 4 0 1 2 3\n");
+        let bin = |le: bool| {
+            let mut b = header(if le {
+                "binary_little_endian"
+            } else {
+                "binary_big_endian"
+            })
+            .into_bytes();
+            for v in &verts {
+                for c in v {
+                    b.extend(if le { c.to_le_bytes() } else { c.to_be_bytes() });
+                }
+                b.extend([255u8, 128, 0]);
+            }
+            b.push(2);
+            for f in [0.5f32, 0.25] {
+                b.extend(if le { f.to_le_bytes() } else { f.to_be_bytes() });
+            }
+            b.push(7);
+            b.push(4);
+            for i in [0i32, 1, 2, 3] {
+                b.extend(if le { i.to_le_bytes() } else { i.to_be_bytes() });
+            }
+            b
+        };
+        for (name, bytes) in [
+            ("a.ply", ascii.into_bytes()),
+            ("le.ply", bin(true)),
+            ("be.ply", bin(false)),
+        ] {
+            let l = load(&write(name, &bytes), &Limits::default()).unwrap();
+            let m = mesh(&l);
+            assert_eq!(m.positions.len(), 4, "{name}");
+            assert_eq!(m.positions[2], Vec3::new(1.0, 1.0, 0.0), "{name}");
+            assert_eq!(m.indices, vec![[0, 1, 2], [0, 2, 3]], "{name}");
+            let c = m.colors.as_ref().unwrap()[0];
+            assert!((c.x - 1.0).abs() < 1e-6 && c.z == 0.0, "{name}: {c}");
+        }
+    }
+
+    #[test]
+    fn short_data_and_bad_indices_are_errors_naming_the_element() {
+        let h = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+        let e = load(
+            &write("short.ply", format!("{h}0 0 0\n1 0 0\n").as_bytes()),
+            &Limits::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("element 'vertex' 2"), "{e}");
+        let e = load(
+            &write(
+                "idx.ply",
+                format!("{h}0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n").as_bytes(),
+            ),
+            &Limits::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("vertex index 7") || e.contains("only 3 vertices"),
+            "{e}"
+        );
+        let e = load(
+            &write(
+                "neg.ply",
+                format!("{h}0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n").as_bytes(),
+            ),
+            &Limits::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("face 0"), "{e}");
+    }
 }

@@ -171,7 +171,7 @@ impl Wrap {
     }
 
     /// [`Wrap::apply_pair`] for the modes that always land in the image (not clamp-to-border).
-    #[inline]
+    #[inline(always)]
     fn pair_in_image(self, i: i64, size: u32) -> (u32, u32) {
         let n = size as i64;
         match self {
@@ -311,7 +311,7 @@ impl Sampler {
 
     /// The level of detail k = log₂ D + bias, clamped, with D = max(‖u_x‖, ‖u_y‖) measured in
     /// texels of level 0 (§11.3.4; GL 4.6 Eq. 8.7 with ρ = max of the column norms).
-    #[inline]
+    #[inline(always)]
     pub fn lod(&self, t0: &Texture, fp: &Footprint) -> f32 {
         let size = Vec2::new(t0.width() as f32, t0.height() as f32);
         let (x, y) = (fp.dx * size, fp.dy * size);
@@ -323,7 +323,7 @@ impl Sampler {
         self.clamp_lod(log2_d + self.lod_bias)
     }
 
-    #[inline]
+    #[inline(always)]
     fn clamp_lod(&self, k: f32) -> f32 {
         if k.is_nan() {
             return self.min_lod.max(0.0);
@@ -346,7 +346,7 @@ impl Sampler {
 
     /// §11.3.2 `tex_sample_bilinear`: texel centres at half-texel offsets, weights from the
     /// distances to the four surrounding centres; each of the four indices wrapped separately.
-    #[inline]
+    #[inline(always)]
     pub fn bilinear<C: TexelCounter>(&self, t: &Texture, uv: Vec2, count: &mut C) -> Vec4 {
         count.add(4);
         let up = uv.x * t.width() as f32 - 0.5;
@@ -389,7 +389,7 @@ impl Sampler {
     /// §11.3.4 `mipmap_sample_trilinear` at level of detail k: bilinear lookups in levels ⌊k⌋
     /// and ⌊k⌋ + 1, blended by the fraction of k. At k ≤ 0 the texture is magnified and level 0
     /// is read bilinearly (GL's magnification filter).
-    #[inline]
+    #[inline(always)]
     pub fn trilinear<C: TexelCounter>(
         &self,
         mip: &MipMap,
