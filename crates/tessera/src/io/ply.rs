@@ -254,14 +254,31 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             let alpha = find(&["alpha"]);
             positions.reserve(el.count);
             let mut vals = vec![0.0f64; el.props.len()];
+            // The usual binary layout, every property a little-endian float: read records
+            // directly (the same values as the general loop below, faster).
+            let all_f32 = format == Format::Le
+                && el
+                    .props
+                    .iter()
+                    .all(|p| p.list.is_none() && p.ty == Scalar::F32);
+            let rec = el.props.len() * 4;
             for i in 0..el.count {
-                for (k, p) in el.props.iter().enumerate() {
-                    match p.list {
-                        None => vals[k] = r.next(p.ty).ok_or_else(|| short(i))?,
-                        Some(ct) => {
-                            let c = r.next(ct).ok_or_else(|| short(i))?;
-                            for _ in 0..(c.max(0.0) as usize) {
-                                r.next(p.ty).ok_or_else(|| short(i))?;
+                if all_f32 {
+                    let b = bytes.get(r.at..r.at + rec).ok_or_else(|| short(i))?;
+                    for (k, v) in vals.iter_mut().enumerate() {
+                        let w: [u8; 4] = b[4 * k..4 * k + 4].try_into().unwrap_or([0; 4]);
+                        *v = f32::from_le_bytes(w) as f64;
+                    }
+                    r.at += rec;
+                } else {
+                    for (k, p) in el.props.iter().enumerate() {
+                        match p.list {
+                            None => vals[k] = r.next(p.ty).ok_or_else(|| short(i))?,
+                            Some(ct) => {
+                                let c = r.next(ct).ok_or_else(|| short(i))?;
+                                for _ in 0..(c.clamp(0.0, 1e9) as usize) {
+                                    r.next(p.ty).ok_or_else(|| short(i))?;
+                                }
                             }
                         }
                     }
@@ -299,7 +316,29 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                 return Err(Error::invalid(path, "face 0", "has no vertex_indices list"));
             }
             indices.reserve(el.count);
+            // The usual binary face: one list of a uchar count and 32-bit indices, triangles.
+            let tri_fast = format == Format::Le
+                && el.props.len() == 1
+                && el.props[0].list == Some(Scalar::U8)
+                && matches!(el.props[0].ty, Scalar::I32 | Scalar::U32);
             for i in 0..el.count {
+                if tri_fast && bytes.get(r.at) == Some(&3) {
+                    let b = bytes.get(r.at + 1..r.at + 13).ok_or_else(|| short(i))?;
+                    let idx = |k: usize| {
+                        u32::from_le_bytes(b[4 * k..4 * k + 4].try_into().unwrap_or([0; 4]))
+                    };
+                    let t = [idx(0), idx(1), idx(2)];
+                    if el.props[0].ty == Scalar::I32 && t.iter().any(|&v| v > i32::MAX as u32) {
+                        return Err(Error::invalid(
+                            path,
+                            format!("face {i}"),
+                            "negative vertex index",
+                        ));
+                    }
+                    indices.push(t);
+                    r.at += 13;
+                    continue;
+                }
                 for (k, p) in el.props.iter().enumerate() {
                     match p.list {
                         None => {
