@@ -428,7 +428,15 @@ fn render_inner(
     };
     let done = AtomicUsize::new(0);
     let total = bins.len();
-    let tiles: Vec<(Vec<Color>, usize, u64)> = bins
+    // Each tile writes its pixels into its band of TILE image rows as soon as it is done (the
+    // bands are disjoint, so the lock is only ever shared by the tiles of one band, briefly).
+    let mut pixels = vec![Vec3::ZERO; (s.width * s.height) as usize];
+    let band_len = (TILE * s.width) as usize;
+    let bands: Vec<std::sync::Mutex<&mut [Color]>> = pixels
+        .chunks_mut(band_len)
+        .map(std::sync::Mutex::new)
+        .collect();
+    let (shaded, texels) = bins
         .par_iter()
         .enumerate()
         .map(|(ti, bin)| {
@@ -439,27 +447,24 @@ fn render_inner(
                 x1: ((tx + 1) * ts).min(sw as i32),
                 y1: ((ty + 1) * ts).min(sh as i32),
             };
-            let out = shade_tile(&ctx, r, bin, &line_bins[ti], n);
+            let (colors, shaded, texels) = shade_tile(&ctx, r, bin, &line_bins[ti], n);
+            let px0 = tx as usize * TILE as usize;
+            let tw = (TILE as usize).min(s.width as usize - px0);
+            if let Ok(mut band) = bands[ty as usize].lock() {
+                for (row, chunk) in colors.chunks_exact(tw).enumerate() {
+                    let at = row * s.width as usize + px0;
+                    band[at..at + tw].copy_from_slice(chunk);
+                }
+            }
             if let Some(p) = progress {
                 p(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             }
-            out
+            (shaded, texels)
         })
-        .collect();
-
-    let mut pixels = vec![Vec3::ZERO; (s.width * s.height) as usize];
-    for (ti, (colors, shaded, texels)) in tiles.into_iter().enumerate() {
-        stats.samples_shaded += shaded;
-        stats.texels_read += texels;
-        let (tx, ty) = ((ti % tiles_x) as u32, (ti / tiles_x) as u32);
-        let px0 = tx * TILE;
-        let py0 = ty * TILE;
-        let tw = TILE.min(s.width - px0) as usize;
-        for (row, chunk) in colors.chunks_exact(tw).enumerate() {
-            let at = (py0 as usize + row) * s.width as usize + px0 as usize;
-            pixels[at..at + tw].copy_from_slice(chunk);
-        }
-    }
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    drop(bands);
+    stats.samples_shaded += shaded;
+    stats.texels_read += texels;
     drop(ctx);
     put_scratch(&VERTEX_SCRATCH, pool);
     TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);

@@ -337,6 +337,18 @@ impl Sampler {
     #[inline]
     pub fn nearest<C: TexelCounter>(&self, t: &Texture, uv: Vec2, count: &mut C) -> Vec4 {
         count.add(1);
+        let (x, y) = (uv.x * t.width() as f32, uv.y * t.height() as f32);
+        const BIG: f32 = (1u64 << 40) as f32;
+        if self.wrap_u != Wrap::ClampToBorder
+            && self.wrap_v != Wrap::ClampToBorder
+            && x.abs() < BIG
+            && y.abs() < BIG
+        {
+            // Finite, in range, no border: the wrapped index without Options.
+            let i = self.wrap_u.pair_in_image(x.floor() as i64, t.width()).0;
+            let j = self.wrap_v.pair_in_image(y.floor() as i64, t.height()).0;
+            return t.texel(i, j);
+        }
         self.fetch(
             t,
             floor_index(uv.x * t.width() as f32),
