@@ -539,6 +539,17 @@ impl ShadowMap {
             Pcf::Box(k) => {
                 let (cx, cy) = (sx.floor() as i32, sy.floor() as i32);
                 let h = (k / 2) as i32;
+                if cx - h >= 0 && cy - h >= 0 && cx + h <= last && cy + h <= last {
+                    // The whole kernel inside the map: the same tests on row slices, no clamps.
+                    let (w, reference) = (face.resolution as usize, d - eps);
+                    let (x0, x1) = ((cx - h) as usize, (cx + h) as usize);
+                    let mut lit = 0u32;
+                    for y in (cy - h) as usize..=(cy + h) as usize {
+                        let row = &face.depth[y * w + x0..=y * w + x1];
+                        lit += row.iter().map(|&m| u32::from(reference <= m)).sum::<u32>();
+                    }
+                    return lit as f32 / (k * k) as f32;
+                }
                 let mut lit = 0.0;
                 for oy in -h..=h {
                     for ox in -h..=h {
