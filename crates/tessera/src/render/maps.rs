@@ -4,7 +4,7 @@
 use super::{point_in, Fragment, RenderSettings};
 use crate::math::{Mat3, Vec2, Vec3, Vec4};
 use crate::raster::vertex::{var, ClipVertex};
-use crate::scene::material::{BumpMap, Channel, MapSource, NormalMap, NormalSpace, ParamMap};
+use crate::scene::material::{BumpMap, MapSource, NormalMap, NormalSpace, ParamMap};
 use crate::scene::{Instance, ProceduralBinding, TextureBinding};
 use crate::texture::{Footprint, Space, TexCoordFn};
 
@@ -81,25 +81,8 @@ fn procedural_point(
 }
 
 #[inline]
-fn select(c: Vec4, channel: Channel) -> Vec4 {
-    match channel {
-        Channel::Rgb => c,
-        Channel::R => Vec4::splat(c.x),
-        Channel::G => Vec4::splat(c.y),
-        Channel::B => Vec4::splat(c.z),
-        Channel::A => Vec4::splat(c.w),
-        Channel::Luminance => Vec4::splat(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z),
-    }
-}
-
-#[inline]
 fn finish(pm: &ParamMap, c: Vec4) -> Vec4 {
-    let c = select(c, pm.channel);
-    if pm.invert {
-        Vec4::ONE - c
-    } else {
-        c
-    }
+    pm.apply(c)
 }
 
 /// A parameter map's value at the sample (RGBA; a selected channel is splatted).
@@ -125,7 +108,7 @@ pub(crate) fn eval_param(
 /// A scalar parameter: the selected channel, or the mean of RGB.
 #[inline]
 pub(crate) fn scalar(c: Vec4) -> f32 {
-    (c.x + c.y + c.z) / 3.0
+    ParamMap::scalar(c)
 }
 
 /// ∂p/∂u and ∂p/∂v from the screen derivatives of the point and of (u, v): the columns of

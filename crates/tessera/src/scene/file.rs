@@ -958,19 +958,7 @@ fn displacement_height(pm: &ParamMap, pos: Vec3, uv: crate::math::Vec2) -> f32 {
             pb.texture.eval(pb.matrix.transform_point3(q)).extend(1.0)
         }
     };
-    let c = match pm.channel {
-        Channel::R => c.x,
-        Channel::G => c.y,
-        Channel::B => c.z,
-        Channel::A => c.w,
-        Channel::Luminance => 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z,
-        Channel::Rgb => (c.x + c.y + c.z) / 3.0,
-    };
-    if pm.invert {
-        1.0 - c
-    } else {
-        c
-    }
+    ParamMap::scalar(pm.apply(c))
 }
 
 /// A parameter map: an image texture (decoded from sRGB if `srgb`) or, with `procedural`, a

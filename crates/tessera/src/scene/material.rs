@@ -175,6 +175,34 @@ pub struct ParamMap {
     pub invert: bool,
 }
 
+impl ParamMap {
+    /// The selected channel of a raw RGBA value (splatted to all four for a single channel),
+    /// inverted if asked.
+    #[inline]
+    pub fn apply(&self, c: Vec4) -> Vec4 {
+        let c = match self.channel {
+            Channel::Rgb => c,
+            Channel::R => Vec4::splat(c.x),
+            Channel::G => Vec4::splat(c.y),
+            Channel::B => Vec4::splat(c.z),
+            Channel::A => Vec4::splat(c.w),
+            Channel::Luminance => Vec4::splat(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z),
+        };
+        if self.invert {
+            Vec4::ONE - c
+        } else {
+            c
+        }
+    }
+
+    /// A scalar from an applied value: the channel when one was selected (all four equal), the
+    /// mean of RGB for a colour.
+    #[inline]
+    pub fn scalar(c: Vec4) -> f32 {
+        (c.x + c.y + c.z) / 3.0
+    }
+}
+
 /// How a scalar map value v ∈ [0, 1] becomes the Phong exponent p.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ShininessMapping {
