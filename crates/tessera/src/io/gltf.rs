@@ -357,11 +357,9 @@ impl<'a> Ctx<'a> {
             }
         };
         let t = super::image::decode_texture(&bytes, &name, srgb, self.limits)?;
-        let t = Arc::new(MipMap::new(
-            t,
-            DownsampleFilter::Box,
-            (Wrap::Repeat, Wrap::Repeat),
-        ));
+        let t = Arc::new(
+            MipMap::new(t, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat)).compact8_if_exact(),
+        );
         self.textures.insert((index, srgb), t.clone());
         Ok(t)
     }

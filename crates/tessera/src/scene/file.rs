@@ -894,8 +894,11 @@ fn texture_binding(
             ))
         }
     };
-    let mip =
-        MipMap::new(texture, mip_filter, (sampler.wrap_u, sampler.wrap_v)).with_layout(layout);
+    // Exactly 8-bit images (linear 8-bit files, data maps, the built-in checkers and tiles) are
+    // held as RGBA8, a quarter of the memory; others stay float.
+    let mip = MipMap::new(texture, mip_filter, (sampler.wrap_u, sampler.wrap_v))
+        .compact8_if_exact()
+        .with_layout(layout);
     let mut b = TextureBinding::new(Arc::new(mip), sampler);
     let m = t
         .matrix

@@ -90,6 +90,19 @@ impl MipMap {
     }
 
     /// Stores every level in the given layout.
+    /// Every level stored as 8-bit values ([`Texture::compact8`]), when the base level is
+    /// exactly 8-bit (a linear 8-bit image, a built-in image of k/255 values): the base level
+    /// unchanged, the smaller levels rounded to the nearest k/255 as an RGBA8 OpenGL texture's
+    /// mipmaps are. Other textures (HDR, sRGB-decoded colours) are kept in float.
+    pub fn compact8_if_exact(self) -> MipMap {
+        if !self.levels[0].is_exactly_8bit() {
+            return self;
+        }
+        MipMap {
+            levels: self.levels.into_iter().map(Texture::compact8).collect(),
+        }
+    }
+
     pub fn with_layout(self, layout: super::Layout) -> MipMap {
         MipMap {
             levels: self

@@ -47,6 +47,9 @@ pub struct Texture {
     /// Tiles per row (Tiled layout).
     tiles_x: u32,
     texels: Vec<Vec4>,
+    /// The same texels as 8-bit unsigned normalised values (x·255), when the texture holds
+    /// them (see [`Texture::compact8`]): a quarter of the memory, read instead of `texels`.
+    unorm8: Option<Vec<[u8; 4]>>,
 }
 
 impl Texture {
@@ -61,7 +64,39 @@ impl Texture {
             layout: Layout::RowMajor,
             tiles_x: 0,
             texels,
+            unorm8: None,
         }
+    }
+
+    /// Whether every channel of every texel is exactly an 8-bit value k/255 (as a linear 8-bit
+    /// image is, texel for texel).
+    pub fn is_exactly_8bit(&self) -> bool {
+        self.texels.iter().all(|c| {
+            c.to_array().iter().all(|&x| {
+                let q = (x * 255.0).round();
+                (0.0..=255.0).contains(&q) && (q / 255.0 - x).abs() <= 1e-6
+            })
+        })
+    }
+
+    /// Stores the texels as 8-bit unsigned normalised values (rounded to the nearest k/255,
+    /// clamped to [0, 1]) and drops the float copy: what an RGBA8 texture in OpenGL holds. For
+    /// a texture that [`Texture::is_exactly_8bit`] this changes no texel.
+    pub fn compact8(mut self) -> Texture {
+        let q = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+        self.unorm8 = Some(
+            self.texels
+                .iter()
+                .map(|c| [q(c.x), q(c.y), q(c.z), q(c.w)])
+                .collect(),
+        );
+        self.texels = Vec::new();
+        self
+    }
+
+    /// Whether the texels are held as 8-bit values.
+    pub fn is_compact8(&self) -> bool {
+        self.unorm8.is_some()
     }
 
     /// The same texels in another layout.
@@ -78,11 +113,22 @@ impl Texture {
             layout,
             tiles_x,
             texels: Vec::new(),
+            unorm8: None,
         };
         let len = match layout {
             Layout::RowMajor => (w * h) as usize,
             Layout::Tiled => ((tiles_x * tiles_y) as usize) << (2 * TILE_SHIFT),
         };
+        if let Some(src) = &self.unorm8 {
+            let mut dst = vec![[0u8; 4]; len];
+            for j in 0..h {
+                for i in 0..w {
+                    dst[out.address(i, j)] = src[self.address(i, j)];
+                }
+            }
+            out.unorm8 = Some(dst);
+            return out;
+        }
         out.texels = vec![Vec4::ZERO; len];
         for j in 0..h {
             for i in 0..w {
@@ -146,10 +192,14 @@ impl Texture {
     }
 
     /// The texel at column i, row j (j = 0 at the bottom). Both must be in range.
-    #[inline]
+    #[inline(always)]
     pub fn texel(&self, i: u32, j: u32) -> Vec4 {
         debug_assert!(i < self.width && j < self.height);
-        self.texels[self.address(i, j)]
+        let a = self.address(i, j);
+        match &self.unorm8 {
+            Some(t) => Vec4::from_array(t[a].map(f32::from)) * (1.0 / 255.0),
+            None => self.texels[a],
+        }
     }
 
     /// All texels, row-major from the bottom row.
@@ -183,5 +233,30 @@ mod tests {
             }
             assert_eq!(tiled.with_layout(Layout::RowMajor).texels(), texels);
         }
+    }
+
+    #[test]
+    fn exactly_8bit_textures_compact_without_changing_a_texel() {
+        let texels: Vec<Vec4> = (0..64u32)
+            .map(|k| Vec4::new(k as f32, (255 - k) as f32, 17.0, 255.0) / 255.0)
+            .collect();
+        let t = Texture::new(8, 8, texels.clone());
+        assert!(t.is_exactly_8bit());
+        let c = t.clone().compact8();
+        assert!(c.is_compact8());
+        for layout in [Layout::RowMajor, Layout::Tiled] {
+            let c = c.clone().with_layout(layout);
+            for j in 0..8 {
+                for i in 0..8 {
+                    assert!((c.texel(i, j) - t.texel(i, j)).abs().max_element() < 1e-7);
+                }
+            }
+        }
+        // A float texture that is not 8-bit stays float in a mipmap.
+        let f = Texture::new(2, 2, vec![Vec4::splat(0.1234); 4]);
+        assert!(!f.is_exactly_8bit());
+        let m =
+            MipMap::new(f, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat)).compact8_if_exact();
+        assert!(!m.base().is_compact8());
     }
 }
