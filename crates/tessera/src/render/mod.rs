@@ -425,6 +425,11 @@ fn render_inner(
             .iter()
             .map(|inst| fast::RunShader::for_instance(inst, s, dl))
             .collect(),
+        derivatives: dl
+            .instances
+            .iter()
+            .map(|inst| inst.material.reads_textures() || dl.environment.is_some())
+            .collect(),
     };
     let done = AtomicUsize::new(0);
     let total = bins.len();
@@ -708,6 +713,9 @@ pub(crate) struct ShadeCtx<'a> {
     shadows: &'a [Option<shadow::ShadowMap>],
     /// Per instance, the specialised run shader its material allows, if any.
     fast: Vec<Option<fast::RunShader<'a>>>,
+    /// Per instance, whether its samples need screen derivatives (it reads textures or maps,
+    /// or an environment is reflected).
+    derivatives: Vec<bool>,
 }
 
 /// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width), the
@@ -988,12 +996,7 @@ fn sample_binding(
 fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u64) -> Color {
     let inst = &ctx.dl.instances[tri.instance as usize];
     let mat = &inst.material;
-    let f = Fragment::with_derivatives(
-        tri,
-        sx,
-        sy,
-        mat.reads_textures() || ctx.dl.environment.is_some(),
-    );
+    let f = Fragment::with_derivatives(tri, sx, sy, ctx.derivatives[tri.instance as usize]);
     let v = tri.v.map(|i| &ctx.pool[i as usize]);
     let s = ctx.s;
     let model = s.shading_override.unwrap_or(mat.model);
