@@ -471,6 +471,7 @@ fn render_inner(
     stats.samples_shaded += shaded;
     stats.texels_read += texels;
     drop(ctx);
+    shadow::recycle(shadow_maps);
     put_scratch(&VERTEX_SCRATCH, pool);
     TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);
     Ok((

@@ -390,39 +390,48 @@ fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32
             (b - z) / a
         }
     };
-    let tile_depths: Vec<(Rect, Vec<f32>)> = bins
-        .par_iter()
-        .enumerate()
-        .map(|(ti, bin)| {
-            let (tx, ty) = ((ti % tiles) as i32, (ti / tiles) as i32);
-            let r = Rect {
-                x0: tx * SHADOW_TILE,
-                y0: ty * SHADOW_TILE,
-                x1: ((tx + 1) * SHADOW_TILE).min(res as i32),
-                y1: ((ty + 1) * SHADOW_TILE).min(res as i32),
-            };
-            let n = r.width() * r.height();
-            let mut depth = vec![f32::INFINITY; n];
-            if !bin.is_empty() {
-                let mut ids = vec![NO_TRIANGLE; n];
-                rasterize_tile(r, &tris, bin, &mut depth, &mut ids);
-                for d in &mut depth {
-                    if d.is_finite() {
-                        *d = to_distance(*d);
-                    }
-                }
-            }
-            (r, depth)
-        })
+    // Each tile writes into its band of SHADOW_TILE rows of the map as it finishes (bands are
+    // disjoint; only a band's own tiles ever share its lock). The map's memory is the previous
+    // frame's, when there was one of this size.
+    let mut depth = DEPTH_SCRATCH
+        .with(|s| s.borrow_mut().pop())
+        .unwrap_or_default();
+    depth.clear();
+    depth.resize((res * res) as usize, f32::INFINITY);
+    let band_len = SHADOW_TILE as usize * res as usize;
+    let bands: Vec<std::sync::Mutex<&mut [f32]>> = depth
+        .chunks_mut(band_len)
+        .map(std::sync::Mutex::new)
         .collect();
-    let mut depth = vec![f32::INFINITY; (res * res) as usize];
-    for (r, d) in tile_depths {
-        let w = r.width();
-        for (row, chunk) in d.chunks(w).enumerate() {
-            let at = (r.y0 as usize + row) * res as usize + r.x0 as usize;
-            depth[at..at + w].copy_from_slice(chunk);
+    bins.par_iter().enumerate().for_each(|(ti, bin)| {
+        if bin.is_empty() {
+            return;
         }
-    }
+        let (tx, ty) = ((ti % tiles) as i32, (ti / tiles) as i32);
+        let r = Rect {
+            x0: tx * SHADOW_TILE,
+            y0: ty * SHADOW_TILE,
+            x1: ((tx + 1) * SHADOW_TILE).min(res as i32),
+            y1: ((ty + 1) * SHADOW_TILE).min(res as i32),
+        };
+        let n = r.width() * r.height();
+        let mut d = vec![f32::INFINITY; n];
+        let mut ids = vec![NO_TRIANGLE; n];
+        rasterize_tile(r, &tris, bin, &mut d, &mut ids);
+        for z in &mut d {
+            if z.is_finite() {
+                *z = to_distance(*z);
+            }
+        }
+        let w = r.width();
+        if let Ok(mut band) = bands[ty as usize].lock() {
+            for (row, chunk) in d.chunks(w).enumerate() {
+                let at = row * res as usize + r.x0 as usize;
+                band[at..at + w].copy_from_slice(chunk);
+            }
+        }
+    });
+    drop(bands);
     super::TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);
     super::put_scratch(&super::SHADOW_SCRATCH, pool);
     // World size of one texel: 2/(res·P00) at unit distance (perspective) or everywhere
@@ -436,6 +445,24 @@ fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32
         texel,
         perspective,
     }
+}
+
+thread_local! {
+    /// Depth images of the last frame's shadow maps, kept for their memory.
+    pub(crate) static DEPTH_SCRATCH: std::cell::RefCell<Vec<Vec<f32>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Gives the maps' depth images back for the next frame's shadow pass.
+pub(crate) fn recycle(maps: Vec<Option<ShadowMap>>) {
+    DEPTH_SCRATCH.with(|s| {
+        let mut s = s.borrow_mut();
+        for face in maps.into_iter().flatten().flat_map(|m| m.faces) {
+            if s.len() < 12 {
+                s.push(face.depth);
+            }
+        }
+    });
 }
 
 /// A fixed 64-point Poisson-disk pattern in the unit disk (points at least ~0.2 apart), made
