@@ -169,8 +169,8 @@ pub fn fast_exp2(x: f32) -> f32 {
     f32::from_bits((((fl as i32) + 127) as u32) << 23) * p
 }
 
-/// x^p for x ≥ 0 (the Phong highlight's power): exp2(p log₂ x) with the two functions above;
-/// 0^p = 0 for p > 0, x^0 = 1.
+/// x^p for x ≥ 0 (the Phong highlight's power): repeated squaring for whole p up to 65536,
+/// else exp2(p log₂ x) with the two functions above; 0^p = 0 for p > 0, x^0 = 1.
 #[inline]
 pub fn fast_powf(x: f32, p: f32) -> f32 {
     if p == 0.0 {
@@ -178,6 +178,20 @@ pub fn fast_powf(x: f32, p: f32) -> f32 {
     }
     if x <= 0.0 {
         return 0.0;
+    }
+    // Whole exponents (the usual Phong exponents) by repeated squaring: a handful of
+    // multiplications, exact to a few ulps (the text's remark that powers of two are cheap).
+    if p > 0.0 && p <= 65536.0 && p == p.trunc() {
+        let mut n = p as u32;
+        let (mut r, mut b) = (1.0f32, x);
+        while n > 0 {
+            if n & 1 == 1 {
+                r *= b;
+            }
+            b *= b;
+            n >>= 1;
+        }
+        return r;
     }
     fast_exp2(p * fast_log2(x))
 }
