@@ -80,13 +80,7 @@ impl<'a> FastUnlit<'a> {
         if !simple {
             return None;
         }
-        let mut sampler = tb.sampler;
-        if let Some(filter) = s.filter_override {
-            sampler.filter = filter;
-        }
-        if let Some(a) = s.max_aniso {
-            sampler.max_aniso = a;
-        }
+        let sampler = super::maps::sampler_of(tb, s);
         Some(FastUnlit {
             mip: tb.flat()?,
             sampler,
@@ -178,13 +172,7 @@ impl<'a> FastLit<'a> {
                 {
                     return None;
                 }
-                let mut sampler = tb.sampler;
-                if let Some(filter) = s.filter_override {
-                    sampler.filter = filter;
-                }
-                if let Some(a) = s.max_aniso {
-                    sampler.max_aniso = a;
-                }
+                let sampler = super::maps::sampler_of(tb, s);
                 Some((tb.flat()?, sampler))
             }
         };

@@ -34,7 +34,7 @@ pub(crate) fn binding_coords(
 
 /// The sampler a binding reads with, the frame's overrides applied.
 #[inline]
-fn sampler_of(tb: &TextureBinding, s: &RenderSettings) -> crate::texture::Sampler {
+pub(crate) fn sampler_of(tb: &TextureBinding, s: &RenderSettings) -> crate::texture::Sampler {
     let mut sampler = tb.sampler;
     if let Some(filter) = s.filter_override {
         sampler.filter = filter;
@@ -62,7 +62,7 @@ fn read_flat(
 
 /// A procedural binding's input point: M·p (solid) or M·(u, v, 0).
 #[inline]
-fn procedural_point(
+pub(crate) fn procedural_point(
     pb: &ProceduralBinding,
     f: &Fragment,
     v: [&ClipVertex; 3],

@@ -963,13 +963,7 @@ fn sample_binding(
     s: &RenderSettings,
     texels: &mut u64,
 ) -> Vec4 {
-    let mut sampler = tb.sampler;
-    if let Some(filter) = s.filter_override {
-        sampler.filter = filter;
-    }
-    if let Some(a) = s.max_aniso {
-        sampler.max_aniso = a;
-    }
+    let sampler = maps::sampler_of(tb, s);
     match &tb.texture {
         TextureImage::Cube(cube) => {
             let m = match tb.coords {
@@ -1019,16 +1013,10 @@ fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u
         base *= sample_binding(tb, &f, v, inst, s, texels);
     }
     if let Some(pb) = &mat.base_color_procedural {
-        let q = if pb.solid {
-            let p = f.interp3(v, var::POS);
-            match pb.space {
-                Space::World => p,
-                Space::Object => inst.object_from_world.transform_point3(p),
-            }
-        } else {
-            Vec3::new(f.interp(v, var::UV0), f.interp(v, var::UV0 + 1), 0.0)
-        };
-        base *= pb.texture.eval(pb.matrix.transform_point3(q)).extend(1.0);
+        base *= pb
+            .texture
+            .eval(maps::procedural_point(pb, &f, v, inst))
+            .extend(1.0);
     }
     // Shading parameters (§11.4.1): constants, or read from maps.
     let mut c_r = base.truncate();
