@@ -116,6 +116,20 @@ impl TexelCounter for u64 {
     }
 }
 
+/// i mod size in [0, size): no division when i is already in range, a mask for power-of-two
+/// sizes (two's complement: the low bits are i mod n for negative i too).
+#[inline(always)]
+fn repeat_index(i: i64, size: u32) -> i64 {
+    let n = size as i64;
+    if (0..n).contains(&i) {
+        i
+    } else if size.is_power_of_two() {
+        i & (n - 1)
+    } else {
+        i.rem_euclid(n)
+    }
+}
+
 impl Wrap {
     /// Maps an integer texel index into [0, size), or None for the border (GL 4.6 Table
     /// 8.20's wrap functions).
@@ -123,14 +137,7 @@ impl Wrap {
     pub fn apply(self, i: i64, size: u32) -> Option<u32> {
         let n = size as i64;
         Some(match self {
-            Wrap::Repeat => {
-                if size.is_power_of_two() {
-                    // Two's complement: the low bits are i mod n for negative i too.
-                    (i & (n - 1)) as u32
-                } else {
-                    i.rem_euclid(n) as u32
-                }
-            }
+            Wrap::Repeat => repeat_index(i, size) as u32,
             Wrap::ClampToEdge => i.clamp(0, n - 1) as u32,
             Wrap::ClampToBorder => {
                 if i < 0 || i >= n {
@@ -149,24 +156,12 @@ impl Wrap {
     /// with the wrap done once (and no division when i is already in range).
     #[inline]
     pub fn apply_pair(self, i: i64, size: u32) -> (Option<u32>, Option<u32>) {
-        let n = size as i64;
         match self {
-            Wrap::Repeat => {
-                let a = if (0..n).contains(&i) {
-                    i
-                } else if size.is_power_of_two() {
-                    i & (n - 1)
-                } else {
-                    i.rem_euclid(n)
-                };
-                let b = if a + 1 == n { 0 } else { a + 1 };
-                (Some(a as u32), Some(b as u32))
+            Wrap::ClampToBorder => (self.apply(i, size), self.apply(i + 1, size)),
+            _ => {
+                let (a, b) = self.pair_in_image(i, size);
+                (Some(a), Some(b))
             }
-            Wrap::ClampToEdge => (
-                Some(i.clamp(0, n - 1) as u32),
-                Some((i + 1).clamp(0, n - 1) as u32),
-            ),
-            _ => (self.apply(i, size), self.apply(i + 1, size)),
         }
     }
 
@@ -176,13 +171,7 @@ impl Wrap {
         let n = size as i64;
         match self {
             Wrap::Repeat => {
-                let a = if (0..n).contains(&i) {
-                    i
-                } else if size.is_power_of_two() {
-                    i & (n - 1)
-                } else {
-                    i.rem_euclid(n)
-                };
+                let a = repeat_index(i, size);
                 (a as u32, if a + 1 == n { 0 } else { a as u32 + 1 })
             }
             Wrap::ClampToEdge | Wrap::ClampToBorder => {
