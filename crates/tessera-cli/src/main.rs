@@ -143,7 +143,7 @@ struct FigureArgs {
     /// Maximum anisotropy of the aniso and EWA filters.
     #[arg(long, default_value_t = 16.0)]
     max_aniso: f32,
-    /// Also time trilinear and aniso with row-major texel storage against the tiled default.
+    /// Also time trilinear and aniso with tiled texel storage against the row-major default.
     #[arg(long)]
     layouts: bool,
     /// Also score these images (8-bit PNGs of the same scene from another renderer, e.g. the
@@ -601,7 +601,7 @@ fn figure(args: FigureArgs) -> Result<()> {
         &filters,
         args.frames,
         args.max_aniso,
-        Layout::Tiled,
+        Layout::RowMajor, // the scene file's (and the library's) default
         &reference,
     )?;
     let (w, h) = (grazing::WIDTH, grazing::HEIGHT);
