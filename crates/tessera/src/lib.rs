@@ -28,6 +28,13 @@
 //! # Ok::<(), tessera::Error>(())
 //! ```
 
+// No unwrap, expect or panic outside tests: input reaches almost everything here, and bad
+// input must come back as an `Error` (issue 8). `cargo clippy` enforces it.
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::todo, clippy::unimplemented)
+)]
+
 pub mod demo;
 pub mod error;
 pub mod figures;

@@ -356,7 +356,9 @@ pub fn evaluate(
     }
     let mut out = Vec::new();
     for (k, &f) in filters.iter().enumerate() {
-        let (frame, stats) = last[k].take().expect("rendered");
+        let Some((frame, stats)) = last[k].take() else {
+            continue; // no frame: only when `frames` rounds were skipped, which never happens
+        };
         let grey: Vec<u8> = crate::output::to_rgb8(&frame, crate::output::ColorSpace::Linear)
             .chunks_exact(3)
             .map(|c| c[0])

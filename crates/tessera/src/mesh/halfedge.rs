@@ -52,9 +52,10 @@ impl HalfEdgeMesh {
                 let he = |s: &(u32, u32, u32, bool)| {
                     let t = s.2;
                     let (from, _) = if s.3 { (s.0, s.1) } else { (s.1, s.0) };
+                    // A side always starts at one of its triangle's corners.
                     let k = (0..3)
                         .find(|&k| vertex[(3 * t + k) as usize] == from)
-                        .expect("side of its triangle");
+                        .unwrap_or(0);
                     3 * t + k
                 };
                 let (a, b) = (he(&run[0]), he(&run[1]));

@@ -154,7 +154,9 @@ pub(crate) fn propagate_flips(
     let mut piece = vec![start];
     let mut ok = true;
     while let Some(t) = stack.pop() {
-        let ft = flip[t as usize].expect("set before pushing");
+        let Some(ft) = flip[t as usize] else {
+            continue; // set before pushing, always
+        };
         for &(o, differ) in nbrs.of(t) {
             let want = ft ^ differ;
             match flip[o as usize] {

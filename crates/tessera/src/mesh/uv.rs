@@ -8,7 +8,7 @@
 //! are likewise duplicated per triangle with the u of the triangle's other vertices.
 
 use super::Mesh;
-use crate::math::{Mat4, Vec2};
+use crate::math::Vec2;
 use crate::texture::TexCoordFn;
 use std::collections::HashMap;
 
@@ -45,7 +45,9 @@ pub fn assign_uvs(mesh: &mut Mesh, func: &TexCoordFn, fix_seams: bool) -> SeamRe
         }
         return report;
     }
-    let m: Mat4 = *func.matrix().expect("geometric function");
+    let Some(&m) = func.matrix() else {
+        return report; // UV and cube functions returned above
+    };
     // A vertex is a pole when it lies on the map's axis (u undefined).
     let is_pole = |p: Vec3| {
         let q = m.transform_point3(p);

@@ -808,6 +808,28 @@ fn resolve(base: &Path, file: &str) -> PathBuf {
     }
 }
 
+/// The side of a built-in texture: `size` or `default`, at least 1 and at most the image limit.
+fn builtin_size(
+    t: &TextureSection,
+    default: u32,
+    limits: &Limits,
+    name: &Path,
+    el: &str,
+) -> Result<u32> {
+    let size = t.size.unwrap_or(default);
+    if size == 0 || size > limits.max_image_side {
+        return Err(Error::invalid(
+            name,
+            el,
+            format!(
+                "size {size} is outside 1..={} (the image side limit)",
+                limits.max_image_side
+            ),
+        ));
+    }
+    Ok(size)
+}
+
 fn texture_binding(
     t: &TextureSection,
     el: &str,
@@ -823,15 +845,13 @@ fn texture_binding(
     let texture: Texture = match (&t.file, &t.builtin) {
         (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)?,
         (None, Some(b)) => match b.as_str() {
-            "test-image" => {
-                test_image::numbered_test_image(t.size.unwrap_or(512), t.squares.unwrap_or(10))
-            }
+            "test-image" => test_image::numbered_test_image(
+                builtin_size(t, 512, limits, name, &el)?,
+                t.squares.unwrap_or(10).max(1),
+            ),
             "checker" | "checkerboard" => {
                 let [a, b] = t.colors.unwrap_or([[1.0; 3], [0.0; 3]]);
-                let size = t.size.unwrap_or(512);
-                if size > 16384 {
-                    return Err(Error::invalid(name, &el, "size is larger than 16384"));
-                }
+                let size = builtin_size(t, 512, limits, name, &el)?;
                 test_image::checkerboard(
                     size,
                     t.squares.unwrap_or(8),
@@ -840,24 +860,15 @@ fn texture_binding(
                 )
             }
             "tiles" => {
-                let size = t.size.unwrap_or(1024);
-                if size > 16384 {
-                    return Err(Error::invalid(name, &el, "size is larger than 16384"));
-                }
+                let size = builtin_size(t, 1024, limits, name, &el)?;
                 test_image::tiles(size, t.squares.unwrap_or(16), t.sub.unwrap_or(8))
             }
             "sky" => {
-                let size = t.size.unwrap_or(1024);
-                if size > 16384 {
-                    return Err(Error::invalid(name, &el, "size is larger than 16384"));
-                }
+                let size = builtin_size(t, 1024, limits, name, &el)?;
                 test_image::sky(size)
             }
             "bumps-height" | "bumps-normal" => {
-                let size = t.size.unwrap_or(512);
-                if size > 16384 {
-                    return Err(Error::invalid(name, &el, "size is larger than 16384"));
-                }
+                let size = builtin_size(t, 512, limits, name, &el)?;
                 let f = t.squares.unwrap_or(8) as f32;
                 if t.builtin.as_deref() == Some("bumps-height") {
                     test_image::bumps_height_texture(size, f)
@@ -1060,7 +1071,8 @@ fn cube_binding(
                 .map_err(|e| Error::invalid(name, el, e))?
         }
         (None, None, Some("test-cube")) => {
-            crate::texture::cubemap::test_cube(t.size.unwrap_or(256))
+            crate::texture::cubemap::test_cube(builtin_size(t, 256, limits, name, el)?)
+                .map_err(|e| Error::invalid(name, el, e))?
         }
         _ => return Err(Error::invalid(
             name,

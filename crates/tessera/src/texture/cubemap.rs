@@ -256,7 +256,7 @@ impl FromStr for CubeLayout {
 
 /// A built-in cube for tests and demos: each face the numbered test image tinted by its face
 /// (+x red, −x cyan, +y green, −y magenta, +z blue, −z yellow).
-pub fn test_cube(size: u32) -> CubeMap {
+pub fn test_cube(size: u32) -> Result<CubeMap, String> {
     let tints = [
         Vec4::new(1.0, 0.35, 0.35, 1.0),
         Vec4::new(0.35, 1.0, 1.0, 1.0),
@@ -276,7 +276,7 @@ pub fn test_cube(size: u32) -> CubeMap {
             )
         })
         .collect();
-    CubeMap::from_faces(faces, DownsampleFilter::Box).expect("six equal square faces")
+    CubeMap::from_faces(faces, DownsampleFilter::Box)
 }
 
 #[cfg(test)]
@@ -379,7 +379,7 @@ mod tests {
 
     #[test]
     fn lookup_reads_the_right_face() {
-        let cube = test_cube(64);
+        let cube = test_cube(64).unwrap();
         let s = Sampler::new(super::super::Filter::Bilinear, Wrap::ClampToEdge);
         let c = cube.sample(
             &s,

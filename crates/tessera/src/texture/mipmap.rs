@@ -35,8 +35,7 @@ impl MipMap {
     /// taps reach past the edge.
     pub fn new(base: Texture, filter: DownsampleFilter, wrap: (Wrap, Wrap)) -> MipMap {
         let mut levels = vec![base];
-        loop {
-            let last = levels.last().expect("at least the base level");
+        while let Some(last) = levels.last() {
             if last.width() == 1 && last.height() == 1 {
                 break;
             }
@@ -63,8 +62,7 @@ impl MipMap {
                 ));
             }
         }
-        let last = levels.last().expect("non-empty");
-        if last.width() != 1 || last.height() != 1 {
+        if levels.last().is_none_or(|last| last.width() != 1 || last.height() != 1) {
             return Err("the last level must be 1×1".into());
         }
         Ok(MipMap { levels })
