@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 use tessera::io::Limits;
-use tessera::output::ColorSpace;
+use tessera::output::{Clobber, ColorSpace};
 use tessera::raster::{Cull, Interpolation};
 use tessera::render::NormalMode;
 use tessera::scene::file::{load_scene_file, scene_from_model, SceneDescription};
@@ -27,6 +27,69 @@ use tessera::texture::Filter;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    global: GlobalArgs,
+}
+
+/// Safety options shared by every subcommand (issue: hostile input).
+#[derive(Args)]
+struct GlobalArgs {
+    /// Let references inside model files (glTF uris, OBJ mtllib, MTL maps) be absolute paths,
+    /// URIs or `..` paths that leave the model's folder. Off by default: a model from
+    /// elsewhere cannot make tessera read files outside its own folder.
+    #[arg(long, global = true)]
+    allow_outside_paths: bool,
+    /// Refuse to overwrite an existing output file (checked before any work is done, and again,
+    /// atomically, when the file is put in place).
+    #[arg(long, global = true)]
+    no_clobber: bool,
+    /// Largest image (texture) side a file may declare, in pixels [default: 16384].
+    #[arg(long, global = true, value_name = "PIXELS")]
+    max_image_side: Option<u32>,
+    /// Largest decoded image a file may need, in bytes [default: 1 GiB].
+    #[arg(long, global = true, value_name = "BYTES")]
+    max_image_bytes: Option<u64>,
+    /// Most vertices or triangles one mesh of a file may have [default: 2^28].
+    #[arg(long, global = true, value_name = "N")]
+    max_elements: Option<u64>,
+    /// Most samples (width × height × spp) an output image may have [default: 2^28].
+    #[arg(long, global = true, value_name = "N")]
+    max_samples: Option<u64>,
+}
+
+/// What every subcommand takes from [`GlobalArgs`].
+struct Ctx {
+    limits: Limits,
+    clobber: Clobber,
+    max_samples: u64,
+}
+
+impl GlobalArgs {
+    fn ctx(&self) -> Ctx {
+        let d = Limits::default();
+        Ctx {
+            limits: Limits {
+                max_image_side: self.max_image_side.unwrap_or(d.max_image_side),
+                max_image_bytes: self.max_image_bytes.unwrap_or(d.max_image_bytes),
+                max_elements: self.max_elements.unwrap_or(d.max_elements),
+                allow_outside_paths: self.allow_outside_paths,
+            },
+            clobber: if self.no_clobber {
+                Clobber::Refuse
+            } else {
+                Clobber::Replace
+            },
+            max_samples: self.max_samples.unwrap_or(tessera::render::MAX_SAMPLES),
+        }
+    }
+
+    /// With --no-clobber, refuses an existing output before any work is done.
+    fn check_output(&self, path: &Path) -> Result<()> {
+        if self.no_clobber {
+            tessera::output::refuse_existing(path)?;
+        }
+        Ok(())
+    }
 }
 
 #[derive(Subcommand)]
@@ -262,13 +325,29 @@ fn main() -> ExitCode {
     std::panic::set_hook(Box::new(|info| {
         eprintln!("tessera: internal error (a bug; please report it): {info}");
     }));
+    let g = &cli.global;
+    let ctx = g.ctx();
     let result = std::panic::catch_unwind(|| match cli.command {
-        Command::Render(args) => render(args),
-        Command::Figure(args) => figure(args),
-        Command::UvLayout(args) => uv_layout(args),
-        Command::Check(args) => check(args),
-        Command::Repair(args) => repair(args),
-        Command::Bench(args) => bench(args),
+        Command::Render(args) => g
+            .check_output(&args.output)
+            .and_then(|()| render(args, &ctx)),
+        Command::Figure(args) => figure(args, &ctx),
+        Command::UvLayout(args) => g
+            .check_output(&args.output)
+            .and_then(|()| uv_layout(args, &ctx)),
+        Command::Check(args) => match &args.render {
+            Some(p) => g.check_output(p),
+            None => Ok(()),
+        }
+        .and_then(|()| check(args, &ctx)),
+        Command::Repair(args) => g
+            .check_output(&args.output)
+            .and_then(|()| repair(args, &ctx)),
+        Command::Bench(args) => match &args.output {
+            Some(p) => g.check_output(p),
+            None => Ok(()),
+        }
+        .and_then(|()| bench(args, &ctx)),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
@@ -280,7 +359,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn bench(args: BenchArgs) -> Result<()> {
+fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     use tessera::texture::Filter;
     if args.frames == 0 {
         bail!("--frames must be at least 1");
@@ -288,7 +367,7 @@ fn bench(args: BenchArgs) -> Result<()> {
     if let Some(o) = &args.output {
         tessera::output::Format::from_path(o)?;
     }
-    let limits = Limits::default();
+    let limits = ctx.limits;
     let t0 = Instant::now();
     let mut scene = if args
         .scene
@@ -318,6 +397,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         }
     }
     s.threads = None;
+    s.max_samples = ctx.max_samples;
     let settings = scene.settings.clone();
     let (times, last) = tessera::render::with_threads(args.threads, || {
         let mut times = Vec::with_capacity(args.frames);
@@ -373,7 +453,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         );
     }
     if let (Some(o), Some(f)) = (&args.output, &last) {
-        tessera::output::write_frame(f, o, scene.color_space)?;
+        tessera::output::write_frame_with(f, o, scene.color_space, ctx.clobber)?;
     }
     Ok(())
 }
@@ -426,8 +506,8 @@ fn apply_size(
     }
 }
 
-fn render(args: RenderArgs) -> Result<()> {
-    let limits = Limits::default();
+fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
+    let limits = ctx.limits;
     // Check the output name before doing any work.
     tessera::output::Format::from_path(&args.output)?;
     let t0 = Instant::now();
@@ -511,6 +591,8 @@ fn render(args: RenderArgs) -> Result<()> {
     if args.threads.is_some() {
         s.threads = args.threads;
     }
+    s.max_samples = ctx.max_samples;
+    s.validate()?;
     if let Some(spec) = &args.environment {
         let env = tessera::scene::file::environment_from_image(spec, args.env_intensity, &limits)?;
         scene.draw.environment = Some(std::sync::Arc::new(env));
@@ -547,7 +629,7 @@ fn render(args: RenderArgs) -> Result<()> {
         tessera::render::render(&scene.draw, &scene.camera, &scene.settings, Some(&progress))?;
     bar.finish_and_clear();
     let render_time = t1.elapsed();
-    tessera::output::write_frame(&frame, &args.output, scene.color_space)
+    tessera::output::write_frame_with(&frame, &args.output, scene.color_space, ctx.clobber)
         .with_context(|| format!("cannot write {}", args.output.display()))?;
     if !args.quiet {
         if stats.non_finite > 0 {
@@ -575,7 +657,7 @@ fn display(p: &Path) -> String {
     p.display().to_string()
 }
 
-fn figure(args: FigureArgs) -> Result<()> {
+fn figure(args: FigureArgs, ctx: &Ctx) -> Result<()> {
     use tessera::figures::grazing;
     use tessera::texture::{Filter, Layout};
     if args.name != "grazing-plane" {
@@ -615,7 +697,7 @@ fn figure(args: FigureArgs) -> Result<()> {
     };
     let write = |name: &str, f: &tessera::render::Frame| -> Result<()> {
         let p = args.output.join(name);
-        tessera::output::write_frame(f, &p, ColorSpace::Linear)
+        tessera::output::write_frame_with(f, &p, ColorSpace::Linear, ctx.clobber)
             .with_context(|| format!("cannot write {}", p.display()))
     };
     write("grazing_reference.png", &ref_frame)?;
@@ -696,7 +778,7 @@ fn figure(args: FigureArgs) -> Result<()> {
     Ok(())
 }
 
-fn uv_layout(args: UvLayoutArgs) -> Result<()> {
+fn uv_layout(args: UvLayoutArgs, ctx: &Ctx) -> Result<()> {
     use tessera::math::{Mat4, Vec2, Vec3};
     use tessera::mesh::{uv, uv_layout, weld};
     use tessera::texture::TexCoordFn;
@@ -704,7 +786,7 @@ fn uv_layout(args: UvLayoutArgs) -> Result<()> {
     if args.size == 0 || args.size > 8192 {
         bail!("--size must be between 1 and 8192, got {}", args.size);
     }
-    let loaded = tessera::io::load_model(&args.mesh, &Limits::default())?;
+    let loaded = tessera::io::load_model(&args.mesh, &ctx.limits)?;
     let dl = loaded.scene.flatten()?;
     let bounds = dl.bounds();
     let mut meshes = Vec::new();
@@ -809,21 +891,24 @@ fn uv_layout(args: UvLayoutArgs) -> Result<()> {
         height: args.size,
         pixels,
     };
-    tessera::output::write_frame(&frame, &args.output, ColorSpace::Srgb)
+    tessera::output::write_frame_with(&frame, &args.output, ColorSpace::Srgb, ctx.clobber)
         .with_context(|| format!("cannot write {}", args.output.display()))?;
     eprintln!("wrote {}", args.output.display());
     Ok(())
 }
 
 /// All of a model's meshes in world space, as one (positions and triangles).
-fn whole_mesh(path: &Path) -> Result<tessera::mesh::Mesh> {
-    Ok(whole_mesh_and_memory(path)?.0)
+fn whole_mesh(path: &Path, limits: &Limits) -> Result<tessera::mesh::Mesh> {
+    Ok(whole_mesh_and_memory(path, limits)?.0)
 }
 
 /// [`whole_mesh`], and the bytes the model's meshes (with their attributes) take as indexed
 /// meshes and as separate triangles (§12.1.2).
-fn whole_mesh_and_memory(path: &Path) -> Result<(tessera::mesh::Mesh, usize, usize)> {
-    let loaded = tessera::io::load_model(path, &Limits::default())?;
+fn whole_mesh_and_memory(
+    path: &Path,
+    limits: &Limits,
+) -> Result<(tessera::mesh::Mesh, usize, usize)> {
+    let loaded = tessera::io::load_model(path, limits)?;
     let dl = loaded.scene.flatten()?;
     let indexed: usize = dl.instances.iter().map(|i| i.mesh.memory_bytes()).sum();
     let separate: usize = dl
@@ -846,10 +931,10 @@ fn whole_mesh_and_memory(path: &Path) -> Result<(tessera::mesh::Mesh, usize, usi
     Ok((all, indexed, separate))
 }
 
-fn repair(args: RepairArgs) -> Result<()> {
-    let all = whole_mesh(&args.mesh)?;
+fn repair(args: RepairArgs, ctx: &Ctx) -> Result<()> {
+    let all = whole_mesh(&args.mesh, &ctx.limits)?;
     let (fixed, r) = tessera::mesh::repair::repair_with(&all, args.weld, args.split_nonmanifold);
-    tessera::io::write::write_mesh(&fixed, &args.output)?;
+    tessera::io::write::write_mesh_with(&fixed, &args.output, ctx.clobber)?;
     println!(
         "merged {} vertices, removed {} degenerate and {} duplicate triangles, split {} non-manifold vertex fans, flipped {} for consistency and {} outward; {} components not orientable",
         r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.vertices_split, r.flipped_for_consistency, r.flipped_outward, r.non_orientable_components
@@ -858,12 +943,12 @@ fn repair(args: RepairArgs) -> Result<()> {
     Ok(())
 }
 
-fn check(args: CheckArgs) -> Result<()> {
+fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
     use tessera::mesh::topology;
-    let (all, indexed, separate) = whole_mesh_and_memory(&args.mesh)?;
+    let (all, indexed, separate) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
     let r = topology::report(&all, args.weld);
     if let Some(out) = &args.render {
-        render_problems(&all, args.weld, out)?;
+        render_problems(&all, args.weld, out, ctx.clobber)?;
     }
     if args.json {
         let j = r.to_json();
@@ -912,7 +997,12 @@ fn check(args: CheckArgs) -> Result<()> {
     Ok(())
 }
 
-fn render_problems(mesh: &tessera::mesh::Mesh, weld: bool, out: &Path) -> Result<()> {
+fn render_problems(
+    mesh: &tessera::mesh::Mesh,
+    weld: bool,
+    out: &Path,
+    clobber: Clobber,
+) -> Result<()> {
     use std::sync::Arc;
     use tessera::math::{Mat4, Vec3, Vec4};
     use tessera::scene::{DrawList, Instance, Material, ShadingModel};
@@ -993,7 +1083,7 @@ fn render_problems(mesh: &tessera::mesh::Mesh, weld: bool, out: &Path) -> Result
         tessera::figures::fill_rect(&mut frame, 12, y, 20, 20, c);
         tessera::figures::draw_number(&mut frame, 42, y + 2, n, 3, Vec3::splat(0.1));
     }
-    tessera::output::write_frame(&frame, out, ColorSpace::Srgb)
+    tessera::output::write_frame_with(&frame, out, ColorSpace::Srgb, clobber)
         .with_context(|| format!("cannot write {}", out.display()))?;
     eprintln!(
         "wrote {}: boundary edges (red) {}, non-manifold edges (magenta) {}, non-manifold vertices (yellow) {}, inconsistently oriented faces (orange) {}",

@@ -378,3 +378,244 @@ fn shadows_and_environment_from_the_command_line() {
     assert!(stderr(&o).contains("nonexistent.hdr"), "{}", stderr(&o));
     assert!(!bad.exists());
 }
+
+// ---- Nothing lost, limits and confinement (hostile input) ----
+
+#[test]
+fn no_clobber_refuses_before_rendering_and_keeps_the_file() {
+    let d = scratch("noclobber");
+    let out = d.join("keep.png");
+    std::fs::write(&out, b"precious").unwrap();
+    let o = tessera(&[
+        "render",
+        "--no-clobber",
+        "-q",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("already exists"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+    assert_eq!(files_in(&d), vec!["keep.png"]);
+    // Without the flag the same command replaces it.
+    let o = tessera(&[
+        "render",
+        "-q",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_ne!(std::fs::read(&out).unwrap(), b"precious");
+}
+
+#[cfg(unix)]
+#[test]
+fn read_only_folder_gives_a_clear_error_and_keeps_the_old_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = scratch("readonly");
+    let out = d.join("old.png");
+    std::fs::write(&out, b"old image").unwrap();
+    std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o555)).unwrap();
+    // root ignores permissions: then there is nothing to test.
+    let writable = std::fs::write(d.join("probe"), b"x").is_ok();
+    if !writable {
+        let o = tessera(&[
+            "render",
+            "-q",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains("cannot write") && e.contains("old.png"), "{e}");
+        assert!(!e.contains("panicked"), "{e}");
+        assert_eq!(std::fs::read(&out).unwrap(), b"old image");
+        assert_eq!(files_in(&d), vec!["old.png"]);
+    }
+    std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o755)).unwrap();
+    // Writing into a path whose folder is a file (or missing) is the same kind of error,
+    // and this one holds for root too.
+    let o = tessera(&[
+        "render",
+        "-q",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "-o",
+        out.join("x.png").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot write"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&out).unwrap(), b"old image");
+}
+
+#[cfg(unix)]
+#[test]
+fn output_cut_off_by_a_file_size_limit_leaves_the_old_file() {
+    // A quota that runs out part-way through the write (the shell's `ulimit -f`, in 512- or
+    // 1024-byte blocks): the kernel stops the process when the image passes 8 blocks. The old
+    // file under the output name must be intact; only a hidden temporary may remain.
+    let d = scratch("quota");
+    let out = d.join("out.png");
+    std::fs::write(&out, b"old").unwrap();
+    let cmd = format!(
+        "ulimit -f 8 && exec '{}' render -q --width 256 --height 256 -o '{}'",
+        env!("CARGO_BIN_EXE_tessera"),
+        out.display()
+    );
+    let o = Command::new("sh").args(["-c", &cmd]).output().unwrap();
+    assert!(
+        !o.status.success(),
+        "a 256×256 demo PNG is larger than 4 KiB"
+    );
+    assert_eq!(std::fs::read(&out).unwrap(), b"old");
+    for f in files_in(&d) {
+        assert!(f == "out.png" || f.starts_with(".out.png."), "{f}");
+    }
+}
+
+#[test]
+fn killed_render_leaves_the_old_file_intact() {
+    let d = scratch("kill");
+    let out = d.join("frame.png");
+    std::fs::write(&out, b"good old frame").unwrap();
+    // A big, slow frame: 4096×4096 at 16 spp of the demo scene.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args([
+            "render", "-q", "--width", "4096", "--height", "4096", "--spp", "16", "-o",
+        ])
+        .arg(&out)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let finished = child.try_wait().unwrap().is_some();
+    child.kill().unwrap();
+    let _ = child.wait();
+    if !finished {
+        assert_eq!(std::fs::read(&out).unwrap(), b"good old frame");
+    }
+    // Whatever was left besides it is a hidden temporary, never the output name.
+    for f in files_in(&d) {
+        assert!(
+            f == "frame.png" || (f.starts_with(".frame.png.") && f.contains(".tmp.")),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+fn output_resolution_times_samples_is_limited() {
+    let d = scratch("samples");
+    let out = d.join("huge.png");
+    let o = tessera(&[
+        "render",
+        "-q",
+        "--width",
+        "100000",
+        "--height",
+        "100000",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("more than the limit"), "{}", stderr(&o));
+    let o = tessera(&[
+        "render",
+        "-q",
+        "--width",
+        "64",
+        "--height",
+        "64",
+        "--spp",
+        "16",
+        "--max-samples",
+        "10000",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("65536 samples") && stderr(&o).contains("--max-samples"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(files_in(&d).is_empty());
+}
+
+#[test]
+fn references_outside_the_model_folder_need_a_flag() {
+    let d = scratch("outside");
+    let inner = d.join("model");
+    std::fs::create_dir_all(&inner).unwrap();
+    // The material library sits one folder up: a model from elsewhere must not reach it.
+    std::fs::write(d.join("up.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    std::fs::write(
+        inner.join("tri.obj"),
+        "mtllib ../up.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n",
+    )
+    .unwrap();
+    let obj = inner.join("tri.obj");
+    let out = d.join("o.png");
+    let args = [
+        "render",
+        obj.to_str().unwrap(),
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    let o = tessera(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("materials not loaded") && e.contains("--allow-outside-paths"),
+        "{e}"
+    );
+    let mut with = args.to_vec();
+    with.push("--allow-outside-paths");
+    let o = tessera(&with);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("materials not loaded"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn image_limit_is_configurable() {
+    let d = scratch("imglimit");
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[[material]]\nname = \"c\"\n[material.texture]\nbuiltin = \"checker\"\nsize = 1024\n",
+    )
+    .unwrap();
+    let out = d.join("o.png");
+    let o = tessera(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--max-image-side",
+        "512",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("image side limit"), "{}", stderr(&o));
+}

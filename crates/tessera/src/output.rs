@@ -85,10 +85,31 @@ pub fn to_rgb8(frame: &Frame, cs: ColorSpace) -> Vec<u8> {
     out
 }
 
-/// Writes the frame to `path` (PNG or EXR by extension), atomically.
+/// Writes the frame to `path` (PNG or EXR by extension), atomically, replacing what was there.
 pub fn write_frame(frame: &Frame, path: &Path, cs: ColorSpace) -> Result<()> {
+    write_frame_with(frame, path, cs, Clobber::Replace)
+}
+
+/// What to do when the output file already exists.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Clobber {
+    /// Replace it (atomically: readers see the old file or the new one, never a mix).
+    #[default]
+    Replace,
+    /// Refuse with an error and leave it untouched (`--no-clobber`).
+    Refuse,
+}
+
+/// Writes the frame to `path` (PNG or EXR by extension), atomically, with the given policy
+/// for an existing file.
+pub fn write_frame_with(
+    frame: &Frame,
+    path: &Path,
+    cs: ColorSpace,
+    clobber: Clobber,
+) -> Result<()> {
     let format = Format::from_path(path)?;
-    write_atomically(path, |tmp| match format {
+    write_file(path, clobber, |tmp| match format {
         Format::Png => {
             let buf = to_rgb8(frame, cs);
             image::save_buffer_with_format(
@@ -115,9 +136,55 @@ pub fn write_frame(frame: &Frame, path: &Path, cs: ColorSpace) -> Result<()> {
 /// Runs `write` on a temporary path beside `path`, then renames it to `path`. On failure the
 /// temporary file is removed and `path` is untouched.
 pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    write_file(path, Clobber::Replace, write)
+}
+
+/// The refusal `--no-clobber` gives, also usable before doing the work that would be wasted.
+pub fn refuse_existing(path: &Path) -> Result<()> {
+    if path.exists() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                "already exists (not overwritten: --no-clobber)",
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The temporary-file-then-rename write. The data is flushed to disk (`fsync`) before the
+/// rename, so a crash or power loss leaves the old file or the complete new one. With
+/// [`Clobber::Refuse`] the file is put in place with a hard link, which fails if the name
+/// exists (no check-then-write race); where links are unsupported, an existence check and a
+/// rename stand in.
+pub fn write_file(
+    path: &Path,
+    clobber: Clobber,
+    write: impl FnOnce(&Path) -> Result<()>,
+) -> Result<()> {
+    if clobber == Clobber::Refuse {
+        refuse_existing(path)?;
+    }
     let tmp = temp_path(path);
-    let result =
-        write(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    let result = write(&tmp)
+        .and_then(|()| {
+            std::fs::File::open(&tmp)
+                .and_then(|f| f.sync_all())
+                .map_err(|e| Error::io(path, e))
+        })
+        .and_then(|()| match clobber {
+            Clobber::Replace => std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)),
+            Clobber::Refuse => match std::fs::hard_link(&tmp, path) {
+                Ok(()) => {
+                    let _ = std::fs::remove_file(&tmp);
+                    Ok(())
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => refuse_existing(path),
+                Err(_) => refuse_existing(path)
+                    .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))),
+            },
+        });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -193,6 +260,26 @@ mod tests {
         assert!(r.is_err());
         assert_eq!(std::fs::read(&p).unwrap(), b"old");
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn no_clobber_refuses_and_keeps_the_old_file() {
+        let dir = std::env::temp_dir().join(format!("tessera-noclobber-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("keep.png");
+        std::fs::write(&p, b"old").unwrap();
+        let e = write_frame_with(&frame(), &p, ColorSpace::Srgb, Clobber::Refuse).unwrap_err();
+        assert!(e.to_string().contains("already exists"), "{e}");
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        let q = dir.join("new.png");
+        write_frame_with(&frame(), &q, ColorSpace::Srgb, Clobber::Refuse).unwrap();
+        assert_eq!(image::open(&q).unwrap().width(), 2);
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            2,
+            "no temporary left"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -32,29 +32,11 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let bytes = super::read_file(path, MAX_FILE)?;
     let gltf = gltf::Gltf::from_slice(&bytes)
         .map_err(|e| Error::invalid(path, "document", e.to_string()))?;
-    let base = path.parent().unwrap_or(Path::new("."));
     let doc = gltf.document;
-    // Name a missing external buffer file ourselves: the gltf crate's error does not.
-    for b in doc.buffers() {
-        if let gltf::buffer::Source::Uri(uri) = b.source() {
-            if !uri.starts_with("data:") {
-                let file = base.join(percent_decode(uri));
-                if let Err(e) = std::fs::metadata(&file) {
-                    return Err(Error::Invalid {
-                        path: path.to_path_buf(),
-                        element: format!("buffer {}", b.index()),
-                        problem: format!("cannot read '{}': {e}", file.display()),
-                    });
-                }
-            }
-        }
-    }
-    let buffers = gltf::import_buffers(&doc, Some(base), gltf.blob)
-        .map_err(|e| Error::invalid(path, "buffers", e.to_string()))?;
+    let buffers = load_buffers(&doc, gltf.blob, path, limits)?;
     let mut ctx = Ctx {
         doc: &doc,
         path,
-        base,
         limits,
         buffers: &buffers,
         textures: HashMap::new(),
@@ -139,9 +121,8 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
 struct Ctx<'a> {
     doc: &'a gltf::Document,
     path: &'a Path,
-    base: &'a Path,
     limits: &'a Limits,
-    buffers: &'a [gltf::buffer::Data],
+    buffers: &'a [Vec<u8>],
     /// Decoded images by (image index, sRGB).
     textures: HashMap<(usize, bool), Arc<MipMap>>,
     warnings: Vec<String>,
@@ -347,12 +328,19 @@ impl<'a> Ctx<'a> {
             gltf::image::Source::Uri { uri, .. } => {
                 if uri.starts_with("data:") {
                     (
-                        decode_data_uri(uri, self.path, &element)?,
+                        decode_data_uri(uri, self.path, &element, self.limits.max_image_bytes)?,
                         self.path.to_path_buf(),
                     )
                 } else {
-                    let file = self.base.join(percent_decode(uri));
-                    (super::read_file(&file, self.limits.max_image_bytes)?, file)
+                    let file = super::refs::resolve(
+                        self.path,
+                        &element,
+                        &percent_decode(uri),
+                        self.limits,
+                    )?;
+                    let bytes = super::read_file(&file, self.limits.max_image_bytes)
+                        .map_err(|e| Error::invalid(self.path, &element, e.to_string()))?;
+                    (bytes, file)
                 }
             }
         };
@@ -453,7 +441,7 @@ impl<'a> Ctx<'a> {
         if let Some(a) = prim.indices() {
             self.check_accessor(&a, &element)?;
         }
-        let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| d.0.as_slice()));
+        let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| d.as_slice()));
         let positions: Vec<Vec3> = reader
             .read_positions()
             .ok_or_else(|| Error::invalid(self.path, &element, "has no POSITION attribute"))?
@@ -540,12 +528,73 @@ impl<'a> Ctx<'a> {
     }
 }
 
-/// Decodes `data:[<mime>][;base64],<data>`.
-fn decode_data_uri(uri: &str, path: &Path, element: &str) -> Result<Vec<u8>> {
-    let rest = &uri[5..];
+/// Every buffer's bytes: the GLB binary chunk, a `data:` URI, or a file beside the model
+/// (confined to its folder, see [`super::refs`]), each checked against its `byteLength` (a
+/// shorter buffer is an error; a longer one is cut to `byteLength`, as the spec's padding rule
+/// allows).
+fn load_buffers(
+    doc: &gltf::Document,
+    mut blob: Option<Vec<u8>>,
+    path: &Path,
+    limits: &Limits,
+) -> Result<Vec<Vec<u8>>> {
+    let mut out = Vec::new();
+    for b in doc.buffers() {
+        let element = format!("buffer {}", b.index());
+        let mut data = match b.source() {
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                Error::invalid(
+                    path,
+                    &element,
+                    "has no uri, but the file has no GLB binary chunk (or it is used twice)",
+                )
+            })?,
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                decode_data_uri(uri, path, &element, b.length() as u64)?
+            }
+            gltf::buffer::Source::Uri(uri) => {
+                let file = super::refs::resolve(path, &element, &percent_decode(uri), limits)?;
+                super::read_file(&file, MAX_FILE)
+                    .map_err(|e| Error::invalid(path, &element, format!("cannot read it: {e}")))?
+            }
+        };
+        let want = b.length();
+        if data.len() < want {
+            return Err(Error::invalid(
+                path,
+                &element,
+                format!(
+                    "byteLength is {want}, but the data has only {} bytes",
+                    data.len()
+                ),
+            ));
+        }
+        data.truncate(want);
+        out.push(data);
+    }
+    Ok(out)
+}
+
+/// Decodes `data:[<mime>][;base64],<data>`, refusing (before decoding) data that would
+/// decode to more than `max` bytes.
+fn decode_data_uri(uri: &str, path: &Path, element: &str, max: u64) -> Result<Vec<u8>> {
+    let rest = uri.get(5..).unwrap_or("");
     let (meta, data) = rest
         .split_once(',')
         .ok_or_else(|| Error::invalid(path, element, "data URI has no ','"))?;
+    // Base64 decodes 4 characters to 3 bytes; percent-encoding never grows.
+    let decoded = if meta.ends_with(";base64") {
+        data.len() as u64 / 4 * 3
+    } else {
+        data.len() as u64
+    };
+    if decoded > max.saturating_add(3) {
+        return Err(Error::limit(
+            path,
+            format!("{element}: data URI of about {decoded} bytes"),
+            max,
+        ));
+    }
     if meta.ends_with(";base64") {
         base64::engine::general_purpose::STANDARD
             .decode(data.trim())
@@ -697,9 +746,69 @@ mod tests {
             "data:application/octet-stream;base64,AAEC",
             Path::new("x"),
             "b",
+            3,
         )
         .unwrap();
         assert_eq!(d, vec![0, 1, 2]);
-        assert!(decode_data_uri("data:;base64,@@@", Path::new("x"), "b").is_err());
+        assert!(decode_data_uri("data:;base64,@@@", Path::new("x"), "b", 100).is_err());
+        // Refused by size before decoding.
+        let big = format!("data:;base64,{}", "AAAA".repeat(1000));
+        let e = decode_data_uri(&big, Path::new("x"), "buffer 0", 30).unwrap_err();
+        assert!(e.to_string().contains("exceeds the limit"), "{e}");
+    }
+
+    #[test]
+    fn accessor_of_2_pow_31_elements_is_refused_before_allocating() {
+        let bad = HAND_MADE.replace(
+            r#""count": 3, "type": "VEC3""#,
+            r#""count": 2147483648, "type": "VEC3""#,
+        );
+        let e = load_str(&bad, "huge").map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains("accessor 0") && e.contains("limit"), "{e}");
+        // Within the element limit but not within the 36-byte buffer view.
+        let bad = HAND_MADE.replace(
+            r#""count": 3, "type": "VEC3""#,
+            r#""count": 1000000, "type": "VEC3""#,
+        );
+        let e = load_str(&bad, "long").map(|_| ()).unwrap_err().to_string();
+        assert!(
+            e.contains("accessor 0") && e.contains("need 12000000 bytes"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn buffer_shorter_than_its_byte_length_is_refused() {
+        let bad = HAND_MADE.replace(r#""byteLength": 60,"#, r#""byteLength": 6000,"#);
+        let e = load_str(&bad, "short").map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains("buffer 0") && e.contains("only 60 bytes"), "{e}");
+    }
+
+    #[test]
+    fn buffer_uri_outside_the_folder_is_refused() {
+        for uri in ["../secret.bin", "/etc/passwd", "file:///etc/passwd"] {
+            let bad = HAND_MADE.replace(
+                r#""uri": "data:application/octet-stream;base64,"#,
+                &format!(r#""uri": "{uri}", "x": ""#),
+            );
+            let e = load_str(&bad, "outside")
+                .map(|_| ())
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("buffer 0") && e.contains("--allow-outside-paths"),
+                "{uri}: {e}"
+            );
+        }
+        // A missing file inside the folder names the buffer and the file.
+        let bad = HAND_MADE.replace(
+            r#""uri": "data:application/octet-stream;base64,"#,
+            r#""uri": "missing.bin", "x": ""#,
+        );
+        let e = load_str(&bad, "missing")
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("buffer 0") && e.contains("missing.bin"), "{e}");
     }
 }

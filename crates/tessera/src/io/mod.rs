@@ -6,6 +6,7 @@ pub mod image;
 pub mod obj;
 pub mod off;
 pub mod ply;
+pub mod refs;
 pub mod stl;
 pub mod write;
 
@@ -30,6 +31,9 @@ pub struct Limits {
     pub max_image_bytes: u64,
     /// Most vertices or triangles in one mesh (default 2^28).
     pub max_elements: u64,
+    /// Whether references inside model files (glTF `uri`s, OBJ `mtllib`, MTL maps) may be
+    /// absolute or climb out of the model's folder (default false: see [`refs`]).
+    pub allow_outside_paths: bool,
 }
 
 impl Default for Limits {
@@ -38,6 +42,7 @@ impl Default for Limits {
             max_image_side: 16384,
             max_image_bytes: 1 << 30,
             max_elements: 1 << 28,
+            allow_outside_paths: false,
         }
     }
 }
@@ -87,17 +92,35 @@ pub fn load_model(path: &Path, limits: &Limits) -> Result<Loaded> {
     }
 }
 
-/// Reads a whole file, refusing files larger than `max` bytes.
+/// Reads a whole file, refusing files larger than `max` bytes. The size is checked before
+/// reading and the read itself stops at `max + 1` bytes, so a file that reports no length
+/// (a pipe, `/dev/zero`) or grows while we read cannot make us allocate more.
 pub(crate) fn read_file(path: &Path, max: u64) -> Result<Vec<u8>> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    use std::io::Read;
+    let too_big = |n: u64| Error::limit(path, format!("file size {n} bytes"), max);
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a folder, not a file"),
+        ));
+    }
     if meta.len() > max {
+        return Err(too_big(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(max.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > max {
         return Err(Error::limit(
             path,
-            format!("file size {} bytes", meta.len()),
+            format!("file content (more than {max} bytes)"),
             max,
         ));
     }
-    std::fs::read(path).map_err(|e| Error::io(path, e))
+    Ok(bytes)
 }
 
 /// Fan-triangulates a polygon given by vertex indices: (0, i, i+1).
@@ -142,4 +165,23 @@ pub(crate) fn named(mut mesh: crate::mesh::Mesh, path: &Path, fallback: &str) ->
         .unwrap_or(fallback)
         .to_string();
     mesh
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn endless_file_is_cut_at_the_limit() {
+        // /dev/zero reports length 0 and never ends: the read must stop at the cap.
+        let e = read_file(Path::new("/dev/zero"), 1 << 20).unwrap_err();
+        assert!(e.to_string().contains("exceeds the limit"), "{e}");
+    }
+
+    #[test]
+    fn folder_is_not_a_file() {
+        let e = read_file(&std::env::temp_dir(), 1 << 20).unwrap_err();
+        assert!(e.to_string().contains("folder"), "{e}");
+    }
 }

@@ -17,32 +17,56 @@ use std::sync::Arc;
 const MAX_FILE: u64 = 1 << 32;
 
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-    if meta.len() > MAX_FILE {
-        return Err(Error::limit(
-            path,
-            format!("file size {} bytes", meta.len()),
-            MAX_FILE,
-        ));
-    }
+    let bytes = super::read_file(path, MAX_FILE)?;
+    let text = decode_text(&bytes).map_err(|p| Error::invalid(path, "file", p))?;
     let opts = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, mtl) =
-        tobj::load_obj(path, &opts).map_err(|e| Error::invalid(path, "OBJ data", obj_error(&e)))?;
+    // `mtllib` files are found through our reference rules (confined to the OBJ's folder)
+    // and checked before tobj parses them; what goes wrong there becomes a warning.
+    let mtl_problems = std::cell::RefCell::new(Vec::new());
+    let load_mtl = |name: &Path| -> tobj::MTLLoadResult {
+        let reference = name.to_string_lossy();
+        let fail = |msg: String| {
+            mtl_problems.borrow_mut().push(msg);
+            Err(tobj::LoadError::OpenFileFailed)
+        };
+        let file = match super::refs::resolve(path, "mtllib", &reference, limits) {
+            Ok(f) => f,
+            Err(e) => return fail(e.to_string()),
+        };
+        let mtl_text = match super::read_file(&file, MAX_FILE)
+            .and_then(|b| decode_text(&b).map_err(|p| Error::invalid(&file, "file", p)))
+        {
+            Ok(t) => t,
+            Err(e) => return fail(e.to_string()),
+        };
+        if let Some((line, problem)) = check_mtl(&mtl_text) {
+            return fail(format!("{}: line {line}: {problem}", file.display()));
+        }
+        tobj::load_mtl_buf(&mut mtl_text.as_bytes())
+            .or_else(|e| fail(format!("{}: {}", file.display(), obj_error(&e))))
+    };
+    let (models, mtl) = tobj::load_obj_buf(&mut text.as_bytes(), &opts, load_mtl).map_err(|e| {
+        match locate_obj_error(&text) {
+            Some((line, problem)) => Error::invalid(path, format!("line {line}"), problem),
+            None => Error::invalid(path, "OBJ data", obj_error(&e)),
+        }
+    })?;
     let mut warnings = Vec::new();
-    let base = path.parent().unwrap_or(Path::new("."));
     let mats: Vec<tobj::Material> = match mtl {
         Ok(m) => m,
         Err(e) => {
-            warnings.push(format!(
-                "{}: materials not loaded: {}",
-                path.display(),
+            let problems = mtl_problems.borrow();
+            let why = if problems.is_empty() {
                 obj_error(&e)
-            ));
+            } else {
+                problems.join("; ")
+            };
+            warnings.push(format!("{}: materials not loaded: {why}", path.display()));
             Vec::new()
         }
     };
@@ -66,8 +90,13 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         }
         if let Some(map) = &m.diffuse_texture {
             let tex = textures.entry(map.clone()).or_insert_with(|| {
-                let file = base.join(map.replace('\\', "/"));
-                match super::image::read_texture(&file, true, limits) {
+                let file = super::refs::resolve(
+                    path,
+                    &format!("material '{}' map_Kd", m.name),
+                    map,
+                    limits,
+                );
+                match file.and_then(|file| super::image::read_texture(&file, true, limits)) {
                     Ok(t) => Some(Arc::new(MipMap::new(
                         t,
                         DownsampleFilter::Box,
@@ -169,11 +198,168 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     })
 }
 
+/// The file as text: UTF-8 (with or without a byte-order mark), or UTF-16 with a byte-order
+/// mark (some Windows exporters write it), transcoded.
+fn decode_text(bytes: &[u8]) -> std::result::Result<String, String> {
+    let utf16 = |be: bool| -> std::result::Result<String, String> {
+        let units: Vec<u16> = bytes[2..]
+            .chunks_exact(2)
+            .map(|c| {
+                if be {
+                    u16::from_be_bytes([c[0], c[1]])
+                } else {
+                    u16::from_le_bytes([c[0], c[1]])
+                }
+            })
+            .collect();
+        String::from_utf16(&units).map_err(|_| "invalid UTF-16 text".to_string())
+    };
+    match bytes {
+        [0xEF, 0xBB, 0xBF, rest @ ..] => std::str::from_utf8(rest).map(str::to_owned),
+        [0xFE, 0xFF, ..] => return utf16(true),
+        [0xFF, 0xFE, ..] => return utf16(false),
+        _ => std::str::from_utf8(bytes).map(str::to_owned),
+    }
+    .map_err(|e| {
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
+        format!(
+            "line {line}: not UTF-8 text (byte {} is invalid)",
+            e.valid_up_to()
+        )
+    })
+}
+
+/// The first line of an MTL file that tobj would fail on, or panic on (a colour with fewer
+/// than three numbers), with the problem.
+fn check_mtl(text: &str) -> Option<(usize, String)> {
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let Some(key) = words.next() else { continue };
+        let need = match key {
+            "Ka" | "Kd" | "Ks" | "Ke" => 3,
+            "Ns" | "Ni" | "d" => 1,
+            _ => continue,
+        };
+        let ok = words
+            .take(need)
+            .filter(|w| w.parse::<f32>().is_ok())
+            .count()
+            == need;
+        if !ok {
+            return Some((
+                i + 1,
+                format!("'{key}' needs {need} number(s): '{}'", excerpt(line)),
+            ));
+        }
+    }
+    None
+}
+
+/// The first line of an OBJ file that is malformed (by the rules tobj applies), with the
+/// problem: tobj's own errors carry no line number.
+fn locate_obj_error(text: &str) -> Option<(usize, String)> {
+    let numbers = |words: &mut std::str::SplitWhitespace, n: usize| {
+        words.take(n).filter(|w| w.parse::<f32>().is_ok()).count() == n
+    };
+    let total = |key: &str| {
+        text.lines()
+            .filter(|l| l.split_whitespace().next() == Some(key))
+            .count()
+    };
+    let (total_v, total_vt, total_vn) = (total("v"), total("vt"), total("vn"));
+    let (mut v, mut vt, mut vn) = (0usize, 0usize, 0usize);
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let bad = |what: &str| Some((i + 1, format!("{what}: '{}'", excerpt(line))));
+        match words.next() {
+            Some("v") => {
+                if !numbers(&mut words, 3) {
+                    return bad("a position needs three numbers");
+                }
+                let rest: Vec<&str> = words.collect();
+                match rest.len() {
+                    0 => {}
+                    1 if rest[0].parse::<f32>().is_ok_and(|w| w != 0.0) => {}
+                    1 => return bad("the w of a position must be a non-zero number"),
+                    3 => {}
+                    _ => return bad("a position has x y z, optionally w or r g b"),
+                }
+                v += 1;
+            }
+            Some("vt") => {
+                if !numbers(&mut words, 2) {
+                    return bad("a texture coordinate needs at least two numbers");
+                }
+                vt += 1;
+            }
+            Some("vn") => {
+                if !numbers(&mut words, 3) {
+                    return bad("a normal needs three numbers");
+                }
+                vn += 1;
+            }
+            Some("f") | Some("l") => {
+                for corner in words {
+                    let parts: Vec<&str> = corner.split('/').collect();
+                    if parts.len() > 3 {
+                        return bad("a face corner is v, v/vt, v//vn or v/vt/vn");
+                    }
+                    for (k, part) in parts.iter().enumerate() {
+                        if part.is_empty() && k > 0 {
+                            continue;
+                        }
+                        let Ok(x) = part.parse::<i64>() else {
+                            return bad("a face corner index is not a whole number");
+                        };
+                        let (count, so_far, what) = match k {
+                            0 => (total_v, v, "vertex"),
+                            1 => (total_vt, vt, "texture coordinate"),
+                            _ => (total_vn, vn, "normal"),
+                        };
+                        let ok = if x > 0 {
+                            x as u64 <= count as u64
+                        } else {
+                            x < 0 && x.unsigned_abs() <= so_far as u64
+                        };
+                        if !ok {
+                            return bad(&format!(
+                                "face refers to {what} {x}, which does not exist"
+                            ));
+                        }
+                    }
+                }
+            }
+            Some("usemtl")
+                if line
+                    .split_once(' ')
+                    .is_none_or(|(_, n)| n.trim().is_empty()) =>
+            {
+                return bad("'usemtl' needs a material name");
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// A line, shortened for an error message.
+fn excerpt(line: &str) -> String {
+    let t = line.trim();
+    match t.char_indices().nth(60) {
+        Some((i, _)) => format!("{}…", &t[..i]),
+        None => t.to_string(),
+    }
+}
+
 fn obj_error(e: &tobj::LoadError) -> String {
     use tobj::LoadError as E;
     match e {
         E::OpenFileFailed => "cannot open the file".into(),
-        E::ReadError => "cannot read the file (not UTF-8 text?)".into(),
+        E::ReadError => "cannot read the file".into(),
         E::UnrecognizedCharacter => "unrecognized character".into(),
         E::PositionParseError => "a 'v' line has a malformed position".into(),
         E::NormalParseError => "a 'vn' line has a malformed normal".into(),

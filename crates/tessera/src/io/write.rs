@@ -6,8 +6,13 @@ use crate::{Error, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Writes `mesh` to `path` (.obj or .ply).
+/// Writes `mesh` to `path` (.obj or .ply), replacing what was there.
 pub fn write_mesh(mesh: &Mesh, path: &Path) -> Result<()> {
+    write_mesh_with(mesh, path, crate::output::Clobber::Replace)
+}
+
+/// Writes `mesh` to `path` (.obj or .ply) with the given policy for an existing file.
+pub fn write_mesh_with(mesh: &Mesh, path: &Path, clobber: crate::output::Clobber) -> Result<()> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -22,7 +27,7 @@ pub fn write_mesh(mesh: &Mesh, path: &Path) -> Result<()> {
             )))
         }
     };
-    crate::output::write_atomically(path, |tmp| {
+    crate::output::write_file(path, clobber, |tmp| {
         std::fs::write(tmp, text.as_bytes()).map_err(|e| Error::io(path, e))
     })
 }

@@ -127,6 +127,7 @@ fn copy_vertex(mesh: &mut Mesh, i: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Mat4;
     use crate::mesh::{generate, weld::weld_positions};
 
     /// A sphere with shared vertices everywhere (the generator's seam column welded away), and

@@ -94,6 +94,9 @@ pub struct RenderSettings {
     /// Shadow maps (§11.4.4) for every light that has no set-up of its own (None: only lights
     /// with their own `shadow` cast shadows).
     pub shadows: Option<shadow::ShadowSettings>,
+    /// The most samples (width × height × spp) this frame may have ([`MAX_SAMPLES`] unless
+    /// the caller's limits say otherwise: `--max-samples`).
+    pub max_samples: u64,
 }
 
 impl Default for RenderSettings {
@@ -113,11 +116,13 @@ impl Default for RenderSettings {
             threads: None,
             lines: LineSettings::default(),
             shadows: None,
+            max_samples: MAX_SAMPLES,
         }
     }
 }
 
-/// The most samples (width × height × spp) a frame may have: 2^28, about 16k×16k at 1 spp.
+/// The default most samples (width × height × spp) a frame may have: 2^28, about 16k×16k at
+/// 1 spp, or 4K at 32 spp; the colour buffer of that many samples takes 3 GiB.
 pub const MAX_SAMPLES: u64 = 1 << 28;
 /// The most samples on one side of the sample grid (keeps fixed-point coordinates in range).
 pub const MAX_SIDE: u64 = 32768;
@@ -146,10 +151,10 @@ impl RenderSettings {
             )));
         }
         let samples = self.width as u64 * self.height as u64 * (n as u64 * n as u64);
-        if samples > MAX_SAMPLES {
+        if samples > self.max_samples {
             return Err(Error::Parameter(format!(
-                "{}×{} pixels at {} samples each is {samples} samples, more than the limit of {MAX_SAMPLES}",
-                self.width, self.height, self.spp
+                "{}×{} pixels at {} samples each is {samples} samples, more than the limit of {} (raise it with --max-samples)",
+                self.width, self.height, self.spp, self.max_samples
             )));
         }
         if self.width as u64 * n as u64 > MAX_SIDE || self.height as u64 * n as u64 > MAX_SIDE {

@@ -62,7 +62,10 @@ impl MipMap {
                 ));
             }
         }
-        if levels.last().is_none_or(|last| last.width() != 1 || last.height() != 1) {
+        if levels
+            .last()
+            .is_none_or(|last| last.width() != 1 || last.height() != 1)
+        {
             return Err("the last level must be 1×1".into());
         }
         Ok(MipMap { levels })

@@ -1,0 +1,404 @@
+//! Hostile input (issue 8): non-finite and degenerate geometry, crafted files that lie about
+//! their sizes, text encodings and malformed lines. Each test writes its own files.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use tessera::io::Limits;
+use tessera::math::{Mat4, Vec2, Vec3, Vec4};
+use tessera::mesh::Mesh;
+use tessera::render::{render, RenderSettings};
+use tessera::scene::camera::look_at;
+use tessera::scene::{
+    Camera, DrawList, Instance, Material, PlacedCamera, ShadingModel, TextureBinding,
+};
+use tessera::texture::{test_image, DownsampleFilter, Filter, MipMap, Sampler, Wrap};
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tessera-hostile-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Triangles that each break something: NaN, ±∞, zero area, slivers, behind the eye,
+/// straddling the eye plane (w = 0), zero-length and NaN normals, UVs of 1e30 and NaN.
+fn nasty_mesh() -> (Mesh, usize) {
+    let nan = f32::NAN;
+    let inf = f32::INFINITY;
+    let mut positions = Vec::new();
+    let mut normals = Vec::new();
+    let mut uvs = Vec::new();
+    let mut indices = Vec::new();
+    let mut tri = |p: [Vec3; 3], n: [Vec3; 3], t: [Vec2; 3]| {
+        let b = positions.len() as u32;
+        positions.extend(p);
+        normals.extend(n);
+        uvs.extend(t);
+        indices.push([b, b + 1, b + 2]);
+    };
+    let z = Vec3::Z;
+    let (nz, uv0) = ([z; 3], [Vec2::ZERO, Vec2::X, Vec2::Y]);
+    let v = |x: f32, y: f32, zz: f32| Vec3::new(x, y, zz);
+    // Non-finite positions: each of these three must be skipped and counted.
+    tri(
+        [v(nan, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)],
+        nz,
+        uv0,
+    );
+    tri(
+        [v(inf, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)],
+        nz,
+        uv0,
+    );
+    tri(
+        [v(0.0, -inf, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, inf)],
+        nz,
+        uv0,
+    );
+    let skipped = 3;
+    // Zero area (a repeated vertex, and three collinear points) and a sliver.
+    tri(
+        [v(0.0, 0.0, 0.0), v(0.0, 0.0, 0.0), v(1.0, 1.0, 0.0)],
+        nz,
+        uv0,
+    );
+    tri(
+        [v(-1.0, -1.0, 0.0), v(0.0, 0.0, 0.0), v(1.0, 1.0, 0.0)],
+        nz,
+        uv0,
+    );
+    tri(
+        [v(-2.0, 0.0, 0.0), v(2.0, 1e-7, 0.0), v(2.0, 0.0, 0.0)],
+        nz,
+        uv0,
+    );
+    // Behind the camera (eye at z = 5 looking at −z), and straddling its plane.
+    tri(
+        [v(-1.0, 0.0, 9.0), v(1.0, 0.0, 9.0), v(0.0, 1.0, 9.0)],
+        nz,
+        uv0,
+    );
+    tri(
+        [v(-1.0, -0.5, 4.0), v(1.0, -0.5, 6.0), v(0.0, 0.5, 5.0)],
+        nz,
+        uv0,
+    );
+    tri(
+        [v(-3.0, -1.0, -2.0), v(3.0, -1.0, 20.0), v(0.0, 2.0, 5.0)],
+        nz,
+        uv0,
+    );
+    // Zero-length and NaN normals on a good triangle; infinite normals on another.
+    tri(
+        [v(-1.5, -1.5, 0.0), v(-0.5, -1.5, 0.0), v(-1.0, -0.5, 0.0)],
+        [Vec3::ZERO, Vec3::splat(nan), z],
+        uv0,
+    );
+    tri(
+        [v(0.5, -1.5, 0.0), v(1.5, -1.5, 0.0), v(1.0, -0.5, 0.0)],
+        [Vec3::splat(inf), -z, Vec3::ZERO],
+        uv0,
+    );
+    // Huge and NaN texture coordinates.
+    tri(
+        [v(-1.5, 0.5, 0.0), v(-0.5, 0.5, 0.0), v(-1.0, 1.5, 0.0)],
+        nz,
+        [Vec2::splat(1e30), Vec2::new(-1e30, 3.0), Vec2::ZERO],
+    );
+    tri(
+        [v(0.5, 0.5, 0.0), v(1.5, 0.5, 0.0), v(1.0, 1.5, 0.0)],
+        nz,
+        [Vec2::splat(nan), Vec2::new(inf, 0.0), Vec2::new(0.0, -inf)],
+    );
+    // A big, fine triangle so there is something normal to see as well.
+    tri(
+        [v(-4.0, -4.0, -1.0), v(4.0, -4.0, -1.0), v(0.0, 4.0, -1.0)],
+        nz,
+        uv0,
+    );
+    let mesh = Mesh {
+        name: "nasty".into(),
+        positions,
+        normals: Some(normals),
+        uvs: vec![uvs],
+        colors: None,
+        tangents: None,
+        indices,
+    };
+    (mesh, skipped)
+}
+
+#[test]
+fn non_finite_and_degenerate_geometry_never_makes_a_non_finite_pixel() {
+    let (mesh, skipped) = nasty_mesh();
+    let mesh = Arc::new(mesh);
+    let tex = Arc::new(MipMap::new(
+        test_image::checkerboard(64, 8, Vec4::ONE, Vec4::new(0.0, 0.0, 0.0, 1.0)),
+        DownsampleFilter::Box,
+        (Wrap::Repeat, Wrap::Repeat),
+    ));
+    let cam = PlacedCamera {
+        camera: Camera::perspective(1.2, 0.1, Some(100.0)),
+        world_from_camera: look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y),
+    };
+    let models = [
+        ShadingModel::Unlit,
+        ShadingModel::Lambert,
+        ShadingModel::Phong,
+        ShadingModel::BlinnPhong,
+        ShadingModel::Gooch,
+        ShadingModel::Toon,
+    ];
+    let filters = [
+        Filter::Nearest,
+        Filter::Bilinear,
+        Filter::NearestLevel,
+        Filter::Trilinear,
+        Filter::Anisotropic,
+        Filter::Ewa,
+    ];
+    for (i, &model) in models.iter().enumerate() {
+        let filter = filters[i % filters.len()];
+        let material = Arc::new(Material {
+            model,
+            base_color: Vec4::ONE,
+            specular: Vec3::splat(0.5),
+            shininess: 40.0,
+            base_color_texture: Some(TextureBinding::new(
+                tex.clone(),
+                Sampler::new(filter, Wrap::Repeat),
+            )),
+            ..Default::default()
+        });
+        let mut dl = DrawList {
+            instances: vec![Instance::new(mesh.clone(), material, Mat4::IDENTITY)],
+            ..Default::default()
+        };
+        dl.lights = tessera::scene::file::default_lights(&cam);
+        let mut settings = RenderSettings {
+            width: 96,
+            height: 64,
+            spp: 4,
+            filter_override: Some(filter),
+            threads: Some(2),
+            ..Default::default()
+        };
+        settings.lines.silhouettes = true;
+        settings.lines.creases = true;
+        settings.lines.wireframe = i % 2 == 0;
+        if i == 3 {
+            settings.shadows = Some(Default::default());
+        }
+        let (frame, stats) = render(&dl, &cam, &settings, None).unwrap();
+        let bad = frame.pixels.iter().filter(|p| !p.is_finite()).count();
+        assert_eq!(bad, 0, "{model:?} / {filter:?}: {bad} non-finite pixels");
+        assert_eq!(
+            stats.non_finite, skipped,
+            "{model:?}: skipped triangles counted"
+        );
+        // The good triangle is drawn: the centre pixel is not background.
+        let c = frame.pixel(48, 40);
+        assert!(
+            c != settings.background,
+            "{model:?}: nothing drawn at the centre"
+        );
+    }
+}
+
+/// CRC-32 (IEEE), for writing PNG chunks by hand.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = 0xFFFF_FFFFu32;
+    for &b in bytes {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+fn png_header(w: u32, h: u32) -> Vec<u8> {
+    let mut v = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = b"IHDR".to_vec();
+    ihdr.extend(w.to_be_bytes());
+    ihdr.extend(h.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]); // 8-bit RGB
+    v.extend(13u32.to_be_bytes());
+    v.extend(&ihdr);
+    v.extend(crc32(&ihdr).to_be_bytes());
+    // A token IDAT and IEND: the decoder must refuse before it gets here.
+    for (name, data) in [
+        (&b"IDAT"[..], &[0x78u8, 0x9c, 0x03, 0, 0, 0, 0, 1][..]),
+        (b"IEND", &[]),
+    ] {
+        let mut chunk = name.to_vec();
+        chunk.extend(data);
+        v.extend((data.len() as u32).to_be_bytes());
+        v.extend(&chunk);
+        v.extend(crc32(&chunk).to_be_bytes());
+    }
+    v
+}
+
+#[test]
+fn png_claiming_100000_squared_is_refused_before_allocating() {
+    let d = scratch("png");
+    let p = d.join("huge.png");
+    std::fs::write(&p, png_header(100_000, 100_000)).unwrap();
+    let e = tessera::io::image::read_texture(&p, true, &Limits::default()).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("huge.png") && msg.contains("limit"), "{msg}");
+    // The same header within the side limit but over the byte limit.
+    let p = d.join("wide.png");
+    std::fs::write(&p, png_header(16000, 16000)).unwrap();
+    let small = Limits {
+        max_image_bytes: 64 << 20,
+        ..Limits::default()
+    };
+    let msg = tessera::io::image::read_texture(&p, true, &small)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("limit"), "{msg}");
+    // A correct tiny header is accepted as far as the header goes (the data is garbage).
+    let p = d.join("tiny.png");
+    std::fs::write(&p, png_header(1, 1)).unwrap();
+    let r = tessera::io::image::read_texture(&p, true, &Limits::default());
+    if let Err(e) = r {
+        assert!(!e.to_string().contains("limit"), "{e}");
+    }
+}
+
+#[test]
+fn ply_and_stl_counts_are_checked_against_the_file_length() {
+    let d = scratch("counts");
+    let ply = d.join("liar.ply");
+    std::fs::write(
+        &ply,
+        "ply\nformat binary_little_endian 1.0\nelement vertex 200000000\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\0\0\0\0",
+    )
+    .unwrap();
+    let msg = tessera::io::load_model(&ply, &Limits::default())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("liar.ply") && msg.contains("element counts") && msg.contains("15 bytes"),
+        "{msg}"
+    );
+    // Over the element limit.
+    let few = Limits {
+        max_elements: 1000,
+        ..Limits::default()
+    };
+    std::fs::write(
+        &ply,
+        "ply\nformat ascii 1.0\nelement vertex 5000\nproperty float x\nend_header\n",
+    )
+    .unwrap();
+    let msg = tessera::io::load_model(&ply, &few)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("count 5000") && msg.contains("limit of 1000"),
+        "{msg}"
+    );
+
+    // Binary STL: an 80-byte header, then a triangle count of 2^31 with no triangles after it.
+    let stl = d.join("liar.stl");
+    let mut b = vec![0u8; 80];
+    b.extend((1u32 << 31).to_le_bytes());
+    b.extend([0u8; 50]);
+    std::fs::write(&stl, &b).unwrap();
+    let msg = tessera::io::load_model(&stl, &Limits::default())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("liar.stl") && msg.contains("says 2147483648 triangles"),
+        "{msg}"
+    );
+}
+
+fn load_obj(dir: &Path, name: &str, bytes: &[u8]) -> tessera::Result<tessera::io::Loaded> {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    tessera::io::load_model(&p, &Limits::default())
+}
+
+#[test]
+fn obj_errors_name_the_line_and_utf16_is_read() {
+    let d = scratch("obj");
+    let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    // UTF-16 with a byte-order mark, both byte orders, gives the same triangle as UTF-8.
+    let mut be = vec![0xFE, 0xFF];
+    let mut le = vec![0xFF, 0xFE];
+    for u in text.encode_utf16() {
+        be.extend(u.to_be_bytes());
+        le.extend(u.to_le_bytes());
+    }
+    for (name, bytes) in [("be.obj", be), ("le.obj", le)] {
+        let l = load_obj(&d, name, &bytes).unwrap();
+        let dl = l.scene.flatten().unwrap();
+        assert_eq!(dl.instances[0].mesh.indices.len(), 1, "{name}");
+    }
+    let bom8 = [&[0xEF, 0xBB, 0xBF][..], text.as_bytes()].concat();
+    assert!(load_obj(&d, "bom8.obj", &bom8).is_ok());
+    // Malformed lines: the error names the line.
+    for (body, line, what) in [
+        ("v 0 0 0\nv 1 0 x\nv 0 1 0\nf 1 2 3\n", 2, "three numbers"),
+        (
+            "v 0 0 0\nv 1 0 0\n\nv 0 1 0\nvt 0.5\nf 1 2 3\n",
+            5,
+            "texture coordinate",
+        ),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n", 4, "vertex 7"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n", 4, "vertex -4"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3/a\n", 4, "whole number"),
+        ("v 0 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", 1, "non-zero"),
+    ] {
+        let e = load_obj(&d, "bad.obj", body.as_bytes())
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("line {line}")) && e.contains(what),
+            "{body:?}: {e}"
+        );
+    }
+    let e = load_obj(&d, "latin1.obj", b"# caf\xe9\nv 0 0 0\n")
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 1") && e.contains("UTF-8"), "{e}");
+}
+
+#[test]
+fn malformed_mtl_is_a_warning_with_its_line_not_a_panic() {
+    let d = scratch("mtl");
+    // tobj panics on a colour with fewer than three numbers; we must not reach it.
+    std::fs::write(
+        d.join("m.mtl"),
+        "newmtl a\nKd 0.5 0.5 0.5\nnewmtl b\nKs 1 1\n",
+    )
+    .unwrap();
+    let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl b\nf 1 2 3\n";
+    let l = load_obj(&d, "t.obj", obj.as_bytes()).unwrap();
+    let w = l.warnings.join("\n");
+    assert!(
+        w.contains("m.mtl") && w.contains("line 4") && w.contains("'Ks'"),
+        "{w}"
+    );
+    // An MTL texture outside the folder is refused (a warning), inside it is used.
+    std::fs::write(d.join("m.mtl"), "newmtl a\nKd 1 1 1\nmap_Kd /etc/passwd\n").unwrap();
+    let l = load_obj(&d, "t2.obj", obj.replace("usemtl b", "usemtl a").as_bytes()).unwrap();
+    let w = l.warnings.join("\n");
+    assert!(
+        w.contains("map_Kd") && w.contains("--allow-outside-paths"),
+        "{w}"
+    );
+}
