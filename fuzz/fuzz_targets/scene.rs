@@ -4,7 +4,7 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let dir = tessera_fuzz::scratch();
     let name = dir.join("f.toml");
-    let Ok(mut sc) = tessera::scene::file::parse_scene(text, &name, &dir, &tessera_fuzz::limits())
+    let Ok(mut sc) = tessera::scene::file::parse_scene(text, &name, &dir, &tessera_fuzz::scene_limits())
     else {
         return;
     };
@@ -12,6 +12,9 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     sc.settings.height = sc.settings.height.min(32);
     sc.settings.spp = sc.settings.spp.min(4);
     sc.settings.threads = Some(1);
+    if let Some(st) = &mut sc.settings.shadows {
+        st.resolution = st.resolution.min(64);
+    }
     let triangles: usize = sc.draw.instances.iter().map(|i| i.mesh.indices.len()).sum();
     if triangles <= 50_000 {
         if let Ok((frame, _)) = tessera::render::render(&sc.draw, &sc.camera, &sc.settings, None) {

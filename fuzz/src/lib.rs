@@ -18,6 +18,17 @@ pub fn limits() -> Limits {
     }
 }
 
+/// Tighter limits for scene files, whose one-line requests (a 2048² built-in texture, a
+/// 10⁶-triangle generated sphere) would otherwise make each execution take a second.
+pub fn scene_limits() -> Limits {
+    Limits {
+        max_image_side: 256,
+        max_image_bytes: 4 << 20,
+        max_elements: 1 << 16,
+        ..Limits::default()
+    }
+}
+
 /// A scratch folder of this process's own.
 pub fn scratch() -> PathBuf {
     let d = std::env::temp_dir().join(format!("tessera-fuzz-{}", std::process::id()));

@@ -370,11 +370,28 @@ fn obj_errors_name_the_line_and_utf16_is_read() {
             "{body:?}: {e}"
         );
     }
-    let e = load_obj(&d, "latin1.obj", b"# caf\xe9\nv 0 0 0\n")
+    // Latin-1 names (legacy exporters) are read, with a warning naming the first such line.
+    let latin1 = b"v 0 0 0\nv 1 0 0\nv 0 1 0\ng Terraind\xe6k\nf 1 2 3\n";
+    let l = load_obj(&d, "latin1.obj", latin1).unwrap();
+    let w = l.warnings.join("\n");
+    assert!(
+        w.contains("line 4 is not UTF-8") && w.contains("Latin-1"),
+        "{w}"
+    );
+    // A nameless `usemtl` means the default material, not an error.
+    let l = load_obj(
+        &d,
+        "nameless.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl\nf 1 2 3\n",
+    )
+    .unwrap();
+    assert!(l.warnings.join("\n").contains("without a name"));
+    // Binary junk is refused.
+    let e = load_obj(&d, "junk.obj", b"v 0 0 0\n\x00\xff\xfe")
         .map(|_| ())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("line 1") && e.contains("UTF-8"), "{e}");
+    assert!(e.contains("binary data"), "{e}");
 }
 
 #[test]
@@ -392,6 +409,15 @@ fn malformed_mtl_is_a_warning_with_its_line_not_a_panic() {
     assert!(
         w.contains("m.mtl") && w.contains("line 4") && w.contains("'Ks'"),
         "{w}"
+    );
+    // One number is r = g = b, as the MTL definition allows (tobj alone panics on it).
+    std::fs::write(d.join("m.mtl"), "newmtl b\nKd 0.25\n").unwrap();
+    let l = load_obj(&d, "t1.obj", obj.as_bytes()).unwrap();
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+    let dl = l.scene.flatten().unwrap();
+    assert_eq!(
+        dl.instances[0].material.base_color,
+        Vec4::new(0.25, 0.25, 0.25, 1.0)
     );
     // An MTL texture outside the folder is refused (a warning), inside it is used.
     std::fs::write(d.join("m.mtl"), "newmtl a\nKd 1 1 1\nmap_Kd /etc/passwd\n").unwrap();

@@ -265,3 +265,121 @@ fn recursive_nodes_are_refused_not_followed() {
     let e = l.scene.flatten().unwrap_err().to_string();
     assert!(e.contains("cycle"), "{e}");
 }
+
+/// The odd-but-valid and malformed files the reliability issue lists, each with the outcome
+/// it must have: rendered (with something in view), or refused with a message naming the file
+/// and the problem.
+#[test]
+fn listed_oddities_render_or_fail_cleanly() {
+    enum Want {
+        Renders,
+        Fails(&'static str),
+    }
+    use Want::*;
+    let cases = [
+        ("glTF2/BoxBadNormals-glTF-Binary/BoxBadNormals.glb", Renders),
+        // "scene": 0 with no scenes array; a scene with no "nodes" (required by the schema).
+        (
+            "glTF2/TestNoRootNode/NoScene.gltf",
+            Fails("scene: Index out of bounds"),
+        ),
+        (
+            "glTF2/TestNoRootNode/SceneWithoutNodes.gltf",
+            Fails("missing field `nodes`"),
+        ),
+        ("OBJ/box_UTF16BE.obj", Renders),
+        ("OBJ/box_longline.obj", Renders),
+        ("OBJ/box_without_lineending.obj", Renders),
+        ("OBJ/concave_polygon.obj", Renders),
+        ("OBJ/testline.obj", Renders),
+        // "3.1+e2" is not a number: the line is named.
+        (
+            "OBJ/number_formats.obj",
+            Fails("line 11: a position needs three numbers"),
+        ),
+        (
+            "OBJ/point_cloud.obj",
+            Fails("contains no faces (only points"),
+        ),
+        (
+            "OBJ/testpoints.obj",
+            Fails("contains no faces (only points"),
+        ),
+    ];
+    for (rel, want) in cases {
+        let path = model(rel);
+        let r = scene_from_model(&path, settings(), &Limits::default(), true)
+            .and_then(|s| render(&s.draw, &s.camera, &s.settings, None).map(|(f, _)| f));
+        match (want, r) {
+            (Renders, Ok(frame)) => {
+                assert!(frame.pixels.iter().all(|c| c.is_finite()), "{rel}");
+                assert!(coverage(&frame) > 0.01, "{rel}: nothing in view");
+            }
+            (Fails(what), Err(e)) => {
+                let e = e.to_string();
+                assert!(
+                    e.contains(&*path.to_string_lossy()) && e.contains(what),
+                    "{rel}: {e}"
+                );
+            }
+            (Renders, Err(e)) => panic!("{rel} should render: {e}"),
+            (Fails(what), Ok(_)) => panic!("{rel} should fail with '{what}'"),
+        }
+    }
+}
+
+/// Every model file of a supported kind in the whole corpus: it loads and renders to finite
+/// pixels, or it is refused with a message that names it — and never through the panic guard
+/// of `load_model` (that guard is a last resort, not a way of handling input).
+#[test]
+fn every_corpus_model_renders_or_fails_cleanly() {
+    fn walk(d: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        let Ok(rd) = std::fs::read_dir(d) else { return };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if tessera::io::is_model_file(&p) {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&common::models(), &mut files);
+    files.sort();
+    assert!(files.len() >= 90, "{} model files", files.len());
+    let small = RenderSettings {
+        width: 32,
+        height: 24,
+        threads: Some(2),
+        ..Default::default()
+    };
+    let (mut ok, mut refused) = (0, 0);
+    for f in &files {
+        let r = scene_from_model(f, small.clone(), &Limits::default(), true)
+            .and_then(|s| render(&s.draw, &s.camera, &s.settings, None));
+        match r {
+            Ok((frame, _)) => {
+                assert!(
+                    frame.pixels.iter().all(|c| c.is_finite()),
+                    "{}",
+                    f.display()
+                );
+                ok += 1;
+            }
+            Err(e) => {
+                let e = e.to_string();
+                assert!(
+                    e.contains(&*f.to_string_lossy()),
+                    "error names the file: {e}"
+                );
+                assert!(!e.contains("panic"), "{e}");
+                refused += 1;
+            }
+        }
+    }
+    // assimp-testmodels 5.2.5: 55 of its 100 files render. The rest are glTF 1.0 (7), files
+    // requiring Draco or KHR_technique_webgl (2), point or line sets (12), and files malformed
+    // on purpose. A loader that refused more would fail here.
+    assert!(ok >= 55, "{ok} rendered, {refused} refused");
+}

@@ -30,6 +30,7 @@ const MAX_FILE: u64 = 1 << 31;
 
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let bytes = super::read_file(path, MAX_FILE)?;
+    preflight(&bytes, path)?;
     let gltf = gltf::Gltf::from_slice(&bytes)
         .map_err(|e| Error::invalid(path, "document", e.to_string()))?;
     let doc = gltf.document;
@@ -526,6 +527,85 @@ impl<'a> Ctx<'a> {
         m.ensure_normals();
         Ok(Some(m))
     }
+}
+
+/// The extensions tessera implements; a file that requires any other is refused by name.
+const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_materials_unlit",
+    "KHR_lights_punctual",
+    "KHR_texture_transform",
+];
+
+/// Checks, before the full parse, what the gltf crate would report only as a schema error deep
+/// in the file: a glTF 1.0 document (a different schema), a binary container of another
+/// version, an extension the file requires that we do not implement (Draco compression, …).
+fn preflight(bytes: &[u8], path: &Path) -> Result<()> {
+    let u32_at = |o: usize| {
+        bytes
+            .get(o..o + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    let json = if bytes.starts_with(b"glTF") {
+        match u32_at(4) {
+            Some(2) => {}
+            Some(v) => {
+                return Err(Error::unsupported(
+                    path,
+                    format!("binary glTF version {v} (tessera reads glTF 2.0)"),
+                ))
+            }
+            None => return Ok(()),
+        }
+        let Some(len) = u32_at(12) else { return Ok(()) };
+        match bytes.get(20..20usize.saturating_add(len as usize)) {
+            Some(j) => j,
+            None => return Ok(()), // the full parse names the truncation
+        }
+    } else {
+        bytes
+    };
+    let Ok(doc) = serde_json::from_slice::<serde_json::Value>(json) else {
+        return Ok(()); // the full parse gives the syntax error with its position
+    };
+    let version = doc.pointer("/asset/version").and_then(|v| v.as_str());
+    // glTF 1.0 keeps its objects in maps keyed by name, 2.0 in arrays.
+    let v1_maps = ["accessors", "meshes", "nodes"]
+        .iter()
+        .any(|k| doc.get(*k).is_some_and(|v| v.is_object()));
+    match version {
+        Some(v) if !v.starts_with("2.") => {
+            return Err(Error::unsupported(
+                path,
+                format!("glTF version {v} (tessera reads glTF 2.0)"),
+            ))
+        }
+        None if v1_maps => {
+            return Err(Error::unsupported(
+                path,
+                "glTF 1.0 (objects keyed by name; tessera reads glTF 2.0)",
+            ))
+        }
+        _ => {}
+    }
+    if let Some(req) = doc.get("extensionsRequired").and_then(|r| r.as_array()) {
+        let missing: Vec<&str> = req
+            .iter()
+            .filter_map(|e| e.as_str())
+            .filter(|e| !SUPPORTED_EXTENSIONS.contains(e))
+            .collect();
+        if !missing.is_empty() {
+            return Err(Error::unsupported(
+                path,
+                format!(
+                    "required extension{} {} (tessera implements {})",
+                    if missing.len() > 1 { "s" } else { "" },
+                    missing.join(", "),
+                    SUPPORTED_EXTENSIONS.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Every buffer's bytes: the GLB binary chunk, a `data:` URI, or a file beside the model

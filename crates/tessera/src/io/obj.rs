@@ -18,7 +18,18 @@ const MAX_FILE: u64 = 1 << 32;
 
 pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let bytes = super::read_file(path, MAX_FILE)?;
-    let text = decode_text(&bytes).map_err(|p| Error::invalid(path, "file", p))?;
+    let (mut text, fallback) = decode_text(&bytes).map_err(|p| Error::invalid(path, "file", p))?;
+    let mut warnings: Vec<String> = fallback
+        .into_iter()
+        .map(|w| format!("{}: {w}", path.display()))
+        .collect();
+    let dropped = drop_empty_usemtl(&mut text);
+    if dropped > 0 {
+        warnings.push(format!(
+            "{}: {dropped} 'usemtl' line(s) without a name: the default material is used there",
+            path.display()
+        ));
+    }
     let opts = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
@@ -40,13 +51,17 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         };
         let mtl_text = match super::read_file(&file, MAX_FILE)
             .and_then(|b| decode_text(&b).map_err(|p| Error::invalid(&file, "file", p)))
+            .map(|(t, _)| t)
         {
             Ok(t) => t,
             Err(e) => return fail(e.to_string()),
         };
-        if let Some((line, problem)) = check_mtl(&mtl_text) {
-            return fail(format!("{}: line {line}: {problem}", file.display()));
-        }
+        let mtl_text = match normalize_mtl(&mtl_text) {
+            Ok(t) => t,
+            Err((line, problem)) => {
+                return fail(format!("{}: line {line}: {problem}", file.display()))
+            }
+        };
         tobj::load_mtl_buf(&mut mtl_text.as_bytes())
             .or_else(|e| fail(format!("{}: {}", file.display(), obj_error(&e))))
     };
@@ -56,7 +71,6 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             None => Error::invalid(path, "OBJ data", obj_error(&e)),
         }
     })?;
-    let mut warnings = Vec::new();
     let mats: Vec<tobj::Material> = match mtl {
         Ok(m) => m,
         Err(e) => {
@@ -189,7 +203,11 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         });
     }
     if prims.is_empty() {
-        return Err(Error::invalid(path, "file", "contains no faces"));
+        return Err(Error::invalid(
+            path,
+            "file",
+            "contains no faces (only points or lines, if anything: tessera draws triangles)",
+        ));
     }
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("obj");
     Ok(Loaded {
@@ -198,9 +216,12 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     })
 }
 
-/// The file as text: UTF-8 (with or without a byte-order mark), or UTF-16 with a byte-order
-/// mark (some Windows exporters write it), transcoded.
-fn decode_text(bytes: &[u8]) -> std::result::Result<String, String> {
+/// The file as text, and a warning if it needed a fallback: UTF-8 (with or without a
+/// byte-order mark); UTF-16 with a byte-order mark (some Windows exporters write it),
+/// transcoded; anything else read as Latin-1 (every byte is a character; legacy exporters
+/// write material and group names in it), with a warning naming the first line that is not
+/// UTF-8.
+fn decode_text(bytes: &[u8]) -> std::result::Result<(String, Option<String>), String> {
     let utf16 = |be: bool| -> std::result::Result<String, String> {
         let units: Vec<u16> = bytes[2..]
             .chunks_exact(2)
@@ -214,49 +235,85 @@ fn decode_text(bytes: &[u8]) -> std::result::Result<String, String> {
             .collect();
         String::from_utf16(&units).map_err(|_| "invalid UTF-16 text".to_string())
     };
-    match bytes {
-        [0xEF, 0xBB, 0xBF, rest @ ..] => std::str::from_utf8(rest).map(str::to_owned),
-        [0xFE, 0xFF, ..] => return utf16(true),
-        [0xFF, 0xFE, ..] => return utf16(false),
-        _ => std::str::from_utf8(bytes).map(str::to_owned),
-    }
-    .map_err(|e| {
-        let line = bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1;
-        format!(
-            "line {line}: not UTF-8 text (byte {} is invalid)",
-            e.valid_up_to()
-        )
-    })
-}
-
-/// The first line of an MTL file that tobj would fail on, or panic on (a colour with fewer
-/// than three numbers), with the problem.
-fn check_mtl(text: &str) -> Option<(usize, String)> {
-    for (i, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        let Some(key) = words.next() else { continue };
-        let need = match key {
-            "Ka" | "Kd" | "Ks" | "Ke" => 3,
-            "Ns" | "Ni" | "d" => 1,
-            _ => continue,
-        };
-        let ok = words
-            .take(need)
-            .filter(|w| w.parse::<f32>().is_ok())
-            .count()
-            == need;
-        if !ok {
-            return Some((
-                i + 1,
-                format!("'{key}' needs {need} number(s): '{}'", excerpt(line)),
-            ));
+    let utf8 = match bytes {
+        [0xFE, 0xFF, ..] => return utf16(true).map(|t| (t, None)),
+        [0xFF, 0xFE, ..] => return utf16(false).map(|t| (t, None)),
+        [0xEF, 0xBB, 0xBF, rest @ ..] => rest,
+        _ => bytes,
+    };
+    match std::str::from_utf8(utf8) {
+        Ok(t) => Ok((t.to_owned(), None)),
+        Err(e) => {
+            if utf8.contains(&0) {
+                return Err("binary data, not OBJ text".into());
+            }
+            let line = utf8[..e.valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
+                + 1;
+            let text: String = utf8.iter().map(|&b| b as char).collect();
+            Ok((
+                text,
+                Some(format!(
+                    "line {line} is not UTF-8: the file was read as Latin-1"
+                )),
+            ))
         }
     }
-    None
+}
+
+/// Drops `usemtl` lines without a name (tobj refuses them; exporters write them for "no
+/// material"), so the faces after them get the default material. Returns the count dropped.
+fn drop_empty_usemtl(text: &mut String) -> usize {
+    let empty = |l: &str| {
+        let mut w = l.split_whitespace();
+        w.next() == Some("usemtl") && w.next().is_none()
+    };
+    let n = text.lines().filter(|l| empty(l)).count();
+    if n > 0 {
+        *text = text
+            .lines()
+            .map(|l| {
+                if empty(l) {
+                    "usemtl tessera-default-material"
+                } else {
+                    l
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+    }
+    n
+}
+
+/// The MTL text made safe for tobj, or the first line it would fail on (or panic on: a colour
+/// with fewer than three numbers) with the problem. The MTL definition lets a colour give only
+/// r (`Ks 0`), meaning g = b = r: those lines are expanded to three numbers here.
+fn normalize_mtl(text: &str) -> std::result::Result<String, (usize, String)> {
+    let mut out = String::with_capacity(text.len() + 64);
+    for (i, line) in text.lines().enumerate() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let number = |k: usize| words.get(k).is_some_and(|w| w.parse::<f32>().is_ok());
+        let bad = |what: String| Err((i + 1, format!("{what}: '{}'", excerpt(line))));
+        match words.first().copied() {
+            Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) => {
+                if number(1) && number(2) && number(3) {
+                    out.push_str(line);
+                } else if number(1) && words.len() == 2 {
+                    out.push_str(&format!("{key} {0} {0} {0}", words[1]));
+                } else {
+                    return bad(format!("'{key}' needs r, or r g b"));
+                }
+            }
+            Some(key @ ("Ns" | "Ni" | "d")) if !number(1) => {
+                return bad(format!("'{key}' needs a number"));
+            }
+            _ => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    Ok(out)
 }
 
 /// The first line of an OBJ file that is malformed (by the rules tobj applies), with the

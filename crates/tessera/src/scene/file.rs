@@ -578,6 +578,30 @@ pub fn parse_scene(
         };
         let mut scene = match (&o.shape, &o.file) {
             (Some(shape), None) => {
+                // Triangles the generator will make, checked against the element limit before
+                // it allocates (a scene file is text: `segments = 4000000000` is one line).
+                let tris: u64 = {
+                    let seg = |d: u32| o.segments.unwrap_or(d).max(3) as u64;
+                    let rings = |d: u32| o.rings.unwrap_or(d).max(2) as u64;
+                    match shape.as_str() {
+                        "sphere" => 2 * seg(64) * rings(32),
+                        "torus" => 2 * seg(96) * rings(48),
+                        "plane" => 2 * (o.divisions.unwrap_or(1).max(1) as u64).pow(2),
+                        "cylinder" | "tube" => 4 * seg(48),
+                        "mobius" => 4 * seg(64),
+                        "bumpy_sphere" => {
+                            2 * o.slices.unwrap_or(1000) as u64 * o.stacks.unwrap_or(501) as u64
+                        }
+                        _ => 0,
+                    }
+                };
+                if tris > limits.max_elements {
+                    return Err(Error::limit(
+                        name,
+                        format!("{el}: shape '{shape}' of {tris} triangles"),
+                        limits.max_elements,
+                    ));
+                }
                 let mesh = match shape.as_str() {
                     "sphere" => generate::uv_sphere(
                         o.radius.unwrap_or(1.0),
