@@ -428,3 +428,30 @@ fn malformed_mtl_is_a_warning_with_its_line_not_a_panic() {
         "{w}"
     );
 }
+
+#[test]
+fn gltf_node_with_two_parents_is_refused_before_it_multiplies() {
+    // Nine levels of nodes naming the next one ten times each, then a mesh: 10^9 instances if
+    // walked. glTF requires a forest, so the loader refuses it with the node named.
+    let d = scratch("laughs");
+    let mut nodes: Vec<String> = (1..10)
+        .map(|i| format!("{{\"children\": [{}]}}", vec![i.to_string(); 10].join(",")))
+        .collect();
+    nodes.push("{\"mesh\": 0}".into());
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+        "nodes": [{}],
+        "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
+        "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}}],
+        "bufferViews": [{{"buffer": 0, "byteLength": 36}}],
+        "buffers": [{{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}}]}}"#,
+        nodes.join(",")
+    );
+    let p = d.join("laughs.gltf");
+    std::fs::write(&p, json).unwrap();
+    let e = tessera::io::load_model(&p, &Limits::default())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("node 1") && e.contains("one parent"), "{e}");
+}

@@ -94,6 +94,26 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             light: node.light().map(|l| light(&l)),
         });
     }
+    // glTF's node hierarchy is a forest: no node has two parents (or one parent twice). A file
+    // that breaks this can name one subtree through exponentially many paths (ten levels of ten
+    // references each is 10^10 instances), so it is refused here, before it is walked.
+    let mut parent: Vec<Option<usize>> = vec![None; scene.nodes.len()];
+    for (i, n) in scene.nodes.iter().enumerate() {
+        for &c in &n.children {
+            if let Some(slot) = parent.get_mut(c) {
+                if let Some(first) = *slot {
+                    return Err(Error::invalid(
+                        path,
+                        format!("node {c}"),
+                        format!(
+                            "is a child of node {first} and again of node {i} (glTF allows one parent)"
+                        ),
+                    ));
+                }
+                *slot = Some(i);
+            }
+        }
+    }
     scene.roots = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s.nodes().map(|n| n.index()).collect(),
         None => {

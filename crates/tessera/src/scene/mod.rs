@@ -136,6 +136,9 @@ impl DrawList {
 
 /// Deeper hierarchies than this are refused (a guard against hostile files).
 pub const MAX_NODE_DEPTH: usize = 1024;
+/// A graph that expands to more node visits than this is refused: a node reached through many
+/// paths (shared children, level after level) multiplies, like nested entity expansion in XML.
+pub const MAX_NODE_VISITS: usize = 1 << 22;
 
 impl Scene {
     /// Adds a node and returns its index.
@@ -164,6 +167,7 @@ impl Scene {
             .rev()
             .map(|&r| (r, Mat4::IDENTITY, 0, true))
             .collect();
+        let mut visits = 0usize;
         while let Some((i, parent, depth, entering)) = stack.pop() {
             let node = self.nodes.get(i).ok_or_else(|| {
                 Error::Parameter(format!(
@@ -184,6 +188,12 @@ impl Scene {
             if depth > MAX_NODE_DEPTH {
                 return Err(Error::Parameter(format!(
                     "scene graph is deeper than {MAX_NODE_DEPTH} levels at node {i}"
+                )));
+            }
+            visits += 1;
+            if visits > MAX_NODE_VISITS {
+                return Err(Error::Parameter(format!(
+                    "scene graph expands to more than {MAX_NODE_VISITS} node instances (nodes shared through many paths)"
                 )));
             }
             on_path[i] = true;
@@ -335,6 +345,22 @@ mod tests {
             });
         }
         assert_eq!(s.flatten().unwrap().instances.len(), 2);
+    }
+
+    #[test]
+    fn exponential_sharing_is_refused_not_expanded() {
+        // Ten levels, each node naming the next ten times: 10^9 leaf paths.
+        let mut s = Scene::default();
+        let mut next = s.add_node(Node::default());
+        for _ in 0..9 {
+            next = s.add_node(Node {
+                children: vec![next; 10],
+                ..Default::default()
+            });
+        }
+        s.roots.push(next);
+        let e = s.flatten().unwrap_err().to_string();
+        assert!(e.contains("node instances"), "{e}");
     }
 
     #[test]
