@@ -46,7 +46,8 @@ struct GlobalArgs {
     /// Largest image (texture) side a file may declare, in pixels [default: 16384].
     #[arg(long, global = true, value_name = "PIXELS")]
     max_image_side: Option<u32>,
-    /// Largest decoded image a file may need, in bytes [default: 1 GiB].
+    /// Largest decoded image, in bytes of float RGBA texels (16 per texel) [default: 1 GiB,
+    /// 8192×8192].
     #[arg(long, global = true, value_name = "BYTES")]
     max_image_bytes: Option<u64>,
     /// Most vertices or triangles one mesh of a file may have [default: 2^28].

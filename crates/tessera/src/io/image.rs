@@ -79,6 +79,39 @@ pub fn decode_texture(bytes: &[u8], path: &Path, srgb: bool, limits: &Limits) ->
             }
         }
     }
+    // Our texels are four f32s (16 bytes) each: check what the header promises against the
+    // byte limit before anything is decoded (the decoder's own limit, below, covers its
+    // buffers; this covers ours, four times larger than an 8-bit RGBA image).
+    let (w, h) = {
+        let mut probe = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| Error::io(path, e))?;
+        if probe.format().is_none() {
+            if let Some(f) = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .and_then(image::ImageFormat::from_extension)
+            {
+                probe.set_format(f);
+            }
+        }
+        probe.into_dimensions().unwrap_or((0, 0)) // undecodable: the decode below says why
+    };
+    let texel_bytes = w as u64 * h as u64 * 16;
+    if w > limits.max_image_side || h > limits.max_image_side {
+        return Err(Error::limit(
+            path,
+            format!("image size {w}×{h}"),
+            format!("{} pixels a side", limits.max_image_side),
+        ));
+    }
+    if texel_bytes > limits.max_image_bytes {
+        return Err(Error::limit(
+            path,
+            format!("image of {w}×{h} texels ({texel_bytes} bytes as float RGBA)"),
+            format!("{} bytes", limits.max_image_bytes),
+        ));
+    }
     let mut l = image::Limits::default();
     l.max_image_width = Some(limits.max_image_side);
     l.max_image_height = Some(limits.max_image_side);

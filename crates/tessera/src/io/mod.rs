@@ -27,7 +27,8 @@ pub struct Loaded {
 pub struct Limits {
     /// Largest image side in pixels (default 16384).
     pub max_image_side: u32,
-    /// Largest decoded image in bytes (default 1 GiB).
+    /// Largest decoded image in bytes, counted as our float RGBA texels of 16 bytes each
+    /// (default 1 GiB: 8192×8192).
     pub max_image_bytes: u64,
     /// Most vertices or triangles in one mesh (default 2^28).
     pub max_elements: u64,

@@ -841,6 +841,14 @@ fn builtin_size(
     el: &str,
 ) -> Result<u32> {
     let size = t.size.unwrap_or(default);
+    let bytes = size as u64 * size as u64 * 16;
+    if bytes > limits.max_image_bytes {
+        return Err(Error::limit(
+            name,
+            format!("{el}: a built-in {size}×{size} texture ({bytes} bytes)"),
+            limits.max_image_bytes,
+        ));
+    }
     if size == 0 || size > limits.max_image_side {
         return Err(Error::invalid(
             name,
