@@ -455,3 +455,56 @@ fn gltf_node_with_two_parents_is_refused_before_it_multiplies() {
         .to_string();
     assert!(e.contains("node 1") && e.contains("one parent"), "{e}");
 }
+
+/// Replays `fuzz/regressions/TARGET/*` (inputs that once crashed, hung or exhausted memory, or
+/// that were written to reach a known panic in a dependency) the way the fuzz target of that
+/// name feeds them: each must load or fail with an error naming the file.
+#[test]
+fn fuzz_regressions_load_or_fail_cleanly() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions");
+    let d = scratch("regressions");
+    let mut n = 0;
+    for target in std::fs::read_dir(&root).unwrap().flatten() {
+        let t = target.file_name().to_string_lossy().into_owned();
+        for f in std::fs::read_dir(target.path()).unwrap().flatten() {
+            let bytes = std::fs::read(f.path()).unwrap();
+            let name = f.file_name().to_string_lossy().into_owned();
+            let r: tessera::Result<()> = match t.as_str() {
+                "obj" | "ply" | "stl" | "gltf" => {
+                    let ext = if t == "gltf" && bytes.starts_with(b"glTF") {
+                        "glb"
+                    } else {
+                        &t
+                    };
+                    let p = d.join(format!("{name}.{ext}"));
+                    std::fs::write(&p, &bytes).unwrap();
+                    tessera::io::load_model(&p, &Limits::default())
+                        .and_then(|l| l.scene.flatten().map(|_| ()))
+                }
+                "mtl" => {
+                    std::fs::write(d.join("f.mtl"), &bytes).unwrap();
+                    let obj = b"mtllib f.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n";
+                    load_obj(&d, "m.obj", obj).map(|_| ())
+                }
+                "image" => {
+                    let p = d.join(format!("{name}.png"));
+                    std::fs::write(&p, &bytes).unwrap();
+                    tessera::io::image::read_texture(&p, true, &Limits::default()).map(|_| ())
+                }
+                "scene" => {
+                    let p = d.join(format!("{name}.toml"));
+                    std::fs::write(&p, &bytes).unwrap();
+                    tessera::scene::file::load_scene_file(&p, &Limits::default()).map(|_| ())
+                }
+                other => panic!("unknown fuzz target folder '{other}'"),
+            };
+            if let Err(e) = r {
+                let e = e.to_string();
+                assert!(!e.contains("panic"), "{t}/{name}: {e}");
+                assert!(e.contains(&name) || e.contains("m.obj"), "{t}/{name}: {e}");
+            }
+            n += 1;
+        }
+    }
+    assert!(n >= 3, "{n} regression inputs");
+}
