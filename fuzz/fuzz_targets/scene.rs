@@ -11,7 +11,7 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     sc.settings.width = sc.settings.width.min(32);
     sc.settings.height = sc.settings.height.min(32);
     sc.settings.spp = sc.settings.spp.min(4);
-    sc.settings.threads = Some(1);
+    sc.settings.threads = None; // the global pool: see exercise() in src/lib.rs
     if let Some(st) = &mut sc.settings.shadows {
         st.resolution = st.resolution.min(64);
     }

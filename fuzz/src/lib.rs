@@ -63,7 +63,10 @@ pub fn exercise(r: tessera::Result<Loaded>) {
     let settings = tessera::render::RenderSettings {
         width: 24,
         height: 24,
-        threads: Some(1),
+        // The global pool (scripts/fuzz sets RAYON_NUM_THREADS=1), not a pool per input: a
+        // pool's worker threads exit asynchronously after it is dropped, and LeakSanitizer
+        // then reports their thread-local scratch buffers as leaks (a false positive).
+        threads: None,
         ..Default::default()
     };
     if let Ok((frame, _)) = tessera::render::render(&draw, &camera, &settings, None) {

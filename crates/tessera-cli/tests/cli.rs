@@ -445,6 +445,26 @@ fn read_only_folder_gives_a_clear_error_and_keeps_the_old_file() {
         assert_eq!(files_in(&d), vec!["old.png"]);
     }
     std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o755)).unwrap();
+    // A folder no one may create files in, root included (/proc), is a clear error too.
+    if Path::new("/proc/self").exists() {
+        let o = tessera(&[
+            "render",
+            "-q",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "-o",
+            "/proc/tessera-test.png",
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("cannot write") && e.contains("/proc/tessera-test.png"),
+            "{e}"
+        );
+        assert!(!e.contains("panicked"), "{e}");
+    }
     // Writing into a path whose folder is a file (or missing) is the same kind of error,
     // and this one holds for root too.
     let o = tessera(&[
