@@ -386,6 +386,19 @@ fn obj_errors_name_the_line_and_utf16_is_read() {
     )
     .unwrap();
     assert!(l.warnings.join("\n").contains("without a name"));
+    // ... or the MTL's nameless material, when it has one (Blender writes such a pair).
+    std::fs::write(d.join("n.mtl"), "newmtl \nKd 0.5 0.25 0.125\nKs 0\n").unwrap();
+    let l = load_obj(
+        &d,
+        "nameless2.obj",
+        b"mtllib n.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl\nf 1 2 3\n",
+    )
+    .unwrap();
+    let dl = l.scene.flatten().unwrap();
+    assert_eq!(
+        dl.instances[0].material.base_color,
+        Vec4::new(0.5, 0.25, 0.125, 1.0)
+    );
     // Binary junk is refused.
     let e = load_obj(&d, "junk.obj", b"v 0 0 0\n\x00\xff\xfe")
         .map(|_| ())

@@ -23,10 +23,10 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         .into_iter()
         .map(|w| format!("{}: {w}", path.display()))
         .collect();
-    let dropped = drop_empty_usemtl(&mut text);
+    let dropped = name_empty_usemtl(&mut text);
     if dropped > 0 {
         warnings.push(format!(
-            "{}: {dropped} 'usemtl' line(s) without a name: the default material is used there",
+            "{}: {dropped} 'usemtl' line(s) without a name: the MTL's unnamed material, if any, else the default material, is used there",
             path.display()
         ));
     }
@@ -263,9 +263,13 @@ fn decode_text(bytes: &[u8]) -> std::result::Result<(String, Option<String>), St
     }
 }
 
-/// Drops `usemtl` lines without a name (tobj refuses them; exporters write them for "no
-/// material"), so the faces after them get the default material. Returns the count dropped.
-fn drop_empty_usemtl(text: &mut String) -> usize {
+/// The name given to a nameless `newmtl` and `usemtl` (tobj refuses both; Blender writes the
+/// pair for an unnamed material), so that the one still refers to the other.
+const UNNAMED: &str = "<unnamed>";
+
+/// Names `usemtl` lines without a name [`UNNAMED`]: the faces after them get the MTL file's
+/// nameless material if it has one, else the default material. Returns the count renamed.
+fn name_empty_usemtl(text: &mut String) -> usize {
     let empty = |l: &str| {
         let mut w = l.split_whitespace();
         w.next() == Some("usemtl") && w.next().is_none()
@@ -276,9 +280,9 @@ fn drop_empty_usemtl(text: &mut String) -> usize {
             .lines()
             .map(|l| {
                 if empty(l) {
-                    "usemtl tessera-default-material"
+                    format!("usemtl {UNNAMED}")
                 } else {
-                    l
+                    l.to_string()
                 }
             })
             .collect::<Vec<_>>()
@@ -306,6 +310,7 @@ fn normalize_mtl(text: &str) -> std::result::Result<String, (usize, String)> {
                     return bad(format!("'{key}' needs r, or r g b"));
                 }
             }
+            Some("newmtl") if words.len() == 1 => out.push_str(&format!("newmtl {UNNAMED}")),
             Some(key @ ("Ns" | "Ni" | "d")) if !number(1) => {
                 return bad(format!("'{key}' needs a number"));
             }
@@ -389,13 +394,6 @@ fn locate_obj_error(text: &str) -> Option<(usize, String)> {
                         }
                     }
                 }
-            }
-            Some("usemtl")
-                if line
-                    .split_once(' ')
-                    .is_none_or(|(_, n)| n.trim().is_empty()) =>
-            {
-                return bad("'usemtl' needs a material name");
             }
             _ => {}
         }
