@@ -639,3 +639,46 @@ fn image_limit_is_configurable() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("image side limit"), "{}", stderr(&o));
 }
+
+#[test]
+fn element_limit_covers_generated_shapes_and_tessellation() {
+    let d = scratch("elements");
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[[object]]\nshape = \"plane\"\ndivisions = 4\ndisplacement = { builtin = \"bumps-height\", size = 64, subdivide = 6 }\n",
+    )
+    .unwrap();
+    let out = d.join("o.png");
+    let run = |limit: &str| {
+        tessera(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-q",
+            "--width",
+            "32",
+            "--height",
+            "32",
+            "--max-elements",
+            limit,
+            "-o",
+            out.to_str().unwrap(),
+        ])
+    };
+    // 32 triangles subdivided 6 times: 32 · 4^6 = 131072.
+    let o = run("100000");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("tessellation to 131072 triangles"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run("20");
+    assert!(
+        stderr(&o).contains("shape 'plane' of 32 triangles"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run("200000");
+    assert!(o.status.success(), "{}", stderr(&o));
+}

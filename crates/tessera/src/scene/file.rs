@@ -737,6 +737,14 @@ pub fn parse_scene(
                         (None, Some(e)) => crate::mesh::displace::levels_for_edge(&mesh, e),
                         (None, None) => 0,
                     };
+                    let out = (mesh.indices.len() as u128) << (2 * levels.min(32));
+                    if out > limits.max_elements as u128 {
+                        return Err(Error::limit(
+                            name,
+                            format!("{el}: tessellation to {out} triangles"),
+                            limits.max_elements,
+                        ));
+                    }
                     mesh = crate::mesh::displace::subdivide(&mesh, levels)
                         .map_err(|e| Error::limit(name, format!("{el}: tessellation"), e))?;
                     crate::mesh::displace::displace(&mut mesh, |_, pos, uv| {
