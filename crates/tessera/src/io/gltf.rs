@@ -607,6 +607,37 @@ fn preflight(bytes: &[u8], path: &Path) -> Result<()> {
         }
         _ => {}
     }
+    // gltf-json 1.4.1's validation indexes the accessor array with a primitive's POSITION
+    // index unchecked (mesh.rs, `primitive_validate_hook`): an index past the end panics
+    // inside the crate. Check every accessor index a primitive names first (found by the
+    // fuzzer; fuzz/regressions/gltf/).
+    let accessors = doc
+        .get("accessors")
+        .and_then(|a| a.as_array())
+        .map_or(0, |a| a.len());
+    let meshes = doc.get("meshes").and_then(|m| m.as_array());
+    for (mi, mesh) in meshes.into_iter().flatten().enumerate() {
+        let prims = mesh.get("primitives").and_then(|p| p.as_array());
+        for (pi, prim) in prims.into_iter().flatten().enumerate() {
+            let attributes = prim.get("attributes").and_then(|a| a.as_object());
+            let named = attributes
+                .into_iter()
+                .flatten()
+                .map(|(k, v)| (k.as_str(), v))
+                .chain(prim.get("indices").map(|v| ("indices", v)));
+            for (what, v) in named {
+                if let Some(a) = v.as_u64().filter(|&a| a >= accessors as u64) {
+                    return Err(Error::invalid(
+                        path,
+                        format!("mesh {mi} primitive {pi}"),
+                        format!(
+                            "{what} refers to accessor {a}, but there are {accessors} accessors"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
     if let Some(req) = doc.get("extensionsRequired").and_then(|r| r.as_array()) {
         let missing: Vec<&str> = req
             .iter()
