@@ -456,11 +456,25 @@ impl<'a> Ctx<'a> {
             ));
             return Ok(None);
         }
-        for (_, a) in prim.attributes() {
+        for (semantic, a) in prim.attributes() {
             self.check_accessor(&a, &element)?;
+            check_type(&semantic, &a, self.path, &element)?;
         }
         if let Some(a) = prim.indices() {
             self.check_accessor(&a, &element)?;
+            use gltf::accessor::{DataType as T, Dimensions as D};
+            if !matches!(
+                (a.data_type(), a.dimensions()),
+                (T::U8 | T::U16 | T::U32, D::Scalar)
+            ) {
+                return Err(type_error(
+                    &a,
+                    "indices",
+                    "an unsigned integer scalar",
+                    self.path,
+                    &element,
+                ));
+            }
         }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| d.as_slice()));
         let positions: Vec<Vec3> = reader
@@ -547,6 +561,50 @@ impl<'a> Ctx<'a> {
         m.ensure_normals();
         Ok(Some(m))
     }
+}
+
+/// Checks that an attribute we read has a component type and dimension glTF allows for it. The
+/// gltf crate's readers assume so (`unreachable!()` otherwise: a fuzzer-found panic) and its
+/// validation does not check it.
+fn check_type(
+    semantic: &gltf::Semantic,
+    a: &gltf::Accessor,
+    path: &Path,
+    element: &str,
+) -> Result<()> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    use gltf::Semantic as S;
+    let (t, d) = (a.data_type(), a.dimensions());
+    let (ok, want) = match semantic {
+        S::Positions | S::Normals => (matches!((t, d), (T::F32, D::Vec3)), "float VEC3"),
+        S::Tangents => (matches!((t, d), (T::F32, D::Vec4)), "float VEC4"),
+        S::TexCoords(_) => (
+            matches!((t, d), (T::F32 | T::U8 | T::U16, D::Vec2)),
+            "float, unsigned byte or unsigned short VEC2",
+        ),
+        S::Colors(_) => (
+            matches!((t, d), (T::F32 | T::U8 | T::U16, D::Vec3 | D::Vec4)),
+            "float, unsigned byte or unsigned short VEC3 or VEC4",
+        ),
+        _ => (true, ""), // not read
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(type_error(a, &format!("{semantic:?}"), want, path, element))
+    }
+}
+
+fn type_error(a: &gltf::Accessor, what: &str, want: &str, path: &Path, element: &str) -> Error {
+    Error::invalid(
+        path,
+        format!("{element}: accessor {}", a.index()),
+        format!(
+            "{what} must be {want}, but the accessor is {:?} {:?}",
+            a.data_type(),
+            a.dimensions()
+        ),
+    )
 }
 
 /// The extensions tessera implements; a file that requires any other is refused by name.
