@@ -422,6 +422,18 @@ impl<'a> Ctx<'a> {
         let bytes = self.view_bytes(&view, element)?;
         let elem = a.size() as u64;
         let stride = view.stride().map(|s| s as u64).unwrap_or(elem);
+        // The spec asks byteStride ≥ the element size; the gltf crate's readers assert it
+        // (a fuzzer-found panic when it is smaller).
+        if stride < elem {
+            return Err(Error::invalid(
+                self.path,
+                format!("{element}: accessor {}", a.index()),
+                format!(
+                    "buffer view {} has byteStride {stride}, less than the {elem}-byte elements",
+                    view.index()
+                ),
+            ));
+        }
         let need = if count == 0 {
             0
         } else {
