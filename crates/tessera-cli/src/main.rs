@@ -84,12 +84,12 @@ impl GlobalArgs {
         }
     }
 
-    /// With --no-clobber, refuses an existing output before any work is done.
-    fn check_output(&self, path: &Path) -> Result<()> {
-        if self.no_clobber {
-            tessera::output::refuse_existing(path)?;
+    /// With --no-clobber, refuses an existing output (if there is one) before any work is done.
+    fn check_output(&self, path: Option<&Path>) -> Result<()> {
+        match path {
+            Some(p) if self.no_clobber => Ok(tessera::output::refuse_existing(p)?),
+            _ => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -330,25 +330,21 @@ fn main() -> ExitCode {
     let ctx = g.ctx();
     let result = std::panic::catch_unwind(|| match cli.command {
         Command::Render(args) => g
-            .check_output(&args.output)
+            .check_output(Some(&args.output))
             .and_then(|()| render(args, &ctx)),
         Command::Figure(args) => figure(args, &ctx),
         Command::UvLayout(args) => g
-            .check_output(&args.output)
+            .check_output(Some(&args.output))
             .and_then(|()| uv_layout(args, &ctx)),
-        Command::Check(args) => match &args.render {
-            Some(p) => g.check_output(p),
-            None => Ok(()),
-        }
-        .and_then(|()| check(args, &ctx)),
+        Command::Check(args) => g
+            .check_output(args.render.as_deref())
+            .and_then(|()| check(args, &ctx)),
         Command::Repair(args) => g
-            .check_output(&args.output)
+            .check_output(Some(&args.output))
             .and_then(|()| repair(args, &ctx)),
-        Command::Bench(args) => match &args.output {
-            Some(p) => g.check_output(p),
-            None => Ok(()),
-        }
-        .and_then(|()| bench(args, &ctx)),
+        Command::Bench(args) => g
+            .check_output(args.output.as_deref())
+            .and_then(|()| bench(args, &ctx)),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,

@@ -27,18 +27,6 @@ fn rss_kib() -> (u64, u64) {
     (field("VmRSS:"), field("VmHWM:"))
 }
 
-fn walk(d: &std::path::Path, out: &mut Vec<PathBuf>) {
-    let Ok(rd) = std::fs::read_dir(d) else { return };
-    for e in rd.flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            walk(&p, out);
-        } else if tessera::io::is_model_file(&p) {
-            out.push(p);
-        }
-    }
-}
-
 fn hash(frame: &tessera::render::Frame) -> u64 {
     let mut h = DefaultHasher::new();
     for p in &frame.pixels {
@@ -56,9 +44,7 @@ fn main() {
     let models = std::env::var_os("TESSERA_MODELS")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("/usr/share/assimp/models"));
-    let mut files = Vec::new();
-    walk(&models, &mut files);
-    files.sort();
+    let files = tessera::io::model_files_under(&models);
     let settings = RenderSettings {
         width: 320,
         height: 240,

@@ -333,20 +333,7 @@ fn listed_oddities_render_or_fail_cleanly() {
 /// of `load_model` (that guard is a last resort, not a way of handling input).
 #[test]
 fn every_corpus_model_renders_or_fails_cleanly() {
-    fn walk(d: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
-        let Ok(rd) = std::fs::read_dir(d) else { return };
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if tessera::io::is_model_file(&p) {
-                out.push(p);
-            }
-        }
-    }
-    let mut files = Vec::new();
-    walk(&common::models(), &mut files);
-    files.sort();
+    let files = tessera::io::model_files_under(&common::models());
     assert!(files.len() >= 90, "{} model files", files.len());
     let small = RenderSettings {
         width: 32,

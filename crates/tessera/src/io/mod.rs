@@ -51,6 +51,26 @@ impl Default for Limits {
 /// The model formats we read, by file extension.
 pub const MODEL_EXTENSIONS: &[&str] = &["gltf", "glb", "obj", "ply", "off", "stl"];
 
+/// Every model file we can read under `dir`, recursively, sorted (unreadable folders are
+/// skipped): for batch rendering, checking and the corpus tests.
+pub fn model_files_under(dir: &Path) -> Vec<std::path::PathBuf> {
+    fn walk(d: &Path, out: &mut Vec<std::path::PathBuf>) {
+        let Ok(rd) = std::fs::read_dir(d) else { return };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if is_model_file(&p) {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, &mut out);
+    out.sort();
+    out
+}
+
 /// Whether `path` names a model file we can read (by extension).
 pub fn is_model_file(path: &Path) -> bool {
     extension(path).is_some_and(|e| MODEL_EXTENSIONS.contains(&e.as_str()))
