@@ -134,7 +134,8 @@ pub fn fast_log2(x: f32) -> f32 {
     (e - 127) as f32 + (t[i] + f * (t[i + 1] - t[i]))
 }
 
-fn log2_table() -> &'static [f32; 1025] {
+/// The table of [`fast_log2`]: log₂(1 + i/1024), i = 0…1024.
+pub(crate) fn log2_table() -> &'static [f32; 1025] {
     use std::sync::OnceLock;
     static T: OnceLock<[f32; 1025]> = OnceLock::new();
     T.get_or_init(|| std::array::from_fn(|i| (1.0 + i as f64 / 1024.0).log2() as f32))

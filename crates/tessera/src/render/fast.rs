@@ -11,6 +11,7 @@ use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
 use crate::scene::{DrawList, Instance, ShadingModel};
 use crate::shading::{combine, light_terms_shadowed};
+use crate::texture::lanes::{lane, LaneSampler, Points8, LANES};
 use crate::texture::{Footprint, TexCoordFn};
 
 /// The specialised shader an instance's material allows.
@@ -58,6 +59,8 @@ impl<'a> RunShader<'a> {
 pub(crate) struct FastUnlit<'a> {
     mip: &'a crate::texture::MipMap,
     sampler: crate::texture::Sampler,
+    /// The same sampler, eight samples at a time, when the texture and filter allow.
+    lanes: Option<LaneSampler<'a>>,
     base: Vec4,
     emission: Color,
 }
@@ -81,9 +84,11 @@ impl<'a> FastUnlit<'a> {
             return None;
         }
         let sampler = super::maps::sampler_of(tb, s);
+        let mip = tb.flat()?;
         Some(FastUnlit {
-            mip: tb.flat()?,
+            mip,
             sampler,
+            lanes: LaneSampler::new(sampler, mip),
             base: m.base_color,
             emission: m.emission,
         })
@@ -111,6 +116,40 @@ impl<'a> FastUnlit<'a> {
         let (mut q, mut nu, mut nv) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
         let (dq, dnu, dnv) = (dot(&dlx, &iw), dot(&dlx, &uk), dot(&dlx, &vk));
         let (dq_y, dnu_y, dnv_y) = (dot(&dly, &iw), dot(&dly, &uk), dot(&dly, &vk));
+        if let Some(lanes) = &self.lanes {
+            // Eight samples at a time: the interpolants stepped one sample after another as
+            // below (the same sums), then the quotients and the texture lanes side by side.
+            let mut left = (sx1 - sx0).max(0) as usize;
+            let (mut qs, mut nus, mut nvs) = ([1f32; LANES], [0f32; LANES], [0f32; LANES]);
+            while left > 0 {
+                let n = left.min(LANES);
+                for l in 0..n {
+                    (qs[l], nus[l], nvs[l]) = (q, nu, nv);
+                    q += dq;
+                    nu += dnu;
+                    nv += dnv;
+                }
+                let mut pts = Points8::default();
+                for l in 0..LANES {
+                    let inv = 1.0 / qs[l];
+                    let (u, vv) = (nus[l] * inv, nvs[l] * inv);
+                    pts.u[l] = u;
+                    pts.v[l] = vv;
+                    pts.dudx[l] = (dnu - u * dq) * inv;
+                    pts.dvdx[l] = (dnv - vv * dq) * inv;
+                    pts.dudy[l] = (dnu_y - u * dq_y) * inv;
+                    pts.dvdy[l] = (dnv_y - vv * dq_y) * inv;
+                }
+                let mut rgba = [[0f32; LANES]; 4];
+                lanes.sample(&pts, n, &mut rgba, texels);
+                for l in 0..n {
+                    let c = self.base * lane(&rgba, l);
+                    out.push(c.truncate() + self.emission);
+                }
+                left -= n;
+            }
+            return;
+        }
         for _ in sx0..sx1 {
             let inv = 1.0 / q;
             let (u, vv) = (nu * inv, nv * inv);

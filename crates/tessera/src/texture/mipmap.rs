@@ -28,6 +28,9 @@ pub enum DownsampleFilter {
 #[derive(Clone, Debug)]
 pub struct MipMap {
     levels: Vec<Texture>,
+    /// Every level's 8-bit texels in one array, for the eight-lane kernels
+    /// ([`super::lanes`]); built on first use (None when the levels are not 8-bit row-major).
+    packed: std::sync::OnceLock<Option<super::lanes::Packed8>>,
 }
 
 impl MipMap {
@@ -42,7 +45,7 @@ impl MipMap {
             let next = downsample(last, filter, wrap);
             levels.push(next);
         }
-        MipMap { levels }
+        MipMap::of_levels(levels)
     }
 
     /// A pyramid given level by level (for diagnostic chains): each level must be half the
@@ -68,12 +71,26 @@ impl MipMap {
         {
             return Err("the last level must be 1×1".into());
         }
-        Ok(MipMap { levels })
+        Ok(MipMap::of_levels(levels))
     }
 
     /// Only level 0: for textures that are never minified.
     pub fn single(base: Texture) -> MipMap {
-        MipMap { levels: vec![base] }
+        MipMap::of_levels(vec![base])
+    }
+
+    fn of_levels(levels: Vec<Texture>) -> MipMap {
+        MipMap {
+            levels,
+            packed: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The levels packed for the eight-lane kernels, if every level is 8-bit and row-major.
+    pub(crate) fn packed8(&self) -> Option<&super::lanes::Packed8> {
+        self.packed
+            .get_or_init(|| super::lanes::Packed8::new(&self.levels))
+            .as_ref()
     }
 
     pub fn levels(&self) -> usize {
@@ -99,19 +116,16 @@ impl MipMap {
         if !self.levels[0].is_exactly_8bit() {
             return self;
         }
-        MipMap {
-            levels: self.levels.into_iter().map(Texture::compact8).collect(),
-        }
+        MipMap::of_levels(self.levels.into_iter().map(Texture::compact8).collect())
     }
 
     pub fn with_layout(self, layout: super::Layout) -> MipMap {
-        MipMap {
-            levels: self
-                .levels
+        MipMap::of_levels(
+            self.levels
                 .into_iter()
                 .map(|t| t.with_layout(layout))
                 .collect(),
-        }
+        )
     }
 }
 

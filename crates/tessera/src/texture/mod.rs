@@ -9,6 +9,7 @@
 pub mod coords;
 pub mod cubemap;
 pub mod environment;
+pub mod lanes;
 pub mod mipmap;
 pub mod noise;
 pub mod procedural;
@@ -97,6 +98,14 @@ impl Texture {
     /// Whether the texels are held as 8-bit values.
     pub fn is_compact8(&self) -> bool {
         self.unorm8.is_some()
+    }
+
+    /// The 8-bit texels, bottom row first, when the texture holds them in row-major order.
+    pub(crate) fn unorm8_rows(&self) -> Option<&[[u8; 4]]> {
+        match self.layout {
+            Layout::RowMajor => self.unorm8.as_deref(),
+            Layout::Tiled => None,
+        }
     }
 
     /// The same texels in another layout.

@@ -313,7 +313,7 @@ impl Sampler {
     }
 
     #[inline(always)]
-    fn clamp_lod(&self, k: f32) -> f32 {
+    pub(crate) fn clamp_lod(&self, k: f32) -> f32 {
         if k.is_nan() {
             return self.min_lod.max(0.0);
         }

@@ -1,0 +1,650 @@
+//! Texture sampling eight points at a time: the nearest, bilinear, trilinear and anisotropic
+//! filters of [`Sampler`] for 8-bit textures, arranged lane by lane (structure of arrays) so
+//! the compiler can run the arithmetic of eight samples in SIMD registers, the texel reads
+//! gathered from one array that holds every mipmap level.
+//!
+//! The result is bit for bit what [`Sampler::sample_counted`] returns for each lane: the same
+//! floating-point operations in the same order (a test checks it on random footprints). A lane
+//! the kernels cannot take exactly (a coordinate past ±2^30 texels, a non-finite anisotropic
+//! footprint) is handed to the scalar sampler instead, so no case is approximated.
+
+use super::sampler::{Filter, Footprint, LodMetric, Sampler, TexelCounter, Wrap};
+use super::{MipMap, Texture};
+use crate::math::{fast_log2, log2_table, Vec2, Vec4};
+use wide::{f32x8, i32x8};
+
+/// Samples per call.
+pub const LANES: usize = 8;
+/// One value per lane.
+pub type F8 = [f32; LANES];
+
+/// Beyond this many texels from the origin a lane goes to the scalar sampler (its i64
+/// indices); within it the floor of a coordinate is an exact i32.
+const LIMIT: f32 = (1u32 << 30) as f32;
+
+/// 8-bit texel value → [0, 1], as [`Texture::texel`] converts it.
+const INV_255: f32 = 1.0 / 255.0;
+
+/// Every level of an 8-bit row-major mipmap in one array, texels as little-endian RGBA
+/// bytes in a `u32`, with each level's first texel and sides.
+#[derive(Clone, Debug)]
+pub struct Packed8 {
+    texels: Vec<u32>,
+    offset: Vec<u32>,
+    w: Vec<u32>,
+    h: Vec<u32>,
+    wf: Vec<f32>,
+    hf: Vec<f32>,
+    /// Every side of every level is a power of two: repeat is a mask.
+    pow2: bool,
+}
+
+impl Packed8 {
+    /// None unless every level holds 8-bit texels in row-major order.
+    pub(crate) fn new(levels: &[Texture]) -> Option<Packed8> {
+        let mut p = Packed8 {
+            texels: Vec::new(),
+            offset: Vec::new(),
+            w: Vec::new(),
+            h: Vec::new(),
+            wf: Vec::new(),
+            hf: Vec::new(),
+            pow2: true,
+        };
+        for t in levels {
+            let rows = t.unorm8_rows()?;
+            p.offset.push(u32::try_from(p.texels.len()).ok()?);
+            p.texels.extend(rows.iter().map(|b| u32::from_le_bytes(*b)));
+            p.w.push(t.width());
+            p.h.push(t.height());
+            p.wf.push(t.width() as f32);
+            p.hf.push(t.height() as f32);
+            p.pow2 &= t.width().is_power_of_two() && t.height().is_power_of_two();
+        }
+        u32::try_from(p.texels.len()).ok()?;
+        (!p.offset.is_empty()).then_some(p)
+    }
+}
+
+/// Eight texture-space points and their footprints (the Jacobian's columns, §11.3.1).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Points8 {
+    pub u: F8,
+    pub v: F8,
+    pub dudx: F8,
+    pub dvdx: F8,
+    pub dudy: F8,
+    pub dvdy: F8,
+}
+
+impl Points8 {
+    fn uv(&self, l: usize) -> Vec2 {
+        Vec2::new(self.u[l], self.v[l])
+    }
+    fn footprint(&self, l: usize) -> Footprint {
+        Footprint {
+            dx: Vec2::new(self.dudx[l], self.dvdx[l]),
+            dy: Vec2::new(self.dudy[l], self.dvdy[l]),
+        }
+    }
+}
+
+/// A [`Sampler`] bound to one 8-bit mipmap, for the filters the lane kernels implement.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneSampler<'a> {
+    s: Sampler,
+    mip: &'a MipMap,
+    p: &'a Packed8,
+}
+
+/// Wrap modes the lane kernels take (clamp-to-border needs a colour per texel: scalar).
+fn lane_wrap(w: Wrap) -> bool {
+    matches!(w, Wrap::Repeat | Wrap::ClampToEdge | Wrap::MirroredRepeat)
+}
+
+/// A lane mask (all bits set where true) as booleans.
+#[inline(always)]
+fn mask_bits(m: f32x8) -> [bool; LANES] {
+    m.to_array().map(|x| x.to_bits() != 0)
+}
+
+/// Four channels of eight colours.
+type Rgba8 = [f32x8; 4];
+
+impl<'a> LaneSampler<'a> {
+    /// None when the filter, a wrap mode or the texture's storage is one the lanes do not
+    /// take (then use [`Sampler`] directly).
+    pub fn new(s: Sampler, mip: &'a MipMap) -> Option<Self> {
+        let filter_ok = matches!(
+            s.filter,
+            Filter::Nearest | Filter::Bilinear | Filter::Trilinear | Filter::Anisotropic
+        );
+        if !(filter_ok && lane_wrap(s.wrap_u) && lane_wrap(s.wrap_v)) {
+            return None;
+        }
+        Some(LaneSampler {
+            s,
+            mip,
+            p: mip.packed8()?,
+        })
+    }
+
+    /// Samples lanes 0..n (n ≤ 8) into `out` (red, green, blue, alpha, each lane by lane):
+    /// [`Sampler::sample_counted`] for each lane, bit for bit, texels counted alike.
+    pub fn sample<C: TexelCounter>(
+        &self,
+        pts: &Points8,
+        n: usize,
+        out: &mut [F8; 4],
+        count: &mut C,
+    ) {
+        let u = f32x8::from_array(pts.u);
+        let v = f32x8::from_array(pts.v);
+        let (rgba, ok, texels) = match self.s.filter {
+            Filter::Nearest => {
+                let (c, ok) = self.nearest(u, v);
+                (c, ok, i32x8::splat(1))
+            }
+            Filter::Bilinear => {
+                let (c, ok) = self.bilinear(Levels::One(0), u, v);
+                (c, ok, i32x8::splat(4))
+            }
+            Filter::Trilinear => {
+                let (k, finite) = self.lod(pts);
+                let (c, ok, t) = self.trilinear(k, u, v);
+                (c, ok & finite, t)
+            }
+            _ => self.anisotropic(pts, u, v),
+        };
+        for (o, c) in out.iter_mut().zip(rgba) {
+            *o = c.to_array();
+        }
+        let ok = mask_bits(ok);
+        let texels = texels.to_array();
+        for l in 0..n.min(LANES) {
+            if ok[l] {
+                count.add(texels[l] as u32);
+            } else {
+                let c = self
+                    .s
+                    .sample_counted(self.mip, pts.uv(l), &pts.footprint(l), count);
+                for (ch, x) in out.iter_mut().zip(c.to_array()) {
+                    ch[l] = x;
+                }
+            }
+        }
+    }
+
+    /// Texel indices i and i + 1 along an axis of `n` texels after wrapping (as
+    /// `Wrap::apply_pair` for the modes taken here). `i` is within ±2^30.
+    #[inline(always)]
+    fn wrap_pair(&self, mode: Wrap, i: i32x8, n: i32x8) -> (i32x8, i32x8) {
+        let one = i32x8::splat(1);
+        match mode {
+            Wrap::Repeat if self.p.pow2 => {
+                let m = n - one;
+                let a = i & m;
+                (a, (a + one) & m)
+            }
+            Wrap::ClampToEdge => {
+                let (lo, hi) = (i32x8::splat(0), n - one);
+                (i.max(lo).min(hi), (i + one).max(lo).min(hi))
+            }
+            _ => {
+                // Remainders lane by lane (no SIMD integer division).
+                let (ia, na) = (i.to_array(), n.to_array());
+                let (mut a, mut b) = ([0i32; LANES], [0i32; LANES]);
+                for l in 0..LANES {
+                    let n = na[l].max(1);
+                    if mode == Wrap::Repeat {
+                        a[l] = ia[l].rem_euclid(n);
+                        b[l] = if a[l] + 1 == n { 0 } else { a[l] + 1 };
+                    } else {
+                        let mirror = |i: i32| {
+                            let m = i.rem_euclid(2 * n);
+                            if m < n {
+                                m
+                            } else {
+                                2 * n - 1 - m
+                            }
+                        };
+                        a[l] = mirror(ia[l]);
+                        b[l] = mirror(ia[l] + 1);
+                    }
+                }
+                (i32x8::from_array(a), i32x8::from_array(b))
+            }
+        }
+    }
+
+    /// A floor (an integer-valued float) to i32; NaN → 0 and the range clamped so the wrap
+    /// arithmetic cannot overflow (such lanes are not `ok` anyway).
+    #[inline(always)]
+    fn to_index(f: f32x8) -> i32x8 {
+        f.clamp(f32x8::splat(-LIMIT), f32x8::splat(LIMIT))
+            .trunc_int()
+    }
+
+    #[inline(always)]
+    fn gather(&self, idx: i32x8) -> i32x8 {
+        let t = &self.p.texels;
+        let idx = idx.to_array();
+        let mut out = [0i32; LANES];
+        for l in 0..LANES {
+            out[l] = t.get(idx[l] as u32 as usize).copied().unwrap_or(0) as i32;
+        }
+        i32x8::from_array(out)
+    }
+
+    /// Channel c (0 red … 3 alpha) of eight packed texels, converted as [`Texture::texel`]
+    /// converts one.
+    #[inline(always)]
+    fn channel(t: i32x8, c: u32) -> f32x8 {
+        f32x8::from_i32x8((t >> (8 * c)) & i32x8::splat(0xff)) * f32x8::splat(INV_255)
+    }
+
+    /// §11.1 nearest texel of level 0 ([`Sampler::nearest`]).
+    fn nearest(&self, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
+        let p = self.p;
+        let (x, y) = (u * f32x8::splat(p.wf[0]), v * f32x8::splat(p.hf[0]));
+        let lim = f32x8::splat(LIMIT);
+        let ok = x.abs().simd_lt(lim) & y.abs().simd_lt(lim);
+        let (w, h) = (i32x8::splat(p.w[0] as i32), i32x8::splat(p.h[0] as i32));
+        let i = self
+            .wrap_pair(self.s.wrap_u, Self::to_index(x.floor()), w)
+            .0;
+        let j = self
+            .wrap_pair(self.s.wrap_v, Self::to_index(y.floor()), h)
+            .0;
+        let t = self.gather(j * w + i);
+        (each_channel(|c| Self::channel(t, c)), ok)
+    }
+
+    /// §11.3.2 bilinear reconstruction in the given level of each lane
+    /// ([`Sampler::bilinear`]).
+    #[inline(always)]
+    fn bilinear(&self, lvl: Levels, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
+        let p = self.p;
+        let (wf, hf, w, h, off) = match lvl {
+            Levels::One(k) => (
+                f32x8::splat(p.wf[k]),
+                f32x8::splat(p.hf[k]),
+                i32x8::splat(p.w[k] as i32),
+                i32x8::splat(p.h[k] as i32),
+                i32x8::splat(p.offset[k] as i32),
+            ),
+            Levels::Each(ks) => {
+                let last = p.w.len() - 1;
+                let (mut wf, mut hf) = ([0f32; LANES], [0f32; LANES]);
+                let (mut w, mut h, mut off) = ([0i32; LANES], [0i32; LANES], [0i32; LANES]);
+                for l in 0..LANES {
+                    let k = (ks[l] as usize).min(last);
+                    (wf[l], hf[l]) = (p.wf[k], p.hf[k]);
+                    (w[l], h[l], off[l]) = (p.w[k] as i32, p.h[k] as i32, p.offset[k] as i32);
+                }
+                (
+                    f32x8::from_array(wf),
+                    f32x8::from_array(hf),
+                    i32x8::from_array(w),
+                    i32x8::from_array(h),
+                    i32x8::from_array(off),
+                )
+            }
+        };
+        let half = f32x8::splat(0.5);
+        let one = f32x8::splat(1.0);
+        let up = u * wf - half;
+        let vp = v * hf - half;
+        let lim = f32x8::splat(LIMIT);
+        let ok = up.abs().simd_lt(lim) & vp.abs().simd_lt(lim);
+        let (fu, fv) = (up.floor(), vp.floor());
+        let (bu, bv) = (up - fu, vp - fv);
+        let (au, av) = (one - bu, one - bv);
+        let (u0, u1) = self.wrap_pair(self.s.wrap_u, Self::to_index(fu), w);
+        let (v0, v1) = self.wrap_pair(self.s.wrap_v, Self::to_index(fv), h);
+        let (r0, r1) = (off + v0 * w, off + v1 * w);
+        let t = [
+            self.gather(r0 + u0),
+            self.gather(r1 + u0),
+            self.gather(r0 + u1),
+            self.gather(r1 + u1),
+        ];
+        let wt = [au * av, au * bv, bu * av, bu * bv];
+        // The scalar sum's order: (u0,v0), (u0,v1), (u1,v0), (u1,v1).
+        let rgba = each_channel(|c| {
+            Self::channel(t[0], c) * wt[0]
+                + Self::channel(t[1], c) * wt[1]
+                + Self::channel(t[2], c) * wt[2]
+                + Self::channel(t[3], c) * wt[3]
+        });
+        (rgba, ok)
+    }
+
+    /// [`Sampler::clamp_lod`] lane by lane.
+    #[inline(always)]
+    fn clamp_lod(&self, k: f32x8) -> f32x8 {
+        let s = &self.s;
+        k.is_nan().select(
+            f32x8::splat(s.min_lod.max(0.0)),
+            k.clamp(f32x8::splat(s.min_lod), f32x8::splat(s.max_lod)),
+        )
+    }
+
+    /// The level of detail of each lane ([`Sampler::lod`]), and a mask of the lanes whose
+    /// footprint is finite (the others go to the scalar sampler).
+    fn lod(&self, pts: &Points8) -> (f32x8, f32x8) {
+        let (wf, hf) = (f32x8::splat(self.p.wf[0]), f32x8::splat(self.p.hf[0]));
+        let d = footprint_lanes(pts);
+        let finite = d[0].is_finite() & d[1].is_finite() & d[2].is_finite() & d[3].is_finite();
+        let (xx, xy, yx, yy) = (d[0] * wf, d[1] * hf, d[2] * wf, d[3] * hf);
+        let arg = match self.s.lod_metric {
+            LodMetric::ColumnNorm => (xx * xx + xy * xy).max(yx * yx + yy * yy),
+            LodMetric::ComponentMax => xx.abs().max(xy.abs()).max(yx.abs().max(yy.abs())),
+        };
+        let log2 = log2_lanes(arg);
+        let log2_d = match self.s.lod_metric {
+            LodMetric::ColumnNorm => f32x8::splat(0.5) * log2,
+            LodMetric::ComponentMax => log2,
+        };
+        (
+            self.clamp_lod(log2_d + f32x8::splat(self.s.lod_bias)),
+            finite,
+        )
+    }
+
+    /// §11.3.4 trilinear at level of detail `k` ([`Sampler::trilinear`]): both levels are
+    /// always read and blended, which gives the scalar's value exactly where it reads one
+    /// (weight 0 on a finite colour adds nothing). Returns the colours, the `ok` mask and the
+    /// texels read per lane.
+    #[inline(always)]
+    fn trilinear(&self, k: f32x8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
+        let last = self.p.w.len() - 1;
+        let lastf = f32x8::splat(last as f32);
+        let zero = f32x8::splat(0.0);
+        let low = k.simd_le(zero);
+        let high = k.simd_ge(lastf);
+        let one_level = low | high;
+        let k0 = k.floor();
+        let b = one_level.select(zero, k - k0);
+        let l0 = low.select(zero, high.select(lastf, k0)).trunc_int();
+        let l1 = one_level.select(l0, l0 + i32x8::splat(1));
+        let four = i32x8::splat(4);
+        let texels = (one_level | b.simd_eq(zero))
+            .to_bits()
+            .cast_signed()
+            .select(four, four + four);
+        let (a0, a1) = (l0.to_array(), l1.to_array());
+        let levels = |a: [i32; LANES]| {
+            if a.iter().all(|&x| x == a[0]) {
+                Levels::One((a[0] as usize).min(last))
+            } else {
+                let mut ks = [0u32; LANES];
+                for l in 0..LANES {
+                    ks[l] = a[l] as u32;
+                }
+                Levels::Each(ks)
+            }
+        };
+        let (c0, ok0) = self.bilinear(levels(a0), u, v);
+        let (c1, ok1) = self.bilinear(levels(a1), u, v);
+        let wb = f32x8::splat(1.0) - b;
+        let rgba = each_channel(|c| c0[c as usize] * wb + c1[c as usize] * b);
+        (rgba, ok0 & ok1, texels)
+    }
+
+    /// §11.3.5 anisotropic filtering ([`Sampler::anisotropic`]): each lane's probes along its
+    /// major axis; lanes with fewer probes than the most add nothing for the rest.
+    fn anisotropic(&self, pts: &Points8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
+        let (wf, hf) = (f32x8::splat(self.p.wf[0]), f32x8::splat(self.p.hf[0]));
+        let (iso_k, finite) = self.lod(pts);
+        let d = footprint_lanes(pts);
+        let (xx, xy, yx, yy) = (d[0] * wf, d[1] * hf, d[2] * wf, d[3] * hf);
+        let px = (xx * xx + xy * xy).sqrt();
+        let py = (yx * yx + yy * yy).sqrt();
+        let mut ok = finite & px.is_finite() & py.is_finite();
+        let x_major = px.simd_ge(py);
+        let major = x_major.select(px, py);
+        let minor = x_major.select(py, px);
+        let max_n = f32x8::splat(self.s.max_aniso.max(1.0));
+        let one = f32x8::splat(1.0);
+        let zero = f32x8::splat(0.0);
+        let nl = minor
+            .simd_gt(zero)
+            .select((major / minor).ceil().clamp(one, max_n), max_n);
+        let iso = !nl.is_finite() | nl.simd_le(one);
+        let n = iso.select(one, nl);
+        let probes = n.trunc_int();
+        let aniso_k = self.clamp_lod(log2_lanes(major / nl) + f32x8::splat(self.s.lod_bias));
+        let k = iso.select(iso_k, aniso_k);
+        let ax = iso.select(zero, x_major.select(d[0], d[2]));
+        let ay = iso.select(zero, x_major.select(d[1], d[3]));
+        let most = probes.to_array().into_iter().max().unwrap_or(1).max(1);
+        let mut acc = [zero; 4];
+        let mut texels = i32x8::splat(0);
+        let half = f32x8::splat(0.5);
+        for i in 0..most {
+            let t = (f32x8::splat(i as f32) + half) / n - half;
+            let (c, probe_ok, probe_texels) = self.trilinear(k, u + ax * t, v + ay * t);
+            let on_i = i32x8::splat(i).simd_lt(probes);
+            let on = f32x8::from_bits(on_i.cast_unsigned());
+            ok &= !on | probe_ok;
+            texels += on_i.select(probe_texels, i32x8::splat(0));
+            for ch in 0..4 {
+                acc[ch] += on.select(c[ch], zero);
+            }
+        }
+        (each_channel(|c| acc[c as usize] / n), ok, texels)
+    }
+}
+
+/// The four channels, each computed by `f(c)` (written out: `[T; N]::map` over SIMD values
+/// compiles to copies through memory here).
+#[inline(always)]
+fn each_channel(f: impl Fn(u32) -> f32x8) -> Rgba8 {
+    [f(0), f(1), f(2), f(3)]
+}
+
+/// The footprint's four partial derivatives as lanes: ∂u/∂x, ∂v/∂x, ∂u/∂y, ∂v/∂y.
+#[inline(always)]
+fn footprint_lanes(pts: &Points8) -> [f32x8; 4] {
+    [
+        f32x8::from_array(pts.dudx),
+        f32x8::from_array(pts.dvdx),
+        f32x8::from_array(pts.dudy),
+        f32x8::from_array(pts.dvdy),
+    ]
+}
+
+/// [`fast_log2`] of each lane, the same arithmetic side by side (the table read lane by
+/// lane); lanes that are zero, subnormal, negative or not finite take `fast_log2` itself.
+#[inline(always)]
+fn log2_lanes(x: f32x8) -> f32x8 {
+    let bits = x.to_bits().cast_signed();
+    let e: i32x8 = (bits >> 23u32) & i32x8::splat(0xff);
+    let special =
+        e.simd_eq(i32x8::splat(0)) | e.simd_eq(i32x8::splat(0xff)) | bits.simd_lt(i32x8::splat(0));
+    let mant = bits & i32x8::splat(0x007f_ffff);
+    let i = (mant >> 13u32).to_array();
+    let f = f32x8::from_i32x8(mant & i32x8::splat(0x1fff)) * f32x8::splat(1.0 / 8192.0);
+    let t = log2_table();
+    let (mut t0, mut t1) = ([0f32; LANES], [0f32; LANES]);
+    for l in 0..LANES {
+        let k = (i[l] as usize).min(1023);
+        (t0[l], t1[l]) = (t[k], t[k + 1]);
+    }
+    let (t0, t1) = (f32x8::from_array(t0), f32x8::from_array(t1));
+    let mut out = (f32x8::from_i32x8(e - i32x8::splat(127)) + (t0 + f * (t1 - t0))).to_array();
+    if special.any() {
+        let (xs, sp) = (x.to_array(), special.to_array());
+        for l in 0..LANES {
+            if sp[l] != 0 {
+                out[l] = fast_log2(xs[l]);
+            }
+        }
+    }
+    f32x8::from_array(out)
+}
+
+/// Which mipmap level each lane reads: one for all (the common case, no per-lane lookups)
+/// or one each.
+#[derive(Clone, Copy)]
+enum Levels {
+    One(usize),
+    Each([u32; LANES]),
+}
+
+/// The lanes' colour as a [`Vec4`].
+#[inline(always)]
+pub fn lane(out: &[F8; 4], l: usize) -> Vec4 {
+    Vec4::new(out[0][l], out[1][l], out[2][l], out[3][l])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::texture::{DownsampleFilter, Layout};
+
+    /// A deterministic pseudo-random 8-bit texture.
+    fn noise_texture(w: u32, h: u32, seed: u32) -> Texture {
+        let mut x = seed.wrapping_mul(2654435761).wrapping_add(1);
+        let texels = (0..w * h)
+            .map(|_| {
+                let mut c = [0f32; 4];
+                for v in &mut c {
+                    x ^= x << 13;
+                    x ^= x >> 17;
+                    x ^= x << 5;
+                    *v = (x % 256) as f32 / 255.0;
+                }
+                Vec4::from_array(c)
+            })
+            .collect();
+        Texture::new(w, h, texels)
+    }
+
+    struct Rng(u64);
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 40) as f32) / (1u64 << 24) as f32
+        }
+        /// Roughly log-uniform magnitudes from 1e-5 to 10, either sign, with some zeros.
+        fn deriv(&mut self) -> f32 {
+            let r = self.f();
+            if r < 0.05 {
+                return 0.0;
+            }
+            let m = 10f32.powf(-5.0 + 6.0 * self.f());
+            if self.f() < 0.5 {
+                -m
+            } else {
+                m
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_sampler_bit_for_bit() {
+        let wraps = [Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat];
+        let filters = [
+            Filter::Nearest,
+            Filter::Bilinear,
+            Filter::Trilinear,
+            Filter::Anisotropic,
+        ];
+        let mut rng = Rng(7);
+        // Power-of-two, odd and non-square sizes (the repeat by mask and by remainder).
+        for (w, h) in [(64, 64), (37, 20), (1, 16)] {
+            let mip = MipMap::new(
+                noise_texture(w, h, w * 31 + h),
+                DownsampleFilter::Box,
+                (Wrap::Repeat, Wrap::Repeat),
+            )
+            .compact8_if_exact();
+            assert!(mip.packed8().is_some());
+            for filter in filters {
+                for (wu, wv) in [
+                    (wraps[0], wraps[0]),
+                    (wraps[1], wraps[2]),
+                    (wraps[2], wraps[0]),
+                ] {
+                    for metric in [LodMetric::ColumnNorm, LodMetric::ComponentMax] {
+                        let s = Sampler {
+                            filter,
+                            wrap_u: wu,
+                            wrap_v: wv,
+                            lod_metric: metric,
+                            lod_bias: if rng.f() < 0.5 { 0.0 } else { 0.3 },
+                            max_aniso: if rng.f() < 0.5 { 16.0 } else { 4.5 },
+                            ..Default::default()
+                        };
+                        let lanes = LaneSampler::new(s, &mip).unwrap();
+                        for _ in 0..40 {
+                            let mut pts = Points8::default();
+                            for l in 0..LANES {
+                                pts.u[l] = (rng.f() - 0.5) * 6.0;
+                                pts.v[l] = (rng.f() - 0.5) * 6.0;
+                                pts.dudx[l] = rng.deriv();
+                                pts.dvdx[l] = rng.deriv();
+                                pts.dudy[l] = rng.deriv();
+                                pts.dvdy[l] = rng.deriv();
+                            }
+                            // Some lanes outside what the kernels take: huge and NaN.
+                            if rng.f() < 0.2 {
+                                pts.u[3] = 3e9;
+                                pts.v[5] = f32::NAN;
+                                pts.dudx[6] = f32::INFINITY;
+                            }
+                            let n = 1 + (rng.f() * LANES as f32) as usize % LANES;
+                            let mut out = [[0f32; LANES]; 4];
+                            let mut counted = 0u64;
+                            lanes.sample(&pts, n, &mut out, &mut counted);
+                            let mut expected_count = 0u64;
+                            for l in 0..n {
+                                let want = s.sample_counted(
+                                    &mip,
+                                    pts.uv(l),
+                                    &pts.footprint(l),
+                                    &mut expected_count,
+                                );
+                                let got = lane(&out, l);
+                                assert_eq!(
+                                    got.to_array().map(f32::to_bits),
+                                    want.to_array().map(f32::to_bits),
+                                    "{filter:?} {wu:?}/{wv:?} {metric:?} {w}×{h} lane {l}: \
+                                     uv {:?} fp {:?}: {got} vs {want}",
+                                    pts.uv(l),
+                                    pts.footprint(l)
+                                );
+                            }
+                            assert_eq!(counted, expected_count, "{filter:?} texel count");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn only_8bit_row_major_textures_with_lane_filters_are_taken() {
+        let t = noise_texture(8, 8, 1);
+        let box_ = DownsampleFilter::Box;
+        let rr = (Wrap::Repeat, Wrap::Repeat);
+        let float = MipMap::new(Texture::new(2, 2, vec![Vec4::splat(0.1234); 4]), box_, rr);
+        let s = Sampler::new(Filter::Trilinear, Wrap::Repeat);
+        assert!(LaneSampler::new(s, &float).is_none(), "float texels");
+        let tiled = MipMap::new(t.clone(), box_, rr)
+            .compact8_if_exact()
+            .with_layout(Layout::Tiled);
+        assert!(LaneSampler::new(s, &tiled).is_none(), "tiled layout");
+        let m8 = MipMap::new(t, box_, rr).compact8_if_exact();
+        assert!(LaneSampler::new(s, &m8).is_some());
+        let border = Sampler::new(Filter::Trilinear, Wrap::ClampToBorder);
+        assert!(LaneSampler::new(border, &m8).is_none(), "border colour");
+        let ewa = Sampler::new(Filter::Ewa, Wrap::Repeat);
+        assert!(LaneSampler::new(ewa, &m8).is_none(), "EWA");
+    }
+}
