@@ -321,7 +321,28 @@ fn parse_spp(s: &str) -> Result<u32, String> {
     Ok(n)
 }
 
+/// Built for x86-64-v3 (the workspace default, .cargo/config.toml) but run on a CPU without
+/// AVX2 or FMA: say so and how to rebuild, rather than die of an illegal instruction later.
+fn cpu_supports_build() -> bool {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    {
+        if !(std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma"))
+        {
+            eprintln!(
+                "tessera: this build needs a CPU with AVX2 and FMA (x86-64-v3); rebuild with \
+                 RUSTFLAGS=\"-C target-cpu=x86-64-v2\" cargo build --release"
+            );
+            return false;
+        }
+    }
+    true
+}
+
 fn main() -> ExitCode {
+    if !cpu_supports_build() {
+        return ExitCode::from(2);
+    }
     let cli = Cli::parse();
     std::panic::set_hook(Box::new(|info| {
         eprintln!("tessera: internal error (a bug; please report it): {info}");
@@ -398,17 +419,17 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     let settings = scene.settings.clone();
     let (times, last) = tessera::render::with_threads(args.threads, || {
         let mut times = Vec::with_capacity(args.frames);
-        let mut last = None;
+        // One framebuffer redrawn every frame, as a viewer (and the peer's GL framebuffer) is.
+        let mut frame = tessera::render::Frame::default();
         for k in 0..args.warmup + args.frames {
             let t = Instant::now();
-            let (frame, _) = tessera::render::render(&scene.draw, &scene.camera, &settings, None)?;
+            tessera::render::render_into(&scene.draw, &scene.camera, &settings, None, &mut frame)?;
             let ms = t.elapsed().as_secs_f64() * 1e3;
             if k >= args.warmup {
                 times.push(ms);
             }
-            last = Some(frame);
         }
-        Ok::<_, tessera::Error>((times, last))
+        Ok::<_, tessera::Error>((times, Some(frame)))
     })??;
     let mut sorted = times.clone();
     sorted.sort_by(f64::total_cmp);

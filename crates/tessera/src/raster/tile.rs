@@ -25,10 +25,133 @@ impl Rect {
     }
 }
 
+/// Side of the blocks a partly covered tile is split into (tile-relative grid).
+const BLOCK: i32 = 8;
+
+/// How a rectangle of samples relates to a triangle.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Cover {
+    /// No sample inside.
+    None,
+    /// Every sample inside: only depth needs testing.
+    All,
+    /// Some: test each sample.
+    Some,
+}
+
+/// Classifies the inclusive rectangle [x0, x1] × [y0, y1] by the edge functions at its four
+/// corner samples: an edge function is affine, so if all four corners are outside one edge
+/// every sample is, and if all four are inside every edge every sample is.
+#[inline]
+fn classify(tri: &SetupTri, x0: i32, y0: i32, x1: i32, y1: i32) -> Cover {
+    let c = [
+        tri.edges_at(x0, y0),
+        tri.edges_at(x1, y0),
+        tri.edges_at(x0, y1),
+        tri.edges_at(x1, y1),
+    ];
+    let mut all = true;
+    for k in 0..3 {
+        let inside = |e: &[i64; 3]| e[k] + tri.bias[k] >= 0;
+        let n_in = c.iter().filter(|e| inside(e)).count();
+        if n_in == 0 {
+            return Cover::None;
+        }
+        all &= n_in == 4;
+    }
+    if all {
+        Cover::All
+    } else {
+        Cover::Some
+    }
+}
+
+/// The per-triangle constants of the depth test: z is affine in screen space,
+/// z = Σ λ_k z_k = (Σ E_k z_k) / area.
+struct DepthPlane {
+    zk: [f64; 3],
+    inv_area: f64,
+    dzdx: f64,
+}
+
+impl DepthPlane {
+    fn new(tri: &SetupTri) -> Self {
+        let (dex, _) = tri.edge_steps();
+        let inv_area = 1.0 / tri.area as f64;
+        let zk = tri.z.map(f64::from);
+        let dzdx =
+            (dex[0] as f64 * zk[0] + dex[1] as f64 * zk[1] + dex[2] as f64 * zk[2]) * inv_area;
+        DepthPlane { zk, inv_area, dzdx }
+    }
+
+    #[inline]
+    fn at(&self, e: &[i64; 3]) -> f64 {
+        (e[0] as f64 * self.zk[0] + e[1] as f64 * self.zk[1] + e[2] as f64 * self.zk[2])
+            * self.inv_area
+    }
+}
+
+/// Depth-tests the samples of [x0, x1] × [y0, y1] (inclusive, inside the tile `r`) against
+/// triangle `t`, each sample's coverage tested only when `test_edges`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn fill(
+    r: Rect,
+    tri: &SetupTri,
+    t: u32,
+    plane: &DepthPlane,
+    (x0, y0, x1, y1): (i32, i32, i32, i32),
+    test_edges: bool,
+    depth: &mut [f32],
+    ids: &mut [u32],
+) {
+    let w = r.width();
+    let (dex, dey) = tri.edge_steps();
+    let n = (x1 - x0 + 1) as usize;
+    let mut row_e = tri.edges_at(x0, y0);
+    for sy in y0..=y1 {
+        let base = (sy - r.y0) as usize * w + (x0 - r.x0) as usize;
+        // Depth at each sample from the row's start: z₀ + i·∂z/∂x (no running sum, so the
+        // value of a sample does not depend on where its row was entered).
+        let z0 = plane.at(&row_e);
+        let (d, id) = (&mut depth[base..base + n], &mut ids[base..base + n]);
+        if test_edges {
+            let mut e = row_e;
+            for i in 0..n {
+                if tri.covers(&e) {
+                    let zf = (z0 + plane.dzdx * i as f64) as f32;
+                    if zf < d[i] {
+                        d[i] = zf;
+                        id[i] = t;
+                    }
+                }
+                e[0] += dex[0];
+                e[1] += dex[1];
+                e[2] += dex[2];
+            }
+        } else {
+            for i in 0..n {
+                let zf = (z0 + plane.dzdx * i as f64) as f32;
+                if zf < d[i] {
+                    d[i] = zf;
+                    id[i] = t;
+                }
+            }
+        }
+        row_e[0] += dey[0];
+        row_e[1] += dey[1];
+        row_e[2] += dey[2];
+    }
+}
+
 /// Rasterizes the triangles `bin` (indices into `tris`, in order) into the tile `r`.
 /// `depth` and `ids` are the tile's buffers, row-major, `r.width()` wide.
+///
+/// Each triangle's box (clipped to the tile) is first classified whole by its corners
+/// (outside: skipped; inside: depth only); a box partly covered is split into 8×8 blocks on
+/// the tile's grid, classified alike, so per-sample edge tests run only in blocks that a
+/// triangle edge crosses.
 pub fn rasterize_tile(r: Rect, tris: &[SetupTri], bin: &[u32], depth: &mut [f32], ids: &mut [u32]) {
-    let w = r.width();
     for &t in bin {
         let tri = &tris[t as usize];
         let x0 = tri.bbox[0].max(r.x0);
@@ -38,68 +161,31 @@ pub fn rasterize_tile(r: Rect, tris: &[SetupTri], bin: &[u32], depth: &mut [f32]
         if x0 > x1 || y0 > y1 {
             continue;
         }
-        let (dex, dey) = tri.edge_steps();
-        // Depth is affine in screen space: z = Σ λ_k z_k, stepped along the row.
-        let inv_area = 1.0 / tri.area as f64;
-        let zk = tri.z.map(f64::from);
-        let dzdx =
-            (dex[0] as f64 * zk[0] + dex[1] as f64 * zk[1] + dex[2] as f64 * zk[2]) * inv_area;
-        let mut row_e = tri.edges_at(x0, y0);
-        // Trivial accept: an edge function is affine, so if it includes all four corner
-        // samples of the box it includes every sample in it. With all three edges so, the
-        // box is inside the triangle and only depth needs testing.
-        let inside = |e: [i64; 3]| tri.covers(&e);
-        let corners_in = inside(row_e)
-            && inside(tri.edges_at(x1, y0))
-            && inside(tri.edges_at(x0, y1))
-            && inside(tri.edges_at(x1, y1));
-        if corners_in {
-            for sy in y0..=y1 {
-                let base = (sy - r.y0) as usize * w + (x0 - r.x0) as usize;
-                let n = (x1 - x0 + 1) as usize;
-                // The same depth arithmetic as the general loop below, sample for sample.
-                let e = row_e;
-                let mut z =
-                    (e[0] as f64 * zk[0] + e[1] as f64 * zk[1] + e[2] as f64 * zk[2]) * inv_area;
-                for (d, id) in depth[base..base + n]
-                    .iter_mut()
-                    .zip(&mut ids[base..base + n])
-                {
-                    let zf = z as f32;
-                    if zf < *d {
-                        *d = zf;
-                        *id = t;
+        let plane = DepthPlane::new(tri);
+        match classify(tri, x0, y0, x1, y1) {
+            Cover::None => {}
+            Cover::All => fill(r, tri, t, &plane, (x0, y0, x1, y1), false, depth, ids),
+            Cover::Some => {
+                // Blocks of the tile's 8×8 grid that meet the box.
+                let gx = |x: i32| r.x0 + (x - r.x0).div_euclid(BLOCK) * BLOCK;
+                let gy = |y: i32| r.y0 + (y - r.y0).div_euclid(BLOCK) * BLOCK;
+                let mut by = gy(y0);
+                while by <= y1 {
+                    let (ry0, ry1) = (by.max(y0), (by + BLOCK - 1).min(y1));
+                    let mut bx = gx(x0);
+                    while bx <= x1 {
+                        let (rx0, rx1) = (bx.max(x0), (bx + BLOCK - 1).min(x1));
+                        let rect = (rx0, ry0, rx1, ry1);
+                        match classify(tri, rx0, ry0, rx1, ry1) {
+                            Cover::None => {}
+                            Cover::All => fill(r, tri, t, &plane, rect, false, depth, ids),
+                            Cover::Some => fill(r, tri, t, &plane, rect, true, depth, ids),
+                        }
+                        bx += BLOCK;
                     }
-                    z += dzdx;
+                    by += BLOCK;
                 }
-                row_e[0] += dey[0];
-                row_e[1] += dey[1];
-                row_e[2] += dey[2];
             }
-            continue;
-        }
-        for sy in y0..=y1 {
-            let mut e = row_e;
-            let mut z =
-                (e[0] as f64 * zk[0] + e[1] as f64 * zk[1] + e[2] as f64 * zk[2]) * inv_area;
-            let base = (sy - r.y0) as usize * w;
-            for sx in x0..=x1 {
-                if tri.covers(&e) {
-                    let i = base + (sx - r.x0) as usize;
-                    let zf = z as f32;
-                    if zf < depth[i] {
-                        depth[i] = zf;
-                        ids[i] = t;
-                    }
-                }
-                e[0] += dex[0];
-                e[1] += dex[1];
-                e[2] += dex[2];
-                z += dzdx;
-            }
-            row_e[0] += dey[0];
-            row_e[1] += dey[1];
-            row_e[2] += dey[2];
         }
     }
 }
@@ -211,6 +297,61 @@ mod tests {
         for d in -4i32..=4 {
             assert_eq!(cov[(8 * 18 + 8 + d) as usize], 1, "row sample {d}");
             assert_eq!(cov[((8 + d) * 18 + 8) as usize], 1, "column sample {d}");
+        }
+    }
+
+    #[test]
+    fn blocks_cover_exactly_the_samples_the_edge_functions_include() {
+        // Random triangles over an offset tile (not on the block grid's origin), against the
+        // plain per-sample test of the fill rule.
+        let (w, h) = (96u32, 80u32);
+        let vp = Viewport {
+            width: w,
+            height: h,
+        };
+        let r = Rect {
+            x0: 13,
+            y0: 21,
+            x1: 13 + 45,
+            y1: 21 + 37,
+        };
+        let mut seed = 12345u64;
+        let mut rnd = |lo: f32, hi: f32| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 40) as f32 / (1u64 << 24) as f32)
+        };
+        for _ in 0..300 {
+            let pts: Vec<(f32, f32)> = (0..3)
+                .map(|_| (rnd(-20.0, w as f32 + 20.0), rnd(-20.0, h as f32 + 20.0)))
+                .collect();
+            let verts = [0, 1, 2].map(|k| at(pts[k].0, pts[k].1, 0.5, w, h));
+            let Some(st) = setup_triangle(
+                &vp,
+                [0, 1, 2],
+                [&verts[0], &verts[1], &verts[2]],
+                true,
+                false,
+                0,
+            ) else {
+                continue;
+            };
+            let n = r.width() * r.height();
+            let mut depth = vec![f32::INFINITY; n];
+            let mut ids = vec![NO_TRIANGLE; n];
+            rasterize_tile(r, &[st], &[0], &mut depth, &mut ids);
+            for sy in r.y0..r.y1 {
+                for sx in r.x0..r.x1 {
+                    let inside = sx >= st.bbox[0]
+                        && sx <= st.bbox[2]
+                        && sy >= st.bbox[1]
+                        && sy <= st.bbox[3]
+                        && st.covers(&st.edges_at(sx, sy));
+                    let i = (sy - r.y0) as usize * r.width() + (sx - r.x0) as usize;
+                    assert_eq!(ids[i] == 0, inside, "sample ({sx},{sy}) of {pts:?}");
+                }
+            }
         }
     }
 

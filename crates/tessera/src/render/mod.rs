@@ -174,7 +174,7 @@ impl RenderSettings {
 }
 
 /// A rendered image: linear RGB, row 0 at the top.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Frame {
     pub width: u32,
     pub height: u32,
@@ -281,14 +281,29 @@ pub fn render(
     s: &RenderSettings,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> Result<(Frame, RenderStats)> {
+    let mut frame = Frame::default();
+    let stats = render_into(dl, camera, s, progress, &mut frame)?;
+    Ok((frame, stats))
+}
+
+/// [`render`] into an existing frame, reusing its pixel memory when it already has the size
+/// (as an interactive viewer or a benchmark redraws one framebuffer): every pixel is
+/// overwritten.
+pub fn render_into(
+    dl: &DrawList,
+    camera: &PlacedCamera,
+    s: &RenderSettings,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+    frame: &mut Frame,
+) -> Result<RenderStats> {
     s.validate()?;
     match s.threads {
         Some(t) => rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build()
             .map_err(|e| Error::Parameter(format!("cannot start {t} threads: {e}")))?
-            .install(|| render_inner(dl, camera, s, progress)),
-        None => render_inner(dl, camera, s, progress),
+            .install(|| render_inner(dl, camera, s, progress, frame)),
+        None => render_inner(dl, camera, s, progress, frame),
     }
 }
 
@@ -311,7 +326,8 @@ fn render_inner(
     camera: &PlacedCamera,
     s: &RenderSettings,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
-) -> Result<(Frame, RenderStats)> {
+    frame: &mut Frame,
+) -> Result<RenderStats> {
     let n = s.grid()?;
     let (sw, sh) = (s.width * n, s.height * n);
     let aspect = s.width as f32 / s.height as f32;
@@ -440,7 +456,12 @@ fn render_inner(
     let total = bins.len();
     // Each tile writes its pixels into its band of TILE image rows as soon as it is done (the
     // bands are disjoint, so the lock is only ever shared by the tiles of one band, briefly).
-    let mut pixels = vec![Vec3::ZERO; (s.width * s.height) as usize];
+    let len = (s.width * s.height) as usize;
+    let mut pixels = std::mem::take(&mut frame.pixels);
+    if pixels.len() != len {
+        pixels.clear();
+        pixels.resize(len, Vec3::ZERO);
+    }
     let band_len = (TILE * s.width) as usize;
     let bands: Vec<std::sync::Mutex<&mut [Color]>> = pixels
         .chunks_mut(band_len)
@@ -479,14 +500,12 @@ fn render_inner(
     shadow::recycle(shadow_maps);
     put_scratch(&VERTEX_SCRATCH, pool);
     TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);
-    Ok((
-        Frame {
-            width: s.width,
-            height: s.height,
-            pixels,
-        },
-        stats,
-    ))
+    *frame = Frame {
+        width: s.width,
+        height: s.height,
+        pixels,
+    };
+    Ok(stats)
 }
 
 thread_local! {
