@@ -146,7 +146,7 @@ impl<'a> LaneSampler<'a> {
                 (c, ok, i32x8::splat(1))
             }
             Filter::Bilinear => {
-                let (c, ok) = self.bilinear(Levels::One(0), u, v);
+                let (c, ok) = self.bilinear(&self.level_params(Levels::One(0)), u, v);
                 (c, ok, i32x8::splat(4))
             }
             Filter::Trilinear => {
@@ -263,34 +263,8 @@ impl<'a> LaneSampler<'a> {
     /// §11.3.2 bilinear reconstruction in the given level of each lane
     /// ([`Sampler::bilinear`]).
     #[inline(always)]
-    fn bilinear(&self, lvl: Levels, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
-        let p = self.p;
-        let (wf, hf, w, h, off) = match lvl {
-            Levels::One(k) => (
-                f32x8::splat(p.wf[k]),
-                f32x8::splat(p.hf[k]),
-                i32x8::splat(p.w[k] as i32),
-                i32x8::splat(p.h[k] as i32),
-                i32x8::splat(p.offset[k] as i32),
-            ),
-            Levels::Each(ks) => {
-                let last = p.w.len() - 1;
-                let (mut wf, mut hf) = ([0f32; LANES], [0f32; LANES]);
-                let (mut w, mut h, mut off) = ([0i32; LANES], [0i32; LANES], [0i32; LANES]);
-                for l in 0..LANES {
-                    let k = (ks[l] as usize).min(last);
-                    (wf[l], hf[l]) = (p.wf[k], p.hf[k]);
-                    (w[l], h[l], off[l]) = (p.w[k] as i32, p.h[k] as i32, p.offset[k] as i32);
-                }
-                (
-                    f32x8::from_array(wf),
-                    f32x8::from_array(hf),
-                    i32x8::from_array(w),
-                    i32x8::from_array(h),
-                    i32x8::from_array(off),
-                )
-            }
-        };
+    fn bilinear(&self, lvl: &LevelParams, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
+        let LevelParams { wf, hf, w, h, off } = *lvl;
         let half = f32x8::splat(0.5);
         let one = f32x8::splat(1.0);
         let up = u * wf - half;
@@ -318,6 +292,38 @@ impl<'a> LaneSampler<'a> {
                 + Self::channel(t[3], c) * wt[3]
         });
         (rgba, ok)
+    }
+
+    /// The sides and first texel of the level each lane reads.
+    #[inline(always)]
+    fn level_params(&self, lvl: Levels) -> LevelParams {
+        let p = self.p;
+        match lvl {
+            Levels::One(k) => LevelParams {
+                wf: f32x8::splat(p.wf[k]),
+                hf: f32x8::splat(p.hf[k]),
+                w: i32x8::splat(p.w[k] as i32),
+                h: i32x8::splat(p.h[k] as i32),
+                off: i32x8::splat(p.offset[k] as i32),
+            },
+            Levels::Each(ks) => {
+                let last = p.w.len() - 1;
+                let (mut wf, mut hf) = ([0f32; LANES], [0f32; LANES]);
+                let (mut w, mut h, mut off) = ([0i32; LANES], [0i32; LANES], [0i32; LANES]);
+                for l in 0..LANES {
+                    let k = (ks[l] as usize).min(last);
+                    (wf[l], hf[l]) = (p.wf[k], p.hf[k]);
+                    (w[l], h[l], off[l]) = (p.w[k] as i32, p.h[k] as i32, p.offset[k] as i32);
+                }
+                LevelParams {
+                    wf: f32x8::from_array(wf),
+                    hf: f32x8::from_array(hf),
+                    w: i32x8::from_array(w),
+                    h: i32x8::from_array(h),
+                    off: i32x8::from_array(off),
+                }
+            }
+        }
     }
 
     /// [`Sampler::clamp_lod`] lane by lane.
@@ -352,12 +358,12 @@ impl<'a> LaneSampler<'a> {
         )
     }
 
-    /// §11.3.4 trilinear at level of detail `k` ([`Sampler::trilinear`]): both levels are
-    /// always read and blended, which gives the scalar's value exactly where it reads one
-    /// (weight 0 on a finite colour adds nothing). Returns the colours, the `ok` mask and the
-    /// texels read per lane.
+    /// The two levels §11.3.4's trilinear filter reads at level of detail `k`
+    /// ([`Sampler::trilinear`]) and their blend: both levels are always read and blended,
+    /// which gives the scalar's value exactly where it reads one (weight 0 on a finite colour
+    /// adds nothing).
     #[inline(always)]
-    fn trilinear(&self, k: f32x8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
+    fn trilinear_levels(&self, k: f32x8) -> TrilinearLevels {
         let last = self.p.w.len() - 1;
         let lastf = f32x8::splat(last as f32);
         let zero = f32x8::splat(0.0);
@@ -385,11 +391,31 @@ impl<'a> LaneSampler<'a> {
                 Levels::Each(ks)
             }
         };
-        let (c0, ok0) = self.bilinear(levels(a0), u, v);
-        let (c1, ok1) = self.bilinear(levels(a1), u, v);
-        let wb = f32x8::splat(1.0) - b;
-        let rgba = each_channel(|c| c0[c as usize] * wb + c1[c as usize] * b);
-        (rgba, ok0 & ok1, texels)
+        TrilinearLevels {
+            fine: self.level_params(levels(a0)),
+            coarse: self.level_params(levels(a1)),
+            b,
+            texels,
+        }
+    }
+
+    /// Trilinear at the levels chosen: the colours and the `ok` mask.
+    #[inline(always)]
+    fn trilinear_at(&self, t: &TrilinearLevels, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
+        let (c0, ok0) = self.bilinear(&t.fine, u, v);
+        let (c1, ok1) = self.bilinear(&t.coarse, u, v);
+        let wb = f32x8::splat(1.0) - t.b;
+        let rgba = each_channel(|c| c0[c as usize] * wb + c1[c as usize] * t.b);
+        (rgba, ok0 & ok1)
+    }
+
+    /// §11.3.4 trilinear at level of detail `k`: the colours, the `ok` mask and the texels
+    /// read per lane.
+    #[inline(always)]
+    fn trilinear(&self, k: f32x8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
+        let t = self.trilinear_levels(k);
+        let (c, ok) = self.trilinear_at(&t, u, v);
+        (c, ok, t.texels)
     }
 
     /// §11.3.5 anisotropic filtering ([`Sampler::anisotropic`]): each lane's probes along its
@@ -419,12 +445,15 @@ impl<'a> LaneSampler<'a> {
         let ax = iso.select(zero, x_major.select(d[0], d[2]));
         let ay = iso.select(zero, x_major.select(d[1], d[3]));
         let most = probes.to_array().into_iter().max().unwrap_or(1).max(1);
+        // Every probe of a lane reads the same two levels: chosen once.
+        let levels = self.trilinear_levels(k);
         let mut acc = [zero; 4];
         let mut texels = i32x8::splat(0);
         let half = f32x8::splat(0.5);
         for i in 0..most {
             let t = (f32x8::splat(i as f32) + half) / n - half;
-            let (c, probe_ok, probe_texels) = self.trilinear(k, u + ax * t, v + ay * t);
+            let (c, probe_ok) = self.trilinear_at(&levels, u + ax * t, v + ay * t);
+            let probe_texels = levels.texels;
             let on_i = i32x8::splat(i).simd_lt(probes);
             let on = f32x8::from_bits(on_i.cast_unsigned());
             ok &= !on | probe_ok;
@@ -483,6 +512,25 @@ fn log2_lanes(x: f32x8) -> f32x8 {
         }
     }
     f32x8::from_array(out)
+}
+
+/// A level per lane, as the bilinear kernel reads it.
+#[derive(Clone, Copy)]
+struct LevelParams {
+    wf: f32x8,
+    hf: f32x8,
+    w: i32x8,
+    h: i32x8,
+    off: i32x8,
+}
+
+/// The two levels of a trilinear lookup per lane, the coarser one's weight b and the texels
+/// the scalar filter reads (4 where it reads one level, else 8).
+struct TrilinearLevels {
+    fine: LevelParams,
+    coarse: LevelParams,
+    b: f32x8,
+    texels: i32x8,
 }
 
 /// Which mipmap level each lane reads: one for all (the common case, no per-lane lookups)
