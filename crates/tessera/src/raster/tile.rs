@@ -162,6 +162,12 @@ pub fn rasterize_tile(r: Rect, tris: &[SetupTri], bin: &[u32], depth: &mut [f32]
             continue;
         }
         let plane = DepthPlane::new(tri);
+        if x1 - x0 < BLOCK && y1 - y0 < BLOCK {
+            // A box no bigger than a block (most triangles of a dense mesh): classifying it
+            // costs about what testing its samples does.
+            fill(r, tri, t, &plane, (x0, y0, x1, y1), true, depth, ids);
+            continue;
+        }
         match classify(tri, x0, y0, x1, y1) {
             Cover::None => {}
             Cover::All => fill(r, tri, t, &plane, (x0, y0, x1, y1), false, depth, ids),

@@ -174,6 +174,8 @@ impl<'a> FastUnlit<'a> {
 /// shadow maps, no other maps, no vertex colours, no environment.
 pub(crate) struct FastLit<'a> {
     tex: Option<(&'a crate::texture::MipMap, crate::texture::Sampler)>,
+    /// The texture's sampler eight samples at a time, when the texture and filter allow.
+    lanes: Option<LaneSampler<'a>>,
     inst: &'a Instance,
     model: ShadingModel,
 }
@@ -215,7 +217,13 @@ impl<'a> FastLit<'a> {
                 Some((tb.flat()?, sampler))
             }
         };
-        Some(FastLit { tex, inst, model })
+        let lanes = tex.and_then(|(mip, sampler)| LaneSampler::new(sampler, mip));
+        Some(FastLit {
+            tex,
+            lanes,
+            inst,
+            model,
+        })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -235,12 +243,35 @@ impl<'a> FastLit<'a> {
         let v = tri.v.map(|i| &ctx.pool[i as usize]);
         // Constant over the triangle: its plane's normal.
         let g = geometric_normal(v);
+        // With the texture read in lanes: its colours for the next (up to) eight samples.
+        let mut rgba = [[0f32; LANES]; 4];
+        let mut frags = [Fragment::new(tri, sx0, sy); LANES];
         for sx in sx0..sx1 {
-            // The general path's interpolation, sample for sample (so the two agree bit for
-            // bit); what is saved is the per-sample work that does not depend on the sample.
-            let f = Fragment::with_derivatives(tri, sx, sy, self.tex.is_some());
+            let l = ((sx - sx0) as usize) % LANES;
+            if l == 0 {
+                // The general path's interpolation, sample for sample (so the two agree bit
+                // for bit), for the next (up to) eight samples; what is saved is the
+                // per-sample work that does not depend on the sample.
+                let n = ((sx1 - sx) as usize).min(LANES);
+                for (k, f) in frags.iter_mut().enumerate().take(n) {
+                    *f = Fragment::with_derivatives(tri, sx + k as i32, sy, self.tex.is_some());
+                }
+                if let Some(lanes) = &self.lanes {
+                    let mut pts = Points8::default();
+                    for (k, f) in frags.iter().enumerate().take(n) {
+                        let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
+                        (pts.u[k], pts.v[k]) = (uv.x, uv.y);
+                        (pts.dudx[k], pts.dvdx[k]) = (dx.x, dx.y);
+                        (pts.dudy[k], pts.dvdy[k]) = (dy.x, dy.y);
+                    }
+                    lanes.sample(&pts, n, &mut rgba, texels);
+                }
+            }
+            let f = frags[l];
             let mut base = mat.base_color;
-            if let Some((mip, sampler)) = &self.tex {
+            if self.lanes.is_some() {
+                base *= lane(&rgba, l);
+            } else if let Some((mip, sampler)) = &self.tex {
                 let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
                 base *= sampler.sample_counted(mip, uv, &Footprint { dx, dy }, texels);
             }
