@@ -14,6 +14,10 @@ use crate::shading::{combine, light_terms_shadowed};
 use crate::texture::lanes::{lane, LaneSampler, Points8, LANES};
 use crate::texture::{Footprint, TexCoordFn};
 
+/// Runs shorter than this read their texture sample by sample rather than in lanes (the
+/// values are the same either way).
+const MIN_LANE_RUN: usize = 4;
+
 /// The specialised shader an instance's material allows.
 pub(crate) enum RunShader<'a> {
     Unlit(FastUnlit<'a>),
@@ -116,7 +120,11 @@ impl<'a> FastUnlit<'a> {
         let (mut q, mut nu, mut nv) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
         let (dq, dnu, dnv) = (dot(&dlx, &iw), dot(&dlx, &uk), dot(&dlx, &vk));
         let (dq_y, dnu_y, dnv_y) = (dot(&dly, &iw), dot(&dly, &uk), dot(&dly, &vk));
-        if let Some(lanes) = &self.lanes {
+        if let Some(lanes) = self
+            .lanes
+            .as_ref()
+            .filter(|_| sx1 - sx0 >= MIN_LANE_RUN as i32)
+        {
             // Eight samples at a time: the interpolants stepped one sample after another as
             // below (the same sums), then the quotients and the texture lanes side by side.
             let mut left = (sx1 - sx0).max(0) as usize;
@@ -246,6 +254,7 @@ impl<'a> FastLit<'a> {
         // With the texture read in lanes: its colours for the next (up to) eight samples.
         let mut rgba = [[0f32; LANES]; 4];
         let mut frags = [Fragment::new(tri, sx0, sy); LANES];
+        let mut in_lanes = false;
         for sx in sx0..sx1 {
             let l = ((sx - sx0) as usize) % LANES;
             if l == 0 {
@@ -256,7 +265,10 @@ impl<'a> FastLit<'a> {
                 for (k, f) in frags.iter_mut().enumerate().take(n) {
                     *f = Fragment::with_derivatives(tri, sx + k as i32, sy, self.tex.is_some());
                 }
-                if let Some(lanes) = &self.lanes {
+                // A short run (a dense mesh's triangles cover a sample or two of a row)
+                // reads its texels one by one: eight lanes for one sample cost more.
+                in_lanes = n >= MIN_LANE_RUN && self.lanes.is_some();
+                if let Some(lanes) = self.lanes.as_ref().filter(|_| in_lanes) {
                     let mut pts = Points8::default();
                     for (k, f) in frags.iter().enumerate().take(n) {
                         let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
@@ -269,7 +281,7 @@ impl<'a> FastLit<'a> {
             }
             let f = frags[l];
             let mut base = mat.base_color;
-            if self.lanes.is_some() {
+            if in_lanes {
                 base *= lane(&rgba, l);
             } else if let Some((mip, sampler)) = &self.tex {
                 let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
