@@ -66,9 +66,12 @@ fn classify(tri: &SetupTri, x0: i32, y0: i32, x1: i32, y1: i32) -> Cover {
     }
 }
 
-/// The per-triangle constants of the depth test: z is affine in screen space,
-/// z = Σ λ_k z_k = (Σ E_k z_k) / area.
+/// A triangle's constants for filling its samples, computed once per triangle and tile: the
+/// edge functions' steps, and the depth plane (z is affine in screen space,
+/// z = Σ λ_k z_k = (Σ E_k z_k) / area).
 struct DepthPlane {
+    dex: [i64; 3],
+    dey: [i64; 3],
     zk: [f64; 3],
     inv_area: f64,
     dzdx: f64,
@@ -76,18 +79,33 @@ struct DepthPlane {
 
 impl DepthPlane {
     fn new(tri: &SetupTri) -> Self {
-        let (dex, _) = tri.edge_steps();
+        let (dex, dey) = tri.edge_steps();
         let inv_area = 1.0 / tri.area as f64;
         let zk = tri.z.map(f64::from);
         let dzdx =
             (dex[0] as f64 * zk[0] + dex[1] as f64 * zk[1] + dex[2] as f64 * zk[2]) * inv_area;
-        DepthPlane { zk, inv_area, dzdx }
+        DepthPlane {
+            dex,
+            dey,
+            zk,
+            inv_area,
+            dzdx,
+        }
     }
 
     #[inline]
     fn at(&self, e: &[i64; 3]) -> f64 {
         (e[0] as f64 * self.zk[0] + e[1] as f64 * self.zk[1] + e[2] as f64 * self.zk[2])
             * self.inv_area
+    }
+}
+
+/// The depth test LESS of one sample: triangle `t` at depth `z` replaces what is nearer.
+#[inline(always)]
+fn depth_test(d: &mut f32, id: &mut u32, z: f32, t: u32) {
+    if z < *d {
+        *d = z;
+        *id = t;
     }
 }
 
@@ -106,7 +124,7 @@ fn fill(
     ids: &mut [u32],
 ) {
     let w = r.width();
-    let (dex, dey) = tri.edge_steps();
+    let (dex, dey) = (plane.dex, plane.dey);
     let n = (x1 - x0 + 1) as usize;
     let mut row_e = tri.edges_at(x0, y0);
     for sy in y0..=y1 {
@@ -119,11 +137,12 @@ fn fill(
             let mut e = row_e;
             for i in 0..n {
                 if tri.covers(&e) {
-                    let zf = (z0 + plane.dzdx * i as f64) as f32;
-                    if zf < d[i] {
-                        d[i] = zf;
-                        id[i] = t;
-                    }
+                    depth_test(
+                        &mut d[i],
+                        &mut id[i],
+                        (z0 + plane.dzdx * i as f64) as f32,
+                        t,
+                    );
                 }
                 e[0] += dex[0];
                 e[1] += dex[1];
@@ -131,11 +150,12 @@ fn fill(
             }
         } else {
             for i in 0..n {
-                let zf = (z0 + plane.dzdx * i as f64) as f32;
-                if zf < d[i] {
-                    d[i] = zf;
-                    id[i] = t;
-                }
+                depth_test(
+                    &mut d[i],
+                    &mut id[i],
+                    (z0 + plane.dzdx * i as f64) as f32,
+                    t,
+                );
             }
         }
         row_e[0] += dey[0];

@@ -1,22 +1,19 @@
 //! Run shaders: the fragment path specialised for the commonest simple materials, shading a
-//! run of samples of one triangle along a row at a time (see [`super::shade_tile`]). Materials
+//! run of samples of one triangle along a row at a time (see [`super::shade_tile`]).
+//! Their texture is read up to eight samples at a time ([`PointSampler`]). Materials
 //! outside these cases take the general per-sample path, [`super::shade_sample`]. The lit
 //! shader interpolates exactly as the general path does (the two agree bit for bit); the unlit
 //! one steps the perspective-correct interpolants along the run (the same formulas in another
 //! order, so results differ by float rounding).
 
 use super::{geometric_normal, Fragment, NormalMode, RenderSettings, ShadeCtx};
-use crate::math::{Color, Mat3, Vec2, Vec3, Vec4};
+use crate::math::{Color, Mat3, Vec3, Vec4};
 use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
 use crate::scene::{DrawList, Instance, ShadingModel};
 use crate::shading::{combine, light_terms_shadowed};
-use crate::texture::lanes::{lane, LaneSampler, Points8, LANES};
-use crate::texture::{Footprint, TexCoordFn};
-
-/// Runs shorter than this read their texture sample by sample rather than in lanes (the
-/// values are the same either way).
-const MIN_LANE_RUN: usize = 4;
+use crate::texture::lanes::{lane, PointSampler, Points8, LANES};
+use crate::texture::TexCoordFn;
 
 /// The specialised shader an instance's material allows.
 pub(crate) enum RunShader<'a> {
@@ -61,10 +58,7 @@ impl<'a> RunShader<'a> {
 /// Jacobian follows from the quotient rule, ∂a/∂x = (∂N_a/∂x − a ∂q/∂x)/q (the same formulas
 /// as [`Fragment`], arranged for stepping).
 pub(crate) struct FastUnlit<'a> {
-    mip: &'a crate::texture::MipMap,
-    sampler: crate::texture::Sampler,
-    /// The same sampler, eight samples at a time, when the texture and filter allow.
-    lanes: Option<LaneSampler<'a>>,
+    tex: PointSampler<'a>,
     base: Vec4,
     emission: Color,
 }
@@ -87,12 +81,8 @@ impl<'a> FastUnlit<'a> {
         if !simple {
             return None;
         }
-        let sampler = super::maps::sampler_of(tb, s);
-        let mip = tb.flat()?;
         Some(FastUnlit {
-            mip,
-            sampler,
-            lanes: LaneSampler::new(sampler, mip),
+            tex: PointSampler::new(super::maps::sampler_of(tb, s), tb.flat()?),
             base: m.base_color,
             emission: m.emission,
         })
@@ -120,59 +110,36 @@ impl<'a> FastUnlit<'a> {
         let (mut q, mut nu, mut nv) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
         let (dq, dnu, dnv) = (dot(&dlx, &iw), dot(&dlx, &uk), dot(&dlx, &vk));
         let (dq_y, dnu_y, dnv_y) = (dot(&dly, &iw), dot(&dly, &uk), dot(&dly, &vk));
-        if let Some(lanes) = self
-            .lanes
-            .as_ref()
-            .filter(|_| sx1 - sx0 >= MIN_LANE_RUN as i32)
-        {
-            // Eight samples at a time: the interpolants stepped one sample after another as
-            // below (the same sums), then the quotients and the texture lanes side by side.
-            let mut left = (sx1 - sx0).max(0) as usize;
-            let (mut qs, mut nus, mut nvs) = ([1f32; LANES], [0f32; LANES], [0f32; LANES]);
-            while left > 0 {
-                let n = left.min(LANES);
-                for l in 0..n {
-                    (qs[l], nus[l], nvs[l]) = (q, nu, nv);
-                    q += dq;
-                    nu += dnu;
-                    nv += dnv;
-                }
-                let mut pts = Points8::default();
-                for l in 0..LANES {
-                    let inv = 1.0 / qs[l];
-                    let (u, vv) = (nus[l] * inv, nvs[l] * inv);
-                    pts.u[l] = u;
-                    pts.v[l] = vv;
-                    pts.dudx[l] = (dnu - u * dq) * inv;
-                    pts.dvdx[l] = (dnv - vv * dq) * inv;
-                    pts.dudy[l] = (dnu_y - u * dq_y) * inv;
-                    pts.dvdy[l] = (dnv_y - vv * dq_y) * inv;
-                }
-                let mut rgba = [[0f32; LANES]; 4];
-                lanes.sample(&pts, n, &mut rgba, texels);
-                for l in 0..n {
-                    let c = self.base * lane(&rgba, l);
-                    out.push(c.truncate() + self.emission);
-                }
-                left -= n;
+        // Eight samples at a time: the interpolants stepped one sample after another, then
+        // the quotients and the texture reads side by side.
+        let mut left = (sx1 - sx0).max(0) as usize;
+        let (mut qs, mut nus, mut nvs) = ([1f32; LANES], [0f32; LANES], [0f32; LANES]);
+        while left > 0 {
+            let n = left.min(LANES);
+            for l in 0..n {
+                (qs[l], nus[l], nvs[l]) = (q, nu, nv);
+                q += dq;
+                nu += dnu;
+                nv += dnv;
             }
-            return;
-        }
-        for _ in sx0..sx1 {
-            let inv = 1.0 / q;
-            let (u, vv) = (nu * inv, nv * inv);
-            let fp = Footprint {
-                dx: Vec2::new((dnu - u * dq) * inv, (dnv - vv * dq) * inv),
-                dy: Vec2::new((dnu_y - u * dq_y) * inv, (dnv_y - vv * dq_y) * inv),
-            };
-            let c = self.base
-                * self
-                    .sampler
-                    .sample_counted(self.mip, Vec2::new(u, vv), &fp, texels);
-            out.push(c.truncate() + self.emission);
-            q += dq;
-            nu += dnu;
-            nv += dnv;
+            let mut pts = Points8::default();
+            for l in 0..LANES {
+                let inv = 1.0 / qs[l];
+                let (u, vv) = (nus[l] * inv, nvs[l] * inv);
+                pts.u[l] = u;
+                pts.v[l] = vv;
+                pts.dudx[l] = (dnu - u * dq) * inv;
+                pts.dvdx[l] = (dnv - vv * dq) * inv;
+                pts.dudy[l] = (dnu_y - u * dq_y) * inv;
+                pts.dvdy[l] = (dnv_y - vv * dq_y) * inv;
+            }
+            let mut rgba = [[0f32; LANES]; 4];
+            self.tex.sample(&pts, n, &mut rgba, texels);
+            for l in 0..n {
+                let c = self.base * lane(&rgba, l);
+                out.push(c.truncate() + self.emission);
+            }
+            left -= n;
         }
     }
 }
@@ -181,9 +148,7 @@ impl<'a> FastUnlit<'a> {
 /// Blinn-Phong, colour from a constant or one flat texture through UV set 0, any lights and
 /// shadow maps, no other maps, no vertex colours, no environment.
 pub(crate) struct FastLit<'a> {
-    tex: Option<(&'a crate::texture::MipMap, crate::texture::Sampler)>,
-    /// The texture's sampler eight samples at a time, when the texture and filter allow.
-    lanes: Option<LaneSampler<'a>>,
+    tex: Option<PointSampler<'a>>,
     inst: &'a Instance,
     model: ShadingModel,
 }
@@ -221,17 +186,13 @@ impl<'a> FastLit<'a> {
                 {
                     return None;
                 }
-                let sampler = super::maps::sampler_of(tb, s);
-                Some((tb.flat()?, sampler))
+                Some(PointSampler::new(
+                    super::maps::sampler_of(tb, s),
+                    tb.flat()?,
+                ))
             }
         };
-        let lanes = tex.and_then(|(mip, sampler)| LaneSampler::new(sampler, mip));
-        Some(FastLit {
-            tex,
-            lanes,
-            inst,
-            model,
-        })
+        Some(FastLit { tex, inst, model })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -251,10 +212,9 @@ impl<'a> FastLit<'a> {
         let v = tri.v.map(|i| &ctx.pool[i as usize]);
         // Constant over the triangle: its plane's normal.
         let g = geometric_normal(v);
-        // With the texture read in lanes: its colours for the next (up to) eight samples.
+        // The texture's colours for the next (up to) eight samples.
         let mut rgba = [[0f32; LANES]; 4];
         let mut frags = [Fragment::new(tri, sx0, sy); LANES];
-        let mut in_lanes = false;
         for sx in sx0..sx1 {
             let l = ((sx - sx0) as usize) % LANES;
             if l == 0 {
@@ -265,10 +225,7 @@ impl<'a> FastLit<'a> {
                 for (k, f) in frags.iter_mut().enumerate().take(n) {
                     *f = Fragment::with_derivatives(tri, sx + k as i32, sy, self.tex.is_some());
                 }
-                // A short run (a dense mesh's triangles cover a sample or two of a row)
-                // reads its texels one by one: eight lanes for one sample cost more.
-                in_lanes = n >= MIN_LANE_RUN && self.lanes.is_some();
-                if let Some(lanes) = self.lanes.as_ref().filter(|_| in_lanes) {
+                if let Some(tex) = &self.tex {
                     let mut pts = Points8::default();
                     for (k, f) in frags.iter().enumerate().take(n) {
                         let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
@@ -276,16 +233,13 @@ impl<'a> FastLit<'a> {
                         (pts.dudx[k], pts.dvdx[k]) = (dx.x, dx.y);
                         (pts.dudy[k], pts.dvdy[k]) = (dy.x, dy.y);
                     }
-                    lanes.sample(&pts, n, &mut rgba, texels);
+                    tex.sample(&pts, n, &mut rgba, texels);
                 }
             }
             let f = frags[l];
             let mut base = mat.base_color;
-            if in_lanes {
+            if self.tex.is_some() {
                 base *= lane(&rgba, l);
-            } else if let Some((mip, sampler)) = &self.tex {
-                let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
-                base *= sampler.sample_counted(mip, uv, &Footprint { dx, dy }, texels);
             }
             let c_r = base.truncate();
             let c_p = if mat.metal { c_r } else { mat.specular };

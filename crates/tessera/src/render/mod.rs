@@ -297,14 +297,7 @@ pub fn render_into(
     frame: &mut Frame,
 ) -> Result<RenderStats> {
     s.validate()?;
-    match s.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build()
-            .map_err(|e| Error::Parameter(format!("cannot start {t} threads: {e}")))?
-            .install(|| render_inner(dl, camera, s, progress, frame)),
-        None => render_inner(dl, camera, s, progress, frame),
-    }
+    with_threads(s.threads, || render_inner(dl, camera, s, progress, frame))?
 }
 
 /// Runs `f` on a pool of `threads` workers (None: rayon's global pool), so that repeated

@@ -78,14 +78,67 @@ pub struct Points8 {
 }
 
 impl Points8 {
-    fn uv(&self, l: usize) -> Vec2 {
+    pub fn uv(&self, l: usize) -> Vec2 {
         Vec2::new(self.u[l], self.v[l])
     }
-    fn footprint(&self, l: usize) -> Footprint {
+    pub fn footprint(&self, l: usize) -> Footprint {
         Footprint {
             dx: Vec2::new(self.dudx[l], self.dvdx[l]),
             dy: Vec2::new(self.dudy[l], self.dvdy[l]),
         }
+    }
+}
+
+/// Calls that fill fewer lanes than this read point by point (eight lanes' work for one or
+/// two points costs more than the points do one by one).
+pub const MIN_LANE_RUN: usize = 4;
+
+/// A [`Sampler`] bound to its texture, reading up to eight points per call: through the lanes
+/// ([`LaneSampler`]) when the filter and texture allow and the points fill at least
+/// [`MIN_LANE_RUN`] of them, else point by point. The values are the same either way.
+#[derive(Clone, Copy, Debug)]
+pub struct PointSampler<'a> {
+    s: Sampler,
+    mip: &'a MipMap,
+    lanes: Option<LaneSampler<'a>>,
+}
+
+impl<'a> PointSampler<'a> {
+    pub fn new(s: Sampler, mip: &'a MipMap) -> Self {
+        PointSampler {
+            s,
+            mip,
+            lanes: LaneSampler::new(s, mip),
+        }
+    }
+
+    /// Samples points 0..n (n ≤ 8) into `out`, counting texels as the sampler does.
+    pub fn sample<C: TexelCounter>(
+        &self,
+        pts: &Points8,
+        n: usize,
+        out: &mut [F8; 4],
+        count: &mut C,
+    ) {
+        match &self.lanes {
+            Some(lanes) if n >= MIN_LANE_RUN => lanes.sample(pts, n, out, count),
+            _ => {
+                for l in 0..n.min(LANES) {
+                    let c = self
+                        .s
+                        .sample_counted(self.mip, pts.uv(l), &pts.footprint(l), count);
+                    set_lane(out, l, c);
+                }
+            }
+        }
+    }
+}
+
+/// Writes colour `c` into lane `l`.
+#[inline(always)]
+fn set_lane(out: &mut [F8; 4], l: usize, c: Vec4) {
+    for (ch, x) in out.iter_mut().zip(c.to_array()) {
+        ch[l] = x;
     }
 }
 
@@ -168,9 +221,7 @@ impl<'a> LaneSampler<'a> {
                 let c = self
                     .s
                     .sample_counted(self.mip, pts.uv(l), &pts.footprint(l), count);
-                for (ch, x) in out.iter_mut().zip(c.to_array()) {
-                    ch[l] = x;
-                }
+                set_lane(out, l, c);
             }
         }
     }
@@ -336,13 +387,20 @@ impl<'a> LaneSampler<'a> {
         )
     }
 
+    /// The footprint's derivatives in texels of level 0: (∂u/∂x·W, ∂v/∂x·H, ∂u/∂y·W, ∂v/∂y·H),
+    /// as `fp.dx * size` and `fp.dy * size` in the scalar filters.
+    #[inline(always)]
+    fn in_texels(&self, d: &[f32x8; 4]) -> [f32x8; 4] {
+        let (wf, hf) = (f32x8::splat(self.p.wf[0]), f32x8::splat(self.p.hf[0]));
+        [d[0] * wf, d[1] * hf, d[2] * wf, d[3] * hf]
+    }
+
     /// The level of detail of each lane ([`Sampler::lod`]), and a mask of the lanes whose
     /// footprint is finite (the others go to the scalar sampler).
     fn lod(&self, pts: &Points8) -> (f32x8, f32x8) {
-        let (wf, hf) = (f32x8::splat(self.p.wf[0]), f32x8::splat(self.p.hf[0]));
         let d = footprint_lanes(pts);
         let finite = d[0].is_finite() & d[1].is_finite() & d[2].is_finite() & d[3].is_finite();
-        let (xx, xy, yx, yy) = (d[0] * wf, d[1] * hf, d[2] * wf, d[3] * hf);
+        let [xx, xy, yx, yy] = self.in_texels(&d);
         let arg = match self.s.lod_metric {
             LodMetric::ColumnNorm => (xx * xx + xy * xy).max(yx * yx + yy * yy),
             LodMetric::ComponentMax => xx.abs().max(xy.abs()).max(yx.abs().max(yy.abs())),
@@ -421,10 +479,9 @@ impl<'a> LaneSampler<'a> {
     /// §11.3.5 anisotropic filtering ([`Sampler::anisotropic`]): each lane's probes along its
     /// major axis; lanes with fewer probes than the most add nothing for the rest.
     fn anisotropic(&self, pts: &Points8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
-        let (wf, hf) = (f32x8::splat(self.p.wf[0]), f32x8::splat(self.p.hf[0]));
         let (iso_k, finite) = self.lod(pts);
         let d = footprint_lanes(pts);
-        let (xx, xy, yx, yy) = (d[0] * wf, d[1] * hf, d[2] * wf, d[3] * hf);
+        let [xx, xy, yx, yy] = self.in_texels(&d);
         let px = (xx * xx + xy * xy).sqrt();
         let py = (yx * yx + yy * yy).sqrt();
         let mut ok = finite & px.is_finite() & py.is_finite();
