@@ -23,6 +23,14 @@ fn models() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("/usr/share/assimp/models"))
 }
 
+/// `tessera render INPUT EXTRA… -o OUT`.
+fn render_to(input: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["render", input.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    args.extend(["-o", out.to_str().unwrap()]);
+    tessera(&args)
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -158,12 +166,7 @@ fn bad_scene_file_names_the_problem() {
         "[[object]]\nshape = \"sphere\"\nradius = 1\nmaterial = \"nope\"\n",
     )
     .unwrap();
-    let o = tessera(&[
-        "render",
-        f.to_str().unwrap(),
-        "-o",
-        d.join("o.png").to_str().unwrap(),
-    ]);
+    let o = render_to(&f, &d.join("o.png"), &[]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         stderr(&o).contains("material 'nope' is not defined"),
@@ -171,12 +174,7 @@ fn bad_scene_file_names_the_problem() {
         stderr(&o)
     );
     std::fs::write(&f, "[render]\nwidht = 3\n").unwrap();
-    let o = tessera(&[
-        "render",
-        f.to_str().unwrap(),
-        "-o",
-        d.join("o.png").to_str().unwrap(),
-    ]);
+    let o = render_to(&f, &d.join("o.png"), &[]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("widht"), "{}", stderr(&o));
     assert_eq!(files_in(&d), vec!["s.toml"]);
@@ -626,16 +624,7 @@ fn image_limit_is_configurable() {
         "[[material]]\nname = \"c\"\n[material.texture]\nbuiltin = \"checker\"\nsize = 1024\n",
     )
     .unwrap();
-    let out = d.join("o.png");
-    let o = tessera(&[
-        "render",
-        scene.to_str().unwrap(),
-        "--max-image-side",
-        "512",
-        "-q",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let o = render_to(&scene, &d.join("o.png"), &["--max-image-side", "512", "-q"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("image side limit"), "{}", stderr(&o));
 }
@@ -651,9 +640,7 @@ fn element_limit_covers_generated_shapes_and_tessellation() {
     .unwrap();
     let out = d.join("o.png");
     let run = |limit: &str| {
-        tessera(&[
-            "render",
-            scene.to_str().unwrap(),
+        let extra = [
             "-q",
             "--width",
             "32",
@@ -661,9 +648,8 @@ fn element_limit_covers_generated_shapes_and_tessellation() {
             "32",
             "--max-elements",
             limit,
-            "-o",
-            out.to_str().unwrap(),
-        ])
+        ];
+        render_to(&scene, &out, &extra)
     };
     // 32 triangles subdivided 6 times: 32 · 4^6 = 131072.
     let o = run("100000");
