@@ -12,8 +12,9 @@ use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
 use crate::scene::{DrawList, Instance, ShadingModel};
 use crate::shading::{combine, light_terms_shadowed};
-use crate::texture::lanes::{lane, PointSampler, Points8, LANES};
+use crate::texture::lanes::{lane, PointSampler, Points8, F8, LANES};
 use crate::texture::TexCoordFn;
+use wide::f32x8;
 
 /// The specialised shader an instance's material allows.
 pub(crate) enum RunShader<'a> {
@@ -41,7 +42,7 @@ impl<'a> RunShader<'a> {
         sy: i32,
         sx0: i32,
         sx1: i32,
-        out: &mut Vec<Color>,
+        out: &mut [Color],
         texels: &mut u64,
     ) {
         match self {
@@ -97,7 +98,7 @@ impl<'a> FastUnlit<'a> {
         sy: i32,
         sx0: i32,
         sx1: i32,
-        out: &mut Vec<Color>,
+        out: &mut [Color],
         texels: &mut u64,
     ) {
         let v = tri.v.map(|i| &ctx.pool[i as usize]);
@@ -107,39 +108,38 @@ impl<'a> FastUnlit<'a> {
         let uk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0]);
         let vk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0 + 1]);
         let dot = |a: &[f32; 3], b: &[f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let (mut q, mut nu, mut nv) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
+        let (q0, nu0, nv0) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
         let (dq, dnu, dnv) = (dot(&dlx, &iw), dot(&dlx, &uk), dot(&dlx, &vk));
         let (dq_y, dnu_y, dnv_y) = (dot(&dly, &iw), dot(&dly, &uk), dot(&dly, &vk));
-        // Eight samples at a time: the interpolants stepped one sample after another, then
-        // the quotients and the texture reads side by side.
-        let mut left = (sx1 - sx0).max(0) as usize;
-        let (mut qs, mut nus, mut nvs) = ([1f32; LANES], [0f32; LANES], [0f32; LANES]);
-        while left > 0 {
-            let n = left.min(LANES);
-            for l in 0..n {
-                (qs[l], nus[l], nvs[l]) = (q, nu, nv);
-                q += dq;
-                nu += dnu;
-                nv += dnv;
+        let n_run = (sx1 - sx0).max(0) as usize;
+        debug_assert_eq!(out.len(), n_run);
+        // Eight samples at a time: the interpolants at sample i of the run are a₀ + i·∂a/∂x,
+        // then the quotients and the texture reads side by side.
+        let step = f32x8::from([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        let sp = f32x8::splat;
+        let base = self.base.truncate().to_array().map(sp);
+        let emission = self.emission.to_array().map(sp);
+        let mut rgba = [[0f32; LANES]; 4];
+        for (chunk, out) in out.chunks_mut(LANES).enumerate() {
+            let t = sp((chunk * LANES) as f32) + step;
+            let q = sp(q0) + t * sp(dq);
+            let inv = sp(1.0) / q;
+            let u = (sp(nu0) + t * sp(dnu)) * inv;
+            let vv = (sp(nv0) + t * sp(dnv)) * inv;
+            let pts = Points8 {
+                u: u.to_array(),
+                v: vv.to_array(),
+                dudx: ((sp(dnu) - u * sp(dq)) * inv).to_array(),
+                dvdx: ((sp(dnv) - vv * sp(dq)) * inv).to_array(),
+                dudy: ((sp(dnu_y) - u * sp(dq_y)) * inv).to_array(),
+                dvdy: ((sp(dnv_y) - vv * sp(dq_y)) * inv).to_array(),
+            };
+            self.tex.sample_rgb(&pts, out.len(), &mut rgba, texels);
+            let c: [F8; 3] =
+                [0, 1, 2].map(|ch| (base[ch] * f32x8::from(rgba[ch]) + emission[ch]).to_array());
+            for (l, o) in out.iter_mut().enumerate() {
+                *o = Color::new(c[0][l], c[1][l], c[2][l]);
             }
-            let mut pts = Points8::default();
-            for l in 0..LANES {
-                let inv = 1.0 / qs[l];
-                let (u, vv) = (nus[l] * inv, nvs[l] * inv);
-                pts.u[l] = u;
-                pts.v[l] = vv;
-                pts.dudx[l] = (dnu - u * dq) * inv;
-                pts.dvdx[l] = (dnv - vv * dq) * inv;
-                pts.dudy[l] = (dnu_y - u * dq_y) * inv;
-                pts.dvdy[l] = (dnv_y - vv * dq_y) * inv;
-            }
-            let mut rgba = [[0f32; LANES]; 4];
-            self.tex.sample(&pts, n, &mut rgba, texels);
-            for l in 0..n {
-                let c = self.base * lane(&rgba, l);
-                out.push(c.truncate() + self.emission);
-            }
-            left -= n;
         }
     }
 }
@@ -204,7 +204,7 @@ impl<'a> FastLit<'a> {
         sy: i32,
         sx0: i32,
         sx1: i32,
-        out: &mut Vec<Color>,
+        out: &mut [Color],
         texels: &mut u64,
     ) {
         let mat = &self.inst.material;
@@ -233,7 +233,7 @@ impl<'a> FastLit<'a> {
                         (pts.dudx[k], pts.dvdx[k]) = (dx.x, dx.y);
                         (pts.dudy[k], pts.dvdy[k]) = (dy.x, dy.y);
                     }
-                    tex.sample(&pts, n, &mut rgba, texels);
+                    tex.sample_rgb(&pts, n, &mut rgba, texels);
                 }
             }
             let f = frags[l];
@@ -267,7 +267,7 @@ impl<'a> FastLit<'a> {
                     None => 1.0,
                 },
             );
-            out.push(combine(self.model, c_r, c_p, &t) + mat.emission);
+            out[(sx - sx0) as usize] = combine(self.model, c_r, c_p, &t) + mat.emission;
         }
     }
 }

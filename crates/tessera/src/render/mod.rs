@@ -471,15 +471,16 @@ fn render_inner(
                 x1: ((tx + 1) * ts).min(sw as i32),
                 y1: ((ty + 1) * ts).min(sh as i32),
             };
-            let (colors, shaded, texels) = shade_tile(&ctx, r, bin, &line_bins[ti], n);
             let px0 = tx as usize * TILE as usize;
             let tw = (TILE as usize).min(s.width as usize - px0);
-            if let Ok(mut band) = bands[ty as usize].lock() {
-                for (row, chunk) in colors.chunks_exact(tw).enumerate() {
-                    let at = row * s.width as usize + px0;
-                    band[at..at + tw].copy_from_slice(chunk);
+            let (shaded, texels) = shade_tile(&ctx, r, bin, &line_bins[ti], n, |colors| {
+                if let Ok(mut band) = bands[ty as usize].lock() {
+                    for (row, chunk) in colors.chunks_exact(tw).enumerate() {
+                        let at = row * s.width as usize + px0;
+                        band[at..at + tw].copy_from_slice(chunk);
+                    }
                 }
-            }
+            });
             if let Some(p) = progress {
                 p(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             }
@@ -736,51 +737,104 @@ pub(crate) struct ShadeCtx<'a> {
     derivatives: Vec<bool>,
 }
 
-/// Rasterizes and shades one tile; returns its resolved pixels (row-major, tile width), the
-/// number of samples shaded and the texels read.
+thread_local! {
+    /// Per thread, the depth, triangle-id and colour buffers of the last tile, kept for their
+    /// capacity (every tile overwrites all of them).
+    static TILE_SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<u32>, Vec<Color>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+}
+
+/// Where the run of samples starting at `start` ends: the first index after it that holds
+/// another triangle id (eight ids compared at a time while the run goes on).
+#[inline]
+fn run_end(row: &[u32], start: usize) -> usize {
+    let id = row[start];
+    let mut end = start + 1;
+    while let Some(chunk) = row.get(end..end + 8) {
+        if chunk.iter().fold(0, |acc, &x| acc | (x ^ id)) != 0 {
+            break;
+        }
+        end += 8;
+    }
+    while end < row.len() && row[end] == id {
+        end += 1;
+    }
+    end
+}
+
+/// Rasterizes and shades one tile; `f` receives its resolved pixels (row-major, tile width),
+/// and the tile's samples shaded and texels read are returned.
 fn shade_tile(
     ctx: &ShadeCtx,
     r: Rect,
     bin: &[u32],
     line_bin: &[u32],
     n: u32,
-) -> (Vec<Color>, usize, u64) {
+    f: impl FnOnce(&[Color]),
+) -> (usize, u64) {
+    TILE_SCRATCH.with(|scratch| {
+        let mut scratch = scratch.borrow_mut();
+        let (depth, ids, colors) = &mut *scratch;
+        let counts = shade_tile_into(ctx, r, bin, line_bin, n, depth, ids, colors);
+        f(colors);
+        counts
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn shade_tile_into(
+    ctx: &ShadeCtx,
+    r: Rect,
+    bin: &[u32],
+    line_bin: &[u32],
+    n: u32,
+    depth: &mut Vec<f32>,
+    ids: &mut Vec<u32>,
+    colors: &mut Vec<Color>,
+) -> (usize, u64) {
     let (w, h) = (r.width(), r.height());
-    let mut depth = vec![f32::INFINITY; w * h];
-    let mut ids = vec![NO_TRIANGLE; w * h];
-    rasterize_tile(r, ctx.tris, bin, &mut depth, &mut ids);
+    depth.clear();
+    depth.resize(w * h, f32::INFINITY);
+    ids.clear();
+    ids.resize(w * h, NO_TRIANGLE);
+    rasterize_tile(r, ctx.tris, bin, depth, ids);
     let mut shaded = 0;
     let mut texels = 0u64;
-    // Shade every visible sample once, a run of samples of one triangle along a row at a time.
-    let mut colors: Vec<Color> = Vec::with_capacity(w * h);
+    // Shade every visible sample once, a run of samples of one triangle along a row at a time;
+    // every sample of the tile is written below.
+    colors.clear();
+    colors.resize(w * h, Color::ZERO);
+    let sky = match &ctx.dl.environment {
+        Some(env) if env.background => Some(env),
+        _ => None,
+    };
     for ly in 0..h {
         let row = &ids[ly * w..(ly + 1) * w];
+        let out_row = &mut colors[ly * w..(ly + 1) * w];
         let sy = r.y0 + ly as i32;
         let mut lx = 0;
         while lx < w {
             let id = row[lx];
-            let mut end = lx + 1;
-            while end < w && row[end] == id {
-                end += 1;
-            }
+            let end = run_end(row, lx);
             let (sx0, sx1) = (r.x0 + lx as i32, r.x0 + end as i32);
+            let out = &mut out_row[lx..end];
             if id == NO_TRIANGLE {
-                for sx in sx0..sx1 {
-                    colors.push(match &ctx.dl.environment {
-                        Some(env) if env.background => {
-                            ctx.view.background(env, sx, sy, &mut texels)
+                match sky {
+                    Some(env) => {
+                        for (o, sx) in out.iter_mut().zip(sx0..sx1) {
+                            *o = ctx.view.background(env, sx, sy, &mut texels);
                         }
-                        _ => ctx.s.background,
-                    });
+                    }
+                    None => out.fill(ctx.s.background),
                 }
             } else {
                 shaded += end - lx;
                 let tri = &ctx.tris[id as usize];
                 match &ctx.fast[tri.instance as usize] {
-                    Some(fast) => fast.shade_run(ctx, tri, sy, sx0, sx1, &mut colors, &mut texels),
+                    Some(fast) => fast.shade_run(ctx, tri, sy, sx0, sx1, out, &mut texels),
                     None => {
-                        for sx in sx0..sx1 {
-                            colors.push(shade_sample(ctx, tri, sx, sy, &mut texels));
+                        for (o, sx) in out.iter_mut().zip(sx0..sx1) {
+                            *o = shade_sample(ctx, tri, sx, sy, &mut texels);
                         }
                     }
                 }
@@ -824,25 +878,26 @@ fn shade_tile(
             }
         }
     }
-    // Box-filter resolve of each pixel's N×N samples (one sample: the samples are the pixels).
-    if n == 1 {
-        return (colors, shaded, texels);
-    }
-    let (pw, ph) = (w / n as usize, h / n as usize);
-    let mut out = vec![Vec3::ZERO; pw * ph];
-    let inv = 1.0 / (n * n) as f32;
-    for py in 0..ph {
-        for px in 0..pw {
-            let mut sum = Vec3::ZERO;
-            for sy in 0..n as usize {
-                for sx in 0..n as usize {
-                    sum += colors[(py * n as usize + sy) * w + px * n as usize + sx];
+    // Box-filter resolve of each pixel's N×N samples, in place (one sample: the samples are
+    // the pixels): pixel (px, py) only reads samples at or after its own index.
+    if n > 1 {
+        let (pw, ph) = (w / n as usize, h / n as usize);
+        let nn = n as usize;
+        let inv = 1.0 / (n * n) as f32;
+        for py in 0..ph {
+            for px in 0..pw {
+                let mut sum = Vec3::ZERO;
+                for sy in 0..nn {
+                    for sx in 0..nn {
+                        sum += colors[(py * nn + sy) * w + px * nn + sx];
+                    }
                 }
+                colors[py * pw + px] = sum * inv;
             }
-            out[py * pw + px] = sum * inv;
         }
+        colors.truncate(pw * ph);
     }
-    (out, shaded, texels)
+    (shaded, texels)
 }
 
 /// Interpolated attributes at a sample and the screen-space derivatives of its texture

@@ -120,8 +120,30 @@ impl<'a> PointSampler<'a> {
         out: &mut [F8; 4],
         count: &mut C,
     ) {
+        self.sample_channels::<4, C>(pts, n, out, count)
+    }
+
+    /// [`PointSampler::sample`] for callers that use red, green and blue only: alpha is not
+    /// filtered (its lanes hold 0 or the scalar sampler's alpha), a quarter less work.
+    pub fn sample_rgb<C: TexelCounter>(
+        &self,
+        pts: &Points8,
+        n: usize,
+        out: &mut [F8; 4],
+        count: &mut C,
+    ) {
+        self.sample_channels::<3, C>(pts, n, out, count)
+    }
+
+    fn sample_channels<const CH: usize, C: TexelCounter>(
+        &self,
+        pts: &Points8,
+        n: usize,
+        out: &mut [F8; 4],
+        count: &mut C,
+    ) {
         match &self.lanes {
-            Some(lanes) if n >= MIN_LANE_RUN => lanes.sample(pts, n, out, count),
+            Some(lanes) if n >= MIN_LANE_RUN => lanes.sample_channels::<CH, C>(pts, n, out, count),
             _ => {
                 for l in 0..n.min(LANES) {
                     let c = self
@@ -191,23 +213,35 @@ impl<'a> LaneSampler<'a> {
         out: &mut [F8; 4],
         count: &mut C,
     ) {
+        self.sample_channels::<4, C>(pts, n, out, count)
+    }
+
+    /// [`LaneSampler::sample`] of the first `CH` channels (3: alpha is left 0 where the lanes
+    /// take a lane; the scalar fallback fills it anyway).
+    pub fn sample_channels<const CH: usize, C: TexelCounter>(
+        &self,
+        pts: &Points8,
+        n: usize,
+        out: &mut [F8; 4],
+        count: &mut C,
+    ) {
         let u = f32x8::from_array(pts.u);
         let v = f32x8::from_array(pts.v);
         let (rgba, ok, texels) = match self.s.filter {
             Filter::Nearest => {
-                let (c, ok) = self.nearest(u, v);
+                let (c, ok) = self.nearest::<CH>(u, v);
                 (c, ok, i32x8::splat(1))
             }
             Filter::Bilinear => {
-                let (c, ok) = self.bilinear(&self.level_params(Levels::One(0)), u, v);
+                let (c, ok) = self.bilinear::<CH>(&self.level_params(Levels::One(0)), u, v);
                 (c, ok, i32x8::splat(4))
             }
             Filter::Trilinear => {
                 let (k, finite) = self.lod(pts);
-                let (c, ok, t) = self.trilinear(k, u, v);
+                let (c, ok, t) = self.trilinear::<CH>(k, u, v);
                 (c, ok & finite, t)
             }
-            _ => self.anisotropic(pts, u, v),
+            _ => self.anisotropic::<CH>(pts, u, v),
         };
         for (o, c) in out.iter_mut().zip(rgba) {
             *o = c.to_array();
@@ -295,7 +329,7 @@ impl<'a> LaneSampler<'a> {
     }
 
     /// §11.1 nearest texel of level 0 ([`Sampler::nearest`]).
-    fn nearest(&self, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
+    fn nearest<const CH: usize>(&self, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
         let p = self.p;
         let (x, y) = (u * f32x8::splat(p.wf[0]), v * f32x8::splat(p.hf[0]));
         let lim = f32x8::splat(LIMIT);
@@ -308,13 +342,13 @@ impl<'a> LaneSampler<'a> {
             .wrap_pair(self.s.wrap_v, Self::to_index(y.floor()), h)
             .0;
         let t = self.gather(j * w + i);
-        (each_channel(|c| Self::channel(t, c)), ok)
+        (each_channel::<CH>(|c| Self::channel(t, c)), ok)
     }
 
     /// §11.3.2 bilinear reconstruction in the given level of each lane
     /// ([`Sampler::bilinear`]).
     #[inline(always)]
-    fn bilinear(&self, lvl: &LevelParams, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
+    fn bilinear<const CH: usize>(&self, lvl: &LevelParams, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
         let LevelParams { wf, hf, w, h, off } = *lvl;
         let half = f32x8::splat(0.5);
         let one = f32x8::splat(1.0);
@@ -336,7 +370,7 @@ impl<'a> LaneSampler<'a> {
         ];
         let wt = [au * av, au * bv, bu * av, bu * bv];
         // The scalar sum's order: (u0,v0), (u0,v1), (u1,v0), (u1,v1).
-        let rgba = each_channel(|c| {
+        let rgba = each_channel::<CH>(|c| {
             Self::channel(t[0], c) * wt[0]
                 + Self::channel(t[1], c) * wt[1]
                 + Self::channel(t[2], c) * wt[2]
@@ -459,26 +493,36 @@ impl<'a> LaneSampler<'a> {
 
     /// Trilinear at the levels chosen: the colours and the `ok` mask.
     #[inline(always)]
-    fn trilinear_at(&self, t: &TrilinearLevels, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
-        let (c0, ok0) = self.bilinear(&t.fine, u, v);
-        let (c1, ok1) = self.bilinear(&t.coarse, u, v);
+    fn trilinear_at<const CH: usize>(
+        &self,
+        t: &TrilinearLevels,
+        u: f32x8,
+        v: f32x8,
+    ) -> (Rgba8, f32x8) {
+        let (c0, ok0) = self.bilinear::<CH>(&t.fine, u, v);
+        let (c1, ok1) = self.bilinear::<CH>(&t.coarse, u, v);
         let wb = f32x8::splat(1.0) - t.b;
-        let rgba = each_channel(|c| c0[c as usize] * wb + c1[c as usize] * t.b);
+        let rgba = each_channel::<CH>(|c| c0[c as usize] * wb + c1[c as usize] * t.b);
         (rgba, ok0 & ok1)
     }
 
     /// §11.3.4 trilinear at level of detail `k`: the colours, the `ok` mask and the texels
     /// read per lane.
     #[inline(always)]
-    fn trilinear(&self, k: f32x8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
+    fn trilinear<const CH: usize>(&self, k: f32x8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
         let t = self.trilinear_levels(k);
-        let (c, ok) = self.trilinear_at(&t, u, v);
+        let (c, ok) = self.trilinear_at::<CH>(&t, u, v);
         (c, ok, t.texels)
     }
 
     /// §11.3.5 anisotropic filtering ([`Sampler::anisotropic`]): each lane's probes along its
     /// major axis; lanes with fewer probes than the most add nothing for the rest.
-    fn anisotropic(&self, pts: &Points8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
+    fn anisotropic<const CH: usize>(
+        &self,
+        pts: &Points8,
+        u: f32x8,
+        v: f32x8,
+    ) -> (Rgba8, f32x8, i32x8) {
         let (iso_k, finite) = self.lod(pts);
         let d = footprint_lanes(pts);
         let [xx, xy, yx, yy] = self.in_texels(&d);
@@ -509,25 +553,26 @@ impl<'a> LaneSampler<'a> {
         let half = f32x8::splat(0.5);
         for i in 0..most {
             let t = (f32x8::splat(i as f32) + half) / n - half;
-            let (c, probe_ok) = self.trilinear_at(&levels, u + ax * t, v + ay * t);
+            let (c, probe_ok) = self.trilinear_at::<CH>(&levels, u + ax * t, v + ay * t);
             let probe_texels = levels.texels;
             let on_i = i32x8::splat(i).simd_lt(probes);
             let on = f32x8::from_bits(on_i.cast_unsigned());
             ok &= !on | probe_ok;
             texels += on_i.select(probe_texels, i32x8::splat(0));
-            for ch in 0..4 {
+            for ch in 0..CH {
                 acc[ch] += on.select(c[ch], zero);
             }
         }
-        (each_channel(|c| acc[c as usize] / n), ok, texels)
+        (each_channel::<CH>(|c| acc[c as usize] / n), ok, texels)
     }
 }
 
-/// The four channels, each computed by `f(c)` (written out: `[T; N]::map` over SIMD values
+/// The four channels, each computed by `f(c)` (alpha only when `CH` is 4, else 0) (written out: `[T; N]::map` over SIMD values
 /// compiles to copies through memory here).
 #[inline(always)]
-fn each_channel(f: impl Fn(u32) -> f32x8) -> Rgba8 {
-    [f(0), f(1), f(2), f(3)]
+fn each_channel<const CH: usize>(f: impl Fn(u32) -> f32x8) -> Rgba8 {
+    let alpha = if CH > 3 { f(3) } else { f32x8::splat(0.0) };
+    [f(0), f(1), f(2), alpha]
 }
 
 /// The footprint's four partial derivatives as lanes: ∂u/∂x, ∂v/∂x, ∂u/∂y, ∂v/∂y.
@@ -707,6 +752,20 @@ mod tests {
                             let mut out = [[0f32; LANES]; 4];
                             let mut counted = 0u64;
                             lanes.sample(&pts, n, &mut out, &mut counted);
+                            // Red, green and blue alone: the same values.
+                            let mut rgb = [[0f32; LANES]; 4];
+                            lanes.sample_channels::<3, _>(&pts, n, &mut rgb, &mut 0u64);
+                            assert_eq!(
+                                rgb[..3]
+                                    .iter()
+                                    .map(|c| c[..n].iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                                    .collect::<Vec<_>>(),
+                                out[..3]
+                                    .iter()
+                                    .map(|c| c[..n].iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                                    .collect::<Vec<_>>(),
+                                "{filter:?} rgb only"
+                            );
                             let mut expected_count = 0u64;
                             for l in 0..n {
                                 let want = s.sample_counted(
