@@ -6,13 +6,13 @@
 //! one steps the perspective-correct interpolants along the run (the same formulas in another
 //! order, so results differ by float rounding).
 
-use super::{geometric_normal, Fragment, NormalMode, RenderSettings, ShadeCtx};
-use crate::math::{Color, Mat3, Vec3, Vec4};
+use super::fast_lit::FastLit;
+use super::{RenderSettings, ShadeCtx};
+use crate::math::{Color, Mat3, Vec4};
 use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
 use crate::scene::{DrawList, Instance, ShadingModel};
-use crate::shading::{combine, light_terms_shadowed};
-use crate::texture::lanes::{lane, PointSampler, Points8, F8, LANES};
+use crate::texture::lanes::{PointSampler, Points8, F8, LANES};
 use crate::texture::TexCoordFn;
 use wide::f32x8;
 
@@ -140,134 +140,6 @@ impl<'a> FastUnlit<'a> {
             for (l, o) in out.iter_mut().enumerate() {
                 *o = Color::new(c[0][l], c[1][l], c[2][l]);
             }
-        }
-    }
-}
-
-/// The run shader for lit surfaces with per-pixel (Phong) normals: Lambert, Phong or
-/// Blinn-Phong, colour from a constant or one flat texture through UV set 0, any lights and
-/// shadow maps, no other maps, no vertex colours, no environment.
-pub(crate) struct FastLit<'a> {
-    tex: Option<PointSampler<'a>>,
-    inst: &'a Instance,
-    model: ShadingModel,
-}
-
-impl<'a> FastLit<'a> {
-    fn for_instance(inst: &'a Instance, s: &RenderSettings, dl: &DrawList) -> Option<Self> {
-        let m = &inst.material;
-        let model = s.shading_override.unwrap_or(m.model);
-        let lit = matches!(
-            model,
-            ShadingModel::Lambert | ShadingModel::Phong | ShadingModel::BlinnPhong
-        );
-        let simple = lit
-            && m.normals.unwrap_or(s.normals) == NormalMode::Phong
-            && inst.mesh.colors.is_none()
-            && inst.mesh.normals.is_some()
-            && dl.environment.is_none()
-            && m.base_color_procedural.is_none()
-            && m.specular_map.is_none()
-            && m.shininess_map.is_none()
-            && m.metallic_roughness.is_none()
-            && m.occlusion_map.is_none()
-            && m.emission_map.is_none()
-            && m.normal_map.is_none()
-            && m.bump_map.is_none();
-        if !simple {
-            return None;
-        }
-        let tex = match &m.base_color_texture {
-            None => None,
-            Some(tb) => {
-                if !(matches!(tb.coords, TexCoordFn::Uv(0))
-                    && tb.transform == Mat3::IDENTITY
-                    && !inst.mesh.uvs.is_empty())
-                {
-                    return None;
-                }
-                Some(PointSampler::new(
-                    super::maps::sampler_of(tb, s),
-                    tb.flat()?,
-                ))
-            }
-        };
-        Some(FastLit { tex, inst, model })
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn shade_run(
-        &self,
-        ctx: &ShadeCtx,
-        tri: &SetupTri,
-        sy: i32,
-        sx0: i32,
-        sx1: i32,
-        out: &mut [Color],
-        texels: &mut u64,
-    ) {
-        let mat = &self.inst.material;
-        let s = ctx.s;
-        let v = tri.v.map(|i| &ctx.pool[i as usize]);
-        // Constant over the triangle: its plane's normal.
-        let g = geometric_normal(v);
-        // The texture's colours for the next (up to) eight samples.
-        let mut rgba = [[0f32; LANES]; 4];
-        let mut frags = [Fragment::new(tri, sx0, sy); LANES];
-        for sx in sx0..sx1 {
-            let l = ((sx - sx0) as usize) % LANES;
-            if l == 0 {
-                // The general path's interpolation, sample for sample (so the two agree bit
-                // for bit), for the next (up to) eight samples; what is saved is the
-                // per-sample work that does not depend on the sample.
-                let n = ((sx1 - sx) as usize).min(LANES);
-                for (k, f) in frags.iter_mut().enumerate().take(n) {
-                    *f = Fragment::with_derivatives(tri, sx + k as i32, sy, self.tex.is_some());
-                }
-                if let Some(tex) = &self.tex {
-                    let mut pts = Points8::default();
-                    for (k, f) in frags.iter().enumerate().take(n) {
-                        let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
-                        (pts.u[k], pts.v[k]) = (uv.x, uv.y);
-                        (pts.dudx[k], pts.dvdx[k]) = (dx.x, dx.y);
-                        (pts.dudy[k], pts.dvdy[k]) = (dy.x, dy.y);
-                    }
-                    tex.sample_rgb(&pts, n, &mut rgba, texels);
-                }
-            }
-            let f = frags[l];
-            let mut base = mat.base_color;
-            if self.tex.is_some() {
-                base *= lane(&rgba, l);
-            }
-            let c_r = base.truncate();
-            let c_p = if mat.metal { c_r } else { mat.specular };
-            let p = f.interp3(v, var::POS);
-            let e = ctx.view.e(p);
-            let n0 = f.interp3(v, var::NORMAL).normalize_or_zero();
-            let (n0, flip) = if n0 == Vec3::ZERO {
-                (g, g.dot(e) < 0.0)
-            } else {
-                let gs = if g.dot(n0) < 0.0 { -g } else { g };
-                (n0, gs.dot(e) < 0.0)
-            };
-            let n = if flip { -n0 } else { n0 };
-            let t = light_terms_shadowed(
-                self.model,
-                n,
-                p,
-                e,
-                &ctx.dl.lights,
-                s.ambient,
-                mat.shininess,
-                mat.bands,
-                |k, l| match &ctx.shadows[k] {
-                    Some(m) => m.visibility(p, g, l),
-                    None => 1.0,
-                },
-            );
-            out[(sx - sx0) as usize] = combine(self.model, c_r, c_p, &t) + mat.emission;
         }
     }
 }

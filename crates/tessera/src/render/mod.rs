@@ -23,8 +23,10 @@ use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 mod fast;
+mod fast_lit;
 mod maps;
 pub mod shadow;
+mod shadow_lanes;
 
 pub use maps::surface_derivatives;
 
@@ -97,6 +99,11 @@ pub struct RenderSettings {
     /// The most samples (width × height × spp) this frame may have ([`MAX_SAMPLES`] unless
     /// the caller's limits say otherwise: `--max-samples`).
     pub max_samples: u64,
+    /// Shade the commonest simple materials with the specialised run shaders (default true).
+    /// False takes the general per-sample path everywhere: the same image (the lit run
+    /// shader's bit for bit, the unlit one's to float rounding), slower; for tests and
+    /// comparisons.
+    pub run_shaders: bool,
 }
 
 impl Default for RenderSettings {
@@ -117,6 +124,7 @@ impl Default for RenderSettings {
             lines: LineSettings::default(),
             shadows: None,
             max_samples: MAX_SAMPLES,
+            run_shaders: true,
         }
     }
 }
@@ -437,7 +445,11 @@ fn render_inner(
         fast: dl
             .instances
             .iter()
-            .map(|inst| fast::RunShader::for_instance(inst, s, dl))
+            .map(|inst| {
+                s.run_shaders
+                    .then(|| fast::RunShader::for_instance(inst, s, dl))
+                    .flatten()
+            })
             .collect(),
         derivatives: dl
             .instances

@@ -339,3 +339,121 @@ fn camera_from_look_at_sees_its_target() {
     assert!(frame.pixel(10, 10).x >= 0.0);
     assert!(frame.pixel(0, 0).x < 0.0 && frame.pixel(20, 20).x < 0.0);
 }
+
+/// A lit scene that takes the run shaders: Phong, Blinn-Phong (metal) and Lambert, textured
+/// and not, under a shadow-casting sun, a point light with a range and a spot light, with a
+/// non-integer exponent and an emissive surface, at 2×2 samples per pixel.
+const RUN_SHADER_SCENE: &str = r#"
+[render]
+width = 160
+height = 96
+spp = 4
+background = [0.05, 0.05, 0.08]
+ambient = [0.15, 0.12, 0.1]
+color_space = "linear"
+
+[camera]
+eye = [0.5, 3.0, 6.0]
+target = [0, 1.0, 0]
+yfov_deg = 45
+
+[[light]]
+type = "directional"
+direction = [0.4, -1.0, -0.35]
+color = [0.85, 0.8, 0.75]
+shadow = { resolution = 256, bias = 0.1, pcf = 3, fit = "explicit", center = [0, 0.5, 0], half_extent = 8.5, distance = 15, near = 5, far = 25 }
+
+[[light]]
+type = "point"
+position = [-2.0, 2.5, 1.5]
+color = [0.4, 0.5, 0.9]
+intensity = 6.0
+range = 8.0
+
+[[light]]
+type = "spot"
+position = [2.0, 4.0, 2.0]
+direction = [-0.4, -1.0, -0.4]
+color = [0.9, 0.6, 0.3]
+intensity = 12.0
+inner_cone_deg = 15
+outer_cone_deg = 30
+
+[[material]]
+name = "tiles"
+model = "phong"
+specular = [0.35, 0.35, 0.35]
+shininess = 37.5
+texture = { builtin = "tiles", size = 128, squares = 8, sub = 4, filter = "trilinear", wrap = "repeat" }
+
+[[material]]
+name = "ground"
+model = "blinn-phong"
+metal = true
+shininess = 16
+emission = [0.01, 0.0, 0.02]
+texture = { builtin = "checker", size = 64, squares = 8, filter = "aniso", wrap = "mirrored-repeat" }
+
+[[material]]
+name = "plain"
+model = "lambert"
+base_color = [0.3, 0.7, 0.4, 1.0]
+
+[[object]]
+shape = "bumpy_sphere"
+slices = 48
+stacks = 24
+repeat = [8.0, 4.0]
+translate = [0, 1.6, 0]
+material = "tiles"
+
+[[object]]
+shape = "bumpy_sphere"
+slices = 24
+stacks = 12
+scale = 0.5
+translate = [1.8, 0.5, 1.0]
+material = "plain"
+
+[[object]]
+shape = "quad"
+half = 6.0
+uv_scale = 0.25
+material = "ground"
+"#;
+
+#[test]
+fn run_shaders_give_the_general_paths_image() {
+    let d = crate::scene::file::parse_scene(
+        RUN_SHADER_SCENE,
+        std::path::Path::new("run-shaders.toml"),
+        std::path::Path::new("."),
+        &Default::default(),
+    )
+    .unwrap();
+    assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+    let s = &d.settings;
+    // Every instance takes a run shader (else the comparison would be of one path with itself).
+    for inst in &d.draw.instances {
+        assert!(fast::RunShader::for_instance(inst, s, &d.draw).is_some());
+    }
+    let (fast, _) = render(&d.draw, &d.camera, s, None).unwrap();
+    let general = RenderSettings {
+        run_shaders: false,
+        ..s.clone()
+    };
+    let (slow, _) = render(&d.draw, &d.camera, &general, None).unwrap();
+    let lit = fast.pixels.iter().filter(|c| c.max_element() > 0.2).count();
+    assert!(
+        lit > fast.pixels.len() / 4,
+        "{lit} of {} lit",
+        fast.pixels.len()
+    );
+    for (i, (a, b)) in fast.pixels.iter().zip(&slow.pixels).enumerate() {
+        assert_eq!(
+            a.to_array().map(f32::to_bits),
+            b.to_array().map(f32::to_bits),
+            "pixel {i}: {a} (run shader) vs {b} (general path)"
+        );
+    }
+}
