@@ -252,13 +252,9 @@ impl<'a> FastLit<'a> {
             // Screen-space barycentrics lane by lane, as `SetupTri::barycentrics` of the
             // edge functions (exact integers, stepped along the row).
             let mut lam: [F8; 3] = [[0.0; LANES]; 3];
-            for l in 0..LANES {
-                let i = first + l as i64;
+            for (l, i) in (first..first + LANES as i64).enumerate() {
                 let e = [e0[0] + i * edx[0], e0[1] + i * edx[1], e0[2] + i * edx[2]];
-                let b = tri.barycentrics(&e);
-                for k in 0..3 {
-                    lam[k][l] = b[k];
-                }
+                [lam[0][l], lam[1][l], lam[2][l]] = tri.barycentrics(&e);
             }
             let lam = [
                 f32x8::from(lam[0]),

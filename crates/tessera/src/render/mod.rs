@@ -459,23 +459,26 @@ fn render_inner(
     };
     let done = AtomicUsize::new(0);
     let total = bins.len();
-    // Each tile writes its pixels into its band of TILE image rows as soon as it is done (the
-    // bands are disjoint, so the lock is only ever shared by the tiles of one band, briefly).
     let len = (s.width * s.height) as usize;
     let mut pixels = std::mem::take(&mut frame.pixels);
     if pixels.len() != len {
         pixels.clear();
         pixels.resize(len, Vec3::ZERO);
     }
-    let band_len = (TILE * s.width) as usize;
-    let bands: Vec<std::sync::Mutex<&mut [Color]>> = pixels
-        .chunks_mut(band_len)
-        .map(std::sync::Mutex::new)
+    // Each tile gets its own rows of the frame (disjoint slices) to write its pixels into.
+    let mut tile_rows: Vec<Vec<&mut [Color]>> = (0..bins.len())
+        .map(|_| Vec::with_capacity(TILE as usize))
         .collect();
-    let (shaded, texels) = bins
-        .par_iter()
+    for (y, row) in pixels.chunks_mut(s.width as usize).enumerate() {
+        let ty = y / TILE as usize;
+        for (tx, seg) in row.chunks_mut(TILE as usize).enumerate() {
+            tile_rows[ty * tiles_x + tx].push(seg);
+        }
+    }
+    let (shaded, texels) = tile_rows
+        .into_par_iter()
         .enumerate()
-        .map(|(ti, bin)| {
+        .map(|(ti, mut rows)| {
             let (tx, ty) = ((ti % tiles_x) as i32, (ti / tiles_x) as i32);
             let r = Rect {
                 x0: tx * ts,
@@ -483,23 +486,13 @@ fn render_inner(
                 x1: ((tx + 1) * ts).min(sw as i32),
                 y1: ((ty + 1) * ts).min(sh as i32),
             };
-            let px0 = tx as usize * TILE as usize;
-            let tw = (TILE as usize).min(s.width as usize - px0);
-            let (shaded, texels) = shade_tile(&ctx, r, bin, &line_bins[ti], n, |colors| {
-                if let Ok(mut band) = bands[ty as usize].lock() {
-                    for (row, chunk) in colors.chunks_exact(tw).enumerate() {
-                        let at = row * s.width as usize + px0;
-                        band[at..at + tw].copy_from_slice(chunk);
-                    }
-                }
-            });
+            let (shaded, texels) = shade_tile(&ctx, r, &bins[ti], &line_bins[ti], n, &mut rows);
             if let Some(p) = progress {
                 p(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             }
             (shaded, texels)
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-    drop(bands);
     stats.samples_shaded += shaded;
     stats.texels_read += texels;
     drop(ctx);
@@ -774,55 +767,75 @@ fn run_end(row: &[u32], start: usize) -> usize {
     end
 }
 
-/// Rasterizes and shades one tile; `f` receives its resolved pixels (row-major, tile width),
-/// and the tile's samples shaded and texels read are returned.
+/// Rasterizes and shades one tile into `pixels`, its rows of the frame (tile width each);
+/// returns the tile's samples shaded and texels read. With one sample per pixel the samples
+/// are shaded straight into the frame; with more, into a per-thread buffer resolved into it.
 fn shade_tile(
     ctx: &ShadeCtx,
     r: Rect,
     bin: &[u32],
     line_bin: &[u32],
     n: u32,
-    f: impl FnOnce(&[Color]),
+    pixels: &mut [&mut [Color]],
 ) -> (usize, u64) {
     TILE_SCRATCH.with(|scratch| {
         let mut scratch = scratch.borrow_mut();
         let (depth, ids, colors) = &mut *scratch;
-        let counts = shade_tile_into(ctx, r, bin, line_bin, n, depth, ids, colors);
-        f(colors);
+        let (w, h) = (r.width(), r.height());
+        depth.clear();
+        depth.resize(w * h, f32::INFINITY);
+        ids.clear();
+        ids.resize(w * h, NO_TRIANGLE);
+        rasterize_tile(r, ctx.tris, bin, depth, ids);
+        if n == 1 {
+            return shade_samples(ctx, r, line_bin, n, depth, ids, pixels);
+        }
+        colors.clear();
+        colors.resize(w * h, Color::ZERO);
+        let mut rows: Vec<&mut [Color]> = colors.chunks_mut(w).collect();
+        let counts = shade_samples(ctx, r, line_bin, n, depth, ids, &mut rows);
+        // Box-filter resolve of each pixel's N×N samples.
+        let nn = n as usize;
+        let inv = 1.0 / (n * n) as f32;
+        for (py, out) in pixels.iter_mut().enumerate() {
+            for (px, o) in out.iter_mut().enumerate() {
+                let mut sum = Vec3::ZERO;
+                for row in &rows[py * nn..(py + 1) * nn] {
+                    for c in &row[px * nn..(px + 1) * nn] {
+                        sum += *c;
+                    }
+                }
+                *o = sum * inv;
+            }
+        }
         counts
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn shade_tile_into(
+/// Shades every visible sample of the rasterized tile (`depth`, `ids`) into `out`, its rows
+/// of samples, then draws the lines over them.
+fn shade_samples(
     ctx: &ShadeCtx,
     r: Rect,
-    bin: &[u32],
     line_bin: &[u32],
     n: u32,
-    depth: &mut Vec<f32>,
-    ids: &mut Vec<u32>,
-    colors: &mut Vec<Color>,
+    depth: &[f32],
+    ids: &[u32],
+    out_rows: &mut [&mut [Color]],
 ) -> (usize, u64) {
     let (w, h) = (r.width(), r.height());
-    depth.clear();
-    depth.resize(w * h, f32::INFINITY);
-    ids.clear();
-    ids.resize(w * h, NO_TRIANGLE);
-    rasterize_tile(r, ctx.tris, bin, depth, ids);
+    debug_assert_eq!(out_rows.len(), h);
     let mut shaded = 0;
     let mut texels = 0u64;
     // Shade every visible sample once, a run of samples of one triangle along a row at a time;
     // every sample of the tile is written below.
-    colors.clear();
-    colors.resize(w * h, Color::ZERO);
     let sky = match &ctx.dl.environment {
         Some(env) if env.background => Some(env),
         _ => None,
     };
     for ly in 0..h {
         let row = &ids[ly * w..(ly + 1) * w];
-        let out_row = &mut colors[ly * w..(ly + 1) * w];
+        let out_row = &mut *out_rows[ly];
         let sy = r.y0 + ly as i32;
         let mut lx = 0;
         while lx < w {
@@ -884,30 +897,12 @@ fn shade_tile_into(
                                 <= ctx.view.distance(d_surface) * (1.0 + ls.depth_tolerance)
                     };
                     if visible {
-                        colors[i] = colors[i] * (1.0 - c) + seg.color * c;
+                        let o = &mut out_rows[i / w][i % w];
+                        *o = *o * (1.0 - c) + seg.color * c;
                     }
                 }
             }
         }
-    }
-    // Box-filter resolve of each pixel's N×N samples, in place (one sample: the samples are
-    // the pixels): pixel (px, py) only reads samples at or after its own index.
-    if n > 1 {
-        let (pw, ph) = (w / n as usize, h / n as usize);
-        let nn = n as usize;
-        let inv = 1.0 / (n * n) as f32;
-        for py in 0..ph {
-            for px in 0..pw {
-                let mut sum = Vec3::ZERO;
-                for sy in 0..nn {
-                    for sx in 0..nn {
-                        sum += colors[(py * nn + sy) * w + px * nn + sx];
-                    }
-                }
-                colors[py * pw + px] = sum * inv;
-            }
-        }
-        colors.truncate(pw * ph);
     }
     (shaded, texels)
 }
