@@ -170,6 +170,31 @@ pub struct LaneSampler<'a> {
     s: Sampler,
     mip: &'a MipMap,
     p: &'a Packed8,
+    /// Read texels with the AVX2 gather instruction ([`hardware_gather`]).
+    hw_gather: bool,
+}
+
+/// Whether texel reads use AVX2's gather instruction rather than eight scalar loads (the same
+/// values either way). On the 2-core AMD EPYC (Zen 3) development machine of 2026-12-16 the
+/// gather cut the grazing plane's instructions per trilinear frame from 114 M to 81 M (see the
+/// README for frame times). Intel CPUs patched against Gather Data Sampling (Linux reports
+/// "Mitigation: Microcode" in /sys/devices/system/cpu/vulnerabilities/gather_data_sampling)
+/// run gathers several times slower, so there the scalar loads are kept. The environment
+/// variable `TESSERA_GATHER=0` or `=1` overrides the choice (for measurements).
+pub fn hardware_gather() -> bool {
+    static G: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *G.get_or_init(|| {
+        if !cfg!(all(target_arch = "x86_64", target_feature = "avx2")) {
+            return false;
+        }
+        match std::env::var("TESSERA_GATHER").as_deref() {
+            Ok("0") => return false,
+            Ok("1") => return true,
+            _ => {}
+        }
+        let gds = "/sys/devices/system/cpu/vulnerabilities/gather_data_sampling";
+        !std::fs::read_to_string(gds).is_ok_and(|s| s.contains("Mitigation"))
+    })
 }
 
 /// Wrap modes the lane kernels take (clamp-to-border needs a colour per texel: scalar).
@@ -201,6 +226,7 @@ impl<'a> LaneSampler<'a> {
             s,
             mip,
             p: mip.packed8()?,
+            hw_gather: hardware_gather(),
         })
     }
 
@@ -313,6 +339,18 @@ impl<'a> LaneSampler<'a> {
     #[inline(always)]
     fn gather(&self, idx: i32x8) -> i32x8 {
         let t = &self.p.texels;
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        if let (true, Some(last)) = (self.hw_gather, t.len().checked_sub(1)) {
+            use std::arch::x86_64::{__m256i, _mm256_i32gather_epi32};
+            let last = i32x8::splat(last.min(i32::MAX as usize) as i32);
+            let idx: __m256i = bytemuck::cast(idx.max(i32x8::splat(0)).min(last));
+            // SAFETY: every lane's index is within 0..t.len() (clamped just above; the wrap
+            // arithmetic keeps the lanes that count in range anyway), so each of the eight
+            // 4-byte reads at t.as_ptr() + 4·index is inside the slice; AVX2 is enabled at
+            // compile time (the cfg above).
+            let g = unsafe { _mm256_i32gather_epi32::<4>(t.as_ptr() as *const i32, idx) };
+            return bytemuck::cast(g);
+        }
         let idx = idx.to_array();
         let mut out = [0i32; LANES];
         for l in 0..LANES {
@@ -731,8 +769,13 @@ mod tests {
                             max_aniso: if rng.f() < 0.5 { 16.0 } else { 4.5 },
                             ..Default::default()
                         };
-                        let lanes = LaneSampler::new(s, &mip).unwrap();
-                        for _ in 0..40 {
+                        let base = LaneSampler::new(s, &mip).unwrap();
+                        for it in 0..40 {
+                            // Texels read by the gather instruction and by scalar loads.
+                            let lanes = LaneSampler {
+                                hw_gather: it % 2 == 0,
+                                ..base
+                            };
                             let mut pts = Points8::default();
                             for l in 0..LANES {
                                 pts.u[l] = (rng.f() - 0.5) * 6.0;
