@@ -5,7 +5,7 @@
 
 use super::shadow::{Pcf, ShadowMap};
 use crate::math::Vec3;
-use crate::texture::lanes::LANES;
+use crate::texture::lanes::{gather_u32, hardware_gather, LANES};
 use wide::{f32x8, i32x8};
 
 /// Eight points (or vectors) as x, y and z lanes.
@@ -15,6 +15,11 @@ impl ShadowMap {
     /// [`ShadowMap::visibility`] of each lane's point `p` with the geometric normal `n` and
     /// the unit vector toward the light `l`.
     pub(crate) fn visibility_lanes(&self, p: &P8, n: Vec3, l: &P8) -> f32x8 {
+        self.visibility_lanes_with(p, n, l, hardware_gather())
+    }
+
+    /// [`ShadowMap::visibility_lanes`], the depths read with the gather instruction or not.
+    fn visibility_lanes_with(&self, p: &P8, n: Vec3, l: &P8, hw: bool) -> f32x8 {
         let st = &self.settings;
         let (face, k) = match (self.cube_center, self.faces.first(), st.pcf) {
             (None, Some(face), Pcf::Box(k)) => (face, k),
@@ -77,21 +82,18 @@ impl ShadowMap {
         let h = (k / 2) as i32;
         let reference = d - eps;
         let res_i = i32x8::splat(face.resolution as i32);
+        // The depths as bits, read by the texture lanes' gather (indices in range: clamped).
+        let depth: &[u32] = bytemuck::cast_slice(&face.depth);
         let mut lit = zero;
         for oy in -h..=h {
             let iy = (cyi + i32x8::splat(oy)).max(izero).min(last);
             let row_start = iy * res_i;
             for ox in -h..=h {
                 let ix = (cxi + i32x8::splat(ox)).max(izero).min(last);
-                let idx = (row_start + ix).to_array();
-                let texels: [f32; LANES] = std::array::from_fn(|i| {
-                    face.depth
-                        .get(idx[i] as usize)
-                        .copied()
-                        .unwrap_or(f32::INFINITY)
-                });
+                let bits = gather_u32(depth, row_start + ix, hw);
+                let stored = f32x8::from_bits(bits.cast_unsigned());
                 // Lit where d − ε ≤ the stored depth (an empty texel, +∞, is lit).
-                lit += reference.simd_le(f32x8::from(texels)).select(one, zero);
+                lit += reference.simd_le(stored).select(one, zero);
             }
         }
         lit_anyway.select(one, lit / sp((k * k) as f32))
@@ -193,6 +195,14 @@ material = "m"
                 let n = Vec3::new(rnd() - 0.5, 1.0, rnd() - 0.5).normalize();
                 let (pl, ll) = (p.map(f32x8::from), l.map(f32x8::from));
                 let got = map.visibility_lanes(&pl, n, &ll).to_array();
+                let other = map
+                    .visibility_lanes_with(&pl, n, &ll, !hardware_gather())
+                    .to_array();
+                assert_eq!(
+                    got.map(f32::to_bits),
+                    other.map(f32::to_bits),
+                    "gathered or not"
+                );
                 for i in 0..LANES {
                     let want = map.visibility(
                         Vec3::new(p[0][i], p[1][i], p[2][i]),

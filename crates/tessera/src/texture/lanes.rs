@@ -197,6 +197,33 @@ pub fn hardware_gather() -> bool {
     })
 }
 
+/// `t[idx]` for each lane as i32 bits, each index first clamped into `0..t.len()` (all 0 for
+/// an empty slice); with `hw` through AVX2's gather instruction ([`hardware_gather`]).
+#[inline(always)]
+pub(crate) fn gather_u32(t: &[u32], idx: i32x8, hw: bool) -> i32x8 {
+    let Some(last) = t.len().checked_sub(1) else {
+        return i32x8::splat(0);
+    };
+    let idx = idx
+        .max(i32x8::splat(0))
+        .min(i32x8::splat(last.min(i32::MAX as usize) as i32));
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+    if hw {
+        use std::arch::x86_64::{__m256i, _mm256_i32gather_epi32};
+        let v: __m256i = bytemuck::cast(idx);
+        // SAFETY: every lane's index is within 0..t.len() (clamped above), so each of the
+        // eight 4-byte reads at t.as_ptr() + 4·index is inside the slice; AVX2 is enabled
+        // at compile time (the cfg above).
+        let g = unsafe { _mm256_i32gather_epi32::<4>(t.as_ptr() as *const i32, v) };
+        return bytemuck::cast(g);
+    }
+    let _ = hw;
+    let idx = idx.to_array();
+    i32x8::from(std::array::from_fn::<i32, LANES, _>(|l| {
+        t.get(idx[l] as usize).copied().unwrap_or(0) as i32
+    }))
+}
+
 /// Wrap modes the lane kernels take (clamp-to-border needs a colour per texel: scalar).
 fn lane_wrap(w: Wrap) -> bool {
     matches!(w, Wrap::Repeat | Wrap::ClampToEdge | Wrap::MirroredRepeat)
@@ -338,25 +365,7 @@ impl<'a> LaneSampler<'a> {
 
     #[inline(always)]
     fn gather(&self, idx: i32x8) -> i32x8 {
-        let t = &self.p.texels;
-        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
-        if let (true, Some(last)) = (self.hw_gather, t.len().checked_sub(1)) {
-            use std::arch::x86_64::{__m256i, _mm256_i32gather_epi32};
-            let last = i32x8::splat(last.min(i32::MAX as usize) as i32);
-            let idx: __m256i = bytemuck::cast(idx.max(i32x8::splat(0)).min(last));
-            // SAFETY: every lane's index is within 0..t.len() (clamped just above; the wrap
-            // arithmetic keeps the lanes that count in range anyway), so each of the eight
-            // 4-byte reads at t.as_ptr() + 4·index is inside the slice; AVX2 is enabled at
-            // compile time (the cfg above).
-            let g = unsafe { _mm256_i32gather_epi32::<4>(t.as_ptr() as *const i32, idx) };
-            return bytemuck::cast(g);
-        }
-        let idx = idx.to_array();
-        let mut out = [0i32; LANES];
-        for l in 0..LANES {
-            out[l] = t.get(idx[l] as u32 as usize).copied().unwrap_or(0) as i32;
-        }
-        i32x8::from_array(out)
+        gather_u32(&self.p.texels, idx, self.hw_gather)
     }
 
     /// Channel c (0 red … 3 alpha) of eight packed texels, converted as [`Texture::texel`]
