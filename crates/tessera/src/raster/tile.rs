@@ -3,6 +3,10 @@
 //! so the result does not depend on how tiles are spread over threads).
 
 use super::setup::SetupTri;
+use wide::{f32x8, i32x8};
+
+/// Samples per depth-test step.
+const LANES: usize = 8;
 
 /// Marks a sample no triangle covers.
 pub const NO_TRIANGLE: u32 = u32::MAX;
@@ -109,6 +113,50 @@ fn depth_test(d: &mut f32, id: &mut u32, z: f32, t: u32) {
     }
 }
 
+/// The depth test LESS along a row: sample i, at depth (z₀ + i·∂z/∂x) rounded to f32, where
+/// `covered(i)`. Eight samples at a time with blends and whole stores (the compiler's own
+/// vectorisation of [`depth_test`] uses masked stores, slow on AMD's Zen); the same values.
+#[inline(always)]
+fn depth_row(
+    d: &mut [f32],
+    id: &mut [u32],
+    (z0, dzdx): (f64, f64),
+    t: u32,
+    covered: impl Fn(usize) -> bool,
+) {
+    let n = d.len().min(id.len());
+    let mut i = 0;
+    let (dc, ic) = (d.chunks_exact_mut(LANES), id.chunks_exact_mut(LANES));
+    for (dk, ik) in dc.zip(ic) {
+        let z = f32x8::from(std::array::from_fn::<f32, LANES, _>(|k| {
+            (z0 + dzdx * (i + k) as f64) as f32
+        }));
+        let cov = f32x8::from(std::array::from_fn::<f32, LANES, _>(|k| {
+            f32::from_bits(if covered(i + k) { u32::MAX } else { 0 })
+        }));
+        let old: [f32; LANES] = std::array::from_fn(|k| dk[k]);
+        let old = f32x8::from(old);
+        // Opaque to the optimiser, which would otherwise turn the blends and stores below back
+        // into masked stores.
+        let closer = std::hint::black_box(z.simd_lt(old) & cov);
+        dk.copy_from_slice(&closer.select(z, old).to_array());
+        let ids: [i32; LANES] = std::array::from_fn(|k| ik[k] as i32);
+        let closer_i = closer.to_bits().cast_signed();
+        let new = closer_i
+            .select(i32x8::splat(t as i32), i32x8::from(ids))
+            .to_array();
+        for (o, x) in ik.iter_mut().zip(new) {
+            *o = x as u32;
+        }
+        i += LANES;
+    }
+    for k in i..n {
+        if covered(k) {
+            depth_test(&mut d[k], &mut id[k], (z0 + dzdx * k as f64) as f32, t);
+        }
+    }
+}
+
 /// Depth-tests the samples of [x0, x1] × [y0, y1] (inclusive, inside the tile `r`) against
 /// triangle `t`, each sample's coverage tested only when `test_edges`.
 #[allow(clippy::too_many_arguments)]
@@ -134,29 +182,14 @@ fn fill(
         let z0 = plane.at(&row_e);
         let (d, id) = (&mut depth[base..base + n], &mut ids[base..base + n]);
         if test_edges {
-            let mut e = row_e;
-            for i in 0..n {
-                if tri.covers(&e) {
-                    depth_test(
-                        &mut d[i],
-                        &mut id[i],
-                        (z0 + plane.dzdx * i as f64) as f32,
-                        t,
-                    );
-                }
-                e[0] += dex[0];
-                e[1] += dex[1];
-                e[2] += dex[2];
-            }
+            let e = row_e;
+            let covers = |i: usize| {
+                let i = i as i64;
+                tri.covers(&[e[0] + i * dex[0], e[1] + i * dex[1], e[2] + i * dex[2]])
+            };
+            depth_row(d, id, (z0, plane.dzdx), t, covers);
         } else {
-            for i in 0..n {
-                depth_test(
-                    &mut d[i],
-                    &mut id[i],
-                    (z0 + plane.dzdx * i as f64) as f32,
-                    t,
-                );
-            }
+            depth_row(d, id, (z0, plane.dzdx), t, |_| true);
         }
         row_e[0] += dey[0];
         row_e[1] += dey[1];
