@@ -114,7 +114,7 @@ fn depth_test(d: &mut f32, id: &mut u32, z: f32, t: u32) {
 }
 
 /// The depth test LESS along a row: sample i, at depth (z₀ + i·∂z/∂x) rounded to f32, where
-/// `covered(i)`. Eight samples at a time with blends and whole stores (the compiler's own
+/// `covered()`, called once per sample in order, says so. Eight samples at a time with blends and whole stores (the compiler's own
 /// vectorisation of [`depth_test`] uses masked stores, slow on AMD's Zen); the same values.
 #[inline(always)]
 fn depth_row(
@@ -122,7 +122,7 @@ fn depth_row(
     id: &mut [u32],
     (z0, dzdx): (f64, f64),
     t: u32,
-    covered: impl Fn(usize) -> bool,
+    mut covered: impl FnMut() -> bool,
 ) {
     let n = d.len().min(id.len());
     let mut i = 0;
@@ -131,8 +131,8 @@ fn depth_row(
         let z = f32x8::from(std::array::from_fn::<f32, LANES, _>(|k| {
             (z0 + dzdx * (i + k) as f64) as f32
         }));
-        let cov = f32x8::from(std::array::from_fn::<f32, LANES, _>(|k| {
-            f32::from_bits(if covered(i + k) { u32::MAX } else { 0 })
+        let cov = f32x8::from(std::array::from_fn::<f32, LANES, _>(|_| {
+            f32::from_bits(if covered() { u32::MAX } else { 0 })
         }));
         let old: [f32; LANES] = std::array::from_fn(|k| dk[k]);
         let old = f32x8::from(old);
@@ -151,7 +151,7 @@ fn depth_row(
         i += LANES;
     }
     for k in i..n {
-        if covered(k) {
+        if covered() {
             depth_test(&mut d[k], &mut id[k], (z0 + dzdx * k as f64) as f32, t);
         }
     }
@@ -182,14 +182,18 @@ fn fill(
         let z0 = plane.at(&row_e);
         let (d, id) = (&mut depth[base..base + n], &mut ids[base..base + n]);
         if test_edges {
-            let e = row_e;
-            let covers = |i: usize| {
-                let i = i as i64;
-                tri.covers(&[e[0] + i * dex[0], e[1] + i * dex[1], e[2] + i * dex[2]])
+            // The edge functions stepped sample by sample along the row.
+            let mut e = row_e;
+            let covers = || {
+                let inside = tri.covers(&e);
+                e[0] += dex[0];
+                e[1] += dex[1];
+                e[2] += dex[2];
+                inside
             };
             depth_row(d, id, (z0, plane.dzdx), t, covers);
         } else {
-            depth_row(d, id, (z0, plane.dzdx), t, |_| true);
+            depth_row(d, id, (z0, plane.dzdx), t, || true);
         }
         row_e[0] += dey[0];
         row_e[1] += dey[1];
