@@ -457,3 +457,71 @@ fn run_shaders_give_the_general_paths_image() {
         );
     }
 }
+
+#[test]
+fn unlit_run_shader_matches_the_general_path_to_rounding() {
+    // The grazing plane (trilinear and anisotropic), small: the unlit run shader steps its
+    // interpolants where the general path evaluates them per sample, so the two agree to
+    // float rounding (a level of detail a few ulps apart moves a trilinear blend by as much).
+    for filter in ["trilinear", "aniso"] {
+        let text = format!(
+            r#"
+[render]
+width = 320
+height = 180
+background = [0, 0, 0]
+color_space = "linear"
+default_lights = false
+[camera]
+eye = [0, 2, 10]
+target = [0, 0, -50]
+yfov_deg = 60
+znear = 0.1
+zfar = 1000
+[[material]]
+name = "checker"
+model = "unlit"
+texture = {{ builtin = "checker", size = 512, squares = 8, filter = "{filter}", wrap = "repeat" }}
+[[object]]
+shape = "quad"
+half = 200.0
+uv_scale = 0.25
+material = "checker"
+"#
+        );
+        let d = crate::scene::file::parse_scene(
+            &text,
+            std::path::Path::new("grazing.toml"),
+            std::path::Path::new("."),
+            &Default::default(),
+        )
+        .unwrap();
+        let s = &d.settings;
+        assert!(matches!(
+            fast::RunShader::for_instance(&d.draw.instances[0], s, &d.draw),
+            Some(fast::RunShader::Unlit(_))
+        ));
+        let (fast, _) = render(&d.draw, &d.camera, s, None).unwrap();
+        let general = RenderSettings {
+            run_shaders: false,
+            ..s.clone()
+        };
+        let (slow, _) = render(&d.draw, &d.camera, &general, None).unwrap();
+        let (mut sum, mut worst) = (0.0f64, 0.0f32);
+        for (a, b) in fast.pixels.iter().zip(&slow.pixels) {
+            let e = (*a - *b).abs().max_element();
+            sum += e as f64;
+            worst = worst.max(e);
+        }
+        let mean = sum / fast.pixels.len() as f64;
+        let textured = slow.pixels.iter().filter(|c| c.max_element() > 0.0).count();
+        assert!(
+            textured > fast.pixels.len() / 3,
+            "{filter}: {textured} plane pixels"
+        );
+        assert!(
+            mean < 1e-5 && worst < 1e-3,
+            "{filter}: mean {mean:e}, worst {worst:e}"
+        );
+    }
+}
