@@ -89,9 +89,12 @@ impl Points8 {
     }
 }
 
-/// Calls that fill fewer lanes than this read point by point (eight lanes' work for one or
-/// two points costs more than the points do one by one).
-pub const MIN_LANE_RUN: usize = 4;
+/// Calls that fill fewer lanes than this read point by point (eight lanes' work for a single
+/// point costs more than the point does alone). It was 4 before the texel reads used the
+/// gather instruction; with it, on the 100 k-triangle sphere at 1080p (runs of a few samples),
+/// 2 gave 744 M instructions per frame against 786 M (4) and 759 M (1), and frame times no
+/// worse than either.
+pub const MIN_LANE_RUN: usize = 2;
 
 /// A [`Sampler`] bound to its texture, reading up to eight points per call: through the lanes
 /// ([`LaneSampler`]) when the filter and texture allow and the points fill at least
