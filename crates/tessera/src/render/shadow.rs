@@ -390,48 +390,59 @@ fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32
             (b - z) / a
         }
     };
-    // Each tile writes into its band of SHADOW_TILE rows of the map as it finishes (bands are
-    // disjoint; only a band's own tiles ever share its lock). The map's memory is the previous
-    // frame's, when there was one of this size.
+    // Each tile writes its own rows of the map (disjoint slices), every texel of them, so the
+    // map needs no clearing first. Its memory is the previous frame's, when there was one of
+    // this size.
     let mut depth = DEPTH_SCRATCH
         .with(|s| s.borrow_mut().pop())
         .unwrap_or_default();
-    depth.clear();
-    depth.resize((res * res) as usize, f32::INFINITY);
-    let band_len = SHADOW_TILE as usize * res as usize;
-    let bands: Vec<std::sync::Mutex<&mut [f32]>> = depth
-        .chunks_mut(band_len)
-        .map(std::sync::Mutex::new)
+    let len = (res * res) as usize;
+    if depth.len() != len {
+        depth.clear();
+        depth.resize(len, f32::INFINITY);
+    }
+    let mut tile_rows: Vec<Vec<&mut [f32]>> = (0..bins.len())
+        .map(|_| Vec::with_capacity(SHADOW_TILE as usize))
         .collect();
-    bins.par_iter().enumerate().for_each(|(ti, bin)| {
-        if bin.is_empty() {
-            return;
+    for (y, row) in depth.chunks_mut(res as usize).enumerate() {
+        let ty = y / SHADOW_TILE as usize;
+        for (tx, seg) in row.chunks_mut(SHADOW_TILE as usize).enumerate() {
+            tile_rows[ty * tiles + tx].push(seg);
         }
-        let (tx, ty) = ((ti % tiles) as i32, (ti / tiles) as i32);
-        let r = Rect {
-            x0: tx * SHADOW_TILE,
-            y0: ty * SHADOW_TILE,
-            x1: ((tx + 1) * SHADOW_TILE).min(res as i32),
-            y1: ((ty + 1) * SHADOW_TILE).min(res as i32),
-        };
-        let n = r.width() * r.height();
-        let mut d = vec![f32::INFINITY; n];
-        let mut ids = vec![NO_TRIANGLE; n];
-        rasterize_tile(r, &tris, bin, &mut d, &mut ids);
-        for z in &mut d {
-            if z.is_finite() {
-                *z = to_distance(*z);
+    }
+    tile_rows
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(ti, mut rows)| {
+            let bin = &bins[ti];
+            if bin.is_empty() {
+                for row in &mut rows {
+                    row.fill(f32::INFINITY);
+                }
+                return;
             }
-        }
-        let w = r.width();
-        if let Ok(mut band) = bands[ty as usize].lock() {
-            for (row, chunk) in d.chunks(w).enumerate() {
-                let at = row * res as usize + r.x0 as usize;
-                band[at..at + w].copy_from_slice(chunk);
-            }
-        }
-    });
-    drop(bands);
+            let (tx, ty) = ((ti % tiles) as i32, (ti / tiles) as i32);
+            let r = Rect {
+                x0: tx * SHADOW_TILE,
+                y0: ty * SHADOW_TILE,
+                x1: ((tx + 1) * SHADOW_TILE).min(res as i32),
+                y1: ((ty + 1) * SHADOW_TILE).min(res as i32),
+            };
+            TILE_SCRATCH.with(|scratch| {
+                let (d, ids) = &mut *scratch.borrow_mut();
+                let n = r.width() * r.height();
+                d.clear();
+                d.resize(n, f32::INFINITY);
+                ids.clear();
+                ids.resize(n, NO_TRIANGLE);
+                rasterize_tile(r, &tris, bin, d, ids);
+                for (row, src) in rows.iter_mut().zip(d.chunks(r.width())) {
+                    for (o, &z) in row.iter_mut().zip(src) {
+                        *o = if z.is_finite() { to_distance(z) } else { z };
+                    }
+                }
+            });
+        });
     super::TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);
     super::put_scratch(&super::SHADOW_SCRATCH, pool);
     // World size of one texel: 2/(res·P00) at unit distance (perspective) or everywhere
@@ -448,6 +459,9 @@ fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32
 }
 
 thread_local! {
+    /// Per thread, the depth and triangle-id buffers of the last shadow tile (for capacity).
+    static TILE_SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<u32>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
     /// Depth images of the last frame's shadow maps, kept for their memory.
     pub(crate) static DEPTH_SCRATCH: std::cell::RefCell<Vec<Vec<f32>>> =
         const { std::cell::RefCell::new(Vec::new()) };
