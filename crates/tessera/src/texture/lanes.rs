@@ -550,6 +550,11 @@ impl<'a> LaneSampler<'a> {
         v: f32x8,
     ) -> (Rgba8, f32x8) {
         let (c0, ok0) = self.bilinear::<CH>(&t.fine, u, v);
+        if t.b.simd_eq(f32x8::splat(0.0)).all() {
+            // No lane reads the coarser level: the blend would give c0·1 + c1·0 = c0 exactly
+            // (c1 is finite, c0 ≥ +0), and a lane the finer level takes the coarser one takes.
+            return (c0, ok0);
+        }
         let (c1, ok1) = self.bilinear::<CH>(&t.coarse, u, v);
         let wb = f32x8::splat(1.0) - t.b;
         let rgba = each_channel::<CH>(|c| c0[c as usize] * wb + c1[c as usize] * t.b);
