@@ -201,6 +201,18 @@ fn fill(
     }
 }
 
+/// Where the rasterizer finds triangle `id` of a bin.
+pub trait TriangleSource {
+    fn triangle(&self, id: u32) -> &SetupTri;
+}
+
+impl TriangleSource for [SetupTri] {
+    #[inline]
+    fn triangle(&self, id: u32) -> &SetupTri {
+        &self[id as usize]
+    }
+}
+
 /// Rasterizes the triangles `bin` (indices into `tris`, in order) into the tile `r`.
 /// `depth` and `ids` are the tile's buffers, row-major, `r.width()` wide.
 ///
@@ -208,9 +220,15 @@ fn fill(
 /// (outside: skipped; inside: depth only); a box partly covered is split into 8×8 blocks on
 /// the tile's grid, classified alike, so per-sample edge tests run only in blocks that a
 /// triangle edge crosses.
-pub fn rasterize_tile(r: Rect, tris: &[SetupTri], bin: &[u32], depth: &mut [f32], ids: &mut [u32]) {
+pub fn rasterize_tile<T: TriangleSource + ?Sized>(
+    r: Rect,
+    tris: &T,
+    bin: &[u32],
+    depth: &mut [f32],
+    ids: &mut [u32],
+) {
     for &t in bin {
-        let tri = &tris[t as usize];
+        let tri = tris.triangle(t);
         let x0 = tri.bbox[0].max(r.x0);
         let y0 = tri.bbox[1].max(r.y0);
         let x1 = tri.bbox[2].min(r.x1 - 1);
@@ -295,7 +313,7 @@ mod tests {
             };
             let mut depth = vec![f32::INFINITY; (w * h) as usize];
             let mut ids = vec![NO_TRIANGLE; (w * h) as usize];
-            rasterize_tile(r, &[st], &[0], &mut depth, &mut ids);
+            rasterize_tile(r, &[st][..], &[0], &mut depth, &mut ids);
             for (c, id) in count.iter_mut().zip(&ids) {
                 *c += u32::from(*id != NO_TRIANGLE);
             }
@@ -403,7 +421,7 @@ mod tests {
             let n = r.width() * r.height();
             let mut depth = vec![f32::INFINITY; n];
             let mut ids = vec![NO_TRIANGLE; n];
-            rasterize_tile(r, &[st], &[0], &mut depth, &mut ids);
+            rasterize_tile(r, &[st][..], &[0], &mut depth, &mut ids);
             for sy in r.y0..r.y1 {
                 for sx in r.x0..r.x1 {
                     let inside = sx >= st.bbox[0]
@@ -440,7 +458,7 @@ mod tests {
             };
             let mut depth = vec![f32::INFINITY; 64];
             let mut ids = vec![NO_TRIANGLE; 64];
-            rasterize_tile(r, &tris, &order, &mut depth, &mut ids);
+            rasterize_tile(r, &tris[..], &order, &mut depth, &mut ids);
             assert_eq!(ids[0], 0);
             assert!((depth[0] - 0.2).abs() < 1e-6);
         }

@@ -388,7 +388,7 @@ fn render_inner(
         perspective,
         cull_back,
         &mut stats,
-    );
+    )?;
 
     // Binning into tiles of TILE×TILE pixels.
     let ts = (TILE * n) as i32;
@@ -498,7 +498,7 @@ fn render_inner(
     drop(ctx);
     shadow::recycle(shadow_maps);
     put_scratch(&VERTEX_SCRATCH, pool);
-    TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);
+    tris.recycle();
     *frame = Frame {
         width: s.width,
         height: s.height,
@@ -544,11 +544,9 @@ pub(crate) fn setup_triangles(
     perspective: bool,
     cull_back: bool,
     stats: &mut RenderStats,
-) -> Vec<SetupTri> {
-    // Buffers of the previous frame, reused for their capacity (fresh pages for a million
-    // triangles' setup cost as much as the setup): the result, and the per-chunk buffers.
-    let mut tris: Vec<SetupTri> = TRI_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
-    tris.clear();
+) -> Result<Triangles> {
+    // The per-chunk buffers of the previous frame, reused for their capacity (fresh pages for
+    // a million triangles' setup cost as much as the setup).
     let free = std::sync::Mutex::new(CHUNK_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut())));
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
     for (ii, inst) in instances.iter().enumerate() {
@@ -557,7 +555,7 @@ pub(crate) fn setup_triangles(
         let chunks: Vec<(Vec<SetupTri>, Vec<ClipVertex>, usize, usize)> = inst
             .mesh
             .indices
-            .par_chunks(8192)
+            .par_chunks(SETUP_CHUNK)
             .map(|chunk| {
                 let mut out = free
                     .lock()
@@ -566,6 +564,7 @@ pub(crate) fn setup_triangles(
                     .flatten()
                     .unwrap_or_default();
                 out.clear();
+                out.reserve(chunk.len());
                 let mut extra: Vec<ClipVertex> = Vec::new();
                 let (mut clipped, mut non_finite) = (0, 0);
                 let mut poly = Vec::with_capacity(9);
@@ -618,42 +617,89 @@ pub(crate) fn setup_triangles(
                 }
             }
             pool.extend(extra);
-            tris.extend_from_slice(&t);
             used.push(t);
             stats.clipped += clipped;
             stats.non_finite += non_finite;
         }
     }
-    stats.rasterized += tris.len();
-    let mut free = free.into_inner().unwrap_or_default();
-    free.append(&mut used);
-    CHUNK_SCRATCH.with(|s| *s.borrow_mut() = free);
-    tris
+    let total: usize = used.iter().map(Vec::len).sum();
+    stats.rasterized += total;
+    if used.len() > 1 << (32 - TRI_CHUNK_BITS) {
+        return Err(Error::Parameter(format!(
+            "too many triangles to draw: {total} after clipping, in {} chunks of {SETUP_CHUNK} \
+             input triangles; at most {} chunks fit a 32-bit triangle id",
+            used.len(),
+            1u64 << (32 - TRI_CHUNK_BITS)
+        )));
+    }
+    // The buffers this frame did not need stay for the next one.
+    let rest = free.into_inner().unwrap_or_default();
+    CHUNK_SCRATCH.with(|s| *s.borrow_mut() = rest);
+    Ok(Triangles { chunks: used })
+}
+
+/// Input triangles per setup chunk.
+const SETUP_CHUNK: usize = 8192;
+/// Bits of a triangle id that index within its chunk: a chunk's 8192 triangles give at most
+/// 7 each after clipping (a triangle clipped by six planes has at most 9 corners), 57344 < 2^16.
+const TRI_CHUNK_BITS: u32 = 16;
+
+/// The frame's set-up triangles, as the setup chunks made them (no copy into one array: a
+/// million triangles are ~170 MB); triangle id = chunk · 2^16 + index in the chunk, in
+/// submission order.
+pub(crate) struct Triangles {
+    chunks: Vec<Vec<SetupTri>>,
+}
+
+impl Triangles {
+    #[inline]
+    pub(crate) fn get(&self, id: u32) -> &SetupTri {
+        &self.chunks[(id >> TRI_CHUNK_BITS) as usize][(id & ((1 << TRI_CHUNK_BITS) - 1)) as usize]
+    }
+
+    /// Every triangle with its id, in submission order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (u32, &SetupTri)> {
+        self.chunks.iter().enumerate().flat_map(|(c, ch)| {
+            ch.iter()
+                .enumerate()
+                .map(move |(i, t)| (((c as u32) << TRI_CHUNK_BITS) | i as u32, t))
+        })
+    }
+
+    /// Gives the chunks' buffers back for the next frame's setup.
+    pub(crate) fn recycle(self) {
+        CHUNK_SCRATCH.with(|s| s.borrow_mut().extend(self.chunks));
+    }
+}
+
+impl crate::raster::tile::TriangleSource for Triangles {
+    #[inline]
+    fn triangle(&self, id: u32) -> &SetupTri {
+        self.get(id)
+    }
 }
 
 thread_local! {
-    /// The triangle buffer of the last frame and the per-chunk setup buffers, kept for their
-    /// capacity (see [`setup_triangles`]).
-    pub(crate) static TRI_SCRATCH: std::cell::RefCell<Vec<SetupTri>> =
-        const { std::cell::RefCell::new(Vec::new()) };
+    /// The per-chunk setup buffers of the last frame, kept for their capacity (see
+    /// [`setup_triangles`]).
     static CHUNK_SCRATCH: std::cell::RefCell<Vec<Vec<SetupTri>>> =
         const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Bins triangles into tiles of `ts`×`ts` samples by their bounding boxes, in order.
 pub(crate) fn bin_triangles(
-    tris: &[SetupTri],
+    tris: &Triangles,
     ts: i32,
     tiles_x: usize,
     tiles_y: usize,
 ) -> Vec<Vec<u32>> {
     let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
-    for (t, tri) in tris.iter().enumerate() {
+    for (t, tri) in tris.iter() {
         let (bx0, by0) = ((tri.bbox[0] / ts) as usize, (tri.bbox[1] / ts) as usize);
         let (bx1, by1) = ((tri.bbox[2] / ts) as usize, (tri.bbox[3] / ts) as usize);
         for by in by0..=by1.min(tiles_y - 1) {
             for bx in bx0..=bx1.min(tiles_x - 1) {
-                bins[by * tiles_x + bx].push(t as u32);
+                bins[by * tiles_x + bx].push(t);
             }
         }
     }
@@ -731,7 +777,7 @@ pub(crate) struct ShadeCtx<'a> {
     dl: &'a DrawList,
     segments: &'a [lines::Segment],
     pool: &'a [ClipVertex],
-    tris: &'a [SetupTri],
+    tris: &'a Triangles,
     view: &'a View,
     s: &'a RenderSettings,
     shadows: &'a [Option<shadow::ShadowMap>],
@@ -854,7 +900,7 @@ fn shade_samples(
                 }
             } else {
                 shaded += end - lx;
-                let tri = &ctx.tris[id as usize];
+                let tri = ctx.tris.get(id);
                 match &ctx.fast[tri.instance as usize] {
                     Some(fast) => fast.shade_run(ctx, tri, sy, sx0, sx1, out, &mut texels),
                     None => {
@@ -887,7 +933,7 @@ fn shade_samples(
                     // surface's own depth slope spans over the line's width (a slope-scaled
                     // offset, as polygon offset does) plus a small relative tolerance.
                     let visible = d_surface == f32::INFINITY || {
-                        let tri = &ctx.tris[ids[i] as usize];
+                        let tri = ctx.tris.get(ids[i]);
                         let (dx, dy) = (tri.dl_dx, tri.dl_dy);
                         let zx = dx[0] * tri.z[0] + dx[1] * tri.z[1] + dx[2] * tri.z[2];
                         let zy = dy[0] * tri.z[0] + dy[1] * tri.z[1] + dy[2] * tri.z[2];

@@ -333,7 +333,7 @@ pub fn render_shadow_map(
         light_projections(light, st, &bounds, camera)
             .into_iter()
             .map(|(view, proj, perspective)| depth_pass(dl, view, proj, perspective, res))
-            .collect()
+            .collect::<Result<_>>()?
     };
     Ok(ShadowMap {
         faces,
@@ -345,7 +345,13 @@ pub fn render_shadow_map(
 /// Tile side of the depth pass, in texels.
 const SHADOW_TILE: i32 = 64;
 
-fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32) -> ShadowFace {
+fn depth_pass(
+    dl: &DrawList,
+    view: Mat4,
+    proj: Mat4,
+    perspective: bool,
+    res: u32,
+) -> Result<ShadowFace> {
     let view_proj = proj * view;
     let mut pool: Vec<ClipVertex> = super::take_scratch(&super::SHADOW_SCRATCH);
     let mut offsets = Vec::with_capacity(dl.instances.len());
@@ -375,7 +381,7 @@ fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32
         false,
         false,
         &mut stats,
-    );
+    )?;
     let tiles = res.div_ceil(SHADOW_TILE as u32) as usize;
     let bins = bin_triangles(&tris, SHADOW_TILE, tiles, tiles);
     // Clip-space depth z/w back to distance along the view axis.
@@ -443,19 +449,19 @@ fn depth_pass(dl: &DrawList, view: Mat4, proj: Mat4, perspective: bool, res: u32
                 }
             });
         });
-    super::TRI_SCRATCH.with(|s| *s.borrow_mut() = tris);
+    tris.recycle();
     super::put_scratch(&super::SHADOW_SCRATCH, pool);
     // World size of one texel: 2/(res·P00) at unit distance (perspective) or everywhere
     // (orthographic: P00 = 2/(right − left)).
     let texel = 2.0 / (res as f32 * m[0][0]);
-    ShadowFace {
+    Ok(ShadowFace {
         view_proj,
         view,
         resolution: res,
         depth,
         texel,
         perspective,
-    }
+    })
 }
 
 thread_local! {
