@@ -466,15 +466,7 @@ fn render_inner(
         pixels.resize(len, Vec3::ZERO);
     }
     // Each tile gets its own rows of the frame (disjoint slices) to write its pixels into.
-    let mut tile_rows: Vec<Vec<&mut [Color]>> = (0..bins.len())
-        .map(|_| Vec::with_capacity(TILE as usize))
-        .collect();
-    for (y, row) in pixels.chunks_mut(s.width as usize).enumerate() {
-        let ty = y / TILE as usize;
-        for (tx, seg) in row.chunks_mut(TILE as usize).enumerate() {
-            tile_rows[ty * tiles_x + tx].push(seg);
-        }
-    }
+    let tile_rows = split_into_tiles(&mut pixels, s.width as usize, TILE as usize, bins.len());
     let (shaded, texels) = tile_rows
         .into_par_iter()
         .enumerate()
@@ -704,6 +696,27 @@ pub(crate) fn bin_triangles(
         }
     }
     bins
+}
+
+/// Each tile's rows of a row-major image `width` pixels wide cut into `tile`×`tile` tiles
+/// (disjoint slices, so tiles can write their pixels in parallel), tile ty·tiles_x + tx at
+/// index `ty·⌈width/tile⌉ + tx`; `tiles` is the number of tiles.
+pub(crate) fn split_into_tiles<T>(
+    image: &mut [T],
+    width: usize,
+    tile: usize,
+    tiles: usize,
+) -> Vec<Vec<&mut [T]>> {
+    let tiles_x = width.div_ceil(tile);
+    let mut out: Vec<Vec<&mut [T]>> = (0..tiles).map(|_| Vec::with_capacity(tile)).collect();
+    for (y, row) in image.chunks_mut(width).enumerate() {
+        for (tx, seg) in row.chunks_mut(tile).enumerate() {
+            if let Some(t) = out.get_mut((y / tile) * tiles_x + tx) {
+                t.push(seg);
+            }
+        }
+    }
+    out
 }
 
 /// Marks a vertex index local to a setup chunk.

@@ -407,15 +407,8 @@ fn depth_pass(
         depth.clear();
         depth.resize(len, f32::INFINITY);
     }
-    let mut tile_rows: Vec<Vec<&mut [f32]>> = (0..bins.len())
-        .map(|_| Vec::with_capacity(SHADOW_TILE as usize))
-        .collect();
-    for (y, row) in depth.chunks_mut(res as usize).enumerate() {
-        let ty = y / SHADOW_TILE as usize;
-        for (tx, seg) in row.chunks_mut(SHADOW_TILE as usize).enumerate() {
-            tile_rows[ty * tiles + tx].push(seg);
-        }
-    }
+    let tile_rows =
+        super::split_into_tiles(&mut depth, res as usize, SHADOW_TILE as usize, bins.len());
     tile_rows
         .into_par_iter()
         .enumerate()
