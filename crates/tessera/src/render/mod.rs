@@ -471,13 +471,7 @@ fn render_inner(
         .into_par_iter()
         .enumerate()
         .map(|(ti, mut rows)| {
-            let (tx, ty) = ((ti % tiles_x) as i32, (ti / tiles_x) as i32);
-            let r = Rect {
-                x0: tx * ts,
-                y0: ty * ts,
-                x1: ((tx + 1) * ts).min(sw as i32),
-                y1: ((ty + 1) * ts).min(sh as i32),
-            };
+            let r = tile_rect(ti, tiles_x, ts, (sw, sh));
             let (shaded, texels) = shade_tile(&ctx, r, &bins[ti], &line_bins[ti], n, &mut rows);
             if let Some(p) = progress {
                 p(done.fetch_add(1, Ordering::Relaxed) + 1, total);
@@ -717,6 +711,18 @@ pub(crate) fn split_into_tiles<T>(
         }
     }
     out
+}
+
+/// The samples of tile `ti` (row-major, `tiles_x` tiles a row) of `ts`×`ts` samples, clipped to
+/// a target of `size` samples.
+pub(crate) fn tile_rect(ti: usize, tiles_x: usize, ts: i32, size: (u32, u32)) -> Rect {
+    let (tx, ty) = ((ti % tiles_x) as i32, (ti / tiles_x) as i32);
+    Rect {
+        x0: tx * ts,
+        y0: ty * ts,
+        x1: ((tx + 1) * ts).min(size.0 as i32),
+        y1: ((ty + 1) * ts).min(size.1 as i32),
+    }
 }
 
 /// Marks a vertex index local to a setup chunk.

@@ -20,7 +20,7 @@ use super::{bin_triangles, setup_triangles, RenderStats};
 use crate::math::{Aabb, Mat4, Vec2, Vec3, Vec4};
 use crate::raster::clip::ClipVolume;
 use crate::raster::setup::Viewport;
-use crate::raster::tile::{rasterize_tile, Rect, NO_TRIANGLE};
+use crate::raster::tile::{rasterize_tile, NO_TRIANGLE};
 use crate::raster::vertex::{ClipVertex, NV};
 use crate::scene::{DrawList, Light, LightKind, PlacedCamera};
 use crate::{Error, Result};
@@ -420,13 +420,7 @@ fn depth_pass(
                 }
                 return;
             }
-            let (tx, ty) = ((ti % tiles) as i32, (ti / tiles) as i32);
-            let r = Rect {
-                x0: tx * SHADOW_TILE,
-                y0: ty * SHADOW_TILE,
-                x1: ((tx + 1) * SHADOW_TILE).min(res as i32),
-                y1: ((ty + 1) * SHADOW_TILE).min(res as i32),
-            };
+            let r = super::tile_rect(ti, tiles, SHADOW_TILE, (res, res));
             TILE_SCRATCH.with(|scratch| {
                 let (d, ids) = &mut *scratch.borrow_mut();
                 let n = r.width() * r.height();
