@@ -376,17 +376,28 @@ impl<'a> FastLit<'a> {
     }
 }
 
+/// `LIVE[n]`: the mask of lanes 0..n.
+const LIVE: [f32x8; LANES + 1] = {
+    let mut m = [f32x8::ZERO; LANES + 1];
+    let mut n = 0;
+    while n <= LANES {
+        let mut a = [0f32; LANES];
+        let mut i = 0;
+        while i < n {
+            a[i] = f32::from_bits(u32::MAX);
+            i += 1;
+        }
+        m[n] = f32x8::from_array(a);
+        n += 1;
+    }
+    m
+};
+
 /// `Light::at` for each lane: the unit vector toward the light, its colour there and the
 /// mask of lanes (among the first `lanes`) where that colour is not zero.
 #[inline(always)]
 fn light_at(light: &Light, p: V3, lanes: usize) -> (V3, V3, f32x8) {
-    let live = f32x8::from(std::array::from_fn::<f32, LANES, _>(|i| {
-        if i < lanes {
-            f32::from_bits(u32::MAX)
-        } else {
-            0.0
-        }
-    }));
+    let live = LIVE[lanes.min(LANES)];
     if let LightKind::Directional = light.kind {
         let (l, c) = light.at(Vec3::ZERO);
         let on = if c == Vec3::ZERO {

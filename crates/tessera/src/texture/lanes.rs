@@ -115,19 +115,9 @@ impl<'a> PointSampler<'a> {
         }
     }
 
-    /// Samples points 0..n (n ≤ 8) into `out`, counting texels as the sampler does.
-    pub fn sample<C: TexelCounter>(
-        &self,
-        pts: &Points8,
-        n: usize,
-        out: &mut [F8; 4],
-        count: &mut C,
-    ) {
-        self.sample_channels::<4, C>(pts, n, out, count)
-    }
-
-    /// [`PointSampler::sample`] for callers that use red, green and blue only: alpha is not
-    /// filtered (its lanes hold 0 or the scalar sampler's alpha), a quarter less work.
+    /// Samples points 0..n (n ≤ 8) into `out`, counting texels as the sampler does, for
+    /// callers that use red, green and blue only: alpha is not filtered (its lanes hold 0 or
+    /// the scalar sampler's alpha), a quarter less work.
     pub fn sample_rgb<C: TexelCounter>(
         &self,
         pts: &Points8,
