@@ -133,7 +133,11 @@ struct BenchArgs {
     /// Write the last frame here (.png or .exr).
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, …).
+    /// Time frames rendered to 32-bit float RGB (as for EXR output) rather than to the 8-bit
+    /// image a PNG (or a GL framebuffer) holds. Implied by an `.exr` output.
+    #[arg(long)]
+    float: bool,
+    /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, target, …).
     #[arg(long)]
     json: bool,
 }
@@ -382,9 +386,12 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     if args.frames == 0 {
         bail!("--frames must be at least 1");
     }
-    if let Some(o) = &args.output {
-        tessera::output::Format::from_path(o)?;
-    }
+    let float = match &args.output {
+        Some(o) => {
+            args.float || tessera::output::Format::from_path(o)? == tessera::output::Format::Exr
+        }
+        None => args.float,
+    };
     let limits = ctx.limits;
     let t0 = Instant::now();
     let mut scene = if args
@@ -417,20 +424,40 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     s.threads = None;
     s.max_samples = ctx.max_samples;
     let settings = scene.settings.clone();
-    let (times, last) = tessera::render::with_threads(args.threads, || {
+    let cs = scene.color_space;
+    let (times, last, last8) = tessera::render::with_threads(args.threads, || {
         let mut times = Vec::with_capacity(args.frames);
         // One framebuffer redrawn every frame, as a viewer (and the peer's GL framebuffer) is.
         let mut frame = tessera::render::Frame::default();
+        let mut frame8 = tessera::output::Rgb8Frame::default();
         for k in 0..args.warmup + args.frames {
             let t = Instant::now();
-            tessera::render::render_into(&scene.draw, &scene.camera, &settings, None, &mut frame)?;
+            if float {
+                tessera::render::render_into(
+                    &scene.draw,
+                    &scene.camera,
+                    &settings,
+                    None,
+                    &mut frame,
+                )?;
+            } else {
+                tessera::render::render_rgb8_into(
+                    &scene.draw,
+                    &scene.camera,
+                    &settings,
+                    cs,
+                    None,
+                    &mut frame8,
+                )?;
+            }
             let ms = t.elapsed().as_secs_f64() * 1e3;
             if k >= args.warmup {
                 times.push(ms);
             }
         }
-        Ok::<_, tessera::Error>((times, Some(frame)))
+        Ok::<_, tessera::Error>((times, frame, frame8))
     })??;
+    let target = if float { "float" } else { "rgb8" };
     let mut sorted = times.clone();
     sorted.sort_by(f64::total_cmp);
     let n = sorted.len();
@@ -447,7 +474,7 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     if args.json {
         let list: Vec<String> = times.iter().map(|t| format!("{t:.3}")).collect();
         println!(
-            "{{\"scene\": {:?}, \"filter\": {:?}, \"width\": {}, \"height\": {}, \"spp\": {}, \"threads\": {threads}, \"frames\": {n}, \"warmup\": {}, \"setup_ms\": {setup_ms:.3}, \"min_ms\": {:.3}, \"median_ms\": {median:.3}, \"mean_ms\": {mean:.3}, \"max_ms\": {:.3}, \"frame_ms\": [{}]}}",
+            "{{\"scene\": {:?}, \"filter\": {:?}, \"width\": {}, \"height\": {}, \"spp\": {}, \"threads\": {threads}, \"frames\": {n}, \"warmup\": {}, \"setup_ms\": {setup_ms:.3}, \"target\": \"{target}\", \"min_ms\": {:.3}, \"median_ms\": {median:.3}, \"mean_ms\": {mean:.3}, \"max_ms\": {:.3}, \"frame_ms\": [{}]}}",
             args.scene.display().to_string(),
             filter,
             settings.width,
@@ -460,7 +487,7 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
         );
     } else {
         println!(
-            "{}: {}×{}, {} spp, filter {filter}, {threads} threads: setup {setup_ms:.1} ms; {n} frames after {} warm-up: min {:.2} ms, median {median:.2} ms, max {:.2} ms",
+            "{}: {}×{}, {} spp, filter {filter}, {threads} threads, {target} frame: setup {setup_ms:.1} ms; {n} frames after {} warm-up: min {:.2} ms, median {median:.2} ms, max {:.2} ms",
             args.scene.display(),
             settings.width,
             settings.height,
@@ -470,8 +497,12 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
             sorted[n - 1]
         );
     }
-    if let (Some(o), Some(f)) = (&args.output, &last) {
-        tessera::output::write_frame_with(f, o, scene.color_space, ctx.clobber)?;
+    if let Some(o) = &args.output {
+        if float {
+            tessera::output::write_frame_with(&last, o, scene.color_space, ctx.clobber)?;
+        } else {
+            tessera::output::write_rgb8_with(&last8, o, ctx.clobber)?;
+        }
     }
     Ok(())
 }
@@ -643,12 +674,33 @@ fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         bar.set_position(done as u64);
     };
     let t1 = Instant::now();
-    let (frame, stats) =
-        tessera::render::render(&scene.draw, &scene.camera, &scene.settings, Some(&progress))?;
-    bar.finish_and_clear();
-    let render_time = t1.elapsed();
-    tessera::output::write_frame_with(&frame, &args.output, scene.color_space, ctx.clobber)
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    // A PNG gets its bytes straight from the tiles; EXR keeps the float frame.
+    let (stats, render_time) = if tessera::output::Format::from_path(&args.output)?
+        == tessera::output::Format::Png
+    {
+        let mut f8 = tessera::output::Rgb8Frame::default();
+        let stats = tessera::render::render_rgb8_into(
+            &scene.draw,
+            &scene.camera,
+            &scene.settings,
+            scene.color_space,
+            Some(&progress),
+            &mut f8,
+        )?;
+        bar.finish_and_clear();
+        let render_time = t1.elapsed();
+        tessera::output::write_rgb8_with(&f8, &args.output, ctx.clobber)
+            .with_context(|| format!("cannot write {}", args.output.display()))?;
+        (stats, render_time)
+    } else {
+        let (frame, stats) =
+            tessera::render::render(&scene.draw, &scene.camera, &scene.settings, Some(&progress))?;
+        bar.finish_and_clear();
+        let render_time = t1.elapsed();
+        tessera::output::write_frame_with(&frame, &args.output, scene.color_space, ctx.clobber)
+            .with_context(|| format!("cannot write {}", args.output.display()))?;
+        (stats, render_time)
+    };
     if !args.quiet {
         if stats.non_finite > 0 {
             eprintln!(
@@ -659,8 +711,8 @@ fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         eprintln!(
             "wrote {} ({}×{}, {} spp, {} triangles, {} clipped): load {:.1} ms, render {:.1} ms",
             display(&args.output),
-            frame.width,
-            frame.height,
+            scene.settings.width,
+            scene.settings.height,
             scene.settings.spp,
             stats.triangles,
             stats.clipped,

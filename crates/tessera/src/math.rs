@@ -78,8 +78,9 @@ pub fn linear_to_srgb8(c: f32) -> u8 {
 /// Quantise a value in [0,1] to 8 bits with rounding (NaN → 0).
 #[inline]
 pub fn to_u8(c: f32) -> u8 {
-    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
-    (c * 255.0 + 0.5) as u8
+    // `max` takes 0 for NaN; the sum lies in [0.5, 255.5], so the i32 cast is exact and the
+    // u8 one a truncation. Written without branches so slices of values convert in SIMD lanes.
+    (c.max(0.0).min(1.0) * 255.0 + 0.5) as i32 as u8
 }
 
 /// An axis-aligned bounding box.
@@ -288,5 +289,25 @@ mod tests {
         assert_eq!(to_u8(2.0), 255);
         assert_eq!(to_u8(-1.0), 0);
         assert_eq!(linear_to_srgb(f32::NAN), 0.0);
+        for v in [
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            f32::MIN_POSITIVE,
+            1e-40,
+        ] {
+            assert_eq!(to_u8(v), if v > 0.5 { 255 } else { 0 }, "{v}");
+        }
+    }
+
+    #[test]
+    fn to_u8_rounds_half_up_over_the_whole_range() {
+        // Against the definition in f64: the nearest code to 255·c, halves up. Steps of
+        // 1/65536 cover every code and both sides of every rounding boundary.
+        for i in -100..=65636 {
+            let c = i as f32 / 65536.0;
+            let want = (c.clamp(0.0, 1.0) as f64 * 255.0 + 0.5).floor() as u8;
+            assert_eq!(to_u8(c), want, "{c}");
+        }
     }
 }

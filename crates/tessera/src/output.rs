@@ -72,17 +72,83 @@ pub fn to_rgb8(frame: &Frame, cs: ColorSpace) -> Vec<u8> {
     let mut out = vec![0u8; frame.pixels.len() * 3];
     out.par_chunks_mut(3 * 4096)
         .zip(frame.pixels.par_chunks(4096))
-        .for_each(|(o, px)| {
-            for (dst, c) in o.chunks_exact_mut(3).zip(px) {
-                for (d, v) in dst.iter_mut().zip(c.to_array()) {
-                    *d = match cs {
-                        ColorSpace::Srgb => linear_to_srgb8(v),
-                        ColorSpace::Linear => to_u8(v),
-                    };
+        .for_each(|(o, px)| encode_rgb8(px, o, cs));
+    out
+}
+
+/// Linear colours → 8-bit RGB bytes (three per colour) in the colour space `cs`: the one
+/// encoding of every 8-bit output, so an image rendered straight to bytes
+/// ([`crate::render::render_rgb8_into`]) equals the float frame encoded afterwards.
+#[inline]
+pub fn encode_rgb8(src: &[crate::math::Color], dst: &mut [u8], cs: ColorSpace) {
+    match cs {
+        ColorSpace::Srgb => {
+            for (d, c) in dst.chunks_exact_mut(3).zip(src) {
+                d.copy_from_slice(&[
+                    linear_to_srgb8(c.x),
+                    linear_to_srgb8(c.y),
+                    linear_to_srgb8(c.z),
+                ]);
+            }
+        }
+        ColorSpace::Linear => {
+            // Eight pixels (24 values) at a time in f32x8 lanes, as `to_u8` computes each:
+            // max with 0 first (NaN → 0), then min with 1, ×255 + ½, truncated.
+            use wide::f32x8;
+            let (zero, one) = (f32x8::splat(0.0), f32x8::splat(1.0));
+            let (scale, half) = (f32x8::splat(255.0), f32x8::splat(0.5));
+            let mut d8 = dst.chunks_exact_mut(24);
+            let mut s8 = src.chunks_exact(8);
+            for (d, px) in (&mut d8).zip(&mut s8) {
+                let mut flat = [0f32; 24];
+                for (f, c) in flat.chunks_exact_mut(3).zip(px) {
+                    f.copy_from_slice(&c.to_array());
+                }
+                for (dj, fj) in d.chunks_exact_mut(8).zip(flat.chunks_exact(8)) {
+                    let v = f32x8::from_array(fj.try_into().unwrap_or([0.0; 8]));
+                    let q = (v.fast_max(zero).fast_min(one) * scale + half).fast_trunc_int();
+                    for (b, x) in dj.iter_mut().zip(q.to_array()) {
+                        *b = x as u8;
+                    }
                 }
             }
-        });
-    out
+            for (d, c) in d8.into_remainder().chunks_exact_mut(3).zip(s8.remainder()) {
+                d.copy_from_slice(&[to_u8(c.x), to_u8(c.y), to_u8(c.z)]);
+            }
+        }
+    }
+}
+
+/// An 8-bit image as rendered straight to bytes: RGB, three bytes a pixel, row 0 at the top,
+/// in `color_space`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Rgb8Frame {
+    pub width: u32,
+    pub height: u32,
+    pub color_space: ColorSpace,
+    pub rgb: Vec<u8>,
+}
+
+/// Writes an 8-bit image to `path` as PNG, atomically, with the given policy for an existing
+/// file (an `.exr` name is refused: it needs the float frame).
+pub fn write_rgb8_with(frame: &Rgb8Frame, path: &Path, clobber: Clobber) -> Result<()> {
+    if Format::from_path(path)? != Format::Png {
+        return Err(Error::Parameter(format!(
+            "{}: an 8-bit image is written as PNG only (render the float frame for EXR)",
+            path.display()
+        )));
+    }
+    write_file(path, clobber, |tmp| {
+        image::save_buffer_with_format(
+            tmp,
+            &frame.rgb,
+            frame.width,
+            frame.height,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
+    })
 }
 
 /// Writes the frame to `path` (PNG or EXR by extension), atomically, replacing what was there.
@@ -208,6 +274,47 @@ fn temp_path(path: &Path) -> PathBuf {
 mod tests {
     use super::*;
     use crate::math::Vec3;
+
+    #[test]
+    fn encoding_a_slice_is_the_per_value_conversion() {
+        // The lane path (eight pixels at a time) and the tail against to_u8 and
+        // linear_to_srgb8 value by value, on values that test every branch: NaN, ±∞, ±0,
+        // out of range, rounding boundaries; 8k + 5 pixels so the tail is exercised too.
+        let special = [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            0.0,
+            -1.0,
+            2.0,
+            0.5 / 255.0,
+            1.5 / 255.0,
+            254.5 / 255.0,
+            1.0,
+            1e-40,
+        ];
+        let mut vals: Vec<f32> = special.to_vec();
+        vals.extend((0..3000).map(|i| (i as f32 * 0.618_034).fract() * 1.2 - 0.1));
+        let px: Vec<Vec3> = vals
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .take(8 * 120 + 5)
+            .collect();
+        for cs in [ColorSpace::Linear, ColorSpace::Srgb] {
+            let mut out = vec![7u8; px.len() * 3];
+            encode_rgb8(&px, &mut out, cs);
+            for (i, c) in px.iter().enumerate() {
+                for (k, v) in c.to_array().into_iter().enumerate() {
+                    let want = match cs {
+                        ColorSpace::Linear => to_u8(v),
+                        ColorSpace::Srgb => linear_to_srgb8(v),
+                    };
+                    assert_eq!(out[3 * i + k], want, "{cs}: pixel {i} channel {k} = {v}");
+                }
+            }
+        }
+    }
 
     fn frame() -> Frame {
         Frame {

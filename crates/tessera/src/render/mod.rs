@@ -305,7 +305,105 @@ pub fn render_into(
     frame: &mut Frame,
 ) -> Result<RenderStats> {
     s.validate()?;
-    with_threads(s.threads, || render_inner(dl, camera, s, progress, frame))?
+    let mut pixels = std::mem::take(&mut frame.pixels);
+    let stats = with_threads(s.threads, || {
+        render_inner(dl, camera, s, progress, FramePixels::Float(&mut pixels))
+    })?;
+    *frame = Frame {
+        width: s.width,
+        height: s.height,
+        pixels,
+    };
+    stats
+}
+
+/// [`render_into`] straight to an 8-bit RGB image in the colour space `cs`, as PNG output,
+/// thumbnails and a GL framebuffer want it: each tile is shaded into a small float buffer and
+/// encoded from there ([`crate::output::encode_rgb8`]), so the frame in memory is 3 bytes a
+/// pixel rather than 12. The bytes are exactly those of [`render_into`]'s frame encoded
+/// afterwards with [`crate::output::to_rgb8`].
+pub fn render_rgb8_into(
+    dl: &DrawList,
+    camera: &PlacedCamera,
+    s: &RenderSettings,
+    cs: crate::output::ColorSpace,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+    frame: &mut crate::output::Rgb8Frame,
+) -> Result<RenderStats> {
+    s.validate()?;
+    let mut rgb = std::mem::take(&mut frame.rgb);
+    let stats = with_threads(s.threads, || {
+        render_inner(dl, camera, s, progress, FramePixels::Rgb8(&mut rgb, cs))
+    })?;
+    *frame = crate::output::Rgb8Frame {
+        width: s.width,
+        height: s.height,
+        color_space: cs,
+        rgb,
+    };
+    stats
+}
+
+/// The memory a frame's pixels go to (resized to the image).
+enum FramePixels<'a> {
+    Float(&'a mut Vec<Color>),
+    /// Three bytes a pixel, encoded in the colour space.
+    Rgb8(&'a mut Vec<u8>, crate::output::ColorSpace),
+}
+
+/// One tile's rows of the frame (disjoint from every other tile's).
+enum TileRows<'a> {
+    Float(Vec<&'a mut [Color]>),
+    Rgb8(Vec<&'a mut [u8]>, crate::output::ColorSpace),
+}
+
+impl<'a> TileRows<'a> {
+    /// The frame's pixels (resized to `width`×`height`) cut into the rows of each of its
+    /// `tiles` tiles.
+    fn of_frame(
+        pixels: FramePixels<'a>,
+        width: usize,
+        height: usize,
+        tiles: usize,
+    ) -> Vec<TileRows<'a>> {
+        fn sized<T: Copy + Default>(v: &mut Vec<T>, len: usize) -> &mut Vec<T> {
+            if v.len() != len {
+                v.clear();
+                v.resize(len, T::default());
+            }
+            v
+        }
+        let t = TILE as usize;
+        match pixels {
+            FramePixels::Float(v) => split_into_tiles(sized(v, width * height), width, 1, t, tiles)
+                .into_iter()
+                .map(TileRows::Float)
+                .collect(),
+            FramePixels::Rgb8(v, cs) => {
+                split_into_tiles(sized(v, 3 * width * height), width, 3, t, tiles)
+                    .into_iter()
+                    .map(|r| TileRows::Rgb8(r, cs))
+                    .collect()
+            }
+        }
+    }
+
+    /// The tile's rows as colours, when the frame stores colours (samples are then shaded
+    /// straight into it).
+    fn colors(&mut self) -> Option<&mut [&'a mut [Color]]> {
+        match self {
+            TileRows::Float(rows) => Some(rows),
+            TileRows::Rgb8(..) => None,
+        }
+    }
+
+    /// Stores row `y` of the tile's resolved pixels.
+    fn put_row(&mut self, y: usize, row: &[Color]) {
+        match self {
+            TileRows::Float(rows) => rows[y].copy_from_slice(row),
+            TileRows::Rgb8(rows, cs) => crate::output::encode_rgb8(row, rows[y], *cs),
+        }
+    }
 }
 
 /// Runs `f` on a pool of `threads` workers (None: rayon's global pool), so that repeated
@@ -322,12 +420,13 @@ pub fn with_threads<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Sen
     }
 }
 
+/// The frame's work, its pixels stored in `pixels`.
 fn render_inner(
     dl: &DrawList,
     camera: &PlacedCamera,
     s: &RenderSettings,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
-    frame: &mut Frame,
+    pixels: FramePixels,
 ) -> Result<RenderStats> {
     let n = s.grid()?;
     let (sw, sh) = (s.width * n, s.height * n);
@@ -459,14 +558,8 @@ fn render_inner(
     };
     let done = AtomicUsize::new(0);
     let total = bins.len();
-    let len = (s.width * s.height) as usize;
-    let mut pixels = std::mem::take(&mut frame.pixels);
-    if pixels.len() != len {
-        pixels.clear();
-        pixels.resize(len, Vec3::ZERO);
-    }
     // Each tile gets its own rows of the frame (disjoint slices) to write its pixels into.
-    let tile_rows = split_into_tiles(&mut pixels, s.width as usize, TILE as usize, bins.len());
+    let tile_rows = TileRows::of_frame(pixels, s.width as usize, s.height as usize, bins.len());
     let (shaded, texels) = tile_rows
         .into_par_iter()
         .enumerate()
@@ -485,11 +578,6 @@ fn render_inner(
     shadow::recycle(shadow_maps);
     put_scratch(&VERTEX_SCRATCH, pool);
     tris.recycle();
-    *frame = Frame {
-        width: s.width,
-        height: s.height,
-        pixels,
-    };
     Ok(stats)
 }
 
@@ -694,17 +782,19 @@ pub(crate) fn bin_triangles(
 
 /// Each tile's rows of a row-major image `width` pixels wide cut into `tile`×`tile` tiles
 /// (disjoint slices, so tiles can write their pixels in parallel), tile ty·tiles_x + tx at
-/// index `ty·⌈width/tile⌉ + tx`; `tiles` is the number of tiles.
+/// index `ty·⌈width/tile⌉ + tx`; `tiles` is the number of tiles. A pixel is `per_pixel`
+/// elements of the slice.
 pub(crate) fn split_into_tiles<T>(
     image: &mut [T],
     width: usize,
+    per_pixel: usize,
     tile: usize,
     tiles: usize,
 ) -> Vec<Vec<&mut [T]>> {
     let tiles_x = width.div_ceil(tile);
     let mut out: Vec<Vec<&mut [T]>> = (0..tiles).map(|_| Vec::with_capacity(tile)).collect();
-    for (y, row) in image.chunks_mut(width).enumerate() {
-        for (tx, seg) in row.chunks_mut(tile).enumerate() {
+    for (y, row) in image.chunks_mut(width * per_pixel).enumerate() {
+        for (tx, seg) in row.chunks_mut(tile * per_pixel).enumerate() {
             if let Some(t) = out.get_mut((y / tile) * tiles_x + tx) {
                 t.push(seg);
             }
@@ -808,10 +898,11 @@ pub(crate) struct ShadeCtx<'a> {
 }
 
 thread_local! {
-    /// Per thread, the depth, triangle-id and colour buffers of the last tile, kept for their
-    /// capacity (every tile overwrites all of them).
-    static TILE_SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<u32>, Vec<Color>)> =
-        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+    /// Per thread, the depth, triangle-id, sample-colour and resolved-row buffers of the last
+    /// tile, kept for their capacity (every tile overwrites all of them).
+    #[allow(clippy::type_complexity)]
+    static TILE_SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<u32>, Vec<Color>, Vec<Color>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new(), Vec::new())) };
 }
 
 /// Where the run of samples starting at `start` ends: the first index after it that holds
@@ -832,20 +923,21 @@ fn run_end(row: &[u32], start: usize) -> usize {
     end
 }
 
-/// Rasterizes and shades one tile into `pixels`, its rows of the frame (tile width each);
-/// returns the tile's samples shaded and texels read. With one sample per pixel the samples
-/// are shaded straight into the frame; with more, into a per-thread buffer resolved into it.
+/// Rasterizes and shades one tile into `out`, its rows of the frame; returns the tile's samples
+/// shaded and texels read. With one sample per pixel and a float frame the samples are shaded
+/// straight into the frame; otherwise into a per-thread buffer, resolved (the box filter over
+/// each pixel's N×N samples) and stored from there.
 fn shade_tile(
     ctx: &ShadeCtx,
     r: Rect,
     bin: &[u32],
     line_bin: &[u32],
     n: u32,
-    pixels: &mut [&mut [Color]],
+    out: &mut TileRows,
 ) -> (usize, u64) {
     TILE_SCRATCH.with(|scratch| {
         let mut scratch = scratch.borrow_mut();
-        let (depth, ids, colors) = &mut *scratch;
+        let (depth, ids, colors, line) = &mut *scratch;
         let (w, h) = (r.width(), r.height());
         depth.clear();
         depth.resize(w * h, f32::INFINITY);
@@ -853,17 +945,27 @@ fn shade_tile(
         ids.resize(w * h, NO_TRIANGLE);
         rasterize_tile(r, ctx.tris, bin, depth, ids);
         if n == 1 {
-            return shade_samples(ctx, r, line_bin, n, depth, ids, pixels);
+            if let Some(rows) = out.colors() {
+                return shade_samples(ctx, r, line_bin, n, depth, ids, rows);
+            }
         }
-        colors.clear();
+        // No clearing: shade_samples writes every sample of the tile.
         colors.resize(w * h, Color::ZERO);
-        let mut rows: Vec<&mut [Color]> = colors.chunks_mut(w).collect();
+        let mut rows: Vec<&mut [Color]> = colors[..w * h].chunks_mut(w).collect();
         let counts = shade_samples(ctx, r, line_bin, n, depth, ids, &mut rows);
+        if n == 1 {
+            for (py, row) in rows.iter().enumerate() {
+                out.put_row(py, row);
+            }
+            return counts;
+        }
         // Box-filter resolve of each pixel's N×N samples.
         let nn = n as usize;
         let inv = 1.0 / (n * n) as f32;
-        for (py, out) in pixels.iter_mut().enumerate() {
-            for (px, o) in out.iter_mut().enumerate() {
+        line.clear();
+        line.resize(w / nn, Color::ZERO);
+        for py in 0..h / nn {
+            for (px, o) in line.iter_mut().enumerate() {
                 let mut sum = Vec3::ZERO;
                 for row in &rows[py * nn..(py + 1) * nn] {
                     for c in &row[px * nn..(px + 1) * nn] {
@@ -872,6 +974,7 @@ fn shade_tile(
                 }
                 *o = sum * inv;
             }
+            out.put_row(py, line);
         }
         counts
     })

@@ -407,8 +407,13 @@ fn depth_pass(
         depth.clear();
         depth.resize(len, f32::INFINITY);
     }
-    let tile_rows =
-        super::split_into_tiles(&mut depth, res as usize, SHADOW_TILE as usize, bins.len());
+    let tile_rows = super::split_into_tiles(
+        &mut depth,
+        res as usize,
+        1,
+        SHADOW_TILE as usize,
+        bins.len(),
+    );
     tile_rows
         .into_par_iter()
         .enumerate()

@@ -525,3 +525,54 @@ material = "checker"
         );
     }
 }
+
+#[test]
+fn rgb8_image_is_the_float_frame_encoded() {
+    // Straight to bytes (tiles shaded into a scratch buffer, resolved and encoded there) must
+    // give exactly the float frame encoded afterwards: one and four samples a pixel, both
+    // colour spaces, silhouette lines drawn over the samples, a size that cuts the last tiles
+    // short, and one or two threads.
+    use crate::output::{to_rgb8, ColorSpace, Rgb8Frame};
+    let mut demo = crate::demo::demo_scene().unwrap();
+    demo.settings.width = 203;
+    demo.settings.height = 77;
+    demo.settings.lines.silhouettes = true;
+    demo.settings.lines.width = 1.5;
+    let mut bytes = Rgb8Frame::default();
+    for spp in [1, 4] {
+        for cs in [ColorSpace::Srgb, ColorSpace::Linear] {
+            for threads in [1, 2] {
+                demo.settings.spp = spp;
+                demo.settings.threads = Some(threads);
+                let (frame, stats) =
+                    render(&demo.draw, &demo.camera, &demo.settings, None).unwrap();
+                let stats8 = render_rgb8_into(
+                    &demo.draw,
+                    &demo.camera,
+                    &demo.settings,
+                    cs,
+                    None,
+                    &mut bytes,
+                )
+                .unwrap();
+                assert_eq!(stats, stats8);
+                assert_eq!((bytes.width, bytes.height), (203, 77));
+                let expected = to_rgb8(&frame, cs);
+                assert_eq!(bytes.rgb.len(), expected.len());
+                let differ = bytes
+                    .rgb
+                    .iter()
+                    .zip(&expected)
+                    .filter(|(a, b)| a != b)
+                    .count();
+                assert_eq!(
+                    differ, 0,
+                    "spp {spp}, {cs}, {threads} threads: {differ} bytes differ"
+                );
+                // Not a blank image: the comparison sees shaded pixels and lines.
+                let distinct: std::collections::HashSet<_> = expected.chunks(3).collect();
+                assert!(distinct.len() > 100, "{} colours", distinct.len());
+            }
+        }
+    }
+}
