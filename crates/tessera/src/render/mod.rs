@@ -397,6 +397,22 @@ impl<'a> TileRows<'a> {
         }
     }
 
+    /// Sets every pixel of the tile to `c`.
+    fn fill(&mut self, c: Color) {
+        match self {
+            TileRows::Float(rows) => rows.iter_mut().for_each(|r| r.fill(c)),
+            TileRows::Rgb8(rows, cs) => {
+                let mut px = [0u8; 3];
+                crate::output::encode_rgb8(&[c], &mut px, *cs);
+                for r in rows.iter_mut() {
+                    for d in r.chunks_exact_mut(3) {
+                        d.copy_from_slice(&px);
+                    }
+                }
+            }
+        }
+    }
+
     /// Stores row `y` of the tile's resolved pixels.
     fn put_row(&mut self, y: usize, row: &[Color]) {
         match self {
@@ -935,6 +951,26 @@ fn shade_tile(
     n: u32,
     out: &mut TileRows,
 ) -> (usize, u64) {
+    // A tile no triangle or line reaches, over a plain background (the sky above a horizon,
+    // the margin around a model): every pixel is the background, resolved as the box filter
+    // would resolve N×N copies of it (the same sums, so the same bits).
+    if bin.is_empty()
+        && line_bin.is_empty()
+        && !ctx.dl.environment.as_ref().is_some_and(|e| e.background)
+    {
+        let b = ctx.s.background;
+        let c = if n == 1 {
+            b
+        } else {
+            let mut sum = Vec3::ZERO;
+            for _ in 0..n * n {
+                sum += b;
+            }
+            sum * (1.0 / (n * n) as f32)
+        };
+        out.fill(c);
+        return (0, 0);
+    }
     TILE_SCRATCH.with(|scratch| {
         let mut scratch = scratch.borrow_mut();
         let (depth, ids, colors, line) = &mut *scratch;

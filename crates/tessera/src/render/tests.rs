@@ -576,3 +576,45 @@ fn rgb8_image_is_the_float_frame_encoded() {
         }
     }
 }
+
+#[test]
+fn empty_tiles_are_the_background_as_the_shaded_tiles_resolve_it() {
+    // One small triangle in the top-left tile of a 64×64 image (four 32×32 tiles): that tile's
+    // uncovered pixels go through rasterization, shading and the resolve; the other three
+    // tiles, which nothing reaches, are filled directly. With 3×3 samples a pixel the resolve's
+    // sums round (b + b + b ≠ 3b in general), so equality is to the bit, float and 8-bit alike.
+    let p = vec![
+        Vec3::new(-0.9, 0.9, -1.0),
+        Vec3::new(-0.8, 0.9, -1.0),
+        Vec3::new(-0.9, 0.8, -1.0),
+    ];
+    let dl = colour_mesh(p, vec![[0, 1, 2]]);
+    let mut s = settings(64, 64, Interpolation::Perspective);
+    s.background = Vec3::new(0.1, 0.7, 0.33);
+    let cam = origin_camera(Some(10.0));
+    for spp in [1, 9] {
+        s.spp = spp;
+        let (frame, _) = render(&dl, &cam, &s, None).unwrap();
+        let shaded_tile = frame.pixel(20, 20);
+        let empty_tile = frame.pixel(40, 40);
+        assert_eq!(
+            shaded_tile.to_array().map(f32::to_bits),
+            empty_tile.to_array().map(f32::to_bits),
+            "spp {spp}"
+        );
+        assert_ne!(frame.pixel(4, 4), shaded_tile, "the triangle is drawn");
+        for (i, c) in frame.pixels.iter().enumerate() {
+            let (x, y) = (i % 64, i / 64);
+            if x >= 32 || y >= 32 {
+                assert_eq!(
+                    c.to_array().map(f32::to_bits),
+                    empty_tile.to_array().map(f32::to_bits)
+                );
+            }
+        }
+        let mut bytes = crate::output::Rgb8Frame::default();
+        let cs = crate::output::ColorSpace::Srgb;
+        render_rgb8_into(&dl, &cam, &s, cs, None, &mut bytes).unwrap();
+        assert_eq!(bytes.rgb, crate::output::to_rgb8(&frame, cs), "spp {spp}");
+    }
+}
