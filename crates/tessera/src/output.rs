@@ -92,28 +92,26 @@ pub fn encode_rgb8(src: &[crate::math::Color], dst: &mut [u8], cs: ColorSpace) {
             }
         }
         ColorSpace::Linear => {
-            // Eight pixels (24 values) at a time in f32x8 lanes, as `to_u8` computes each:
-            // max with 0 first (NaN → 0), then min with 1, ×255 + ½, truncated.
+            // Eight values at a time in f32x8 lanes, straight from the colours' memory, as
+            // `to_u8` computes each: max with 0 first (NaN → 0), then min with 1, ×255 + ½,
+            // truncated.
             use wide::f32x8;
             let (zero, one) = (f32x8::splat(0.0), f32x8::splat(1.0));
             let (scale, half) = (f32x8::splat(255.0), f32x8::splat(0.5));
-            let mut d8 = dst.chunks_exact_mut(24);
-            let mut s8 = src.chunks_exact(8);
-            for (d, px) in (&mut d8).zip(&mut s8) {
-                let mut flat = [0f32; 24];
-                for (f, c) in flat.chunks_exact_mut(3).zip(px) {
-                    f.copy_from_slice(&c.to_array());
-                }
-                for (dj, fj) in d.chunks_exact_mut(8).zip(flat.chunks_exact(8)) {
-                    let v = f32x8::from_array(fj.try_into().unwrap_or([0.0; 8]));
-                    let q = (v.fast_max(zero).fast_min(one) * scale + half).fast_trunc_int();
-                    for (b, x) in dj.iter_mut().zip(q.to_array()) {
-                        *b = x as u8;
-                    }
+            let flat: &[f32] = bytemuck::cast_slice(src);
+            let n = flat.len().min(dst.len());
+            let (flat, dst) = (&flat[..n], &mut dst[..n]);
+            let mut d8 = dst.chunks_exact_mut(8);
+            let mut f8 = flat.chunks_exact(8);
+            for (d, f) in (&mut d8).zip(&mut f8) {
+                let v = f32x8::from(f);
+                let q = (v.fast_max(zero).fast_min(one) * scale + half).fast_trunc_int();
+                for (b, x) in d.iter_mut().zip(q.to_array()) {
+                    *b = x as u8;
                 }
             }
-            for (d, c) in d8.into_remainder().chunks_exact_mut(3).zip(s8.remainder()) {
-                d.copy_from_slice(&[to_u8(c.x), to_u8(c.y), to_u8(c.z)]);
+            for (d, &v) in d8.into_remainder().iter_mut().zip(f8.remainder()) {
+                *d = to_u8(v);
             }
         }
     }

@@ -402,12 +402,16 @@ impl<'a> TileRows<'a> {
         match self {
             TileRows::Float(rows) => rows.iter_mut().for_each(|r| r.fill(c)),
             TileRows::Rgb8(rows, cs) => {
+                // One row's bytes made once, then copied into every row.
                 let mut px = [0u8; 3];
                 crate::output::encode_rgb8(&[c], &mut px, *cs);
+                let mut pattern = [0u8; 3 * TILE as usize];
+                for d in pattern.chunks_exact_mut(3) {
+                    d.copy_from_slice(&px);
+                }
                 for r in rows.iter_mut() {
-                    for d in r.chunks_exact_mut(3) {
-                        d.copy_from_slice(&px);
-                    }
+                    let k = r.len().min(pattern.len());
+                    r[..k].copy_from_slice(&pattern[..k]);
                 }
             }
         }
