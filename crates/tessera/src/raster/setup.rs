@@ -164,6 +164,16 @@ pub fn setup_triangle(
         dl_dx: [0.0; 3],
         dl_dy: [0.0; 3],
     };
+    // A small triangle (a box of at most 2×2 sample centres, as most of a dense mesh's are in
+    // a small image) that covers none of them draws nothing: drop it here rather than keep,
+    // bin and rasterize it.
+    if (x1 - x0 + 1) * (y1 - y0 + 1) <= 4 {
+        let (bx0, by0, bx1, by1) = (x0 as i32, y0 as i32, x1 as i32, y1 as i32);
+        let any = (by0..=by1).any(|sy| (bx0..=bx1).any(|sx| t.covers(&t.edges_at(sx, sy))));
+        if !any {
+            return None;
+        }
+    }
     let (dx, dy) = t.edge_steps();
     t.dl_dx = dx.map(|d| (d as f64 * t.inv_area) as f32);
     t.dl_dy = dy.map(|d| (d as f64 * t.inv_area) as f32);

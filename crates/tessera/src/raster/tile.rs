@@ -322,6 +322,42 @@ mod tests {
     }
 
     #[test]
+    fn small_triangles_are_kept_exactly_when_they_cover_a_sample() {
+        // Triangles whose box holds at most 2×2 sample centres are tested at setup: kept when
+        // (and only when) the rasterizer would cover a centre, by the top-left rule, with a
+        // fan of tiny triangles around one centre covering it exactly once.
+        let vp = Viewport {
+            width: 8,
+            height: 8,
+        };
+        let setup = |t: [(f32, f32); 3]| {
+            let v = t.map(|(x, y)| at(x, y, 0.5, 8, 8));
+            setup_triangle(&vp, [0, 1, 2], [&v[0], &v[1], &v[2]], true, false, 0)
+        };
+        // Between the centres (3.5, 3.5) and (4.5, 3.5): nothing.
+        assert!(setup([(3.7, 3.3), (4.3, 3.3), (4.0, 3.9)]).is_none());
+        // Around (3.5, 3.5): kept.
+        assert!(setup([(3.2, 3.2), (3.9, 3.3), (3.4, 3.9)]).is_some());
+        // Box of 2×2 centres, covering only (4.5, 4.5): kept.
+        assert!(setup([(4.45, 4.45), (5.6, 4.45), (4.45, 5.6)]).is_some());
+        // A fan of eight triangles around the centre (2.5, 2.5): it is covered once, the
+        // triangles that do not reach it are dropped, and coverage matches rasterization.
+        let c = (2.5f32, 2.5f32);
+        let ring: Vec<(f32, f32)> = (0..8)
+            .map(|k| {
+                let a = k as f32 * std::f32::consts::FRAC_PI_4 + 0.1;
+                (c.0 + 0.3 * a.cos(), c.1 + 0.3 * a.sin())
+            })
+            .collect();
+        let fan: Vec<[(f32, f32); 3]> = (0..8).map(|k| [c, ring[k], ring[(k + 1) % 8]]).collect();
+        let kept = fan.iter().filter(|t| setup(**t).is_some()).count();
+        assert_eq!(kept, 1, "exactly one fan triangle owns the centre");
+        let count = coverage(&fan, 8, 8);
+        assert_eq!(count.iter().sum::<u32>(), 1);
+        assert_eq!(count[2 * 8 + 2], 1);
+    }
+
+    #[test]
     fn shared_edge_covers_each_sample_once() {
         // A square split along its diagonal, corners exactly on sample centres and between them.
         for (a, b) in [
