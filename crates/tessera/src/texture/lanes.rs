@@ -640,15 +640,15 @@ fn log2_lanes(x: f32x8) -> f32x8 {
     let special =
         e.simd_eq(i32x8::splat(0)) | e.simd_eq(i32x8::splat(0xff)) | bits.simd_lt(i32x8::splat(0));
     let mant = bits & i32x8::splat(0x007f_ffff);
-    let i = (mant >> 13u32).to_array();
+    let i = mant >> 13u32; // 0..=1023
     let f = f32x8::from_i32x8(mant & i32x8::splat(0x1fff)) * f32x8::splat(1.0 / 8192.0);
-    let t = log2_table();
-    let (mut t0, mut t1) = ([0f32; LANES], [0f32; LANES]);
-    for l in 0..LANES {
-        let k = (i[l] as usize).min(1023);
-        (t0[l], t1[l]) = (t[k], t[k + 1]);
-    }
-    let (t0, t1) = (f32x8::from_array(t0), f32x8::from_array(t1));
+    // The two table entries of each lane, gathered (writing eight lane values to memory and
+    // reading them back as one vector stalls on store forwarding: it was an eighth of a
+    // trilinear frame).
+    let t: &[u32] = bytemuck::cast_slice(&log2_table()[..]);
+    let hw = hardware_gather();
+    let t0 = f32x8::from_bits(gather_u32(t, i, hw).cast_unsigned());
+    let t1 = f32x8::from_bits(gather_u32(t, i + i32x8::splat(1), hw).cast_unsigned());
     let mut out = (f32x8::from_i32x8(e - i32x8::splat(127)) + (t0 + f * (t1 - t0))).to_array();
     if special.any() {
         let (xs, sp) = (x.to_array(), special.to_array());
