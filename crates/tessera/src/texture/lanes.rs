@@ -292,8 +292,13 @@ impl<'a> LaneSampler<'a> {
         for (o, c) in out.iter_mut().zip(rgba) {
             *o = c.to_array();
         }
-        let ok = mask_bits(ok);
         let texels = texels.to_array();
+        if n >= LANES && ok.all() {
+            // Every lane taken (the common case): one count for the eight.
+            count.add(texels.iter().map(|&t| t as u32).sum());
+            return;
+        }
+        let ok = mask_bits(ok);
         for l in 0..n.min(LANES) {
             if ok[l] {
                 count.add(texels[l] as u32);
