@@ -343,15 +343,20 @@ pub fn evaluate(
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); filters.len()];
     let mut last: Vec<Option<(crate::render::Frame, crate::render::RenderStats)>> =
         vec![None; filters.len()];
+    // One frame per filter, redrawn (as `tessera bench` does): the timings are of the
+    // rendering, not of fresh pages for a new frame each time.
+    let mut frame_of: Vec<crate::render::Frame> = vec![Default::default(); filters.len()];
     for round in 0..=frames {
         for (k, &f) in filters.iter().enumerate() {
+            let s = settings(f);
             let t = Instant::now();
-            let r = crate::render::render(&sc.draw, &sc.camera, &settings(f), None)?;
+            let stats =
+                crate::render::render_into(&sc.draw, &sc.camera, &s, None, &mut frame_of[k])?;
             let ms = t.elapsed().as_secs_f64() * 1e3;
             if round > 0 || frames == 0 {
                 times[k].push(ms);
             }
-            last[k] = Some(r);
+            last[k] = Some((frame_of[k].clone(), stats));
         }
     }
     let mut out = Vec::new();
