@@ -573,8 +573,8 @@ impl<'a> LaneSampler<'a> {
         u: f32x8,
         v: f32x8,
     ) -> (Rgba8, f32x8, i32x8) {
-        let (iso_k, finite) = self.lod(pts);
         let d = footprint_lanes(pts);
+        let finite = d[0].is_finite() & d[1].is_finite() & d[2].is_finite() & d[3].is_finite();
         let [xx, xy, yx, yy] = self.in_texels(&d);
         let px = (xx * xx + xy * xy).sqrt();
         let py = (yx * yx + yy * yy).sqrt();
@@ -592,7 +592,13 @@ impl<'a> LaneSampler<'a> {
         let n = iso.select(one, nl);
         let probes = n.trunc_int();
         let aniso_k = self.clamp_lod(log2_lanes(major / nl) + f32x8::splat(self.s.lod_bias));
-        let k = iso.select(iso_k, aniso_k);
+        // The isotropic level of detail only where some lane is isotropic (on a plane seen at
+        // a slant, none is).
+        let k = if iso.any() {
+            iso.select(self.lod(pts).0, aniso_k)
+        } else {
+            aniso_k
+        };
         let ax = iso.select(zero, x_major.select(d[0], d[2]));
         let ay = iso.select(zero, x_major.select(d[1], d[3]));
         let most = probes.to_array().into_iter().max().unwrap_or(1).max(1);
