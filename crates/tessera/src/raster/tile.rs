@@ -3,7 +3,7 @@
 //! so the result does not depend on how tiles are spread over threads).
 
 use super::setup::SetupTri;
-use wide::{f32x8, i32x8};
+use wide::{f32x8, i32x8, i64x4};
 
 /// Samples per depth-test step.
 const LANES: usize = 8;
@@ -114,15 +114,18 @@ fn depth_test(d: &mut f32, id: &mut u32, z: f32, t: u32) {
 }
 
 /// The depth test LESS along a row: sample i, at depth (z₀ + i·∂z/∂x) rounded to f32, where
-/// `covered()`, called once per sample in order, says so. Eight samples at a time with blends and whole stores (the compiler's own
-/// vectorisation of [`depth_test`] uses masked stores, slow on AMD's Zen); the same values.
+/// covered: `cover8(i)` gives the coverage mask of samples i…i+7 (i a multiple of 8), `cover1(i)`
+/// that of one sample of the row's tail. Eight samples at a time with blends and whole stores
+/// (the compiler's own vectorisation of [`depth_test`] uses masked stores, slow on AMD's Zen);
+/// the same values.
 #[inline(always)]
 fn depth_row(
     d: &mut [f32],
     id: &mut [u32],
     (z0, dzdx): (f64, f64),
     t: u32,
-    mut covered: impl FnMut() -> bool,
+    mut cover8: impl FnMut(usize) -> f32x8,
+    mut cover1: impl FnMut(usize) -> bool,
 ) {
     let n = d.len().min(id.len());
     let mut i = 0;
@@ -131,9 +134,7 @@ fn depth_row(
         let z = f32x8::from(std::array::from_fn::<f32, LANES, _>(|k| {
             (z0 + dzdx * (i + k) as f64) as f32
         }));
-        let cov = f32x8::from(std::array::from_fn::<f32, LANES, _>(|_| {
-            f32::from_bits(if covered() { u32::MAX } else { 0 })
-        }));
+        let cov = cover8(i);
         let old: [f32; LANES] = std::array::from_fn(|k| dk[k]);
         let old = f32x8::from(old);
         // Opaque to the optimiser, which would otherwise turn the blends and stores below back
@@ -151,7 +152,7 @@ fn depth_row(
         i += LANES;
     }
     for k in i..n {
-        if covered() {
+        if cover1(k) {
             depth_test(&mut d[k], &mut id[k], (z0 + dzdx * k as f64) as f32, t);
         }
     }
@@ -182,18 +183,32 @@ fn fill(
         let z0 = plane.at(&row_e);
         let (d, id) = (&mut depth[base..base + n], &mut ids[base..base + n]);
         if test_edges {
-            // The edge functions stepped sample by sample along the row.
-            let mut e = row_e;
-            let covers = || {
-                let inside = tri.covers(&e);
-                e[0] += dex[0];
-                e[1] += dex[1];
-                e[2] += dex[2];
-                inside
+            // The edge functions along the row, E_k + i·∂E_k/∂x, eight samples at a time in i64
+            // lanes (exact): covered where every E_k + bias_k ≥ 0, as `SetupTri::covers`.
+            let e = row_e;
+            let cover8 = |i: usize| {
+                let (mut lo, mut hi) = (i64x4::splat(-1), i64x4::splat(-1));
+                for k in 0..3 {
+                    let at = e[k] + tri.bias[k] + i as i64 * dex[k];
+                    let step = i64x4::from([0, dex[k], 2 * dex[k], 3 * dex[k]]);
+                    let first = i64x4::splat(at) + step;
+                    let second = first + i64x4::splat(4 * dex[k]);
+                    lo &= first.simd_gt(i64x4::splat(-1));
+                    hi &= second.simd_gt(i64x4::splat(-1));
+                }
+                let (lo, hi) = (lo.to_array(), hi.to_array());
+                f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| {
+                    f32::from_bits(if l < 4 { lo[l] } else { hi[l - 4] } as u32)
+                }))
             };
-            depth_row(d, id, (z0, plane.dzdx), t, covers);
+            let cover1 = |i: usize| {
+                let at = [0, 1, 2].map(|k| e[k] + i as i64 * dex[k]);
+                tri.covers(&at)
+            };
+            depth_row(d, id, (z0, plane.dzdx), t, cover8, cover1);
         } else {
-            depth_row(d, id, (z0, plane.dzdx), t, || true);
+            let all = f32x8::from_bits(i32x8::splat(-1).cast_unsigned());
+            depth_row(d, id, (z0, plane.dzdx), t, |_| all, |_| true);
         }
         row_e[0] += dey[0];
         row_e[1] += dey[1];
