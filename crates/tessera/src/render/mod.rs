@@ -804,7 +804,7 @@ pub(crate) fn bin_triangles(
 /// (disjoint slices, so tiles can write their pixels in parallel), tile ty·tiles_x + tx at
 /// index `ty·⌈width/tile⌉ + tx`; `tiles` is the number of tiles. A pixel is `per_pixel`
 /// elements of the slice.
-pub(crate) fn split_into_tiles<T>(
+pub(crate) fn split_into_tiles<T: Send>(
     image: &mut [T],
     width: usize,
     per_pixel: usize,
@@ -812,13 +812,29 @@ pub(crate) fn split_into_tiles<T>(
     tiles: usize,
 ) -> Vec<Vec<&mut [T]>> {
     let tiles_x = width.div_ceil(tile);
-    let mut out: Vec<Vec<&mut [T]>> = (0..tiles).map(|_| Vec::with_capacity(tile)).collect();
-    for (y, row) in image.chunks_mut(width * per_pixel).enumerate() {
-        for (tx, seg) in row.chunks_mut(tile * per_pixel).enumerate() {
-            if let Some(t) = out.get_mut((y / tile) * tiles_x + tx) {
-                t.push(seg);
+    let band = width * per_pixel * tile;
+    if band == 0 {
+        return (0..tiles).map(|_| Vec::new()).collect();
+    }
+    // A band of `tile` rows at a time, the bands in parallel (cutting a 1080p frame's rows
+    // into its tiles' pieces took a quarter of a millisecond on one thread); the tiles come
+    // out in order, band by band.
+    let mut out: Vec<Vec<&mut [T]>> = image
+        .par_chunks_mut(band)
+        .flat_map_iter(|rows| {
+            let mut band_tiles: Vec<Vec<&mut [T]>> =
+                (0..tiles_x).map(|_| Vec::with_capacity(tile)).collect();
+            for row in rows.chunks_mut(width * per_pixel) {
+                for (t, seg) in band_tiles.iter_mut().zip(row.chunks_mut(tile * per_pixel)) {
+                    t.push(seg);
+                }
             }
-        }
+            band_tiles
+        })
+        .collect();
+    out.truncate(tiles);
+    while out.len() < tiles {
+        out.push(Vec::new());
     }
     out
 }
