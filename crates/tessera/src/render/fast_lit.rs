@@ -245,16 +245,48 @@ impl<'a> FastLit<'a> {
         let ambient = V3::splat(ctx.s.ambient);
         let e0 = tri.edges_at(sx0, sy);
         let (edx, _) = tri.edge_steps();
+        // Where |e₀| + i·|∂e/∂x| stays below 2^52 over the run (and its last chunk's spare
+        // lanes), every term and sum of e₀ + i·∂e/∂x is an integer a double holds exactly, so
+        // the barycentrics can be stepped in f64 lanes and equal `SetupTri::barycentrics` bit
+        // for bit; otherwise (huge triangles) they are taken lane by lane through it.
+        let last = (out.len().div_ceil(LANES) * LANES) as i64;
+        let exact = (0..3).all(|k| {
+            const LIM: i64 = 1 << 52;
+            edx[k]
+                .checked_abs()
+                .and_then(|d| d.checked_mul(last))
+                .and_then(|d| d.checked_add(e0[k].checked_abs()?))
+                .is_some_and(|m| m < LIM)
+        });
+        let inv = wide::f64x4::splat(tri.inv_area);
+        let (lo, hi) = (
+            wide::f64x4::from([0.0, 1.0, 2.0, 3.0]),
+            wide::f64x4::from([4.0, 5.0, 6.0, 7.0]),
+        );
         let mut rgba = [[0f32; LANES]; 4];
         for (chunk, out) in out.chunks_mut(LANES).enumerate() {
             let n = out.len();
             let first = (chunk * LANES) as i64;
-            // Screen-space barycentrics lane by lane, as `SetupTri::barycentrics` of the
-            // edge functions (exact integers, stepped along the row).
+            // Screen-space barycentrics, as `SetupTri::barycentrics` of the edge functions
+            // (exact integers, stepped along the row).
             let mut lam: [F8; 3] = [[0.0; LANES]; 3];
-            for (l, i) in (first..first + LANES as i64).enumerate() {
-                let e = [e0[0] + i * edx[0], e0[1] + i * edx[1], e0[2] + i * edx[2]];
-                [lam[0][l], lam[1][l], lam[2][l]] = tri.barycentrics(&e);
+            if exact {
+                for k in 0..3 {
+                    let at = wide::f64x4::splat((e0[k] + first * edx[k]) as f64);
+                    let d = wide::f64x4::splat(edx[k] as f64);
+                    let (a, b) = (
+                        ((at + lo * d) * inv).to_array(),
+                        ((at + hi * d) * inv).to_array(),
+                    );
+                    for l in 0..4 {
+                        (lam[k][l], lam[k][l + 4]) = (a[l] as f32, b[l] as f32);
+                    }
+                }
+            } else {
+                for (l, i) in (first..first + LANES as i64).enumerate() {
+                    let e = [e0[0] + i * edx[0], e0[1] + i * edx[1], e0[2] + i * edx[2]];
+                    [lam[0][l], lam[1][l], lam[2][l]] = tri.barycentrics(&e);
+                }
             }
             let lam = [
                 f32x8::from(lam[0]),
