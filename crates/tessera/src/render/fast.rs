@@ -119,27 +119,45 @@ impl<'a> FastUnlit<'a> {
         let sp = f32x8::splat;
         let base = self.base.truncate().to_array().map(sp);
         let emission = self.emission.to_array().map(sp);
-        let mut rgba = [[0f32; LANES]; 4];
-        for (chunk, out) in out.chunks_mut(LANES).enumerate() {
+        let points = |chunk: usize| {
             let t = sp((chunk * LANES) as f32) + step;
             let q = sp(q0) + t * sp(dq);
             let inv = sp(1.0) / q;
             let u = (sp(nu0) + t * sp(dnu)) * inv;
             let vv = (sp(nv0) + t * sp(dnv)) * inv;
-            let pts = Points8 {
+            Points8 {
                 u: u.to_array(),
                 v: vv.to_array(),
                 dudx: ((sp(dnu) - u * sp(dq)) * inv).to_array(),
                 dvdx: ((sp(dnv) - vv * sp(dq)) * inv).to_array(),
                 dudy: ((sp(dnu_y) - u * sp(dq_y)) * inv).to_array(),
                 dvdy: ((sp(dnv_y) - vv * sp(dq_y)) * inv).to_array(),
-            };
-            self.tex.sample_rgb(&pts, out.len(), &mut rgba, texels);
+            }
+        };
+        let put = |rgba: &[F8; 4], out: &mut [Color]| {
             let c: [F8; 3] =
                 [0, 1, 2].map(|ch| (base[ch] * f32x8::from(rgba[ch]) + emission[ch]).to_array());
             for (l, o) in out.iter_mut().enumerate() {
                 *o = Color::new(c[0][l], c[1][l], c[2][l]);
             }
+        };
+        let (mut rgba, mut rgba_b) = ([[0f32; LANES]; 4], [[0f32; LANES]; 4]);
+        // Two full chunks at a time (their texture work side by side), then what is left.
+        let mut pairs = out.chunks_exact_mut(2 * LANES);
+        let mut chunk = 0;
+        for pair in &mut pairs {
+            let (a, b) = (points(chunk), points(chunk + 1));
+            self.tex.sample_rgb2(&a, &b, &mut rgba, &mut rgba_b, texels);
+            let (oa, ob) = pair.split_at_mut(LANES);
+            put(&rgba, oa);
+            put(&rgba_b, ob);
+            chunk += 2;
+        }
+        for out in pairs.into_remainder().chunks_mut(LANES) {
+            let pts = points(chunk);
+            self.tex.sample_rgb(&pts, out.len(), &mut rgba, texels);
+            put(&rgba, out);
+            chunk += 1;
         }
     }
 }

@@ -128,6 +128,27 @@ impl<'a> PointSampler<'a> {
         self.sample_channels::<3, C>(pts, n, out, count)
     }
 
+    /// [`PointSampler::sample_rgb`] of two full sets of eight points, `a` then `b` (the same
+    /// values, the same counts): the two sets' independent work side by side, so that one's
+    /// long dependency chains (level of detail → texel addresses → gathers → blend) overlap the
+    /// other's.
+    pub fn sample_rgb2<C: TexelCounter>(
+        &self,
+        a: &Points8,
+        b: &Points8,
+        out_a: &mut [F8; 4],
+        out_b: &mut [F8; 4],
+        count: &mut C,
+    ) {
+        match &self.lanes {
+            Some(lanes) => lanes.sample_channels2::<3, C>(a, b, out_a, out_b, count),
+            None => {
+                self.sample_channels::<3, C>(a, LANES, out_a, count);
+                self.sample_channels::<3, C>(b, LANES, out_b, count);
+            }
+        }
+    }
+
     fn sample_channels<const CH: usize, C: TexelCounter>(
         &self,
         pts: &Points8,
@@ -262,6 +283,50 @@ impl<'a> LaneSampler<'a> {
         self.sample_channels::<4, C>(pts, n, out, count)
     }
 
+    /// [`LaneSampler::sample_channels`] of two full sets of eight points, their work side by
+    /// side where the filter allows (nearest, bilinear, trilinear).
+    pub fn sample_channels2<const CH: usize, C: TexelCounter>(
+        &self,
+        a: &Points8,
+        b: &Points8,
+        out_a: &mut [F8; 4],
+        out_b: &mut [F8; 4],
+        count: &mut C,
+    ) {
+        let (ua, va) = (f32x8::from_array(a.u), f32x8::from_array(a.v));
+        let (ub, vb) = (f32x8::from_array(b.u), f32x8::from_array(b.v));
+        let (ra, rb) = match self.s.filter {
+            Filter::Nearest => {
+                let ((ca, oka), (cb, okb)) =
+                    (self.nearest::<CH>(ua, va), self.nearest::<CH>(ub, vb));
+                let one = i32x8::splat(1);
+                ((ca, oka, one), (cb, okb, one))
+            }
+            Filter::Bilinear => {
+                let l0 = self.level_params(Levels::One(0));
+                let ((ca, oka), (cb, okb)) = (
+                    self.bilinear::<CH>(&l0, ua, va),
+                    self.bilinear::<CH>(&l0, ub, vb),
+                );
+                let four = i32x8::splat(4);
+                ((ca, oka, four), (cb, okb, four))
+            }
+            Filter::Trilinear => {
+                let ((ka, fa), (kb, fb)) = (self.lod(a), self.lod(b));
+                let (ca, oka, ta) = self.trilinear::<CH>(ka, ua, va);
+                let (cb, okb, tb) = self.trilinear::<CH>(kb, ub, vb);
+                ((ca, oka & fa, ta), (cb, okb & fb, tb))
+            }
+            _ => {
+                self.sample_channels::<CH, C>(a, LANES, out_a, count);
+                self.sample_channels::<CH, C>(b, LANES, out_b, count);
+                return;
+            }
+        };
+        self.finish::<C>(a, LANES, ra, out_a, count);
+        self.finish::<C>(b, LANES, rb, out_b, count);
+    }
+
     /// [`LaneSampler::sample`] of the first `CH` channels (3: alpha is left 0 where the lanes
     /// take a lane; the scalar fallback fills it anyway).
     pub fn sample_channels<const CH: usize, C: TexelCounter>(
@@ -273,7 +338,7 @@ impl<'a> LaneSampler<'a> {
     ) {
         let u = f32x8::from_array(pts.u);
         let v = f32x8::from_array(pts.v);
-        let (rgba, ok, texels) = match self.s.filter {
+        let r = match self.s.filter {
             Filter::Nearest => {
                 let (c, ok) = self.nearest::<CH>(u, v);
                 (c, ok, i32x8::splat(1))
@@ -289,6 +354,20 @@ impl<'a> LaneSampler<'a> {
             }
             _ => self.anisotropic::<CH>(pts, u, v),
         };
+        self.finish::<C>(pts, n, r, out, count);
+    }
+
+    /// Stores the lanes' colours, counts their texels, and hands the lanes the kernels could
+    /// not take (`ok` clear) to the scalar sampler.
+    #[inline(always)]
+    fn finish<C: TexelCounter>(
+        &self,
+        pts: &Points8,
+        n: usize,
+        (rgba, ok, texels): (Rgba8, f32x8, i32x8),
+        out: &mut [F8; 4],
+        count: &mut C,
+    ) {
         for (o, c) in out.iter_mut().zip(rgba) {
             *o = c.to_array();
         }
