@@ -925,6 +925,23 @@ mod tests {
                                 );
                             }
                             assert_eq!(counted, expected_count, "{filter:?} texel count");
+                            // Two full sets side by side: each set's values and the sum of the
+                            // counts, as one set at a time gives them.
+                            let mut other = pts;
+                            other.u.reverse();
+                            other.dvdy.reverse();
+                            let (mut oa, mut ob) = ([[0f32; LANES]; 4], [[0f32; LANES]; 4]);
+                            let mut c2 = 0u64;
+                            lanes.sample_channels2::<3, _>(&pts, &other, &mut oa, &mut ob, &mut c2);
+                            let (mut ea, mut eb) = ([[0f32; LANES]; 4], [[0f32; LANES]; 4]);
+                            let mut c1 = 0u64;
+                            lanes.sample_channels::<3, _>(&pts, LANES, &mut ea, &mut c1);
+                            lanes.sample_channels::<3, _>(&other, LANES, &mut eb, &mut c1);
+                            let bits =
+                                |o: &[F8; 4]| [o[0], o[1], o[2]].map(|c| c.map(f32::to_bits));
+                            assert_eq!(bits(&oa), bits(&ea), "{filter:?} pair, first");
+                            assert_eq!(bits(&ob), bits(&eb), "{filter:?} pair, second");
+                            assert_eq!(c2, c1, "{filter:?} pair texel count");
                         }
                     }
                 }
