@@ -1007,7 +1007,7 @@ fn shade_tile(
         }
         // No clearing: shade_samples writes every sample of the tile.
         colors.resize(w * h, Color::ZERO);
-        let mut rows: Vec<&mut [Color]> = colors[..w * h].chunks_mut(w).collect();
+        let mut rows: Vec<&mut [Color]> = colors.chunks_mut(w).collect();
         let counts = shade_samples(ctx, r, line_bin, n, depth, ids, &mut rows);
         if n == 1 {
             for (py, row) in rows.iter().enumerate() {

@@ -563,7 +563,7 @@ impl<'a> LaneSampler<'a> {
             LodMetric::ColumnNorm => (xx * xx + xy * xy).max(yx * yx + yy * yy),
             LodMetric::ComponentMax => xx.abs().max(xy.abs()).max(yx.abs().max(yy.abs())),
         };
-        let log2 = log2_lanes(arg);
+        let log2 = log2_lanes(arg, self.hw_gather);
         let log2_d = match self.s.lod_metric {
             LodMetric::ColumnNorm => f32x8::splat(0.5) * log2,
             LodMetric::ComponentMax => log2,
@@ -670,7 +670,8 @@ impl<'a> LaneSampler<'a> {
         let iso = !nl.is_finite() | nl.simd_le(one);
         let n = iso.select(one, nl);
         let probes = n.trunc_int();
-        let aniso_k = self.clamp_lod(log2_lanes(major / nl) + f32x8::splat(self.s.lod_bias));
+        let aniso_k =
+            self.clamp_lod(log2_lanes(major / nl, self.hw_gather) + f32x8::splat(self.s.lod_bias));
         // The isotropic level of detail only where some lane is isotropic (on a plane seen at
         // a slant, none is).
         let k = if iso.any() {
@@ -721,10 +722,11 @@ fn footprint_lanes(pts: &Points8) -> [f32x8; 4] {
     ]
 }
 
-/// [`fast_log2`] of each lane, the same arithmetic side by side (the table read lane by
-/// lane); lanes that are zero, subnormal, negative or not finite take `fast_log2` itself.
+/// [`fast_log2`] of each lane, the same arithmetic side by side (the table entries gathered,
+/// with the gather instruction when `hw`); lanes that are zero, subnormal, negative or not
+/// finite take `fast_log2` itself.
 #[inline(always)]
-fn log2_lanes(x: f32x8) -> f32x8 {
+fn log2_lanes(x: f32x8, hw: bool) -> f32x8 {
     let bits = x.to_bits().cast_signed();
     let e: i32x8 = (bits >> 23u32) & i32x8::splat(0xff);
     let special =
@@ -736,7 +738,6 @@ fn log2_lanes(x: f32x8) -> f32x8 {
     // reading them back as one vector stalls on store forwarding: it was an eighth of a
     // trilinear frame).
     let t: &[u32] = bytemuck::cast_slice(&log2_table()[..]);
-    let hw = hardware_gather();
     let t0 = f32x8::from_bits(gather_u32(t, i, hw).cast_unsigned());
     let t1 = f32x8::from_bits(gather_u32(t, i + i32x8::splat(1), hw).cast_unsigned());
     let mut out = (f32x8::from_i32x8(e - i32x8::splat(127)) + (t0 + f * (t1 - t0))).to_array();
