@@ -37,6 +37,8 @@ pub struct Packed8 {
     hf: Vec<f32>,
     /// Every side of every level is a power of two: repeat is a mask.
     pow2: bool,
+    /// [`last_index`] of `texels`.
+    last: i32,
 }
 
 impl Packed8 {
@@ -50,6 +52,7 @@ impl Packed8 {
             wf: Vec::new(),
             hf: Vec::new(),
             pow2: true,
+            last: -1,
         };
         for t in levels {
             let rows = t.unorm8_rows()?;
@@ -62,6 +65,7 @@ impl Packed8 {
             p.pow2 &= t.width().is_power_of_two() && t.height().is_power_of_two();
         }
         u32::try_from(p.texels.len()).ok()?;
+        p.last = last_index(&p.texels);
         (!p.offset.is_empty()).then_some(p)
     }
 }
@@ -186,28 +190,25 @@ pub struct LaneSampler<'a> {
     p: &'a Packed8,
     /// Read texels with the AVX2 gather instruction ([`hardware_gather`]).
     hw_gather: bool,
+    /// Both wrap modes repeat and every level's sides are powers of two: the kernels are
+    /// compiled for that case apart (wrapping is a mask, no branch on the mode per lookup).
+    rp: bool,
 }
 
 /// Whether texel reads use AVX2's gather instruction rather than eight scalar loads (the same
-/// values either way). On the 2-core AMD EPYC (Zen 3) development machine of 2026-12-16 the
-/// gather cut the grazing plane's instructions per trilinear frame from 114 M to 81 M (see the
-/// README for frame times). Intel CPUs patched against Gather Data Sampling (Linux reports
-/// "Mitigation: Microcode" in /sys/devices/system/cpu/vulnerabilities/gather_data_sampling)
-/// run gathers several times slower, so there the scalar loads are kept. The environment
-/// variable `TESSERA_GATHER=0` or `=1` overrides the choice (for measurements).
+/// values either way): off unless the environment variable `TESSERA_GATHER=1` asks for it.
+/// On the 2-core AMD EPYC (Zen 3) development machine of 2026-12-17 one `vpgatherdd` of eight
+/// texels from L1 takes about 8 cycles (3.3 ns, a microbenchmark of independent gathers),
+/// eight scalar loads inserted into a vector about 5 (2.0 ns); the grazing plane's frames on
+/// one thread came out at aniso 27.5 vs 29.1 ms and trilinear 7.3 vs 7.8 ms (scalar loads vs
+/// gather, alternating runs). Intel CPUs patched against Gather Data Sampling run gathers
+/// several times slower still. (On 2026-12-16 the gather had beaten scalar loads that were
+/// bounds-checked lane by lane; [`gather_u32_upto`]'s loads now need no check.)
 pub fn hardware_gather() -> bool {
     static G: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *G.get_or_init(|| {
-        if !cfg!(all(target_arch = "x86_64", target_feature = "avx2")) {
-            return false;
-        }
-        match std::env::var("TESSERA_GATHER").as_deref() {
-            Ok("0") => return false,
-            Ok("1") => return true,
-            _ => {}
-        }
-        let gds = "/sys/devices/system/cpu/vulnerabilities/gather_data_sampling";
-        !std::fs::read_to_string(gds).is_ok_and(|s| s.contains("Mitigation"))
+        cfg!(all(target_arch = "x86_64", target_feature = "avx2"))
+            && std::env::var("TESSERA_GATHER").as_deref() == Ok("1")
     })
 }
 
@@ -215,26 +216,41 @@ pub fn hardware_gather() -> bool {
 /// an empty slice); with `hw` through AVX2's gather instruction ([`hardware_gather`]).
 #[inline(always)]
 pub(crate) fn gather_u32(t: &[u32], idx: i32x8, hw: bool) -> i32x8 {
-    let Some(last) = t.len().checked_sub(1) else {
+    gather_u32_upto(t, idx, last_index(t), hw)
+}
+
+/// The largest index [`gather_u32_upto`] may read in `t` (−1 for an empty slice).
+#[inline(always)]
+pub(crate) fn last_index(t: &[u32]) -> i32 {
+    t.len().min(i32::MAX as usize) as i32 - 1
+}
+
+/// [`gather_u32`] with `last` = [`last_index`]`(t)` computed once by the caller (any other
+/// value reads nothing: all lanes 0).
+#[inline(always)]
+pub(crate) fn gather_u32_upto(t: &[u32], idx: i32x8, last: i32, hw: bool) -> i32x8 {
+    if last < 0 || last as usize >= t.len() {
         return i32x8::splat(0);
-    };
-    let idx = idx
-        .max(i32x8::splat(0))
-        .min(i32x8::splat(last.min(i32::MAX as usize) as i32));
+    }
+    let idx = idx.max(i32x8::splat(0)).min(i32x8::splat(last));
     #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     if hw {
         use std::arch::x86_64::{__m256i, _mm256_i32gather_epi32};
         let v: __m256i = bytemuck::cast(idx);
-        // SAFETY: every lane's index is within 0..t.len() (clamped above), so each of the
-        // eight 4-byte reads at t.as_ptr() + 4·index is inside the slice; AVX2 is enabled
-        // at compile time (the cfg above).
+        // SAFETY: every lane's index is within 0..=last < t.len() (checked and clamped above),
+        // so each of the eight 4-byte reads at t.as_ptr() + 4·index is inside the slice; AVX2
+        // is enabled at compile time (the cfg above).
         let g = unsafe { _mm256_i32gather_epi32::<4>(t.as_ptr() as *const i32, v) };
         return bytemuck::cast(g);
     }
     let _ = hw;
+    // Eight loads. Each index is clamped again as a scalar (a compare and a move) so that the
+    // compiler can see it is within `t` and drop the bounds check: no `unsafe` needed.
     let idx = idx.to_array();
+    let t = &t[..=last as usize];
+    let last = last as usize;
     i32x8::from(std::array::from_fn::<i32, LANES, _>(|l| {
-        t.get(idx[l] as usize).copied().unwrap_or(0) as i32
+        t[(idx[l] as u32 as usize).min(last)] as i32
     }))
 }
 
@@ -263,11 +279,13 @@ impl<'a> LaneSampler<'a> {
         if !(filter_ok && lane_wrap(s.wrap_u) && lane_wrap(s.wrap_v)) {
             return None;
         }
+        let p = mip.packed8()?;
         Some(LaneSampler {
             s,
             mip,
-            p: mip.packed8()?,
+            p,
             hw_gather: hardware_gather(),
+            rp: p.pow2 && s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat,
         })
     }
 
@@ -293,33 +311,51 @@ impl<'a> LaneSampler<'a> {
         out_b: &mut [F8; 4],
         count: &mut C,
     ) {
+        if self.rp {
+            self.sample_channels2_in::<CH, true, C>(a, b, out_a, out_b, count)
+        } else {
+            self.sample_channels2_in::<CH, false, C>(a, b, out_a, out_b, count)
+        }
+    }
+
+    /// [`LaneSampler::sample_channels2`] with `RP` = [`LaneSampler::rp`].
+    fn sample_channels2_in<const CH: usize, const RP: bool, C: TexelCounter>(
+        &self,
+        a: &Points8,
+        b: &Points8,
+        out_a: &mut [F8; 4],
+        out_b: &mut [F8; 4],
+        count: &mut C,
+    ) {
         let (ua, va) = (f32x8::from_array(a.u), f32x8::from_array(a.v));
         let (ub, vb) = (f32x8::from_array(b.u), f32x8::from_array(b.v));
         let (ra, rb) = match self.s.filter {
             Filter::Nearest => {
-                let ((ca, oka), (cb, okb)) =
-                    (self.nearest::<CH>(ua, va), self.nearest::<CH>(ub, vb));
+                let ((ca, oka), (cb, okb)) = (
+                    self.nearest::<CH, RP>(ua, va),
+                    self.nearest::<CH, RP>(ub, vb),
+                );
                 let one = i32x8::splat(1);
                 ((ca, oka, one), (cb, okb, one))
             }
             Filter::Bilinear => {
                 let l0 = self.level_params(Levels::One(0));
                 let ((ca, oka), (cb, okb)) = (
-                    self.bilinear::<CH>(&l0, ua, va),
-                    self.bilinear::<CH>(&l0, ub, vb),
+                    self.bilinear::<CH, RP>(&l0, ua, va),
+                    self.bilinear::<CH, RP>(&l0, ub, vb),
                 );
                 let four = i32x8::splat(4);
                 ((ca, oka, four), (cb, okb, four))
             }
             Filter::Trilinear => {
                 let ((ka, fa), (kb, fb)) = (self.lod(a), self.lod(b));
-                let (ca, oka, ta) = self.trilinear::<CH>(ka, ua, va);
-                let (cb, okb, tb) = self.trilinear::<CH>(kb, ub, vb);
+                let (ca, oka, ta) = self.trilinear::<CH, RP>(ka, ua, va);
+                let (cb, okb, tb) = self.trilinear::<CH, RP>(kb, ub, vb);
                 ((ca, oka & fa, ta), (cb, okb & fb, tb))
             }
             _ => {
-                self.sample_channels::<CH, C>(a, LANES, out_a, count);
-                self.sample_channels::<CH, C>(b, LANES, out_b, count);
+                self.sample_channels_in::<CH, RP, C>(a, LANES, out_a, count);
+                self.sample_channels_in::<CH, RP, C>(b, LANES, out_b, count);
                 return;
             }
         };
@@ -336,23 +372,38 @@ impl<'a> LaneSampler<'a> {
         out: &mut [F8; 4],
         count: &mut C,
     ) {
+        if self.rp {
+            self.sample_channels_in::<CH, true, C>(pts, n, out, count)
+        } else {
+            self.sample_channels_in::<CH, false, C>(pts, n, out, count)
+        }
+    }
+
+    /// [`LaneSampler::sample_channels`] with `RP` = [`LaneSampler::rp`].
+    fn sample_channels_in<const CH: usize, const RP: bool, C: TexelCounter>(
+        &self,
+        pts: &Points8,
+        n: usize,
+        out: &mut [F8; 4],
+        count: &mut C,
+    ) {
         let u = f32x8::from_array(pts.u);
         let v = f32x8::from_array(pts.v);
         let r = match self.s.filter {
             Filter::Nearest => {
-                let (c, ok) = self.nearest::<CH>(u, v);
+                let (c, ok) = self.nearest::<CH, RP>(u, v);
                 (c, ok, i32x8::splat(1))
             }
             Filter::Bilinear => {
-                let (c, ok) = self.bilinear::<CH>(&self.level_params(Levels::One(0)), u, v);
+                let (c, ok) = self.bilinear::<CH, RP>(&self.level_params(Levels::One(0)), u, v);
                 (c, ok, i32x8::splat(4))
             }
             Filter::Trilinear => {
                 let (k, finite) = self.lod(pts);
-                let (c, ok, t) = self.trilinear::<CH>(k, u, v);
+                let (c, ok, t) = self.trilinear::<CH, RP>(k, u, v);
                 (c, ok & finite, t)
             }
-            _ => self.anisotropic::<CH>(pts, u, v),
+            _ => self.anisotropic::<CH, RP>(pts, u, v),
         };
         self.finish::<C>(pts, n, r, out, count);
     }
@@ -393,8 +444,13 @@ impl<'a> LaneSampler<'a> {
     /// Texel indices i and i + 1 along an axis of `n` texels after wrapping (as
     /// `Wrap::apply_pair` for the modes taken here). `i` is within ±2^30.
     #[inline(always)]
-    fn wrap_pair(&self, mode: Wrap, i: i32x8, n: i32x8) -> (i32x8, i32x8) {
+    fn wrap_pair<const RP: bool>(&self, mode: Wrap, i: i32x8, n: i32x8) -> (i32x8, i32x8) {
         let one = i32x8::splat(1);
+        if RP {
+            let m = n - one;
+            let a = i & m;
+            return (a, (a + one) & m);
+        }
         match mode {
             Wrap::Repeat if self.p.pow2 => {
                 let m = n - one;
@@ -432,17 +488,21 @@ impl<'a> LaneSampler<'a> {
         }
     }
 
-    /// A floor (an integer-valued float) to i32; NaN → 0 and the range clamped so the wrap
-    /// arithmetic cannot overflow (such lanes are not `ok` anyway).
+    /// A floor (an integer-valued float) to i32, the range clamped to ±2^30 so the wrap
+    /// arithmetic cannot overflow; NaN becomes −2^30 on x86 (`maxps` returns its second
+    /// operand when the first is NaN) and some value within the range elsewhere. Such lanes
+    /// are not `ok` anyway: only the range matters. Three instructions, against nine for a
+    /// conversion that also defines NaN and saturation.
     #[inline(always)]
     fn to_index(f: f32x8) -> i32x8 {
-        f.clamp(f32x8::splat(-LIMIT), f32x8::splat(LIMIT))
-            .trunc_int()
+        f.fast_max(f32x8::splat(-LIMIT))
+            .fast_min(f32x8::splat(LIMIT))
+            .fast_trunc_int()
     }
 
     #[inline(always)]
     fn gather(&self, idx: i32x8) -> i32x8 {
-        gather_u32(&self.p.texels, idx, self.hw_gather)
+        gather_u32_upto(&self.p.texels, idx, self.p.last, self.hw_gather)
     }
 
     /// Channel c (0 red … 3 alpha) of eight packed texels, converted as [`Texture::texel`]
@@ -453,17 +513,17 @@ impl<'a> LaneSampler<'a> {
     }
 
     /// §11.1 nearest texel of level 0 ([`Sampler::nearest`]).
-    fn nearest<const CH: usize>(&self, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
+    fn nearest<const CH: usize, const RP: bool>(&self, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
         let p = self.p;
         let (x, y) = (u * f32x8::splat(p.wf[0]), v * f32x8::splat(p.hf[0]));
         let lim = f32x8::splat(LIMIT);
         let ok = x.abs().simd_lt(lim) & y.abs().simd_lt(lim);
         let (w, h) = (i32x8::splat(p.w[0] as i32), i32x8::splat(p.h[0] as i32));
         let i = self
-            .wrap_pair(self.s.wrap_u, Self::to_index(x.floor()), w)
+            .wrap_pair::<RP>(self.s.wrap_u, Self::to_index(x.floor()), w)
             .0;
         let j = self
-            .wrap_pair(self.s.wrap_v, Self::to_index(y.floor()), h)
+            .wrap_pair::<RP>(self.s.wrap_v, Self::to_index(y.floor()), h)
             .0;
         let t = self.gather(j * w + i);
         (each_channel::<CH>(|c| Self::channel(t, c)), ok)
@@ -472,7 +532,12 @@ impl<'a> LaneSampler<'a> {
     /// §11.3.2 bilinear reconstruction in the given level of each lane
     /// ([`Sampler::bilinear`]).
     #[inline(always)]
-    fn bilinear<const CH: usize>(&self, lvl: &LevelParams, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
+    fn bilinear<const CH: usize, const RP: bool>(
+        &self,
+        lvl: &LevelParams,
+        u: f32x8,
+        v: f32x8,
+    ) -> (Rgba8, f32x8) {
         let LevelParams { wf, hf, w, h, off } = *lvl;
         let half = f32x8::splat(0.5);
         let one = f32x8::splat(1.0);
@@ -483,8 +548,8 @@ impl<'a> LaneSampler<'a> {
         let (fu, fv) = (up.floor(), vp.floor());
         let (bu, bv) = (up - fu, vp - fv);
         let (au, av) = (one - bu, one - bv);
-        let (u0, u1) = self.wrap_pair(self.s.wrap_u, Self::to_index(fu), w);
-        let (v0, v1) = self.wrap_pair(self.s.wrap_v, Self::to_index(fv), h);
+        let (u0, u1) = self.wrap_pair::<RP>(self.s.wrap_u, Self::to_index(fu), w);
+        let (v0, v1) = self.wrap_pair::<RP>(self.s.wrap_v, Self::to_index(fv), h);
         let (r0, r1) = (off + v0 * w, off + v1 * w);
         let t = [
             self.gather(r0 + u0),
@@ -612,24 +677,25 @@ impl<'a> LaneSampler<'a> {
             coarse: self.level_params(levels(a1)),
             b,
             texels,
+            read_coarse: !b.simd_eq(zero).all(),
         }
     }
 
     /// Trilinear at the levels chosen: the colours and the `ok` mask.
     #[inline(always)]
-    fn trilinear_at<const CH: usize>(
+    fn trilinear_at<const CH: usize, const RP: bool>(
         &self,
         t: &TrilinearLevels,
         u: f32x8,
         v: f32x8,
     ) -> (Rgba8, f32x8) {
-        let (c0, ok0) = self.bilinear::<CH>(&t.fine, u, v);
-        if t.b.simd_eq(f32x8::splat(0.0)).all() {
+        let (c0, ok0) = self.bilinear::<CH, RP>(&t.fine, u, v);
+        if !t.read_coarse {
             // No lane reads the coarser level: the blend would give c0·1 + c1·0 = c0 exactly
             // (c1 is finite, c0 ≥ +0), and a lane the finer level takes the coarser one takes.
             return (c0, ok0);
         }
-        let (c1, ok1) = self.bilinear::<CH>(&t.coarse, u, v);
+        let (c1, ok1) = self.bilinear::<CH, RP>(&t.coarse, u, v);
         let wb = f32x8::splat(1.0) - t.b;
         let rgba = each_channel::<CH>(|c| c0[c as usize] * wb + c1[c as usize] * t.b);
         (rgba, ok0 & ok1)
@@ -638,15 +704,20 @@ impl<'a> LaneSampler<'a> {
     /// §11.3.4 trilinear at level of detail `k`: the colours, the `ok` mask and the texels
     /// read per lane.
     #[inline(always)]
-    fn trilinear<const CH: usize>(&self, k: f32x8, u: f32x8, v: f32x8) -> (Rgba8, f32x8, i32x8) {
+    fn trilinear<const CH: usize, const RP: bool>(
+        &self,
+        k: f32x8,
+        u: f32x8,
+        v: f32x8,
+    ) -> (Rgba8, f32x8, i32x8) {
         let t = self.trilinear_levels(k);
-        let (c, ok) = self.trilinear_at::<CH>(&t, u, v);
+        let (c, ok) = self.trilinear_at::<CH, RP>(&t, u, v);
         (c, ok, t.texels)
     }
 
     /// §11.3.5 anisotropic filtering ([`Sampler::anisotropic`]): each lane's probes along its
     /// major axis; lanes with fewer probes than the most add nothing for the rest.
-    fn anisotropic<const CH: usize>(
+    fn anisotropic<const CH: usize, const RP: bool>(
         &self,
         pts: &Points8,
         u: f32x8,
@@ -689,7 +760,7 @@ impl<'a> LaneSampler<'a> {
         let half = f32x8::splat(0.5);
         for i in 0..most {
             let t = (f32x8::splat(i as f32) + half) / n - half;
-            let (c, probe_ok) = self.trilinear_at::<CH>(&levels, u + ax * t, v + ay * t);
+            let (c, probe_ok) = self.trilinear_at::<CH, RP>(&levels, u + ax * t, v + ay * t);
             let probe_texels = levels.texels;
             let on_i = i32x8::splat(i).simd_lt(probes);
             let on = f32x8::from_bits(on_i.cast_unsigned());
@@ -769,6 +840,8 @@ struct TrilinearLevels {
     coarse: LevelParams,
     b: f32x8,
     texels: i32x8,
+    /// Some lane's `b` is not 0 (else the coarser level is not read).
+    read_coarse: bool,
 }
 
 /// Which mipmap level each lane reads: one for all (the common case, no per-lane lookups)
@@ -868,10 +941,19 @@ mod tests {
                             ..Default::default()
                         };
                         let base = LaneSampler::new(s, &mip).unwrap();
+                        assert_eq!(
+                            base.rp,
+                            w.is_power_of_two()
+                                && h.is_power_of_two()
+                                && (wu, wv) == (Wrap::Repeat, Wrap::Repeat)
+                        );
                         for it in 0..40 {
-                            // Texels read by the gather instruction and by scalar loads.
+                            // Texels read by the gather instruction and by scalar loads;
+                            // repeat on power-of-two sides by the kernels compiled for it and
+                            // by the general ones.
                             let lanes = LaneSampler {
                                 hw_gather: it % 2 == 0,
+                                rp: base.rp && it % 4 < 2,
                                 ..base
                             };
                             let mut pts = Points8::default();
