@@ -66,6 +66,8 @@ impl Packed8 {
         }
         u32::try_from(p.texels.len()).ok()?;
         p.last = last_index(&p.texels);
+        // Room for a 16-texel row window that starts on the last texel (never read from).
+        p.texels.resize(p.texels.len() + 2 * LANES, 0);
         (!p.offset.is_empty()).then_some(p)
     }
 }
@@ -551,12 +553,14 @@ impl<'a> LaneSampler<'a> {
         let (u0, u1) = self.wrap_pair::<RP>(self.s.wrap_u, Self::to_index(fu), w);
         let (v0, v1) = self.wrap_pair::<RP>(self.s.wrap_v, Self::to_index(fv), h);
         let (r0, r1) = (off + v0 * w, off + v1 * w);
-        let t = [
-            self.gather(r0 + u0),
-            self.gather(r1 + u0),
-            self.gather(r0 + u1),
-            self.gather(r1 + u1),
-        ];
+        let t = self.row_window(r0, r1, u0, u1).unwrap_or_else(|| {
+            [
+                self.gather(r0 + u0),
+                self.gather(r1 + u0),
+                self.gather(r0 + u1),
+                self.gather(r1 + u1),
+            ]
+        });
         let wt = [au * av, au * bv, bu * av, bu * bv];
         // The scalar sum's order: (u0,v0), (u0,v1), (u1,v0), (u1,v1).
         let rgba = each_channel::<CH>(|c| {
@@ -566,6 +570,54 @@ impl<'a> LaneSampler<'a> {
                 + Self::channel(t[3], c) * wt[3]
         });
         (rgba, ok)
+    }
+
+    /// The four texel sets of a bilinear lookup, (r0+u0), (r1+u0), (r0+u1), (r1+u1), when
+    /// every lane reads the same two rows (first texels `r0`, `r1`) and all the columns lie
+    /// within 16 consecutive texels: then each row is read with one or two vector loads and
+    /// each set picked from them by permutation, instead of 32 separate reads. On a surface
+    /// seen without roll the eight samples of a run along a screen row usually share their
+    /// texture rows (9 in 10 lookups of the grazing plane's trilinear frame). None otherwise.
+    #[inline(always)]
+    fn row_window(&self, r0: i32x8, r1: i32x8, u0: i32x8, u1: i32x8) -> Option<[i32x8; 4]> {
+        let (a0, a1) = (r0.to_array()[0], r1.to_array()[0]);
+        if !(r0.simd_eq(i32x8::splat(a0)) & r1.simd_eq(i32x8::splat(a1))).all() {
+            return None;
+        }
+        let m = u0.min(u1).reduce_min();
+        let (i0, i1) = (u0 - i32x8::splat(m), u1 - i32x8::splat(m));
+        let span = i0 | i1; // within 0..16 in every lane (a negative offset has high bits)
+        if !(span & i32x8::splat(!15)).simd_eq(i32x8::splat(0)).all() {
+            return None;
+        }
+        let t = &self.p.texels;
+        let load = |start: usize| -> Option<i32x8> {
+            let w: &[u32; LANES] = t.get(start..start + LANES)?.try_into().ok()?;
+            Some(bytemuck::cast(*w))
+        };
+        let (s0, s1) = (a0.checked_add(m)?, a1.checked_add(m)?);
+        let (s0, s1) = (usize::try_from(s0).ok()?, usize::try_from(s1).ok()?);
+        let (lo0, lo1) = (load(s0)?, load(s1)?);
+        if (span & i32x8::splat(8)).simd_eq(i32x8::splat(0)).all() {
+            // All within eight texels: one load a row.
+            return Some([
+                permute(lo0, i0),
+                permute(lo1, i0),
+                permute(lo0, i1),
+                permute(lo1, i1),
+            ]);
+        }
+        let (hi0, hi1) = (load(s0 + LANES)?, load(s1 + LANES)?);
+        let pick = |lo: i32x8, hi: i32x8, i: i32x8| {
+            let upper = (i & i32x8::splat(8)).simd_ne(i32x8::splat(0));
+            upper.select(permute(hi, i), permute(lo, i))
+        };
+        Some([
+            pick(lo0, hi0, i0),
+            pick(lo1, hi1, i0),
+            pick(lo0, hi0, i1),
+            pick(lo1, hi1, i1),
+        ])
     }
 
     /// The sides and first texel of the level each lane reads.
@@ -823,6 +875,12 @@ fn log2_lanes(x: f32x8, hw: bool) -> f32x8 {
     f32x8::from_array(out)
 }
 
+/// Lane l of the result is `r[idx[l] mod 8]` (AVX2's `vpermd`).
+#[inline(always)]
+fn permute(r: i32x8, idx: i32x8) -> i32x8 {
+    r.shuffle((idx & i32x8::splat(7)).cast_unsigned())
+}
+
 /// A level per lane, as the bilinear kernel reads it.
 #[derive(Clone, Copy)]
 struct LevelParams {
@@ -964,6 +1022,20 @@ mod tests {
                                 pts.dvdx[l] = rng.deriv();
                                 pts.dudy[l] = rng.deriv();
                                 pts.dvdy[l] = rng.deriv();
+                            }
+                            // Half the time a run of neighbouring samples, as a screen row
+                            // gives: one footprint and v, u a small step apart (the texels are
+                            // then read through row windows).
+                            if rng.f() < 0.5 {
+                                let du = (rng.f() - 0.5) * 3.0 / w as f32;
+                                for l in 1..LANES {
+                                    pts.u[l] = pts.u[0] + l as f32 * du;
+                                    pts.v[l] = pts.v[0];
+                                    pts.dudx[l] = pts.dudx[0];
+                                    pts.dvdx[l] = pts.dvdx[0];
+                                    pts.dudy[l] = pts.dudy[0];
+                                    pts.dvdy[l] = pts.dvdy[0];
+                                }
                             }
                             // Some lanes outside what the kernels take: huge and NaN.
                             if rng.f() < 0.2 {
