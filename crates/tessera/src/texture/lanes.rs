@@ -511,7 +511,13 @@ impl<'a> LaneSampler<'a> {
     /// converts one.
     #[inline(always)]
     fn channel(t: i32x8, c: u32) -> f32x8 {
-        f32x8::from_i32x8((t >> (8 * c)) & i32x8::splat(0xff)) * f32x8::splat(INV_255)
+        Self::stored(t, c) * f32x8::splat(INV_255)
+    }
+
+    /// Channel c of eight packed texels as stored, 0…255 ([`Texture::texel_stored`]).
+    #[inline(always)]
+    fn stored(t: i32x8, c: u32) -> f32x8 {
+        f32x8::from_i32x8((t >> (8 * c)) & i32x8::splat(0xff))
     }
 
     /// §11.1 nearest texel of level 0 ([`Sampler::nearest`]).
@@ -562,12 +568,15 @@ impl<'a> LaneSampler<'a> {
             ]
         });
         let wt = [au * av, au * bv, bu * av, bu * bv];
-        // The scalar sum's order: (u0,v0), (u0,v1), (u1,v0), (u1,v1).
+        // The scalar sum's order: (u0,v0), (u0,v1), (u1,v0), (u1,v1), of the stored values,
+        // scaled once.
+        let scale = f32x8::splat(INV_255);
         let rgba = each_channel::<CH>(|c| {
-            Self::channel(t[0], c) * wt[0]
-                + Self::channel(t[1], c) * wt[1]
-                + Self::channel(t[2], c) * wt[2]
-                + Self::channel(t[3], c) * wt[3]
+            (Self::stored(t[0], c) * wt[0]
+                + Self::stored(t[1], c) * wt[1]
+                + Self::stored(t[2], c) * wt[2]
+                + Self::stored(t[3], c) * wt[3])
+                * scale
         });
         (rgba, ok)
     }

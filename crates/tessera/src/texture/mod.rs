@@ -211,6 +211,32 @@ impl Texture {
         }
     }
 
+    /// The texel at column i, row j as stored: an 8-bit texel's channels as the whole numbers
+    /// 0…255, a float texel as it is. Times [`Texture::stored_scale`] it is
+    /// [`Texture::texel`], bit for bit.
+    #[inline(always)]
+    pub fn texel_stored(&self, i: u32, j: u32) -> Vec4 {
+        debug_assert!(i < self.width && j < self.height);
+        let a = self.address(i, j);
+        match &self.unorm8 {
+            Some(t) => Vec4::from_array(t[a].map(f32::from)),
+            None => self.texels[a],
+        }
+    }
+
+    /// What [`Texture::texel_stored`] values are multiplied by to give [0, 1] values: 1/255
+    /// for 8-bit texels, 1 for float ones. Filters sum weighted stored values and scale the
+    /// sum once (one multiplication per channel instead of one per texel and channel; for
+    /// float texels the scaling by 1 changes nothing).
+    #[inline(always)]
+    pub fn stored_scale(&self) -> f32 {
+        if self.unorm8.is_some() {
+            1.0 / 255.0
+        } else {
+            1.0
+        }
+    }
+
     /// All texels, row-major from the bottom row.
     pub fn texels(&self) -> Vec<Vec4> {
         let mut v = Vec::with_capacity((self.width * self.height) as usize);

@@ -365,10 +365,12 @@ impl Sampler {
             let (au, av) = (1.0 - bu, 1.0 - bv);
             let (u0, u1) = self.wrap_u.pair_in_image(fu as i64, t.width());
             let (v0, v1) = self.wrap_v.pair_in_image(fv as i64, t.height());
-            return t.texel(u0, v0) * (au * av)
-                + t.texel(u0, v1) * (au * bv)
-                + t.texel(u1, v0) * (bu * av)
-                + t.texel(u1, v1) * (bu * bv);
+            // The weighted sum of the stored values, scaled once ([`Texture::stored_scale`]).
+            return (t.texel_stored(u0, v0) * (au * av)
+                + t.texel_stored(u0, v1) * (au * bv)
+                + t.texel_stored(u1, v0) * (bu * av)
+                + t.texel_stored(u1, v1) * (bu * bv))
+                * t.stored_scale();
         }
         let (iu0, iv0) = (floor_index(up), floor_index(vp));
         // b = distance past texel centre iu0 (the text's b_u = 1 − a_u).
