@@ -116,11 +116,14 @@ impl Aabb {
     }
 }
 
-/// log₂ x without a libm call (levels of detail, highlights): the exponent from the float's bits
-/// and log₂ of the mantissa m ∈ [1, 2) interpolated linearly in a table of 1024 + 1 exact
-/// values; within 2·10⁻⁷ of `f32::log2` for normal positive x (plus rounding where the result
-/// is large; a test checks it), far below what changes a blend weight. Zero, subnormal,
-/// negative, infinite and NaN input fall back to `f32::log2`.
+/// log₂ x without a libm call (levels of detail, highlights): the exponent from the float's
+/// bits, the mantissa reduced to m ∈ [√½, √2) (halved, and the exponent raised by one, when it
+/// is √2 or more), and log₂ m = x·P(x), x = m − 1, with P the degree-8 polynomial
+/// [`LOG2_POLY`]; within 2·10⁻⁷ of `f32::log2` for normal positive x (plus rounding where the
+/// result is large; a test checks it, measured worst a quarter of that), far below what
+/// changes a blend weight. Zero, subnormal, negative, infinite and NaN input fall back to
+/// `f32::log2`. A polynomial, not a table: the texture lanes evaluate the same operations
+/// eight at a time, where a table costs sixteen scattered loads.
 #[inline]
 pub fn fast_log2(x: f32) -> f32 {
     let bits = x.to_bits();
@@ -128,18 +131,60 @@ pub fn fast_log2(x: f32) -> f32 {
     if e == 0 || e == 0xff || (bits >> 31) != 0 {
         return x.log2();
     }
-    let t = log2_table();
     let mant = bits & 0x007f_ffff;
-    let i = (mant >> 13) as usize; // top 10 bits
-    let f = (mant & 0x1fff) as f32 * (1.0 / 8192.0);
-    (e - 127) as f32 + (t[i] + f * (t[i + 1] - t[i]))
+    let (m, e) = if mant >= SQRT2_MANTISSA {
+        (f32::from_bits(mant | 0x3f00_0000), e - 126)
+    } else {
+        (f32::from_bits(mant | 0x3f80_0000), e - 127)
+    };
+    let x = m - 1.0;
+    e as f32 + x * log2_poly(x)
 }
 
-/// The table of [`fast_log2`]: log₂(1 + i/1024), i = 0…1024.
-pub(crate) fn log2_table() -> &'static [f32; 1025] {
-    use std::sync::OnceLock;
-    static T: OnceLock<[f32; 1025]> = OnceLock::new();
-    T.get_or_init(|| std::array::from_fn(|i| (1.0 + i as f64 / 1024.0).log2() as f32))
+/// The 23 mantissa bits of √2 as an f32 (0x3fb504f3): mantissas from here up are reduced to
+/// m/2 by [`fast_log2`].
+pub(crate) const SQRT2_MANTISSA: u32 = 0x0035_04f3;
+
+/// P(x) ≈ log₂(1 + x)/x on [√½ − 1, √2 − 1], lowest power first: a least-squares fit at 4000
+/// Chebyshev nodes (close to the minimax polynomial), rounded to f32.
+pub(crate) const LOG2_POLY: [f32; 9] = [
+    1.442_695_0,
+    -0.721_347_33,
+    0.480_910_6,
+    -0.360_704_84,
+    0.287_918_33,
+    -0.238_920_35,
+    0.215_669_85,
+    -0.207_421_03,
+    0.126_148_46,
+];
+
+/// [`LOG2_POLY`] at x by Estrin's scheme (pairs of terms, then pairs of pairs: a chain of four
+/// multiply-adds instead of Horner's eight; the level of detail waits on it). Separate
+/// multiplications and additions, so that the lanes' version ([`log2_poly_with`] on lanes)
+/// gives the same bits.
+#[inline(always)]
+fn log2_poly(x: f32) -> f32 {
+    log2_poly_with(x, |c| c)
+}
+
+/// Estrin's scheme for [`LOG2_POLY`] on any number type (f32 or SIMD lanes), `splat` turning a
+/// coefficient into one.
+#[inline(always)]
+pub(crate) fn log2_poly_with<T>(x: T, splat: impl Fn(f32) -> T) -> T
+where
+    T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output = T>,
+{
+    let c = LOG2_POLY.map(splat);
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let p01 = c[0] + c[1] * x;
+    let p23 = c[2] + c[3] * x;
+    let p45 = c[4] + c[5] * x;
+    let p67 = c[6] + c[7] * x;
+    let q0 = p01 + p23 * x2;
+    let q1 = p45 + p67 * x2;
+    q0 + (q1 + c[8] * x4) * x4
 }
 
 /// 2^x without a libm call: 2^n (n the nearest integer) from the float's exponent bits times

@@ -10,7 +10,7 @@
 
 use super::sampler::{Filter, Footprint, LodMetric, Sampler, TexelCounter, Wrap};
 use super::{MipMap, Texture};
-use crate::math::{fast_log2, log2_table, Vec2, Vec4};
+use crate::math::{fast_log2, log2_poly_with, Vec2, Vec4, SQRT2_MANTISSA};
 use wide::{f32x8, i32x8};
 
 /// Samples per call.
@@ -689,7 +689,7 @@ impl<'a> LaneSampler<'a> {
             LodMetric::ColumnNorm => (xx * xx + xy * xy).max(yx * yx + yy * yy),
             LodMetric::ComponentMax => xx.abs().max(xy.abs()).max(yx.abs().max(yy.abs())),
         };
-        let log2 = log2_lanes(arg, self.hw_gather);
+        let log2 = log2_lanes(arg);
         let log2_d = match self.s.lod_metric {
             LodMetric::ColumnNorm => f32x8::splat(0.5) * log2,
             LodMetric::ComponentMax => log2,
@@ -802,8 +802,7 @@ impl<'a> LaneSampler<'a> {
         let iso = !nl.is_finite() | nl.simd_le(one);
         let n = iso.select(one, nl);
         let probes = n.trunc_int();
-        let aniso_k =
-            self.clamp_lod(log2_lanes(major / nl, self.hw_gather) + f32x8::splat(self.s.lod_bias));
+        let aniso_k = self.clamp_lod(log2_lanes(major / nl) + f32x8::splat(self.s.lod_bias));
         // The isotropic level of detail only where some lane is isotropic (on a plane seen at
         // a slant, none is).
         let k = if iso.any() {
@@ -854,27 +853,25 @@ fn footprint_lanes(pts: &Points8) -> [f32x8; 4] {
     ]
 }
 
-/// [`fast_log2`] of each lane, the same arithmetic side by side (the table entries gathered,
-/// with the gather instruction when `hw`); lanes that are zero, subnormal, negative or not
-/// finite take `fast_log2` itself.
+/// [`fast_log2`] of each lane, the same arithmetic side by side; lanes that are zero,
+/// subnormal, negative or not finite take `fast_log2` itself.
 #[inline(always)]
-fn log2_lanes(x: f32x8, hw: bool) -> f32x8 {
-    let bits = x.to_bits().cast_signed();
+fn log2_lanes(input: f32x8) -> f32x8 {
+    let bits = input.to_bits().cast_signed();
     let e: i32x8 = (bits >> 23u32) & i32x8::splat(0xff);
     let special =
         e.simd_eq(i32x8::splat(0)) | e.simd_eq(i32x8::splat(0xff)) | bits.simd_lt(i32x8::splat(0));
     let mant = bits & i32x8::splat(0x007f_ffff);
-    let i = mant >> 13u32; // 0..=1023
-    let f = f32x8::from_i32x8(mant & i32x8::splat(0x1fff)) * f32x8::splat(1.0 / 8192.0);
-    // The two table entries of each lane, gathered (writing eight lane values to memory and
-    // reading them back as one vector stalls on store forwarding: it was an eighth of a
-    // trilinear frame).
-    let t: &[u32] = bytemuck::cast_slice(&log2_table()[..]);
-    let t0 = f32x8::from_bits(gather_u32(t, i, hw).cast_unsigned());
-    let t1 = f32x8::from_bits(gather_u32(t, i + i32x8::splat(1), hw).cast_unsigned());
-    let mut out = (f32x8::from_i32x8(e - i32x8::splat(127)) + (t0 + f * (t1 - t0))).to_array();
+    let big = mant.simd_ge(i32x8::splat(SQRT2_MANTISSA as i32));
+    let m = f32x8::from_bits(
+        (mant | big.select(i32x8::splat(0x3f00_0000), i32x8::splat(0x3f80_0000))).cast_unsigned(),
+    );
+    let e = e - big.select(i32x8::splat(126), i32x8::splat(127));
+    let x = m - f32x8::splat(1.0);
+    let p = log2_poly_with(x, f32x8::splat);
+    let mut out = (f32x8::from_i32x8(e) + x * p).to_array();
     if special.any() {
-        let (xs, sp) = (x.to_array(), special.to_array());
+        let (xs, sp) = (input.to_array(), special.to_array());
         for l in 0..LANES {
             if sp[l] != 0 {
                 out[l] = fast_log2(xs[l]);
