@@ -608,13 +608,9 @@ impl<'a> LaneSampler<'a> {
         let (s0, s1) = (usize::try_from(s0).ok()?, usize::try_from(s1).ok()?);
         let (lo0, lo1) = (load(s0)?, load(s1)?);
         if (span & i32x8::splat(8)).simd_eq(i32x8::splat(0)).all() {
-            // All within eight texels: one load a row.
-            return Some([
-                permute(lo0, i0),
-                permute(lo1, i0),
-                permute(lo0, i1),
-                permute(lo1, i1),
-            ]);
+            // All within eight texels: one load a row (the offsets are within 0..8 already).
+            let p8 = |r: i32x8, i: i32x8| r.shuffle(i.cast_unsigned());
+            return Some([p8(lo0, i0), p8(lo1, i0), p8(lo0, i1), p8(lo1, i1)]);
         }
         let (hi0, hi1) = (load(s0 + LANES)?, load(s1 + LANES)?);
         let pick = |lo: i32x8, hi: i32x8, i: i32x8| {
@@ -816,20 +812,18 @@ impl<'a> LaneSampler<'a> {
         // Every probe of a lane reads the same two levels: chosen once.
         let levels = self.trilinear_levels(k);
         let mut acc = [zero; 4];
-        let mut texels = i32x8::splat(0);
         let half = f32x8::splat(0.5);
         for i in 0..most {
             let t = (f32x8::splat(i as f32) + half) / n - half;
             let (c, probe_ok) = self.trilinear_at::<CH, RP>(&levels, u + ax * t, v + ay * t);
-            let probe_texels = levels.texels;
-            let on_i = i32x8::splat(i).simd_lt(probes);
-            let on = f32x8::from_bits(on_i.cast_unsigned());
+            let on = f32x8::from_bits(i32x8::splat(i).simd_lt(probes).cast_unsigned());
             ok &= !on | probe_ok;
-            texels += on_i.select(probe_texels, i32x8::splat(0));
             for ch in 0..CH {
                 acc[ch] += on.select(c[ch], zero);
             }
         }
+        // Each lane reads the same texels in each of its probes.
+        let texels = probes * levels.texels;
         (each_channel::<CH>(|c| acc[c as usize] / n), ok, texels)
     }
 }
