@@ -559,14 +559,15 @@ impl<'a> LaneSampler<'a> {
         let (u0, u1) = self.wrap_pair::<RP>(self.s.wrap_u, Self::to_index(fu), w);
         let (v0, v1) = self.wrap_pair::<RP>(self.s.wrap_v, Self::to_index(fv), h);
         let (r0, r1) = (off + v0 * w, off + v1 * w);
-        let t = self.row_window(r0, r1, u0, u1).unwrap_or_else(|| {
-            [
+        let t = match self.row_window(r0, r1, u0, u1) {
+            Some(t) => t,
+            None => [
                 self.gather(r0 + u0),
                 self.gather(r1 + u0),
                 self.gather(r0 + u1),
                 self.gather(r1 + u1),
-            ]
-        });
+            ],
+        };
         let wt = [au * av, au * bv, bu * av, bu * bv];
         // The scalar sum's order: (u0,v0), (u0,v1), (u1,v0), (u1,v1), of the stored values,
         // scaled once.
