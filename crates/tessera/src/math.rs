@@ -187,6 +187,22 @@ where
     q0 + (q1 + c[8] * x4) * x4
 }
 
+/// Whether the texture filters' weighted sums use fused multiply-adds (a·b + c rounded once):
+/// when the build's target has FMA (x86-64-v3, the default here). The scalar filters and the
+/// lanes decide alike, so they agree bit for bit in either build; a build without FMA rounds
+/// each product and sum separately.
+pub const FUSED: bool = cfg!(target_feature = "fma");
+
+/// a·b + c for the texture filters: fused when [`FUSED`].
+#[inline(always)]
+pub fn madd4(a: Vec4, b: f32, c: Vec4) -> Vec4 {
+    if FUSED {
+        a.mul_add(Vec4::splat(b), c)
+    } else {
+        a * b + c
+    }
+}
+
 /// 2^x without a libm call: 2^n (n the nearest integer) from the float's exponent bits times
 /// 2^f, f ∈ [−½, ½], from a degree-6 polynomial (Taylor series of e^{f ln 2}); relative error below 3·10⁻⁷ (a test
 /// checks it). Below −126 it returns 0, above 127 infinity; NaN stays NaN.

@@ -10,7 +10,7 @@
 
 use super::sampler::{Filter, Footprint, LodMetric, Sampler, TexelCounter, Wrap};
 use super::{MipMap, Texture};
-use crate::math::{fast_log2, log2_poly_with, Vec2, Vec4, SQRT2_MANTISSA};
+use crate::math::{fast_log2, log2_poly_with, Vec2, Vec4, FUSED, SQRT2_MANTISSA};
 use wide::{f32x8, i32x8};
 
 /// Samples per call.
@@ -573,11 +573,10 @@ impl<'a> LaneSampler<'a> {
         // scaled once.
         let scale = f32x8::splat(INV_255);
         let rgba = each_channel::<CH>(|c| {
-            (Self::stored(t[0], c) * wt[0]
-                + Self::stored(t[1], c) * wt[1]
-                + Self::stored(t[2], c) * wt[2]
-                + Self::stored(t[3], c) * wt[3])
-                * scale
+            let s = Self::stored(t[0], c) * wt[0];
+            let s = madd8(Self::stored(t[1], c), wt[1], s);
+            let s = madd8(Self::stored(t[2], c), wt[2], s);
+            madd8(Self::stored(t[3], c), wt[3], s) * scale
         });
         (rgba, ok)
     }
@@ -755,7 +754,7 @@ impl<'a> LaneSampler<'a> {
         }
         let (c1, ok1) = self.bilinear::<CH, RP>(&t.coarse, u, v);
         let wb = f32x8::splat(1.0) - t.b;
-        let rgba = each_channel::<CH>(|c| c0[c as usize] * wb + c1[c as usize] * t.b);
+        let rgba = each_channel::<CH>(|c| madd8(c1[c as usize], t.b, c0[c as usize] * wb));
         (rgba, ok0 & ok1)
     }
 
@@ -874,6 +873,16 @@ fn log2_lanes(input: f32x8) -> f32x8 {
         }
     }
     f32x8::from_array(out)
+}
+
+/// a·b + c in each lane, fused where [`FUSED`] (as [`crate::math::madd4`] in the scalar filters).
+#[inline(always)]
+fn madd8(a: f32x8, b: f32x8, c: f32x8) -> f32x8 {
+    if FUSED {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
 }
 
 /// Lane l of the result is `r[idx[l] mod 8]` (AVX2's `vpermd`).

@@ -3,7 +3,7 @@
 //! (§8.14 "Texture minification", §8.14.2 "Coordinate wrapping and texel selection").
 
 use super::{MipMap, Texture};
-use crate::math::{Vec2, Vec4};
+use crate::math::{madd4, Vec2, Vec4};
 use std::fmt;
 use std::str::FromStr;
 
@@ -366,11 +366,12 @@ impl Sampler {
             let (u0, u1) = self.wrap_u.pair_in_image(fu as i64, t.width());
             let (v0, v1) = self.wrap_v.pair_in_image(fv as i64, t.height());
             // The weighted sum of the stored values, scaled once ([`Texture::stored_scale`]).
-            return (t.texel_stored(u0, v0) * (au * av)
-                + t.texel_stored(u0, v1) * (au * bv)
-                + t.texel_stored(u1, v0) * (bu * av)
-                + t.texel_stored(u1, v1) * (bu * bv))
-                * t.stored_scale();
+            // In this order, each step a multiply-add (fused where `math::FUSED`).
+            let s = t.texel_stored(u0, v0) * (au * av);
+            let s = madd4(t.texel_stored(u0, v1), au * bv, s);
+            let s = madd4(t.texel_stored(u1, v0), bu * av, s);
+            let s = madd4(t.texel_stored(u1, v1), bu * bv, s);
+            return s * t.stored_scale();
         }
         let (iu0, iv0) = (floor_index(up), floor_index(vp));
         // b = distance past texel centre iu0 (the text's b_u = 1 − a_u).
@@ -414,7 +415,7 @@ impl Sampler {
             return c0;
         }
         let c1 = self.bilinear(mip.level(k0 as usize + 1), uv, count);
-        c0 * (1.0 - b) + c1 * b
+        madd4(c1, b, c0 * (1.0 - b))
     }
 
     /// §11.3.5: choose the level from the *shorter* axis of the footprint so detail along it is
