@@ -262,6 +262,32 @@ pub fn fast_powf(x: f32, p: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     #[test]
+    fn fast_log2_is_exact_at_powers_of_two_and_close_across_the_mantissa_split() {
+        use super::{fast_log2, SQRT2_MANTISSA};
+        // log₂ 2^e is e: the reduced mantissa is 1, x = 0, and e + 0·P(0) = e exactly.
+        for e in -126..=127 {
+            let x = 2f32.powi(e);
+            assert_eq!(fast_log2(x), e as f32, "2^{e}");
+        }
+        // Either side of the split at √2 (the reduction halves the mantissa from there up),
+        // in several binades: the two formulas agree with log₂ to the test's tolerance.
+        for e in [-20i32, -1, 0, 1, 7, 30] {
+            let split = f32::from_bits((((e + 127) as u32) << 23) | SQRT2_MANTISSA);
+            for x in [
+                f32::from_bits(split.to_bits() - 1),
+                split,
+                f32::from_bits(split.to_bits() + 1),
+            ] {
+                let err = (fast_log2(x) - x.log2()).abs();
+                assert!(
+                    err <= 2e-7 + x.log2().abs() * 2.0 * f32::EPSILON,
+                    "{x}: {err}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn fast_log2_matches_the_library_log2() {
         let mut worst = 0.0f32;
         let mut x = 1e-30f32;

@@ -254,6 +254,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn stored_texels_times_the_stored_scale_are_the_texels() {
+        let (w, h) = (5, 3);
+        let texels: Vec<Vec4> = (0..w * h)
+            .map(|k| Vec4::new(k as f32 / 255.0, 0.5, 1.0, (3 * k % 256) as f32 / 255.0))
+            .collect();
+        let float = Texture::new(w, h, texels.clone());
+        let eight = Texture::new(w, h, texels).compact8();
+        assert_eq!(float.stored_scale(), 1.0);
+        assert_eq!(eight.stored_scale(), 1.0 / 255.0);
+        for t in [&float, &eight, &eight.clone().with_layout(Layout::Tiled)] {
+            for j in 0..h {
+                for i in 0..w {
+                    let s = t.texel_stored(i, j);
+                    assert_eq!(s * t.stored_scale(), t.texel(i, j), "({i}, {j})");
+                    if t.is_compact8() {
+                        // Whole numbers 0…255.
+                        assert!(s.to_array().iter().all(|&c| c == c.round() && c <= 255.0));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn tiled_layout_reads_the_same_texels() {
         // Sizes that are not multiples of the tile side, too.
         for (w, h) in [(1, 1), (8, 8), (13, 29), (64, 3)] {
