@@ -146,9 +146,10 @@ pub fn fast_log2(x: f32) -> f32 {
 pub(crate) const SQRT2_MANTISSA: u32 = 0x0035_04f3;
 
 /// P(x) ≈ log₂(1 + x)/x on [√½ − 1, √2 − 1], lowest power first: a least-squares fit at 4000
-/// Chebyshev nodes (close to the minimax polynomial), rounded to f32.
+/// Chebyshev nodes (close to the minimax polynomial), rounded to f32. The constant term came
+/// out as 1/ln 2 = log₂ e to the last bit, the limit of log₂(1 + x)/x at 0.
 pub(crate) const LOG2_POLY: [f32; 9] = [
-    1.442_695_0,
+    std::f32::consts::LOG2_E,
     -0.721_347_33,
     0.480_910_6,
     -0.360_704_84,
