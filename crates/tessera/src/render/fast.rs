@@ -13,7 +13,7 @@ use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
 use crate::scene::{DrawList, Instance, ShadingModel};
 use crate::texture::lanes::{PointSampler, Points8, F8, LANES};
-use crate::texture::TexCoordFn;
+use crate::texture::{Filter, TexCoordFn};
 use wide::f32x8;
 
 /// The specialised shader an instance's material allows.
@@ -60,6 +60,9 @@ impl<'a> RunShader<'a> {
 /// as [`Fragment`], arranged for stepping).
 pub(crate) struct FastUnlit<'a> {
     tex: PointSampler<'a>,
+    /// The filter reads the footprint (a level of detail): else the derivatives are not
+    /// computed.
+    footprint: bool,
     base: Vec4,
     emission: Color,
 }
@@ -82,8 +85,10 @@ impl<'a> FastUnlit<'a> {
         if !simple {
             return None;
         }
+        let sampler = super::maps::sampler_of(tb, s);
         Some(FastUnlit {
-            tex: PointSampler::new(super::maps::sampler_of(tb, s), tb.flat()?),
+            tex: PointSampler::new(sampler, tb.flat()?),
+            footprint: !matches!(sampler.filter, Filter::Nearest | Filter::Bilinear),
             base: m.base_color,
             emission: m.emission,
         })
@@ -125,6 +130,13 @@ impl<'a> FastUnlit<'a> {
             let inv = sp(1.0) / q;
             let u = (sp(nu0) + t * sp(dnu)) * inv;
             let vv = (sp(nv0) + t * sp(dnv)) * inv;
+            if !self.footprint {
+                return Points8 {
+                    u: u.to_array(),
+                    v: vv.to_array(),
+                    ..Points8::default()
+                };
+            }
             Points8 {
                 u: u.to_array(),
                 v: vv.to_array(),
