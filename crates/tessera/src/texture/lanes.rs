@@ -811,21 +811,71 @@ impl<'a> LaneSampler<'a> {
         let most = probes.to_array().into_iter().max().unwrap_or(1).max(1);
         // Every probe of a lane reads the same two levels: chosen once.
         let levels = self.trilinear_levels(k);
-        let mut acc = [zero; 4];
-        let half = f32x8::splat(0.5);
-        for i in 0..most {
-            let t = (f32x8::splat(i as f32) + half) / n - half;
-            let (c, probe_ok) = self.trilinear_at::<CH, RP>(&levels, u + ax * t, v + ay * t);
-            let on = f32x8::from_bits(i32x8::splat(i).simd_lt(probes).cast_unsigned());
-            ok &= !on | probe_ok;
-            for ch in 0..CH {
-                acc[ch] += on.select(c[ch], zero);
-            }
-        }
+        // A lane's probes lie within half its axis of (u, v): when that keeps every lane's
+        // level-0 texel coordinates (the largest) well inside ±2^30, no probe can leave the
+        // range the kernels take, and the loop need not check each one.
+        let lim = f32x8::splat(LIMIT * 0.25);
+        let (wf0, hf0) = (f32x8::splat(self.p.wf[0]), f32x8::splat(self.p.hf[0]));
+        let in_range = (((u.abs() + ax.abs()) * wf0).simd_lt(lim)
+            & ((v.abs() + ay.abs()) * hf0).simd_lt(lim))
+        .all();
+        let probe = ProbeLine {
+            u,
+            v,
+            ax,
+            ay,
+            n,
+            probes,
+            most,
+        };
+        let (acc, probes_ok) = if in_range {
+            self.probe_sum::<CH, RP, false>(&levels, &probe)
+        } else {
+            self.probe_sum::<CH, RP, true>(&levels, &probe)
+        };
+        ok &= probes_ok;
         // Each lane reads the same texels in each of its probes.
         let texels = probes * levels.texels;
         (each_channel::<CH>(|c| acc[c as usize] / n), ok, texels)
     }
+
+    /// The sum of each lane's trilinear probes along its line (in order, probe 0 first), and
+    /// with `CHECK` the mask of the lanes whose every probe the kernels took (all set without).
+    #[inline(always)]
+    fn probe_sum<const CH: usize, const RP: bool, const CHECK: bool>(
+        &self,
+        levels: &TrilinearLevels,
+        p: &ProbeLine,
+    ) -> (Rgba8, f32x8) {
+        let zero = f32x8::splat(0.0);
+        let half = f32x8::splat(0.5);
+        let mut acc = [zero; 4];
+        let mut ok = f32x8::from_bits(i32x8::splat(-1).cast_unsigned());
+        for i in 0..p.most {
+            let t = (f32x8::splat(i as f32) + half) / p.n - half;
+            let (c, probe_ok) = self.trilinear_at::<CH, RP>(levels, p.u + p.ax * t, p.v + p.ay * t);
+            let on = f32x8::from_bits(i32x8::splat(i).simd_lt(p.probes).cast_unsigned());
+            if CHECK {
+                ok &= !on | probe_ok;
+            }
+            for ch in 0..CH {
+                acc[ch] += on.select(c[ch], zero);
+            }
+        }
+        (acc, ok)
+    }
+}
+
+/// The probes of eight anisotropic lookups: lane l's probe i at (u, v) + ((i + ½)/n − ½)·(ax,
+/// ay) for i < probes (n as a float), `most` the largest count.
+struct ProbeLine {
+    u: f32x8,
+    v: f32x8,
+    ax: f32x8,
+    ay: f32x8,
+    n: f32x8,
+    probes: i32x8,
+    most: i32,
 }
 
 /// The four channels, each computed by `f(c)` (alpha only when `CH` is 4, else 0) (written out: `[T; N]::map` over SIMD values
