@@ -227,8 +227,10 @@ pub(crate) fn last_index(t: &[u32]) -> i32 {
     t.len().min(i32::MAX as usize) as i32 - 1
 }
 
-/// [`gather_u32`] with `last` = [`last_index`]`(t)` computed once by the caller (any other
-/// value reads nothing: all lanes 0).
+/// [`gather_u32`] with the largest index to read, `last`, given by the caller (computed once:
+/// [`last_index`]`(t)`, or less to keep reads below it, as [`Packed8`] does to leave its
+/// padding unread); indices are clamped into 0..=last. A `last` that is negative or not
+/// within `t` reads nothing: all lanes 0.
 #[inline(always)]
 pub(crate) fn gather_u32_upto(t: &[u32], idx: i32x8, last: i32, hw: bool) -> i32x8 {
     if last < 0 || last as usize >= t.len() {
