@@ -204,6 +204,16 @@ pub fn madd4(a: Vec4, b: f32, c: Vec4) -> Vec4 {
     }
 }
 
+/// a·b + c for one float, as [`madd4`] decides: fused when [`FUSED`].
+#[inline(always)]
+pub fn madd1(a: f32, b: f32, c: f32) -> f32 {
+    if FUSED {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
 /// 2^x without a libm call: 2^n (n the nearest integer) from the float's exponent bits times
 /// 2^f, f ∈ [−½, ½], from a degree-6 polynomial (Taylor series of e^{f ln 2}); relative error below 3·10⁻⁷ (a test
 /// checks it). Below −126 it returns 0, above 127 infinity; NaN stays NaN.

@@ -446,7 +446,7 @@ impl<'a> LaneSampler<'a> {
     }
 
     /// Texel indices i and i + 1 along an axis of `n` texels after wrapping (as
-    /// `Wrap::apply_pair` for the modes taken here). `i` is within ±2^30.
+    /// `Wrap::apply_pair` for the modes taken here). `i` is any i32 below i32::MAX ([`LaneSampler::to_index`]).
     #[inline(always)]
     fn wrap_pair<const RP: bool>(&self, mode: Wrap, i: i32x8, n: i32x8) -> (i32x8, i32x8) {
         let one = i32x8::splat(1);
@@ -492,16 +492,14 @@ impl<'a> LaneSampler<'a> {
         }
     }
 
-    /// A floor (an integer-valued float) to i32, the range clamped to ±2^30 so the wrap
-    /// arithmetic cannot overflow; NaN becomes −2^30 on x86 (`maxps` returns its second
-    /// operand when the first is NaN) and some value within the range elsewhere. Such lanes
-    /// are not `ok` anyway: only the range matters. Three instructions, against nine for a
-    /// conversion that also defines NaN and saturation.
+    /// A floor (an integer-valued float) to i32: one truncating conversion. Out of range or
+    /// NaN it gives some i32 (i32::MIN on x86), never i32::MAX (the largest float below 2^31
+    /// is 2^31 − 128), so the `+ 1` of the wrap arithmetic cannot overflow and every wrap mode
+    /// taken here still maps it to a texel of the level. Such lanes are not `ok` anyway (they
+    /// lie beyond ±2^30 or are NaN): only the index's validity matters.
     #[inline(always)]
     fn to_index(f: f32x8) -> i32x8 {
-        f.fast_max(f32x8::splat(-LIMIT))
-            .fast_min(f32x8::splat(LIMIT))
-            .fast_trunc_int()
+        f.fast_trunc_int()
     }
 
     #[inline(always)]
@@ -548,11 +546,26 @@ impl<'a> LaneSampler<'a> {
         u: f32x8,
         v: f32x8,
     ) -> (Rgba8, f32x8) {
+        let f = self.bilinear_fetch::<RP>(lvl, u, v, f32x8::splat(INV_255));
+        (Self::bilinear_sum::<CH>(&f), f.ok)
+    }
+
+    /// The first half of a bilinear lookup ([`Sampler::bilinear_weighted`]): the four texels
+    /// of each lane, read, and their weights, each times `k` (the stored scale times the
+    /// level's weight).
+    #[inline(always)]
+    fn bilinear_fetch<const RP: bool>(
+        &self,
+        lvl: &LevelParams,
+        u: f32x8,
+        v: f32x8,
+        k: f32x8,
+    ) -> Fetched {
         let LevelParams { wf, hf, w, h, off } = *lvl;
         let half = f32x8::splat(0.5);
         let one = f32x8::splat(1.0);
-        let up = u * wf - half;
-        let vp = v * hf - half;
+        let up = madd8(u, wf, -half);
+        let vp = madd8(v, hf, -half);
         let lim = f32x8::splat(LIMIT);
         let ok = up.abs().simd_lt(lim) & vp.abs().simd_lt(lim);
         let (fu, fv) = (up.floor(), vp.floor());
@@ -570,17 +583,24 @@ impl<'a> LaneSampler<'a> {
                 self.gather(r1 + u1),
             ],
         };
-        let wt = [au * av, au * bv, bu * av, bu * bv];
-        // The scalar sum's order: (u0,v0), (u0,v1), (u1,v0), (u1,v1), of the stored values,
-        // scaled once.
-        let scale = f32x8::splat(INV_255);
-        let rgba = each_channel::<CH>(|c| {
+        Fetched {
+            t,
+            wt: [au * av * k, au * bv * k, bu * av * k, bu * bv * k],
+            ok,
+        }
+    }
+
+    /// The second half of a bilinear lookup: each channel's weighted sum of the stored
+    /// values, in the scalar sum's order: (u0,v0), (u0,v1), (u1,v0), (u1,v1).
+    #[inline(always)]
+    fn bilinear_sum<const CH: usize>(f: &Fetched) -> Rgba8 {
+        let (t, wt) = (&f.t, &f.wt);
+        each_channel::<CH>(|c| {
             let s = Self::stored(t[0], c) * wt[0];
             let s = madd8(Self::stored(t[1], c), wt[1], s);
             let s = madd8(Self::stored(t[2], c), wt[2], s);
-            madd8(Self::stored(t[3], c), wt[3], s) * scale
-        });
-        (rgba, ok)
+            madd8(Self::stored(t[3], c), wt[3], s)
+        })
     }
 
     /// The four texel sets of a bilinear lookup, (r0+u0), (r1+u0), (r0+u1), (r1+u1), when
@@ -601,20 +621,30 @@ impl<'a> LaneSampler<'a> {
         if !(span & i32x8::splat(!15)).simd_eq(i32x8::splat(0)).all() {
             return None;
         }
+        // Every lane's row start and column are wrapped indices of its level, so a window
+        // starts at a texel of the array and its 16 texels lie within the array's padding:
+        // the `min` changes nothing and lets the compiler drop the bounds checks.
         let t = &self.p.texels;
-        let load = |start: usize| -> Option<i32x8> {
-            let w: &[u32; LANES] = t.get(start..start + LANES)?.try_into().ok()?;
-            Some(bytemuck::cast(*w))
+        let max_start = t.len().checked_sub(2 * LANES)?;
+        let start = |a: i32| (a.wrapping_add(m) as u32 as usize).min(max_start);
+        let (s0, s1) = (start(a0), start(a1));
+        debug_assert!(a0
+            .checked_add(m)
+            .is_some_and(|s| s >= 0 && s as usize <= max_start));
+        debug_assert!(a1
+            .checked_add(m)
+            .is_some_and(|s| s >= 0 && s as usize <= max_start));
+        let load = |s: usize| -> i32x8 {
+            let w: [u32; LANES] = t[s..s + LANES].try_into().unwrap_or([0; LANES]);
+            bytemuck::cast(w)
         };
-        let (s0, s1) = (a0.checked_add(m)?, a1.checked_add(m)?);
-        let (s0, s1) = (usize::try_from(s0).ok()?, usize::try_from(s1).ok()?);
-        let (lo0, lo1) = (load(s0)?, load(s1)?);
+        let (lo0, lo1) = (load(s0), load(s1));
         if (span & i32x8::splat(8)).simd_eq(i32x8::splat(0)).all() {
             // All within eight texels: one load a row (the offsets are within 0..8 already).
             let p8 = |r: i32x8, i: i32x8| r.shuffle(i.cast_unsigned());
             return Some([p8(lo0, i0), p8(lo1, i0), p8(lo0, i1), p8(lo1, i1)]);
         }
-        let (hi0, hi1) = (load(s0 + LANES)?, load(s1 + LANES)?);
+        let (hi0, hi1) = (load(s0 + LANES), load(s1 + LANES));
         let pick = |lo: i32x8, hi: i32x8, i: i32x8| {
             let upper = (i & i32x8::splat(8)).simd_ne(i32x8::splat(0));
             upper.select(permute(hi, i), permute(lo, i))
@@ -731,10 +761,12 @@ impl<'a> LaneSampler<'a> {
                 Levels::Each(ks)
             }
         };
+        let scale = f32x8::splat(INV_255);
         TrilinearLevels {
             fine: self.level_params(levels(a0)),
             coarse: self.level_params(levels(a1)),
-            b,
+            k_fine: scale * (f32x8::splat(1.0) - b),
+            k_coarse: scale * b,
             texels,
             read_coarse: !b.simd_eq(zero).all(),
         }
@@ -748,16 +780,43 @@ impl<'a> LaneSampler<'a> {
         u: f32x8,
         v: f32x8,
     ) -> (Rgba8, f32x8) {
-        let (c0, ok0) = self.bilinear::<CH, RP>(&t.fine, u, v);
+        let f = self.trilinear_fetch::<RP>(t, u, v);
+        Self::trilinear_sum::<CH>(t, &f)
+    }
+
+    /// The texels and weights of a trilinear lookup at the levels chosen: the coarser level's
+    /// only when some lane reads it.
+    #[inline(always)]
+    fn trilinear_fetch<const RP: bool>(
+        &self,
+        t: &TrilinearLevels,
+        u: f32x8,
+        v: f32x8,
+    ) -> [Fetched; 2] {
+        let fine = self.bilinear_fetch::<RP>(&t.fine, u, v, t.k_fine);
+        let coarse = if t.read_coarse {
+            self.bilinear_fetch::<RP>(&t.coarse, u, v, t.k_coarse)
+        } else {
+            fine
+        };
+        [fine, coarse]
+    }
+
+    /// The colours and `ok` mask of a trilinear lookup from its texels and weights.
+    #[inline(always)]
+    fn trilinear_sum<const CH: usize>(t: &TrilinearLevels, f: &[Fetched; 2]) -> (Rgba8, f32x8) {
+        let c0 = Self::bilinear_sum::<CH>(&f[0]);
         if !t.read_coarse {
-            // No lane reads the coarser level: the blend would give c0·1 + c1·0 = c0 exactly
-            // (c1 is finite, c0 ≥ +0), and a lane the finer level takes the coarser one takes.
-            return (c0, ok0);
+            // No lane reads the coarser level: its share would be 0 (weights times b = 0,
+            // texels finite) and c0 + 0 = c0 exactly (c0 ≥ +0); a lane the finer level takes
+            // the coarser one takes.
+            return (c0, f[0].ok);
         }
-        let (c1, ok1) = self.bilinear::<CH, RP>(&t.coarse, u, v);
-        let wb = f32x8::splat(1.0) - t.b;
-        let rgba = each_channel::<CH>(|c| madd8(c1[c as usize], t.b, c0[c as usize] * wb));
-        (rgba, ok0 & ok1)
+        // Where a lane reads one level (b = 0) the coarser share is +0 and the sum c0, as
+        // the scalar filter returns it.
+        let c1 = Self::bilinear_sum::<CH>(&f[1]);
+        let rgba = each_channel::<CH>(|c| c0[c as usize] + c1[c as usize]);
+        (rgba, f[0].ok & f[1].ok)
     }
 
     /// §11.3.4 trilinear at level of detail `k`: the colours, the `ok` mask and the texels
@@ -843,6 +902,11 @@ impl<'a> LaneSampler<'a> {
 
     /// The sum of each lane's trilinear probes along its line (in order, probe 0 first), and
     /// with `CHECK` the mask of the lanes whose every probe the kernels took (all set without).
+    ///
+    /// Each pass computes the next probe's position before it reads the current probe, so
+    /// that the position's division and multiply-adds are not at the head of the chain of
+    /// dependent steps every probe is (position, indices, row window, loads, sums). The
+    /// values are the same: only independent work moved.
     #[inline(always)]
     fn probe_sum<const CH: usize, const RP: bool, const CHECK: bool>(
         &self,
@@ -851,11 +915,17 @@ impl<'a> LaneSampler<'a> {
     ) -> (Rgba8, f32x8) {
         let zero = f32x8::splat(0.0);
         let half = f32x8::splat(0.5);
+        let at = |i: i32| {
+            let t = (f32x8::splat(i as f32) + half) / p.n - half;
+            (p.u + p.ax * t, p.v + p.ay * t)
+        };
         let mut acc = [zero; 4];
         let mut ok = f32x8::from_bits(i32x8::splat(-1).cast_unsigned());
+        let mut cur = at(0);
         for i in 0..p.most {
-            let t = (f32x8::splat(i as f32) + half) / p.n - half;
-            let (c, probe_ok) = self.trilinear_at::<CH, RP>(levels, p.u + p.ax * t, p.v + p.ay * t);
+            // One position past the last probe is computed and not read.
+            let next = at(i + 1);
+            let (c, probe_ok) = self.trilinear_at::<CH, RP>(levels, cur.0, cur.1);
             let on = f32x8::from_bits(i32x8::splat(i).simd_lt(p.probes).cast_unsigned());
             if CHECK {
                 ok &= !on | probe_ok;
@@ -863,9 +933,19 @@ impl<'a> LaneSampler<'a> {
             for ch in 0..CH {
                 acc[ch] += on.select(c[ch], zero);
             }
+            cur = next;
         }
         (acc, ok)
     }
+}
+
+/// A bilinear lookup's texels (the four sets, as [`LaneSampler::row_window`] returns them),
+/// their weights and the `ok` mask.
+#[derive(Clone, Copy)]
+struct Fetched {
+    t: [i32x8; 4],
+    wt: [f32x8; 4],
+    ok: f32x8,
 }
 
 /// The probes of eight anisotropic lookups: lane l's probe i at (u, v) + ((i + ½)/n − ½)·(ax,
@@ -958,7 +1038,9 @@ struct LevelParams {
 struct TrilinearLevels {
     fine: LevelParams,
     coarse: LevelParams,
-    b: f32x8,
+    /// The stored scale times each level's weight, 1 − b and b (b the coarser level's).
+    k_fine: f32x8,
+    k_coarse: f32x8,
     texels: i32x8,
     /// Some lane's `b` is not 0 (else the coarser level is not read).
     read_coarse: bool,

@@ -3,7 +3,7 @@
 //! (§8.14 "Texture minification", §8.14.2 "Coordinate wrapping and texel selection").
 
 use super::{MipMap, Texture};
-use crate::math::{madd4, Vec2, Vec4};
+use crate::math::{madd1, madd4, Vec2, Vec4};
 use std::fmt;
 use std::str::FromStr;
 
@@ -349,9 +349,25 @@ impl Sampler {
     /// distances to the four surrounding centres; each of the four indices wrapped separately.
     #[inline(always)]
     pub fn bilinear<C: TexelCounter>(&self, t: &Texture, uv: Vec2, count: &mut C) -> Vec4 {
+        self.bilinear_weighted(t, uv, 1.0, count)
+    }
+
+    /// [`Sampler::bilinear`] times `lw` (a level's weight in trilinear filtering), the factor
+    /// taken into the four texel weights: Σ stored texel · (w · (stored scale · lw)). One sum
+    /// then gives a level's share of a trilinear lookup, with no scaling and no blend after
+    /// it. With `lw` = 1 this is the bilinear lookup itself.
+    #[inline(always)]
+    pub fn bilinear_weighted<C: TexelCounter>(
+        &self,
+        t: &Texture,
+        uv: Vec2,
+        lw: f32,
+        count: &mut C,
+    ) -> Vec4 {
         count.add(4);
-        let up = uv.x * t.width() as f32 - 0.5;
-        let vp = uv.y * t.height() as f32 - 0.5;
+        // Texel-centre coordinates (centres at half-integers, §11.3.2): one multiply-add each.
+        let up = madd1(uv.x, t.width() as f32, -0.5);
+        let vp = madd1(uv.y, t.height() as f32, -0.5);
         // The common case, decided once: finite coordinates within ±2^40 texels and no border
         // colour: indices without Options.
         const BIG: f32 = (1u64 << 40) as f32;
@@ -365,13 +381,14 @@ impl Sampler {
             let (au, av) = (1.0 - bu, 1.0 - bv);
             let (u0, u1) = self.wrap_u.pair_in_image(fu as i64, t.width());
             let (v0, v1) = self.wrap_v.pair_in_image(fv as i64, t.height());
-            // The weighted sum of the stored values, scaled once ([`Texture::stored_scale`]).
-            // In this order, each step a multiply-add (fused where `math::FUSED`).
-            let s = t.texel_stored(u0, v0) * (au * av);
-            let s = madd4(t.texel_stored(u0, v1), au * bv, s);
-            let s = madd4(t.texel_stored(u1, v0), bu * av, s);
-            let s = madd4(t.texel_stored(u1, v1), bu * bv, s);
-            return s * t.stored_scale();
+            // The weighted sum of the stored values, the scale ([`Texture::stored_scale`]) and
+            // `lw` in the weights. In this order, each step a multiply-add (fused where
+            // `math::FUSED`).
+            let k = t.stored_scale() * lw;
+            let s = t.texel_stored(u0, v0) * (au * av * k);
+            let s = madd4(t.texel_stored(u0, v1), au * bv * k, s);
+            let s = madd4(t.texel_stored(u1, v0), bu * av * k, s);
+            return madd4(t.texel_stored(u1, v1), bu * bv * k, s);
         }
         let (iu0, iv0) = (floor_index(up), floor_index(vp));
         // b = distance past texel centre iu0 (the text's b_u = 1 − a_u).
@@ -384,10 +401,11 @@ impl Sampler {
             (Some(i), Some(j)) => t.texel(i, j),
             _ => self.border,
         };
-        get(u0, v0) * (au * av)
+        (get(u0, v0) * (au * av)
             + get(u0, v1) * (au * bv)
             + get(u1, v0) * (bu * av)
-            + get(u1, v1) * (bu * bv)
+            + get(u1, v1) * (bu * bv))
+            * lw
     }
 
     /// §11.3.4 `mipmap_sample_trilinear` at level of detail k: bilinear lookups in levels ⌊k⌋
@@ -410,12 +428,12 @@ impl Sampler {
         }
         let k0 = k.floor();
         let b = k - k0; // weight of the coarser level (the text's b = 1 − a)
-        let c0 = self.bilinear(mip.level(k0 as usize), uv, count);
         if b == 0.0 {
-            return c0;
+            return self.bilinear(mip.level(k0 as usize), uv, count);
         }
-        let c1 = self.bilinear(mip.level(k0 as usize + 1), uv, count);
-        madd4(c1, b, c0 * (1.0 - b))
+        // The two levels' shares, each level's weight taken into its texel weights.
+        let c0 = self.bilinear_weighted(mip.level(k0 as usize), uv, 1.0 - b, count);
+        c0 + self.bilinear_weighted(mip.level(k0 as usize + 1), uv, b, count)
     }
 
     /// §11.3.5: choose the level from the *shorter* axis of the footprint so detail along it is
