@@ -306,7 +306,7 @@ impl<'a> LaneSampler<'a> {
     }
 
     /// [`LaneSampler::sample_channels`] of two full sets of eight points, their work side by
-    /// side where the filter allows (nearest, bilinear, trilinear).
+    /// side.
     pub fn sample_channels2<const CH: usize, C: TexelCounter>(
         &self,
         a: &Points8,
@@ -356,6 +356,10 @@ impl<'a> LaneSampler<'a> {
                 let (ca, oka, ta) = self.trilinear::<CH, RP>(ka, ua, va);
                 let (cb, okb, tb) = self.trilinear::<CH, RP>(kb, ub, vb);
                 ((ca, oka & fa, ta), (cb, okb & fb, tb))
+            }
+            Filter::Anisotropic => {
+                let [ra, rb] = self.anisotropic2::<CH, RP>((a, ua, va), (b, ub, vb));
+                (ra, rb)
             }
             _ => {
                 self.sample_channels_in::<CH, RP, C>(a, LANES, out_a, count);
@@ -615,8 +619,14 @@ impl<'a> LaneSampler<'a> {
         if !(r0.simd_eq(i32x8::splat(a0)) & r1.simd_eq(i32x8::splat(a1))).all() {
             return None;
         }
-        let m = u0.min(u1).reduce_min();
-        let (i0, i1) = (u0 - i32x8::splat(m), u1 - i32x8::splat(m));
+        // The window's first column: the smaller of the first and the last lane's. A run's
+        // columns rise or fall from one end to the other (a texture coordinate along a screen
+        // row is monotonic within a triangle), so that is the smallest; where it is not, some
+        // offset is negative and the check below sends the lookup to the general path. Two
+        // broadcasts and a minimum, against a seven-step reduction on the loads' path.
+        let mv = permute(u0, i32x8::splat(0)).min(permute(u0, i32x8::splat(LANES as i32 - 1)));
+        let m = mv.to_array()[0];
+        let (i0, i1) = (u0 - mv, u1 - mv);
         let span = i0 | i1; // within 0..16 in every lane (a negative offset has high bits)
         if !(span & i32x8::splat(!15)).simd_eq(i32x8::splat(0)).all() {
             return None;
@@ -835,18 +845,64 @@ impl<'a> LaneSampler<'a> {
 
     /// §11.3.5 anisotropic filtering ([`Sampler::anisotropic`]): each lane's probes along its
     /// major axis; lanes with fewer probes than the most add nothing for the rest.
+    #[inline(always)]
     fn anisotropic<const CH: usize, const RP: bool>(
         &self,
         pts: &Points8,
         u: f32x8,
         v: f32x8,
     ) -> (Rgba8, f32x8, i32x8) {
+        let plan = self.aniso_plan(pts, u, v);
+        let sum = if plan.in_range {
+            self.probe_sum::<CH, RP, false>(&plan.levels, &plan.line)
+        } else {
+            self.probe_sum::<CH, RP, true>(&plan.levels, &plan.line)
+        };
+        Self::aniso_finish::<CH>(&plan, sum)
+    }
+
+    /// [`LaneSampler::anisotropic`] of two sets of eight points, their probes side by side
+    /// (two independent chains of dependent steps in flight instead of one).
+    #[inline(always)]
+    fn anisotropic2<const CH: usize, const RP: bool>(
+        &self,
+        (a, ua, va): (&Points8, f32x8, f32x8),
+        (b, ub, vb): (&Points8, f32x8, f32x8),
+    ) -> [(Rgba8, f32x8, i32x8); 2] {
+        let (pa, pb) = (self.aniso_plan(a, ua, va), self.aniso_plan(b, ub, vb));
+        if !(pa.in_range && pb.in_range) {
+            let sa = if pa.in_range {
+                self.probe_sum::<CH, RP, false>(&pa.levels, &pa.line)
+            } else {
+                self.probe_sum::<CH, RP, true>(&pa.levels, &pa.line)
+            };
+            let sb = if pb.in_range {
+                self.probe_sum::<CH, RP, false>(&pb.levels, &pb.line)
+            } else {
+                self.probe_sum::<CH, RP, true>(&pb.levels, &pb.line)
+            };
+            return [
+                Self::aniso_finish::<CH>(&pa, sa),
+                Self::aniso_finish::<CH>(&pb, sb),
+            ];
+        }
+        let (sa, sb) = self.probe_sum2::<CH, RP>((&pa.levels, &pa.line), (&pb.levels, &pb.line));
+        [
+            Self::aniso_finish::<CH>(&pa, sa),
+            Self::aniso_finish::<CH>(&pb, sb),
+        ]
+    }
+
+    /// Everything anisotropic filtering decides before its probes: their number, axis and
+    /// level per lane.
+    #[inline(always)]
+    fn aniso_plan(&self, pts: &Points8, u: f32x8, v: f32x8) -> AnisoPlan {
         let d = footprint_lanes(pts);
         let finite = d[0].is_finite() & d[1].is_finite() & d[2].is_finite() & d[3].is_finite();
         let [xx, xy, yx, yy] = self.in_texels(&d);
         let px = (xx * xx + xy * xy).sqrt();
         let py = (yx * yx + yy * yy).sqrt();
-        let mut ok = finite & px.is_finite() & py.is_finite();
+        let ok = finite & px.is_finite() & py.is_finite();
         let x_major = px.simd_ge(py);
         let major = x_major.select(px, py);
         let minor = x_major.select(py, px);
@@ -880,24 +936,81 @@ impl<'a> LaneSampler<'a> {
         let in_range = (((u.abs() + ax.abs()) * wf0).simd_lt(lim)
             & ((v.abs() + ay.abs()) * hf0).simd_lt(lim))
         .all();
-        let probe = ProbeLine {
-            u,
-            v,
-            ax,
-            ay,
-            n,
-            probes,
-            most,
-        };
-        let (acc, probes_ok) = if in_range {
-            self.probe_sum::<CH, RP, false>(&levels, &probe)
-        } else {
-            self.probe_sum::<CH, RP, true>(&levels, &probe)
-        };
-        ok &= probes_ok;
         // Each lane reads the same texels in each of its probes.
         let texels = probes * levels.texels;
-        (each_channel::<CH>(|c| acc[c as usize] / n), ok, texels)
+        AnisoPlan {
+            levels,
+            line: ProbeLine {
+                u,
+                v,
+                ax,
+                ay,
+                n,
+                probes,
+                most,
+            },
+            ok,
+            in_range,
+            texels,
+        }
+    }
+
+    /// The mean of the probes, the `ok` mask and the texels read.
+    #[inline(always)]
+    fn aniso_finish<const CH: usize>(
+        plan: &AnisoPlan,
+        (acc, probes_ok): (Rgba8, f32x8),
+    ) -> (Rgba8, f32x8, i32x8) {
+        let n = plan.line.n;
+        (
+            each_channel::<CH>(|c| acc[c as usize] / n),
+            plan.ok & probes_ok,
+            plan.texels,
+        )
+    }
+
+    /// [`LaneSampler::probe_sum`] (without checks) of two sets of lanes, the two lookups of
+    /// each probe index side by side: each one's reads, then each one's sums.
+    #[inline(always)]
+    fn probe_sum2<const CH: usize, const RP: bool>(
+        &self,
+        (la, pa): (&TrilinearLevels, &ProbeLine),
+        (lb, pb): (&TrilinearLevels, &ProbeLine),
+    ) -> ((Rgba8, f32x8), (Rgba8, f32x8)) {
+        let zero = f32x8::splat(0.0);
+        let all = f32x8::from_bits(i32x8::splat(-1).cast_unsigned());
+        let (mut acc_a, mut acc_b) = ([zero; 4], [zero; 4]);
+        let (mut cur_a, mut cur_b) = (pa.at(0), pb.at(0));
+        let add = |acc: &mut Rgba8, p: &ProbeLine, i: i32, c: Rgba8| {
+            let on = f32x8::from_bits(i32x8::splat(i).simd_lt(p.probes).cast_unsigned());
+            for ch in 0..CH {
+                acc[ch] += on.select(c[ch], zero);
+            }
+        };
+        let both = pa.most.min(pb.most);
+        for i in 0..both {
+            let (next_a, next_b) = (pa.at(i + 1), pb.at(i + 1));
+            let fa = self.trilinear_fetch::<RP>(la, cur_a.0, cur_a.1);
+            let fb = self.trilinear_fetch::<RP>(lb, cur_b.0, cur_b.1);
+            let (ca, _) = Self::trilinear_sum::<CH>(la, &fa);
+            let (cb, _) = Self::trilinear_sum::<CH>(lb, &fb);
+            add(&mut acc_a, pa, i, ca);
+            add(&mut acc_b, pb, i, cb);
+            (cur_a, cur_b) = (next_a, next_b);
+        }
+        // The rest of the one with more probes.
+        let (l, p, acc, mut cur) = if pa.most > both {
+            (la, pa, &mut acc_a, cur_a)
+        } else {
+            (lb, pb, &mut acc_b, cur_b)
+        };
+        for i in both..p.most {
+            let next = p.at(i + 1);
+            let (c, _) = self.trilinear_at::<CH, RP>(l, cur.0, cur.1);
+            add(acc, p, i, c);
+            cur = next;
+        }
+        ((acc_a, all), (acc_b, all))
     }
 
     /// The sum of each lane's trilinear probes along its line (in order, probe 0 first), and
@@ -914,17 +1027,12 @@ impl<'a> LaneSampler<'a> {
         p: &ProbeLine,
     ) -> (Rgba8, f32x8) {
         let zero = f32x8::splat(0.0);
-        let half = f32x8::splat(0.5);
-        let at = |i: i32| {
-            let t = (f32x8::splat(i as f32) + half) / p.n - half;
-            (p.u + p.ax * t, p.v + p.ay * t)
-        };
         let mut acc = [zero; 4];
         let mut ok = f32x8::from_bits(i32x8::splat(-1).cast_unsigned());
-        let mut cur = at(0);
+        let mut cur = p.at(0);
         for i in 0..p.most {
             // One position past the last probe is computed and not read.
-            let next = at(i + 1);
+            let next = p.at(i + 1);
             let (c, probe_ok) = self.trilinear_at::<CH, RP>(levels, cur.0, cur.1);
             let on = f32x8::from_bits(i32x8::splat(i).simd_lt(p.probes).cast_unsigned());
             if CHECK {
@@ -946,6 +1054,27 @@ struct Fetched {
     t: [i32x8; 4],
     wt: [f32x8; 4],
     ok: f32x8,
+}
+
+impl ProbeLine {
+    /// Each lane's probe i: (u, v) + ((i + ½)/n − ½)·(ax, ay).
+    #[inline(always)]
+    fn at(&self, i: i32) -> (f32x8, f32x8) {
+        let half = f32x8::splat(0.5);
+        let t = (f32x8::splat(i as f32) + half) / self.n - half;
+        (self.u + self.ax * t, self.v + self.ay * t)
+    }
+}
+
+/// What [`LaneSampler::aniso_plan`] decides for eight lanes.
+struct AnisoPlan {
+    levels: TrilinearLevels,
+    line: ProbeLine,
+    /// The lanes whose footprint the kernels take (the probes may still fail).
+    ok: f32x8,
+    /// No probe can leave the kernels' range.
+    in_range: bool,
+    texels: i32x8,
 }
 
 /// The probes of eight anisotropic lookups: lane l's probe i at (u, v) + ((i + ½)/n − ½)·(ax,
