@@ -589,7 +589,10 @@ impl<'a> LaneSampler<'a> {
         };
         Fetched {
             t,
-            wt: [au * av * k, au * bv * k, bu * av * k, bu * bv * k],
+            wt: {
+                let (auk, buk) = (au * k, bu * k);
+                [auk * av, auk * bv, buk * av, buk * bv]
+            },
             ok,
         }
     }
@@ -925,7 +928,7 @@ impl<'a> LaneSampler<'a> {
         };
         let ax = iso.select(zero, x_major.select(d[0], d[2]));
         let ay = iso.select(zero, x_major.select(d[1], d[3]));
-        let most = probes.to_array().into_iter().max().unwrap_or(1).max(1);
+        let most = probes.reduce_max().max(1);
         // Every probe of a lane reads the same two levels: chosen once.
         let levels = self.trilinear_levels(k);
         // A lane's probes lie within half its axis of (u, v): when that keeps every lane's

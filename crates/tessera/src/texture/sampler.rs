@@ -385,10 +385,11 @@ impl Sampler {
             // `lw` in the weights. In this order, each step a multiply-add (fused where
             // `math::FUSED`).
             let k = t.stored_scale() * lw;
-            let s = t.texel_stored(u0, v0) * (au * av * k);
-            let s = madd4(t.texel_stored(u0, v1), au * bv * k, s);
-            let s = madd4(t.texel_stored(u1, v0), bu * av * k, s);
-            return madd4(t.texel_stored(u1, v1), bu * bv * k, s);
+            let (auk, buk) = (au * k, bu * k);
+            let s = t.texel_stored(u0, v0) * (auk * av);
+            let s = madd4(t.texel_stored(u0, v1), auk * bv, s);
+            let s = madd4(t.texel_stored(u1, v0), buk * av, s);
+            return madd4(t.texel_stored(u1, v1), buk * bv, s);
         }
         let (iu0, iv0) = (floor_index(up), floor_index(vp));
         // b = distance past texel centre iu0 (the text's b_u = 1 − a_u).
