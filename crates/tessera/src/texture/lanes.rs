@@ -30,11 +30,8 @@ const INV_255: f32 = 1.0 / 255.0;
 #[derive(Clone, Debug)]
 pub struct Packed8 {
     texels: Vec<u32>,
-    offset: Vec<u32>,
-    w: Vec<u32>,
-    h: Vec<u32>,
-    wf: Vec<f32>,
-    hf: Vec<f32>,
+    /// Each level's sides and first texel, level 0 first.
+    level: Vec<LevelInfo>,
     /// Every side of every level is a power of two: repeat is a mask.
     pow2: bool,
     /// [`last_index`] of `texels`.
@@ -46,29 +43,44 @@ impl Packed8 {
     pub(crate) fn new(levels: &[Texture]) -> Option<Packed8> {
         let mut p = Packed8 {
             texels: Vec::new(),
-            offset: Vec::new(),
-            w: Vec::new(),
-            h: Vec::new(),
-            wf: Vec::new(),
-            hf: Vec::new(),
+            level: Vec::new(),
             pow2: true,
             last: -1,
         };
         for t in levels {
             let rows = t.unorm8_rows()?;
-            p.offset.push(u32::try_from(p.texels.len()).ok()?);
+            p.level.push(LevelInfo {
+                wf: t.width() as f32,
+                hf: t.height() as f32,
+                w: i32::try_from(t.width()).ok()?,
+                h: i32::try_from(t.height()).ok()?,
+                off: i32::try_from(p.texels.len()).ok()?,
+            });
             p.texels.extend(rows.iter().map(|b| u32::from_le_bytes(*b)));
-            p.w.push(t.width());
-            p.h.push(t.height());
-            p.wf.push(t.width() as f32);
-            p.hf.push(t.height() as f32);
             p.pow2 &= t.width().is_power_of_two() && t.height().is_power_of_two();
         }
-        u32::try_from(p.texels.len()).ok()?;
+        i32::try_from(p.texels.len() + 2 * LANES).ok()?;
         p.last = last_index(&p.texels);
         // Room for a 16-texel row window that starts on the last texel (never read from).
         p.texels.resize(p.texels.len() + 2 * LANES, 0);
-        (!p.offset.is_empty()).then_some(p)
+        (!p.level.is_empty()).then_some(p)
+    }
+}
+
+/// One level of a [`Packed8`]: its sides (as floats too) and the index of its first texel.
+#[derive(Clone, Copy, Debug)]
+struct LevelInfo {
+    wf: f32,
+    hf: f32,
+    w: i32,
+    h: i32,
+    off: i32,
+}
+
+impl Packed8 {
+    /// Level 0.
+    fn base(&self) -> &LevelInfo {
+        &self.level[0]
     }
 }
 
@@ -527,10 +539,11 @@ impl<'a> LaneSampler<'a> {
     /// §11.1 nearest texel of level 0 ([`Sampler::nearest`]).
     fn nearest<const CH: usize, const RP: bool>(&self, u: f32x8, v: f32x8) -> (Rgba8, f32x8) {
         let p = self.p;
-        let (x, y) = (u * f32x8::splat(p.wf[0]), v * f32x8::splat(p.hf[0]));
+        let b = p.base();
+        let (x, y) = (u * f32x8::splat(b.wf), v * f32x8::splat(b.hf));
         let lim = f32x8::splat(LIMIT);
         let ok = x.abs().simd_lt(lim) & y.abs().simd_lt(lim);
-        let (w, h) = (i32x8::splat(p.w[0] as i32), i32x8::splat(p.h[0] as i32));
+        let (w, h) = (i32x8::splat(b.w), i32x8::splat(b.h));
         let i = self
             .wrap_pair::<RP>(self.s.wrap_u, Self::to_index(x.floor()), w)
             .0;
@@ -675,21 +688,24 @@ impl<'a> LaneSampler<'a> {
     fn level_params(&self, lvl: Levels) -> LevelParams {
         let p = self.p;
         match lvl {
-            Levels::One(k) => LevelParams {
-                wf: f32x8::splat(p.wf[k]),
-                hf: f32x8::splat(p.hf[k]),
-                w: i32x8::splat(p.w[k] as i32),
-                h: i32x8::splat(p.h[k] as i32),
-                off: i32x8::splat(p.offset[k] as i32),
-            },
+            Levels::One(k) => {
+                let li = &p.level[k];
+                LevelParams {
+                    wf: f32x8::splat(li.wf),
+                    hf: f32x8::splat(li.hf),
+                    w: i32x8::splat(li.w),
+                    h: i32x8::splat(li.h),
+                    off: i32x8::splat(li.off),
+                }
+            }
             Levels::Each(ks) => {
-                let last = p.w.len() - 1;
+                let last = p.level.len() - 1;
                 let (mut wf, mut hf) = ([0f32; LANES], [0f32; LANES]);
                 let (mut w, mut h, mut off) = ([0i32; LANES], [0i32; LANES], [0i32; LANES]);
                 for l in 0..LANES {
-                    let k = (ks[l] as usize).min(last);
-                    (wf[l], hf[l]) = (p.wf[k], p.hf[k]);
-                    (w[l], h[l], off[l]) = (p.w[k] as i32, p.h[k] as i32, p.offset[k] as i32);
+                    let li = &p.level[(ks[l] as usize).min(last)];
+                    (wf[l], hf[l]) = (li.wf, li.hf);
+                    (w[l], h[l], off[l]) = (li.w, li.h, li.off);
                 }
                 LevelParams {
                     wf: f32x8::from_array(wf),
@@ -716,7 +732,8 @@ impl<'a> LaneSampler<'a> {
     /// as `fp.dx * size` and `fp.dy * size` in the scalar filters.
     #[inline(always)]
     fn in_texels(&self, d: &[f32x8; 4]) -> [f32x8; 4] {
-        let (wf, hf) = (f32x8::splat(self.p.wf[0]), f32x8::splat(self.p.hf[0]));
+        let b = self.p.base();
+        let (wf, hf) = (f32x8::splat(b.wf), f32x8::splat(b.hf));
         [d[0] * wf, d[1] * hf, d[2] * wf, d[3] * hf]
     }
 
@@ -747,7 +764,7 @@ impl<'a> LaneSampler<'a> {
     /// adds nothing).
     #[inline(always)]
     fn trilinear_levels(&self, k: f32x8) -> TrilinearLevels {
-        let last = self.p.w.len() - 1;
+        let last = self.p.level.len() - 1;
         let lastf = f32x8::splat(last as f32);
         let zero = f32x8::splat(0.0);
         let low = k.simd_le(zero);
@@ -762,22 +779,18 @@ impl<'a> LaneSampler<'a> {
             .to_bits()
             .cast_signed()
             .select(four, four + four);
-        let (a0, a1) = (l0.to_array(), l1.to_array());
-        let levels = |a: [i32; LANES]| {
-            if a.iter().all(|&x| x == a[0]) {
-                Levels::One((a[0] as usize).min(last))
+        let levels = |l: i32x8| {
+            let first = l.to_array()[0];
+            if l.simd_eq(i32x8::splat(first)).all() {
+                Levels::One((first as usize).min(last))
             } else {
-                let mut ks = [0u32; LANES];
-                for l in 0..LANES {
-                    ks[l] = a[l] as u32;
-                }
-                Levels::Each(ks)
+                Levels::Each(l.to_array().map(|x| x as u32))
             }
         };
         let scale = f32x8::splat(INV_255);
         TrilinearLevels {
-            fine: self.level_params(levels(a0)),
-            coarse: self.level_params(levels(a1)),
+            fine: self.level_params(levels(l0)),
+            coarse: self.level_params(levels(l1)),
             k_fine: scale * (f32x8::splat(1.0) - b),
             k_coarse: scale * b,
             texels,
@@ -935,7 +948,8 @@ impl<'a> LaneSampler<'a> {
         // level-0 texel coordinates (the largest) well inside ±2^30, no probe can leave the
         // range the kernels take, and the loop need not check each one.
         let lim = f32x8::splat(LIMIT * 0.25);
-        let (wf0, hf0) = (f32x8::splat(self.p.wf[0]), f32x8::splat(self.p.hf[0]));
+        let b0 = self.p.base();
+        let (wf0, hf0) = (f32x8::splat(b0.wf), f32x8::splat(b0.hf));
         let in_range = (((u.abs() + ax.abs()) * wf0).simd_lt(lim)
             & ((v.abs() + ay.abs()) * hf0).simd_lt(lim))
         .all();
