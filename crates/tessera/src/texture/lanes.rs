@@ -869,12 +869,17 @@ impl<'a> LaneSampler<'a> {
         v: f32x8,
     ) -> (Rgba8, f32x8, i32x8) {
         let plan = self.aniso_plan(pts, u, v);
-        let sum = if plan.in_range {
+        Self::aniso_finish::<CH>(&plan, self.plan_probes::<CH, RP>(&plan))
+    }
+
+    /// The sum of a plan's probes: without per-probe checks where the plan is in range.
+    #[inline(always)]
+    fn plan_probes<const CH: usize, const RP: bool>(&self, plan: &AnisoPlan) -> (Rgba8, f32x8) {
+        if plan.in_range {
             self.probe_sum::<CH, RP, false>(&plan.levels, &plan.line)
         } else {
             self.probe_sum::<CH, RP, true>(&plan.levels, &plan.line)
-        };
-        Self::aniso_finish::<CH>(&plan, sum)
+        }
     }
 
     /// [`LaneSampler::anisotropic`] of two sets of eight points, their probes side by side
@@ -886,23 +891,14 @@ impl<'a> LaneSampler<'a> {
         (b, ub, vb): (&Points8, f32x8, f32x8),
     ) -> [(Rgba8, f32x8, i32x8); 2] {
         let (pa, pb) = (self.aniso_plan(a, ua, va), self.aniso_plan(b, ub, vb));
-        if !(pa.in_range && pb.in_range) {
-            let sa = if pa.in_range {
-                self.probe_sum::<CH, RP, false>(&pa.levels, &pa.line)
-            } else {
-                self.probe_sum::<CH, RP, true>(&pa.levels, &pa.line)
-            };
-            let sb = if pb.in_range {
-                self.probe_sum::<CH, RP, false>(&pb.levels, &pb.line)
-            } else {
-                self.probe_sum::<CH, RP, true>(&pb.levels, &pb.line)
-            };
-            return [
-                Self::aniso_finish::<CH>(&pa, sa),
-                Self::aniso_finish::<CH>(&pb, sb),
-            ];
-        }
-        let (sa, sb) = self.probe_sum2::<CH, RP>((&pa.levels, &pa.line), (&pb.levels, &pb.line));
+        let (sa, sb) = if pa.in_range && pb.in_range {
+            self.probe_sum2::<CH, RP>((&pa.levels, &pa.line), (&pb.levels, &pb.line))
+        } else {
+            (
+                self.plan_probes::<CH, RP>(&pa),
+                self.plan_probes::<CH, RP>(&pb),
+            )
+        };
         [
             Self::aniso_finish::<CH>(&pa, sa),
             Self::aniso_finish::<CH>(&pb, sb),
@@ -953,8 +949,6 @@ impl<'a> LaneSampler<'a> {
         let in_range = (((u.abs() + ax.abs()) * wf0).simd_lt(lim)
             & ((v.abs() + ay.abs()) * hf0).simd_lt(lim))
         .all();
-        // Each lane reads the same texels in each of its probes.
-        let texels = probes * levels.texels;
         AnisoPlan {
             levels,
             line: ProbeLine {
@@ -968,7 +962,6 @@ impl<'a> LaneSampler<'a> {
             },
             ok,
             in_range,
-            texels,
         }
     }
 
@@ -982,7 +975,8 @@ impl<'a> LaneSampler<'a> {
         (
             each_channel::<CH>(|c| acc[c as usize] / n),
             plan.ok & probes_ok,
-            plan.texels,
+            // Each lane reads the same texels in each of its probes.
+            plan.line.probes * plan.levels.texels,
         )
     }
 
@@ -1015,7 +1009,9 @@ impl<'a> LaneSampler<'a> {
             add(&mut acc_b, pb, i, cb);
             (cur_a, cur_b) = (next_a, next_b);
         }
-        // The rest of the one with more probes.
+        // The rest of the one with more probes. (Written out rather than through
+        // `probe_sum` from probe `both`: that restarts the position pipeline and was 2–4%
+        // slower in alternating runs.)
         let (l, p, acc, mut cur) = if pa.most > both {
             (la, pa, &mut acc_a, cur_a)
         } else {
@@ -1091,7 +1087,6 @@ struct AnisoPlan {
     ok: f32x8,
     /// No probe can leave the kernels' range.
     in_range: bool,
-    texels: i32x8,
 }
 
 /// The probes of eight anisotropic lookups: lane l's probe i at (u, v) + ((i + ½)/n − ½)·(ax,
