@@ -4,7 +4,7 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let dir = tessera_fuzz::scratch();
     let name = dir.join("f.toml");
-    let Ok(mut sc) = tessera::scene::file::parse_scene(text, &name, &dir, &tessera_fuzz::scene_limits())
+    let Ok(mut sc) = tessera::io::scene::parse_scene(text, &name, &dir, &tessera_fuzz::scene_limits())
     else {
         return;
     };

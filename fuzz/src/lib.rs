@@ -57,8 +57,8 @@ pub fn exercise(r: tessera::Result<Loaded>) {
     if draw.instances.is_empty() || triangles > 20_000 {
         return;
     }
-    let camera = tessera::scene::file::auto_camera(&draw, 1.0);
-    draw.lights = tessera::scene::file::default_lights(&camera);
+    let camera = tessera::io::scene::auto_camera(&draw, 1.0);
+    draw.lights = tessera::io::scene::default_lights(&camera);
     draw.prepare_tangents();
     let settings = tessera::render::RenderSettings {
         width: 24,

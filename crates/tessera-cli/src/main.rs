@@ -10,7 +10,7 @@ use tessera::io::Limits;
 use tessera::output::{Clobber, ColorSpace};
 use tessera::raster::{Cull, Interpolation};
 use tessera::render::NormalMode;
-use tessera::scene::file::{load_scene_file, scene_from_model, SceneDescription};
+use tessera::io::scene::{load_scene_file, scene_from_model, SceneDescription};
 use tessera::scene::ShadingModel;
 use tessera::texture::Filter;
 
@@ -643,7 +643,7 @@ fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     s.max_samples = ctx.max_samples;
     s.validate()?;
     if let Some(spec) = &args.environment {
-        let env = tessera::scene::file::environment_from_image(spec, args.env_intensity, &limits)?;
+        let env = tessera::io::scene::environment_from_image(spec, args.env_intensity, &limits)?;
         scene.draw.environment = Some(std::sync::Arc::new(env));
     }
     if let Some(cs) = args.color_space {
@@ -1134,8 +1134,8 @@ fn render_problems(
         ..Default::default()
     };
     s.lines.width = 2.5;
-    let cam = tessera::scene::file::auto_camera(&dl, s.width as f32 / s.height as f32);
-    dl.lights = tessera::scene::file::default_lights(&cam);
+    let cam = tessera::io::scene::auto_camera(&dl, s.width as f32 / s.height as f32);
+    dl.lights = tessera::io::scene::default_lights(&cam);
     let (mut frame, _) = tessera::render::render(&dl, &cam, &s, None)?;
     // Legend: swatch and count per problem kind.
     let counts = [

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tessera::io::Limits;
 use tessera::render::{render, RenderSettings};
-use tessera::scene::file::scene_from_model;
+use tessera::io::scene::scene_from_model;
 
 /// Resident set size of this process in KiB (Linux), and its peak.
 fn rss_kib() -> (u64, u64) {

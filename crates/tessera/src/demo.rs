@@ -3,7 +3,7 @@
 //! It is an ordinary scene file, kept as text so it also documents the format.
 
 use crate::io::Limits;
-use crate::scene::file::{parse_scene, SceneDescription};
+use crate::io::scene::{parse_scene, SceneDescription};
 use crate::Result;
 use std::path::Path;
 

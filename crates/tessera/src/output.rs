@@ -2,8 +2,8 @@
 //! linear), chosen by extension. Files are written to a temporary file in the same folder and
 //! renamed into place, so an existing file is never left half-overwritten.
 
-use crate::math::{linear_to_srgb8, to_u8};
-use crate::render::Frame;
+use crate::math::{linear_to_srgb8, to_u8, Color};
+
 use crate::{Error, Result};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -38,6 +38,20 @@ impl FromStr for ColorSpace {
                 "unknown colour space '{s}' (expected srgb or linear)"
             )),
         }
+    }
+}
+
+/// A rendered image: linear RGB, row 0 at the top.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<Color>,
+}
+
+impl Frame {
+    pub fn pixel(&self, x: u32, y: u32) -> Color {
+        self.pixels[(y * self.width + x) as usize]
     }
 }
 

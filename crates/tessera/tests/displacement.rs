@@ -3,7 +3,7 @@
 use std::path::Path;
 use tessera::io::Limits;
 use tessera::render::render;
-use tessera::scene::file::parse_scene;
+use tessera::io::scene::parse_scene;
 
 /// Which pixels the sphere covers, with the given material keys and object keys.
 fn coverage(material: &str, object: &str) -> Vec<bool> {

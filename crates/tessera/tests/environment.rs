@@ -8,7 +8,7 @@ use std::sync::Arc;
 use tessera::io::Limits;
 use tessera::math::{Mat3, Vec3};
 use tessera::render::render;
-use tessera::scene::file::parse_scene;
+use tessera::io::scene::parse_scene;
 use tessera::texture::{
     test_image, DownsampleFilter, EnvImage, Environment, MipMap, Sampler, Wrap,
 };

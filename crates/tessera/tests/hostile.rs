@@ -174,7 +174,7 @@ fn non_finite_and_degenerate_geometry_never_makes_a_non_finite_pixel() {
             instances: vec![Instance::new(mesh.clone(), material, Mat4::IDENTITY)],
             ..Default::default()
         };
-        dl.lights = tessera::scene::file::default_lights(&cam);
+        dl.lights = tessera::io::scene::default_lights(&cam);
         let mut settings = RenderSettings {
             width: 96,
             height: 64,
@@ -507,7 +507,7 @@ fn fuzz_regressions_load_or_fail_cleanly() {
                 "scene" => {
                     let p = d.join(format!("{name}.toml"));
                     std::fs::write(&p, &bytes).unwrap();
-                    tessera::scene::file::load_scene_file(&p, &Limits::default()).map(|_| ())
+                    tessera::io::scene::load_scene_file(&p, &Limits::default()).map(|_| ())
                 }
                 other => panic!("unknown fuzz target folder '{other}'"),
             };

@@ -4,7 +4,7 @@
 use std::path::Path;
 use tessera::io::Limits;
 use tessera::render::{render, Frame};
-use tessera::scene::file::parse_scene;
+use tessera::io::scene::parse_scene;
 use tessera::texture::test_image::bumps_height;
 
 const W: u32 = 200;

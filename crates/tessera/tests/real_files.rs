@@ -6,7 +6,7 @@ mod common;
 use common::{check_golden, model};
 use tessera::io::{load_model, Limits};
 use tessera::render::{render, RenderSettings};
-use tessera::scene::file::scene_from_model;
+use tessera::io::scene::scene_from_model;
 
 fn settings() -> RenderSettings {
     RenderSettings {

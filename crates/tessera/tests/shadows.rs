@@ -9,7 +9,7 @@
 use std::path::Path;
 use tessera::io::Limits;
 use tessera::render::{render, Frame};
-use tessera::scene::file::parse_scene;
+use tessera::io::scene::parse_scene;
 
 const W: u32 = 256;
 

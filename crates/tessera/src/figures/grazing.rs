@@ -307,14 +307,14 @@ pub struct FilterResult {
 /// row-major).
 pub fn scene(
     layout: crate::texture::Layout,
-) -> crate::Result<crate::scene::file::SceneDescription> {
+) -> crate::Result<crate::io::scene::SceneDescription> {
     let text = match layout {
         crate::texture::Layout::RowMajor => SCENE.to_string(),
         crate::texture::Layout::Tiled => {
             SCENE.replace("wrap = \"repeat\"", "wrap = \"repeat\"\nlayout = \"tiled\"")
         }
     };
-    crate::scene::file::parse_scene(
+    crate::io::scene::parse_scene(
         &text,
         std::path::Path::new("scenes/grazing_plane.toml"),
         std::path::Path::new("."),

@@ -7,6 +7,7 @@ pub mod obj;
 pub mod off;
 pub mod ply;
 pub mod refs;
+pub mod scene;
 pub mod stl;
 pub mod write;
 

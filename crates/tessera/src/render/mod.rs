@@ -18,8 +18,6 @@ use crate::shading::{combine, gooch, light_terms, light_terms_shadowed, LightTer
 use crate::texture::{Filter, Space, TexCoordFn};
 use crate::{Error, Result};
 use rayon::prelude::*;
-use std::fmt;
-use std::str::FromStr;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 mod fast;
@@ -28,44 +26,9 @@ mod maps;
 pub mod shadow;
 mod shadow_lanes;
 
+pub use crate::output::Frame;
+pub use crate::shading::NormalMode;
 pub use maps::surface_derivatives;
-
-/// Which normal the shading models see (§10.2.2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum NormalMode {
-    /// Phong normal interpolation: Eq. 10.11's interpolated vertex normal, renormalised, and
-    /// the lighting evaluated per sample.
-    #[default]
-    Phong,
-    /// Gouraud: lighting evaluated at the vertices and its terms interpolated.
-    Gouraud,
-    /// The triangle's own plane normal: faceted.
-    Flat,
-}
-
-impl fmt::Display for NormalMode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            NormalMode::Phong => "phong",
-            NormalMode::Gouraud => "gouraud",
-            NormalMode::Flat => "flat",
-        })
-    }
-}
-
-impl FromStr for NormalMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "phong" | "smooth" | "per-pixel" => Ok(NormalMode::Phong),
-            "gouraud" | "per-vertex" => Ok(NormalMode::Gouraud),
-            "flat" | "faceted" => Ok(NormalMode::Flat),
-            _ => Err(format!(
-                "unknown normal mode '{s}' (expected phong, gouraud or flat)"
-            )),
-        }
-    }
-}
 
 /// Everything about how a frame is made, with documented defaults.
 #[derive(Clone, Debug)]
@@ -178,20 +141,6 @@ impl RenderSettings {
             return Err(Error::Parameter("threads must be at least 1".into()));
         }
         Ok(())
-    }
-}
-
-/// A rendered image: linear RGB, row 0 at the top.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Frame {
-    pub width: u32,
-    pub height: u32,
-    pub pixels: Vec<Color>,
-}
-
-impl Frame {
-    pub fn pixel(&self, x: u32, y: u32) -> Color {
-        self.pixels[(y * self.width + x) as usize]
     }
 }
 

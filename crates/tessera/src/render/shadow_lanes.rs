@@ -161,7 +161,7 @@ material = "m"
 
     #[test]
     fn lanes_match_the_scalar_lookup_bit_for_bit() {
-        let d = crate::scene::file::parse_scene(
+        let d = crate::io::scene::parse_scene(
             SCENE,
             std::path::Path::new("shadows.toml"),
             std::path::Path::new("."),

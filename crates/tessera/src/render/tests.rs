@@ -424,7 +424,7 @@ material = "ground"
 
 #[test]
 fn run_shaders_give_the_general_paths_image() {
-    let d = crate::scene::file::parse_scene(
+    let d = crate::io::scene::parse_scene(
         RUN_SHADER_SCENE,
         std::path::Path::new("run-shaders.toml"),
         std::path::Path::new("."),
@@ -489,7 +489,7 @@ uv_scale = 0.25
 material = "checker"
 "#
         );
-        let d = crate::scene::file::parse_scene(
+        let d = crate::io::scene::parse_scene(
             &text,
             std::path::Path::new("grazing.toml"),
             std::path::Path::new("."),

@@ -3,6 +3,7 @@
 //! point) for the shading models of §10.2.
 
 use crate::math::{Color, Mat4, Vec3};
+use crate::{Error, Result};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LightKind {
@@ -32,7 +33,7 @@ pub struct Light {
     pub range: Option<f32>,
     /// Shadow-map set-up (§11.4.4); None: the light casts no shadows (unless the frame asks
     /// for them on every light).
-    pub shadow: Option<crate::render::shadow::ShadowSettings>,
+    pub shadow: Option<ShadowSettings>,
 }
 
 impl Default for Light {
@@ -109,6 +110,94 @@ impl Light {
                 (l, self.color * (self.intensity * att))
             }
         }
+    }
+}
+
+/// How the 0/1 shadow tests around the projected point are averaged (percentage-closer
+/// filtering).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pcf {
+    /// k×k taps at whole-texel offsets around the nearest texel (k odd; 1 is a single test).
+    Box(u32),
+    /// `taps` points of a fixed Poisson-disk pattern (minimum spacing, deterministic) scaled to
+    /// `radius` texels.
+    Poisson { taps: u32, radius: f32 },
+}
+
+/// Which region a directional light's orthographic map covers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShadowFit {
+    /// The bounding sphere of everything drawn (stable as the camera moves; the default).
+    Scene,
+    /// The part of the scene's bounding box inside the camera's view frustum (sharper when the
+    /// camera sees only part of a large scene).
+    View,
+    /// A square of half-side `half_extent` around `center`, seen from `center + l·distance`
+    /// (l toward the light) with depth range [near, far]: the peer's convention.
+    Explicit {
+        center: Vec3,
+        half_extent: f32,
+        distance: f32,
+        near: f32,
+        far: f32,
+    },
+}
+
+/// A light's shadow-map set-up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowSettings {
+    /// Texels on a side (per cube face for point lights).
+    pub resolution: u32,
+    /// Constant part of ε in world units; None: one shadow texel's world size at the point.
+    pub bias: Option<f32>,
+    /// Slope-scaled part of ε, in shadow texels per unit of tan θ.
+    pub slope_bias: f32,
+    pub pcf: Pcf,
+    pub fit: ShadowFit,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        ShadowSettings {
+            resolution: 2048,
+            bias: None,
+            slope_bias: 1.0,
+            pcf: Pcf::Box(3),
+            fit: ShadowFit::Scene,
+        }
+    }
+}
+
+/// The largest shadow map side accepted (per face).
+pub const MAX_SHADOW_RESOLUTION: u32 = 16384;
+
+impl ShadowSettings {
+    pub fn validate(&self) -> Result<()> {
+        if self.resolution == 0 || self.resolution > MAX_SHADOW_RESOLUTION {
+            return Err(Error::Parameter(format!(
+                "shadow map resolution must be in 1..={MAX_SHADOW_RESOLUTION}, got {}",
+                self.resolution
+            )));
+        }
+        match self.pcf {
+            Pcf::Box(k) if k == 0 || k % 2 == 0 || k > 33 => {
+                return Err(Error::Parameter(format!(
+                    "PCF kernel size must be odd and at most 33, got {k}"
+                )))
+            }
+            Pcf::Poisson { taps, radius }
+                if taps == 0 || taps > 64 || !(radius.is_finite() && radius >= 0.0) =>
+            {
+                return Err(Error::Parameter(format!(
+                    "Poisson PCF needs 1..=64 taps and a radius ≥ 0, got {taps} taps, radius {radius}"
+                )))
+            }
+            _ => {}
+        }
+        if !self.slope_bias.is_finite() || self.bias.is_some_and(|b| !b.is_finite()) {
+            return Err(Error::Parameter("shadow bias must be finite".into()));
+        }
+        Ok(())
     }
 }
 

@@ -1,30 +1,11 @@
 //! Materials: which shading model of §10.2 a surface uses and its parameters.
 
 use crate::math::{Color, Mat3, Vec2, Vec3, Vec4};
+pub use crate::shading::model::{NormalMode, ShadingModel};
 use crate::texture::procedural::ProceduralTexture;
 use crate::texture::{CubeMap, Footprint, MipMap, Sampler, Space, TexCoordFn};
-use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
-
-/// The shading models (§10.2, and the Lambertian model it builds on).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum ShadingModel {
-    /// The surface colour as it is, no lighting.
-    Unlit,
-    /// Diffuse only: c = c_r (c_a + Σ c_l max(0, n·l)).
-    Lambert,
-    /// Lambert plus the Phong highlight with the reflected vector r (Eqs. 10.5–10.6).
-    Phong,
-    /// Lambert plus the Blinn-Phong highlight with the half vector h (Eqs. 10.7–10.9).
-    #[default]
-    BlinnPhong,
-    /// Cool-to-warm (Gooch) shading (§10.3.2): k_w = (1 + n·l)/2, c = k_w c_w + (1 − k_w) c_c.
-    Gooch,
-    /// Cel (toon) shading: the diffuse factor n·l quantised to `bands` levels and a hard-edged
-    /// Blinn-Phong highlight.
-    Toon,
-}
 
 /// The image data a binding reads.
 #[derive(Clone, Debug)]
@@ -268,7 +249,7 @@ pub struct Material {
     /// Metal: the highlight takes the surface colour (c_p = c_r), as Eq. 10.9's note says.
     pub metal: bool,
     /// Which normal this material is shaded with; None: the frame's setting.
-    pub normals: Option<crate::render::NormalMode>,
+    pub normals: Option<NormalMode>,
     /// Whether the frame's lines (silhouettes, creases, …) are drawn on surfaces of this
     /// material (default true).
     pub lines: bool,
@@ -393,34 +374,4 @@ pub fn metallic_roughness_to_phong(
 pub fn roughness_to_exponent(roughness: f32) -> f32 {
     let alpha = roughness.clamp(0.03, 1.0).powi(2);
     (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 4096.0)
-}
-
-impl fmt::Display for ShadingModel {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            ShadingModel::Unlit => "unlit",
-            ShadingModel::Lambert => "lambert",
-            ShadingModel::Phong => "phong",
-            ShadingModel::BlinnPhong => "blinn-phong",
-            ShadingModel::Gooch => "gooch",
-            ShadingModel::Toon => "toon",
-        })
-    }
-}
-
-impl FromStr for ShadingModel {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().replace('_', "-").as_str() {
-            "unlit" => Ok(ShadingModel::Unlit),
-            "lambert" | "diffuse" => Ok(ShadingModel::Lambert),
-            "phong" => Ok(ShadingModel::Phong),
-            "blinn-phong" | "blinnphong" | "blinn" => Ok(ShadingModel::BlinnPhong),
-            "gooch" | "cool-to-warm" => Ok(ShadingModel::Gooch),
-            "toon" | "cel" => Ok(ShadingModel::Toon),
-            _ => Err(format!(
-                "unknown shading model '{s}' (expected unlit, lambert, phong, blinn-phong, gooch or toon)"
-            )),
-        }
-    }
 }

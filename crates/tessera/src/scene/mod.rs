@@ -3,7 +3,6 @@
 //! transforms into a draw list in world space.
 
 pub mod camera;
-pub mod file;
 pub mod light;
 pub mod material;
 

@@ -3,7 +3,10 @@
 //! colours into the pixel colour (Eq. 10.9).
 
 use crate::math::{Color, Vec3};
-use crate::scene::{Light, ShadingModel};
+use crate::scene::light::Light;
+
+pub mod model;
+pub use model::{NormalMode, ShadingModel};
 
 /// The two light factors of Eq. 10.9, c = c_r·diffuse + c_p·specular:
 /// diffuse = c_a + Σ c_l max(0, n·l) and specular = Σ c_l (highlight)^p.

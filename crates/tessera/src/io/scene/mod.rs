@@ -5,18 +5,18 @@
 //! Unknown keys are errors (a misspelt key should not be silently ignored). Relative paths are
 //! resolved against the scene file's folder.
 
-use super::camera::look_at;
-use super::{
-    Camera, DrawList, Light, LightKind, Material, PlacedCamera, Projection, ShadingModel,
-    TextureBinding,
-};
 use crate::io::{self, Limits};
 use crate::math::{Mat3, Mat4, Vec3, Vec4};
 use crate::mesh::generate;
 use crate::output::ColorSpace;
 use crate::raster::{Cull, Interpolation};
-use crate::render::shadow::{Pcf, ShadowFit, ShadowSettings};
-use crate::render::{NormalMode, RenderSettings};
+use crate::render::RenderSettings;
+use crate::scene::camera::look_at;
+use crate::scene::light::{Pcf, ShadowFit, ShadowSettings};
+use crate::scene::{
+    Camera, DrawList, Light, LightKind, Material, PlacedCamera, Projection, TextureBinding,
+};
+use crate::shading::{NormalMode, ShadingModel};
 use crate::scene::material::{
     BumpMap, Channel, MapSource, NormalMap, NormalSpace, ParamMap, ShininessMapping,
 };
