@@ -606,7 +606,7 @@ fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         s.lines.crease_angle_deg = a;
     }
     if let Some(a) = args.max_aniso {
-        if !(a >= 1.0) {
+        if a.is_nan() || a < 1.0 {
             bail!("--max-aniso must be at least 1, got {a}");
         }
         s.max_aniso = Some(a);

@@ -29,7 +29,7 @@
 //! ```
 
 // No unwrap, expect or panic outside tests: input reaches almost everything here, and bad
-// input must come back as an `Error` (issue 8). `cargo clippy` enforces it.
+// input must come back as an `Error`. `cargo clippy` enforces it.
 #![cfg_attr(
     not(test),
     deny(
@@ -40,6 +40,9 @@
         clippy::unimplemented
     )
 )]
+// `!(x > 0.0)` is how this code says "x is positive, and not NaN": the negated comparison is
+// the point, not a readability slip.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod demo;
 pub mod error;

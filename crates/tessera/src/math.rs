@@ -77,6 +77,7 @@ pub fn linear_to_srgb8(c: f32) -> u8 {
 
 /// Quantise a value in [0,1] to 8 bits with rounding (NaN → 0).
 #[inline]
+#[allow(clippy::manual_clamp)] // max-then-min maps NaN to 0; clamp would keep it
 pub fn to_u8(c: f32) -> u8 {
     // `max` takes 0 for NaN; the sum lies in [0.5, 255.5], so the i32 cast is exact and the
     // u8 one a truncation. Written without branches so slices of values convert in SIMD lanes.

@@ -201,12 +201,24 @@ pub fn write_frame_with(
             .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
         }
         Format::Exr => {
+            use exr::prelude::{
+                Encoding, Image, LineOrder, SpecificChannels, Vec2, WritableImage,
+            };
             let w = frame.width as usize;
-            exr::prelude::write_rgb_file(tmp, w, frame.height as usize, |x, y| {
-                let c = frame.pixels[y * w + x];
+            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+                let c: Color = frame.pixels[y * w + x];
                 (c.x, c.y, c.z)
-            })
-            .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
+            });
+            // Blocks in increasing order (still compressed in parallel): the same frame
+            // always gives the same bytes, as a PNG does.
+            let encoding = Encoding {
+                line_order: LineOrder::Increasing,
+                ..Encoding::FAST_LOSSLESS
+            };
+            Image::from_encoded_channels((w, frame.height as usize), encoding, channels)
+                .write()
+                .to_file(tmp)
+                .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
         }
     })
 }

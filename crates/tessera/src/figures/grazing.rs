@@ -122,6 +122,7 @@ fn row_average(cam: &Cam, sy: f64, x0: f64, x1: f64) -> f64 {
 }
 
 /// Gauss–Legendre nodes and weights on [−1, 1], 8 points.
+#[allow(clippy::excessive_precision)] // the published 8-point nodes and weights, digit for digit
 const GL8: [(f64, f64); 8] = [
     (-0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
     (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
@@ -168,7 +169,7 @@ fn pixel_average(cam: &Cam, px: u32, py: u32) -> f64 {
                 }
             }
         }
-    } else if let Some(_) = z_at(y1) {
+    } else if z_at(y1).is_some() {
         // The horizon passes through the pixel: only the lower part sees the plane (and the plane
         // ends long before, at z = −200); the cut at the far edge is enough.
         cuts.push(cam.sy_of_z(-HALF));

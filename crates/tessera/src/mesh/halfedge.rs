@@ -101,7 +101,7 @@ impl HalfEdgeMesh {
     pub fn face_neighbours(&self, f: u32) -> [Option<u32>; 3] {
         [0, 1, 2].map(|k| {
             let t = self.twin[(3 * f + k) as usize];
-            (t != NONE).then(|| t / 3)
+            (t != NONE).then_some(t / 3)
         })
     }
 

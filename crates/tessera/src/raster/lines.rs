@@ -233,7 +233,7 @@ pub fn coverage(seg: &Segment, p: Vec2, half_width: f32) -> Option<(f32, f32)> {
     };
     let dist = (seg.a + d * t - p).length();
     let c = (half_width + 0.5 - dist).clamp(0.0, 1.0);
-    (c > 0.0).then(|| (c, seg.za + (seg.zb - seg.za) * t))
+    (c > 0.0).then_some((c, seg.za + (seg.zb - seg.za) * t))
 }
 
 #[cfg(test)]

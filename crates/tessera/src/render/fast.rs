@@ -7,11 +7,11 @@
 //! order, so results differ by float rounding).
 
 use super::fast_lit::FastLit;
-use super::{RenderSettings, ShadeCtx};
+use super::ShadeCtx;
 use crate::math::{Color, Mat3, Vec4};
 use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
-use crate::scene::{DrawList, Instance, ShadingModel};
+use crate::scene::{DrawList, Instance, Material, ShadingModel};
 use crate::texture::lanes::{PointSampler, Points8, F8, LANES};
 use crate::texture::{Filter, TexCoordFn};
 use wide::f32x8;
@@ -23,14 +23,15 @@ pub(crate) enum RunShader<'a> {
 }
 
 impl<'a> RunShader<'a> {
+    /// The run shader for `inst`, whose material as the frame resolved it is `mat`.
     pub(crate) fn for_instance(
         inst: &'a Instance,
-        s: &RenderSettings,
+        mat: &'a Material,
         dl: &DrawList,
     ) -> Option<Self> {
-        FastUnlit::for_instance(inst, s)
+        FastUnlit::for_instance(inst, mat)
             .map(RunShader::Unlit)
-            .or_else(|| FastLit::for_instance(inst, s, dl).map(RunShader::Lit))
+            .or_else(|| FastLit::for_instance(inst, mat, dl).map(RunShader::Lit))
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -68,9 +69,8 @@ pub(crate) struct FastUnlit<'a> {
 }
 
 impl<'a> FastUnlit<'a> {
-    fn for_instance(inst: &'a Instance, s: &RenderSettings) -> Option<Self> {
-        let m = &inst.material;
-        let model = s.shading_override.unwrap_or(m.model);
+    fn for_instance(inst: &'a Instance, m: &'a Material) -> Option<Self> {
+        let model = m.model;
         let tb = m.base_color_texture.as_ref()?;
         let simple = model == ShadingModel::Unlit
             && inst.mesh.colors.is_none()
@@ -85,7 +85,7 @@ impl<'a> FastUnlit<'a> {
         if !simple {
             return None;
         }
-        let sampler = super::maps::sampler_of(tb, s);
+        let sampler = tb.sampler;
         Some(FastUnlit {
             tex: PointSampler::new(sampler, tb.flat()?),
             footprint: !matches!(sampler.filter, Filter::Nearest | Filter::Bilinear),

@@ -5,11 +5,12 @@
 //! does not vectorise is done lane by lane: the barycentrics (integer edge functions through
 //! f64), shadow-map lookups, point and spot lights, non-integer exponents.
 
-use super::{geometric_normal, NormalMode, RenderSettings, ShadeCtx};
+use super::fragment::geometric_normal;
+use super::{NormalMode, ShadeCtx};
 use crate::math::{fast_powf, Color, Mat3, Vec3};
 use crate::raster::setup::SetupTri;
 use crate::raster::vertex::{var, ClipVertex};
-use crate::scene::{DrawList, Instance, Light, LightKind, ShadingModel};
+use crate::scene::{DrawList, Instance, Light, LightKind, Material, ShadingModel};
 use crate::texture::lanes::{PointSampler, Points8, F8, LANES};
 use crate::texture::TexCoordFn;
 use wide::f32x8;
@@ -157,24 +158,24 @@ fn powf_lanes(x: f32x8, p: f32) -> f32x8 {
 /// shadow maps, no other maps, no vertex colours, no environment.
 pub(crate) struct FastLit<'a> {
     tex: Option<PointSampler<'a>>,
-    inst: &'a Instance,
+    /// The material as the frame resolved it.
+    mat: &'a Material,
     model: ShadingModel,
 }
 
 impl<'a> FastLit<'a> {
     pub(crate) fn for_instance(
         inst: &'a Instance,
-        s: &RenderSettings,
+        m: &'a Material,
         dl: &DrawList,
     ) -> Option<Self> {
-        let m = &inst.material;
-        let model = s.shading_override.unwrap_or(m.model);
+        let model = m.model;
         let lit = matches!(
             model,
             ShadingModel::Lambert | ShadingModel::Phong | ShadingModel::BlinnPhong
         );
         let simple = lit
-            && m.normals.unwrap_or(s.normals) == NormalMode::Phong
+            && m.normals.unwrap_or_default() == NormalMode::Phong
             && inst.mesh.colors.is_none()
             && inst.mesh.normals.is_some()
             && dl.environment.is_none()
@@ -198,13 +199,14 @@ impl<'a> FastLit<'a> {
                 {
                     return None;
                 }
-                Some(PointSampler::new(
-                    super::maps::sampler_of(tb, s),
-                    tb.flat()?,
-                ))
+                Some(PointSampler::new(tb.sampler, tb.flat()?))
             }
         };
-        Some(FastLit { tex, inst, model })
+        Some(FastLit {
+            tex,
+            mat: m,
+            model,
+        })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -220,7 +222,7 @@ impl<'a> FastLit<'a> {
         texels: &mut u64,
     ) {
         debug_assert_eq!(out.len(), (sx1 - sx0).max(0) as usize);
-        let mat = &self.inst.material;
+        let mat = self.mat;
         let sp = f32x8::splat;
         let zero = sp(0.0);
         let v = tri.v.map(|i| &ctx.pool[i as usize]);
@@ -369,11 +371,11 @@ impl<'a> FastLit<'a> {
         let zero = f32x8::splat(0.0);
         let mut diffuse = ambient;
         let mut specular = V3::splat(Vec3::ZERO);
-        let shininess = self.inst.material.shininess;
+        let shininess = self.mat.shininess;
         for (k, light) in ctx.dl.lights.iter().enumerate() {
             // Toward the light and its colour; lanes where the colour is zero add nothing.
             let (l, c_l, mut on) = light_at(light, p, lanes);
-            let shadow = ctx.shadows.get(k).and_then(|m| m.as_ref());
+            let shadow = ctx.shadows.get(k);
             let mut vis = f32x8::splat(1.0);
             if let Some(m) = shadow {
                 vis = m.visibility_lanes(&[p.x, p.y, p.z], g, &[l.x, l.y, l.z]);

@@ -23,6 +23,7 @@ use crate::raster::setup::Viewport;
 use crate::raster::tile::{rasterize_tile, NO_TRIANGLE};
 use crate::raster::vertex::{ClipVertex, NV};
 use crate::scene::{DrawList, Light, LightKind, PlacedCamera};
+use crate::shading::ShadowQuery;
 use crate::Result;
 use rayon::prelude::*;
 
@@ -377,6 +378,33 @@ thread_local! {
     /// Depth images of the last frame's shadow maps, kept for their memory.
     pub(crate) static DEPTH_SCRATCH: std::cell::RefCell<Vec<Vec<f32>>> =
         const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// A frame's shadow maps, one per light (None for a light that casts no shadow), as the
+/// shading code's [`ShadowQuery`].
+#[derive(Clone, Copy)]
+pub(crate) struct ShadowMaps<'a>(pub(crate) &'a [Option<ShadowMap>]);
+
+impl<'a> ShadowMaps<'a> {
+    /// Light k's map, if it has one.
+    #[inline]
+    pub(crate) fn get(&self, k: usize) -> Option<&'a ShadowMap> {
+        self.0.get(k).and_then(Option::as_ref)
+    }
+}
+
+impl ShadowQuery for ShadowMaps<'_> {
+    #[inline]
+    fn visibility(&self, light: usize, p: Vec3, g: Vec3, l: Vec3) -> f32 {
+        match self.get(light) {
+            Some(m) => m.visibility(p, g, l),
+            None => 1.0,
+        }
+    }
+    #[inline]
+    fn casts_shadows(&self, light: usize) -> bool {
+        self.get(light).is_some()
+    }
 }
 
 /// Gives the maps' depth images back for the next frame's shadow pass.

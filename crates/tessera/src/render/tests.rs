@@ -4,7 +4,8 @@ use super::*;
 use crate::math::{Mat4, Vec3, Vec4};
 use crate::mesh::Mesh;
 use crate::raster::setup::{setup_triangle, Viewport};
-use crate::scene::{camera::look_at, Camera, Material, PlacedCamera};
+use crate::raster::vertex::{var, NV};
+use crate::scene::{camera::look_at, Camera, Instance, Material, PlacedCamera, ShadingModel};
 use std::sync::Arc;
 
 const FOV: f32 = std::f32::consts::FRAC_PI_2;
@@ -434,8 +435,9 @@ fn run_shaders_give_the_general_paths_image() {
     assert!(d.warnings.is_empty(), "{:?}", d.warnings);
     let s = &d.settings;
     // Every instance takes a run shader (else the comparison would be of one path with itself).
-    for inst in &d.draw.instances {
-        assert!(fast::RunShader::for_instance(inst, s, &d.draw).is_some());
+    let materials = resolve_materials(&d.draw, s);
+    for (inst, mat) in d.draw.instances.iter().zip(&materials) {
+        assert!(fast::RunShader::for_instance(inst, mat, &d.draw).is_some());
     }
     let (fast, _) = render(&d.draw, &d.camera, s, None).unwrap();
     let general = RenderSettings {
@@ -497,8 +499,9 @@ material = "checker"
         )
         .unwrap();
         let s = &d.settings;
+        let materials = resolve_materials(&d.draw, s);
         assert!(matches!(
-            fast::RunShader::for_instance(&d.draw.instances[0], s, &d.draw),
+            fast::RunShader::for_instance(&d.draw.instances[0], &materials[0], &d.draw),
             Some(fast::RunShader::Unlit(_))
         ));
         let (fast, _) = render(&d.draw, &d.camera, s, None).unwrap();

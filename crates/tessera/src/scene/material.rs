@@ -347,6 +347,28 @@ impl Material {
             || self.bump_map.is_some()
     }
 
+    /// Calls `f` on every texture binding the material reads (colour, parameter, normal and
+    /// bump maps), as a frame applies its sampler overrides.
+    pub fn for_each_binding_mut(&mut self, mut f: impl FnMut(&mut TextureBinding)) {
+        let maps = [
+            self.specular_map.as_mut(),
+            self.shininess_map.as_mut().map(|m| &mut m.0),
+            self.occlusion_map.as_mut().map(|m| &mut m.0),
+            self.emission_map.as_mut(),
+            self.bump_map.as_mut().map(|b| &mut b.height),
+        ];
+        let from_maps = maps.into_iter().flatten().filter_map(|pm| match &mut pm.source {
+            MapSource::Texture(tb) => Some(tb),
+            MapSource::Procedural(_) => None,
+        });
+        let direct = [
+            self.base_color_texture.as_mut(),
+            self.metallic_roughness.as_mut().map(|m| &mut m.texture),
+            self.normal_map.as_mut().map(|m| &mut m.texture),
+        ];
+        direct.into_iter().flatten().chain(from_maps).for_each(&mut f);
+    }
+
     /// Whether shading needs the surface's tangent frame (normal or bump maps).
     pub fn needs_tangent_frame(&self) -> bool {
         self.normal_map.is_some() || self.bump_map.is_some()

@@ -1,12 +1,20 @@
-//! The shading models of §10.2, written once for every backend: given the unit normal n, the
-//! unit vector e toward the eye and the lights, the light terms; combined with the material's
-//! colours into the pixel colour (Eq. 10.9).
+//! Shading, written once for every backend. A backend that finds a surface fills a
+//! [`SurfacePoint`]; [`shade`] turns it, its material and the lights into a colour. Below
+//! that: the shading models of §10.2 (given the unit normal n, the unit vector e toward the
+//! eye and the lights, the light terms, combined with the material's colours by Eq. 10.9),
+//! the texture applications of §11.4 ([`maps`]) and the shading modes ([`model`]).
 
 use crate::math::{Color, Vec3};
 use crate::scene::light::Light;
 
+pub mod maps;
+mod material;
 pub mod model;
+mod surface;
+
+pub use material::{shade, vertex_light};
 pub use model::{NormalMode, ShadingModel};
+pub use surface::{Lighting, ShadowQuery, SurfaceNeeds, SurfacePoint, Unshadowed, UvSet};
 
 /// The two light factors of Eq. 10.9, c = c_r·diffuse + c_p·specular:
 /// diffuse = c_a + Σ c_l max(0, n·l) and specular = Σ c_l (highlight)^p.

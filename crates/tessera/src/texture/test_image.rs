@@ -224,7 +224,7 @@ pub fn tiles(size: u32, tiles: u32, sub: u32) -> Texture {
             let mut h = (ti * 73_856_093) ^ (tj * 19_349_663);
             h = (h ^ (h >> 7)) & 0xFF_FFFF;
             let ch = |shift: i64| (64 + ((h >> shift) & 0xFF) * 191 / 255) as f64;
-            let fine = ((i / spx) + (j / spx)) % 2 == 0;
+            let fine = ((i / spx) + (j / spx)).is_multiple_of(2);
             let k = if fine { 1.15 } else { 0.85 };
             let line = (i % tpx) < 2 || (j % tpx) < 2;
             // numpy's rint rounds half to even.

@@ -1,81 +1,76 @@
 //! Texture applications at a sample (§11.4.1–11.4.2): material parameters read from maps, the
 //! surface's tangent frame, and normals perturbed by normal and bump maps.
 
-use super::{point_in, Fragment, RenderSettings};
-use crate::math::{Mat3, Vec2, Vec3, Vec4};
-use crate::raster::vertex::{var, ClipVertex};
-use crate::scene::material::{BumpMap, MapSource, NormalMap, NormalSpace, ParamMap};
-use crate::scene::{Instance, ProceduralBinding, TextureBinding};
+use super::{SurfacePoint, UvSet};
+use crate::math::{Mat3, Mat4, Vec2, Vec3, Vec4};
+use crate::scene::material::{BumpMap, MapSource, NormalMap, NormalSpace, ParamMap, TextureImage};
+use crate::scene::{ProceduralBinding, TextureBinding};
 use crate::texture::{Footprint, Space, TexCoordFn};
 
 /// The binding's texture coordinates and footprint at the sample, after M_T (None for a cube
 /// texture, which is read by direction).
 #[inline]
-pub(crate) fn binding_coords(
-    tb: &TextureBinding,
-    f: &Fragment,
-    v: [&ClipVertex; 3],
-    inst: &Instance,
-) -> Option<(Vec2, Footprint)> {
+pub fn binding_coords(tb: &TextureBinding, sp: &SurfacePoint) -> Option<(Vec2, Footprint)> {
     let (uv, fp) = match tb.coords {
         TexCoordFn::Cube(_) => return None,
         TexCoordFn::Uv(set) => {
-            let at = if set == 1 { var::UV1 } else { var::UV0 };
-            let (uv, dx, dy) = f.uv_with_derivatives(v, at);
-            (uv, Footprint { dx, dy })
+            let t = sp.uv_set(set);
+            (t.uv, t.footprint)
         }
         ref func => {
-            let (p, dpdx, dpdy) = point_in(tb.space, f, v, inst);
+            let (p, dpdx, dpdy) = sp.point_in(tb.space);
             func.eval(p, dpdx, dpdy)
         }
     };
     Some(tb.transform_footprint(uv, &fp))
 }
 
-/// The sampler a binding reads with, the frame's overrides applied.
+/// Reads a material's texture at the surface point: coordinates and footprint from the
+/// binding's coordinate function, then M_T, then its sampler.
 #[inline]
-pub(crate) fn sampler_of(tb: &TextureBinding, s: &RenderSettings) -> crate::texture::Sampler {
-    let mut sampler = tb.sampler;
-    if let Some(filter) = s.filter_override {
-        sampler.filter = filter;
+pub fn sample_binding(tb: &TextureBinding, sp: &SurfacePoint, texels: &mut u64) -> Vec4 {
+    match &tb.texture {
+        TextureImage::Cube(cube) => {
+            let m = match tb.coords {
+                TexCoordFn::Cube(m) => m,
+                _ => Mat4::IDENTITY,
+            };
+            let (p, dpdx, dpdy) = sp.point_in(tb.space);
+            let d = m.transform_point3(p);
+            cube.sample(
+                &tb.sampler,
+                d,
+                m.transform_vector3(dpdx),
+                m.transform_vector3(dpdy),
+                texels,
+            )
+        }
+        TextureImage::Flat(mip) => {
+            let (uv, fp) = binding_coords(tb, sp).unwrap_or_default();
+            tb.sampler.sample_counted(mip, uv, &fp, texels)
+        }
     }
-    if let Some(a) = s.max_aniso {
-        sampler.max_aniso = a;
-    }
-    sampler
 }
 
 /// The flat texture of `tb` at `uv` with footprint `fp` (transparent black for a cube).
 #[inline]
-fn read_flat(
-    tb: &TextureBinding,
-    uv: Vec2,
-    fp: &Footprint,
-    s: &RenderSettings,
-    texels: &mut u64,
-) -> Vec4 {
+fn read_flat(tb: &TextureBinding, uv: Vec2, fp: &Footprint, texels: &mut u64) -> Vec4 {
     match tb.flat() {
-        Some(mip) => sampler_of(tb, s).sample_counted(mip, uv, fp, texels),
+        Some(mip) => tb.sampler.sample_counted(mip, uv, fp, texels),
         None => Vec4::ZERO,
     }
 }
 
 /// A procedural binding's input point: M·p (solid) or M·(u, v, 0).
 #[inline]
-pub(crate) fn procedural_point(
-    pb: &ProceduralBinding,
-    f: &Fragment,
-    v: [&ClipVertex; 3],
-    inst: &Instance,
-) -> Vec3 {
+pub fn procedural_point(pb: &ProceduralBinding, sp: &SurfacePoint) -> Vec3 {
     let q = if pb.solid {
-        let p = f.interp3(v, var::POS);
         match pb.space {
-            Space::World => p,
-            Space::Object => inst.object_from_world.transform_point3(p),
+            Space::World => sp.p,
+            Space::Object => sp.instance.object_from_world.transform_point3(sp.p),
         }
     } else {
-        Vec3::new(f.interp(v, var::UV0), f.interp(v, var::UV0 + 1), 0.0)
+        sp.uv[0].uv.extend(0.0)
     };
     pb.matrix.transform_point3(q)
 }
@@ -87,27 +82,17 @@ fn finish(pm: &ParamMap, c: Vec4) -> Vec4 {
 
 /// A parameter map's value at the sample (RGBA; a selected channel is splatted).
 #[inline]
-pub(crate) fn eval_param(
-    pm: &ParamMap,
-    f: &Fragment,
-    v: [&ClipVertex; 3],
-    inst: &Instance,
-    s: &RenderSettings,
-    texels: &mut u64,
-) -> Vec4 {
+pub fn eval_param(pm: &ParamMap, sp: &SurfacePoint, texels: &mut u64) -> Vec4 {
     let raw = match &pm.source {
-        MapSource::Texture(tb) => super::sample_binding(tb, f, v, inst, s, texels),
-        MapSource::Procedural(pb) => pb
-            .texture
-            .eval(procedural_point(pb, f, v, inst))
-            .extend(1.0),
+        MapSource::Texture(tb) => sample_binding(tb, sp, texels),
+        MapSource::Procedural(pb) => pb.texture.eval(procedural_point(pb, sp)).extend(1.0),
     };
     finish(pm, raw)
 }
 
 /// A scalar parameter: the selected channel, or the mean of RGB.
 #[inline]
-pub(crate) fn scalar(c: Vec4) -> f32 {
+pub fn scalar(c: Vec4) -> f32 {
     ParamMap::scalar(c)
 }
 
@@ -143,24 +128,16 @@ fn square_up(n: Vec3, tangent: Vec3, w: f32) -> Option<(Vec3, Vec3)> {
 fn tangent_frame(
     tb: &TextureBinding,
     n: Vec3,
-    f: &Fragment,
-    v: [&ClipVertex; 3],
-    inst: &Instance,
+    sp: &SurfacePoint,
     fp: &Footprint,
 ) -> Option<(Vec3, Vec3)> {
-    if matches!(tb.coords, TexCoordFn::Uv(0)) && inst.mesh.tangents.is_some() {
-        let t = f.interp3(v, var::TANGENT);
-        let w = if f.interp(v, var::TANGENT + 3) < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
-        if let Some(frame) = square_up(n, t, w) {
+    if let (TexCoordFn::Uv(0), Some(t)) = (tb.coords, sp.tangent) {
+        let w = if t.w < 0.0 { -1.0 } else { 1.0 };
+        if let Some(frame) = square_up(n, t.truncate(), w) {
             return Some(frame);
         }
     }
-    let (_, dpdx, dpdy) = f.pos_with_derivatives(v);
-    let (pu, pv) = surface_derivatives(dpdx, dpdy, fp)?;
+    let (pu, pv) = surface_derivatives(sp.dpdx, sp.dpdy, fp)?;
     let w = if n.cross(pu).dot(pv) < 0.0 { -1.0 } else { 1.0 };
     square_up(n, pu, w)
 }
@@ -168,19 +145,11 @@ fn tangent_frame(
 /// The normal read from a normal map at the sample, from unit normal n (facing the side the
 /// vertex normals face).
 #[inline]
-pub(crate) fn apply_normal_map(
-    nm: &NormalMap,
-    n: Vec3,
-    f: &Fragment,
-    v: [&ClipVertex; 3],
-    inst: &Instance,
-    s: &RenderSettings,
-    texels: &mut u64,
-) -> Vec3 {
-    let Some((uv, fp)) = binding_coords(&nm.texture, f, v, inst) else {
+pub fn apply_normal_map(nm: &NormalMap, n: Vec3, sp: &SurfacePoint, texels: &mut u64) -> Vec3 {
+    let Some((uv, fp)) = binding_coords(&nm.texture, sp) else {
         return n;
     };
-    let c = read_flat(&nm.texture, uv, &fp, s, texels);
+    let c = read_flat(&nm.texture, uv, &fp, texels);
     let m = Vec3::new(
         (2.0 * c.x - 1.0) * nm.scale,
         (2.0 * c.y - 1.0) * nm.scale,
@@ -193,8 +162,8 @@ pub(crate) fn apply_normal_map(
         return if m.z > 0.0 { n } else { -n };
     }
     let out = match nm.space {
-        NormalSpace::Object => inst.normal_matrix * m,
-        NormalSpace::Tangent => match tangent_frame(&nm.texture, n, f, v, inst, &fp) {
+        NormalSpace::Object => sp.instance.normal_matrix * m,
+        NormalSpace::Tangent => match tangent_frame(&nm.texture, n, sp, &fp) {
             Some((t, b)) => t * m.x + b * m.y + n * m.z,
             None => return n,
         },
@@ -208,19 +177,10 @@ pub(crate) fn apply_normal_map(
 /// to first order n' ∝ n + (s/A)(h_u (n × p_v) − h_v (n × p_u)) (Blinn 1978), h_u and h_v by
 /// central differences. For a solid procedural height h(q), q = M·p: n' ∝ n − s ∇_S h, with
 /// the surface gradient ∇_S h = ∇h − (∇h·n)n and ∇h = (∂q/∂p)ᵀ ∇_q h.
-#[allow(clippy::too_many_arguments)]
 #[inline]
-pub(crate) fn apply_bump(
-    bm: &BumpMap,
-    n: Vec3,
-    f: &Fragment,
-    v: [&ClipVertex; 3],
-    inst: &Instance,
-    s: &RenderSettings,
-    texels: &mut u64,
-) -> Vec3 {
+pub fn apply_bump(bm: &BumpMap, n: Vec3, sp: &SurfacePoint, texels: &mut u64) -> Vec3 {
     let hp = &bm.height;
-    let (_, dpdx, dpdy) = f.pos_with_derivatives(v);
+    let (dpdx, dpdy) = (sp.dpdx, sp.dpdy);
     let uv_bump = |uv: Vec2, fp: &Footprint, du: f32, dv: f32, h: &mut dyn FnMut(Vec2) -> f32| {
         let Some((pu, pv)) = surface_derivatives(dpdx, dpdy, fp) else {
             return n;
@@ -236,7 +196,7 @@ pub(crate) fn apply_bump(
     };
     match &hp.source {
         MapSource::Texture(tb) => {
-            let Some((uv, fp)) = binding_coords(tb, f, v, inst) else {
+            let Some((uv, fp)) = binding_coords(tb, sp) else {
                 return n;
             };
             let (du, dv) = match tb.flat() {
@@ -251,12 +211,12 @@ pub(crate) fn apply_bump(
                 None => return n,
             };
             uv_bump(uv, &fp, du, dv, &mut |q| {
-                scalar(finish(hp, read_flat(tb, q, &fp, s, texels)))
+                scalar(finish(hp, read_flat(tb, q, &fp, texels)))
             })
         }
         MapSource::Procedural(pb) if !pb.solid => {
-            let (uv, dx, dy) = f.uv_with_derivatives(v, var::UV0);
-            let fp = Footprint { dx, dy };
+            let UvSet { uv, footprint: fp } = sp.uv[0];
+            let (dx, dy) = (fp.dx, fp.dy);
             let du = 1e-3f32.max(dx.x.abs().max(dy.x.abs()) * 0.5);
             let dv = 1e-3f32.max(dx.y.abs().max(dy.y.abs()) * 0.5);
             uv_bump(uv, &fp, du, dv, &mut |q| {
@@ -267,11 +227,11 @@ pub(crate) fn apply_bump(
             })
         }
         MapSource::Procedural(pb) => {
-            let q = procedural_point(pb, f, v, inst);
+            let q = procedural_point(pb, sp);
             // ∂q/∂p_world: M times the world → object map for object-space textures.
             let lin = match pb.space {
                 Space::World => Mat3::from_mat4(pb.matrix),
-                Space::Object => Mat3::from_mat4(pb.matrix * inst.object_from_world),
+                Space::Object => Mat3::from_mat4(pb.matrix * sp.instance.object_from_world),
             };
             // Step: the sample's footprint in q space (a little filtering), at least 1e-3.
             let d = 1e-3f32.max(0.5 * (lin * dpdx).length().max((lin * dpdy).length()));

@@ -1,0 +1,196 @@
+//! Fragments: the perspective-correct interpolation weights of a sample and their exact
+//! screen derivatives (§11.2.4, §11.3.1), and the surface point they give.
+
+use super::view::View;
+use crate::math::{Vec2, Vec3, Vec4};
+use crate::raster::setup::SetupTri;
+use crate::raster::vertex::{var, ClipVertex};
+use crate::scene::{Instance, Material};
+use crate::shading::{LightTerms, SurfaceNeeds, SurfacePoint, UvSet};
+use crate::texture::Footprint;
+
+/// Interpolated attributes at a sample and the screen-space derivatives of its texture
+/// coordinates (the Jacobian of §11.3.1, per sample step).
+#[derive(Clone, Copy, Debug)]
+pub struct Fragment {
+    /// Interpolation weights b_k: perspective-correct (λ_k/w_k)/Σ(λ_j/w_j), or λ_k.
+    pub weights: [f32; 3],
+    /// ∂b_k/∂x and ∂b_k/∂y.
+    pub dweights_dx: [f32; 3],
+    pub dweights_dy: [f32; 3],
+}
+
+impl Fragment {
+    /// §11.2.4: with screen-space barycentrics λ, interpolating a/w and 1/w linearly and
+    /// dividing is the same as weighting the vertex values by b_k = (λ_k/w_k) / Σ_j(λ_j/w_j).
+    /// (The text's loop writes 2/w_2 in the sum for 1/w; the intended term is 1/w_2.)
+    /// The derivatives follow from the quotient rule: ∂b_k = (∂λ_k/w_k − b_k ∂q)/q with
+    /// q = Σ λ_j/w_j.
+    #[inline]
+    pub fn new(tri: &SetupTri, sx: i32, sy: i32) -> Fragment {
+        Self::with_derivatives(tri, sx, sy, true)
+    }
+
+    /// [`Fragment::new`]; without `derivatives` the ∂b_k are left zero (for surfaces that read
+    /// no texture, which need none).
+    #[inline]
+    pub fn with_derivatives(tri: &SetupTri, sx: i32, sy: i32, derivatives: bool) -> Fragment {
+        let e = tri.edges_at(sx, sy);
+        let lam = tri.barycentrics(&e);
+        let (dlx, dly) = tri.barycentric_steps();
+        let iw = tri.inv_w;
+        let q = lam[0] * iw[0] + lam[1] * iw[1] + lam[2] * iw[2];
+        let inv_q = 1.0 / q;
+        let weights = [
+            lam[0] * iw[0] * inv_q,
+            lam[1] * iw[1] * inv_q,
+            lam[2] * iw[2] * inv_q,
+        ];
+        if !derivatives {
+            return Fragment {
+                weights,
+                dweights_dx: [0.0; 3],
+                dweights_dy: [0.0; 3],
+            };
+        }
+        let dqx = dlx[0] * iw[0] + dlx[1] * iw[1] + dlx[2] * iw[2];
+        let dqy = dly[0] * iw[0] + dly[1] * iw[1] + dly[2] * iw[2];
+        let mut dweights_dx = [0.0; 3];
+        let mut dweights_dy = [0.0; 3];
+        for k in 0..3 {
+            dweights_dx[k] = (dlx[k] * iw[k] - weights[k] * dqx) * inv_q;
+            dweights_dy[k] = (dly[k] * iw[k] - weights[k] * dqy) * inv_q;
+        }
+        Fragment {
+            weights,
+            dweights_dx,
+            dweights_dy,
+        }
+    }
+
+    #[inline]
+    pub fn interp(&self, v: [&ClipVertex; 3], at: usize) -> f32 {
+        self.weights[0] * v[0].var[at]
+            + self.weights[1] * v[1].var[at]
+            + self.weights[2] * v[2].var[at]
+    }
+
+    #[inline]
+    pub fn interp3(&self, v: [&ClipVertex; 3], at: usize) -> Vec3 {
+        Vec3::new(
+            self.interp(v, at),
+            self.interp(v, at + 1),
+            self.interp(v, at + 2),
+        )
+    }
+
+    /// The world position and its derivatives with respect to screen x and y.
+    #[inline]
+    pub fn pos_with_derivatives(&self, v: [&ClipVertex; 3]) -> (Vec3, Vec3, Vec3) {
+        let d = |w: &[f32; 3]| Self::weigh3(w, v, var::POS);
+        (d(&self.weights), d(&self.dweights_dx), d(&self.dweights_dy))
+    }
+
+    /// The texture coordinates at `at` and their derivatives (du/dx, dv/dx), (du/dy, dv/dy).
+    #[inline]
+    pub fn uv_with_derivatives(&self, v: [&ClipVertex; 3], at: usize) -> (Vec2, Vec2, Vec2) {
+        let d =
+            |w: &[f32; 3], c: usize| w[0] * v[0].var[c] + w[1] * v[1].var[c] + w[2] * v[2].var[c];
+        (
+            Vec2::new(d(&self.weights, at), d(&self.weights, at + 1)),
+            Vec2::new(d(&self.dweights_dx, at), d(&self.dweights_dx, at + 1)),
+            Vec2::new(d(&self.dweights_dy, at), d(&self.dweights_dy, at + 1)),
+        )
+    }
+
+    /// w₀a₀ + w₁a₁ + w₂a₂ for the three components of the attribute at `at`, with weights
+    /// `w` (the weights themselves or their derivatives).
+    #[inline]
+    fn weigh3(w: &[f32; 3], v: [&ClipVertex; 3], at: usize) -> Vec3 {
+        Vec3::new(
+            w[0] * v[0].var[at] + w[1] * v[1].var[at] + w[2] * v[2].var[at],
+            w[0] * v[0].var[at + 1] + w[1] * v[1].var[at + 1] + w[2] * v[2].var[at + 1],
+            w[0] * v[0].var[at + 2] + w[1] * v[1].var[at + 2] + w[2] * v[2].var[at + 2],
+        )
+    }
+
+    /// The surface point this fragment of the triangle with vertices `v` sees: what
+    /// [`crate::shading::shade`] reads, interpolated perspective-correctly, with the
+    /// derivatives of the weights carried through (zero when they were not computed), and as
+    /// much as `needs` asks beyond that.
+    #[inline]
+    pub(crate) fn surface_point<'a>(
+        &self,
+        v: [&ClipVertex; 3],
+        instance: &'a Instance,
+        material: &'a Material,
+        needs: &SurfaceNeeds,
+        view: &View,
+    ) -> SurfacePoint<'a> {
+        let (p, dpdx, dpdy) = self.pos_with_derivatives(v);
+        let uv_set = |at: usize| {
+            let (uv, dx, dy) = self.uv_with_derivatives(v, at);
+            UvSet {
+                uv,
+                footprint: Footprint { dx, dy },
+            }
+        };
+        let mesh = &instance.mesh;
+        let tangent = mesh
+            .tangents
+            .is_some()
+            .then(|| self.interp3(v, var::TANGENT).extend(self.interp(v, var::TANGENT + 3)));
+        let color = mesh.colors.is_some().then(|| {
+            Vec4::new(
+                self.interp(v, var::COLOR),
+                self.interp(v, var::COLOR + 1),
+                self.interp(v, var::COLOR + 2),
+                self.interp(v, var::COLOR + 3),
+            )
+        });
+        let vertex_light = needs.vertex_light.then(|| LightTerms {
+            diffuse: self.interp3(v, var::DIFFUSE),
+            specular: self.interp3(v, var::SPECULAR),
+        });
+        let e = view.e(p);
+        // With a perspective eye, e = (eye − p)/|eye − p| changes as p does:
+        // de = −(dp − e(e·dp))/|eye − p|; an orthographic e is constant.
+        let (dedx, dedy) = if needs.view_derivatives && !view.orthographic {
+            let dist = (view.eye - p).length().max(1e-12);
+            let de = |dp: Vec3| -(dp - e * e.dot(dp)) / dist;
+            (de(dpdx), de(dpdy))
+        } else {
+            (Vec3::ZERO, Vec3::ZERO)
+        };
+        SurfacePoint {
+            instance,
+            material,
+            p,
+            dpdx,
+            dpdy,
+            geometric_normal: geometric_normal(v),
+            normal: self.interp3(v, var::NORMAL),
+            dndx: Self::weigh3(&self.dweights_dx, v, var::NORMAL),
+            dndy: Self::weigh3(&self.dweights_dy, v, var::NORMAL),
+            uv: [uv_set(var::UV0), uv_set(var::UV1)],
+            tangent,
+            color,
+            e,
+            dedx,
+            dedy,
+            vertex_light,
+        }
+    }
+}
+
+/// The unit normal of the triangle's plane (either orientation).
+#[inline]
+pub(crate) fn geometric_normal(v: [&ClipVertex; 3]) -> Vec3 {
+    let (p0, p1, p2) = (
+        v[0].get3(var::POS),
+        v[1].get3(var::POS),
+        v[2].get3(var::POS),
+    );
+    (p1 - p0).cross(p2 - p0).normalize_or_zero()
+}
+

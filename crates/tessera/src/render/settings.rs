@@ -1,0 +1,140 @@
+//! How a frame is made (its settings, with documented defaults and limits) and what happened
+//! while making it.
+
+use crate::math::{Color, Vec3};
+use crate::raster::lines::LineSettings;
+use crate::raster::{Cull, Interpolation};
+use crate::scene::light::ShadowSettings;
+use crate::shading::{NormalMode, ShadingModel};
+use crate::texture::Filter;
+use crate::{Error, Result};
+
+/// Everything about how a frame is made, with documented defaults.
+#[derive(Clone, Debug)]
+pub struct RenderSettings {
+    /// Image size in pixels (default 960×540).
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel, a perfect square N² taken on a regular N×N grid and averaged with a
+    /// box filter (default 1: one sample at the pixel centre).
+    pub spp: u32,
+    pub normals: NormalMode,
+    pub interpolation: Interpolation,
+    pub cull: Cull,
+    /// Replaces every material's shading model.
+    pub shading_override: Option<ShadingModel>,
+    /// Replaces every texture's filter.
+    pub filter_override: Option<Filter>,
+    /// Replaces every texture's maximum anisotropy (anisotropic and EWA filters).
+    pub max_aniso: Option<f32>,
+    /// Linear colour where nothing is drawn.
+    pub background: Color,
+    /// The ambient light c_a of Eq. 10.9.
+    pub ambient: Color,
+    /// Worker threads (None: rayon's default, one per core).
+    pub threads: Option<usize>,
+    /// Silhouettes, creases, boundaries, wireframe (§10.3.1): none by default.
+    pub lines: LineSettings,
+    /// Shadow maps (§11.4.4) for every light that has no set-up of its own (None: only lights
+    /// with their own `shadow` cast shadows).
+    pub shadows: Option<ShadowSettings>,
+    /// The most samples (width × height × spp) this frame may have ([`MAX_SAMPLES`] unless
+    /// the caller's limits say otherwise: `--max-samples`).
+    pub max_samples: u64,
+    /// Shade the commonest simple materials with the specialised run shaders (default true).
+    /// False takes the general per-sample path everywhere: the same image (the lit run
+    /// shader's bit for bit, the unlit one's to float rounding), slower; for tests and
+    /// comparisons.
+    pub run_shaders: bool,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 960,
+            height: 540,
+            spp: 1,
+            normals: NormalMode::Phong,
+            interpolation: Interpolation::Perspective,
+            cull: Cull::None,
+            shading_override: None,
+            filter_override: None,
+            max_aniso: None,
+            background: Vec3::new(0.02, 0.02, 0.03),
+            ambient: Vec3::splat(0.1),
+            threads: None,
+            lines: LineSettings::default(),
+            shadows: None,
+            max_samples: MAX_SAMPLES,
+            run_shaders: true,
+        }
+    }
+}
+
+/// The default most samples (width × height × spp) a frame may have: 2^28, about 16k×16k at
+/// 1 spp, or 4K at 32 spp; the colour buffer of that many samples takes 3 GiB.
+pub const MAX_SAMPLES: u64 = 1 << 28;
+/// The most samples on one side of the sample grid (keeps fixed-point coordinates in range).
+pub const MAX_SIDE: u64 = 32768;
+/// Tile side in pixels.
+pub const TILE: u32 = 32;
+
+impl RenderSettings {
+    /// The side N of the sample grid, or an error if `spp` is not a perfect square.
+    pub fn grid(&self) -> Result<u32> {
+        let n = (self.spp as f64).sqrt().round() as u32;
+        if n == 0 || n * n != self.spp {
+            return Err(Error::Parameter(format!(
+                "spp must be a perfect square (1, 4, 9, 16, …): an N×N grid; got {}",
+                self.spp
+            )));
+        }
+        Ok(n)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let n = self.grid()?;
+        if self.width == 0 || self.height == 0 {
+            return Err(Error::Parameter(format!(
+                "image size must be positive, got {}×{}",
+                self.width, self.height
+            )));
+        }
+        let samples = self.width as u64 * self.height as u64 * (n as u64 * n as u64);
+        if samples > self.max_samples {
+            return Err(Error::Parameter(format!(
+                "{}×{} pixels at {} samples each is {samples} samples, more than the limit of {} (raise it with --max-samples)",
+                self.width, self.height, self.spp, self.max_samples
+            )));
+        }
+        if self.width as u64 * n as u64 > MAX_SIDE || self.height as u64 * n as u64 > MAX_SIDE {
+            return Err(Error::Parameter(format!(
+                "{}×{} pixels with a {n}×{n} sample grid is more than {MAX_SIDE} samples on a side",
+                self.width, self.height
+            )));
+        }
+        if let Some(st) = &self.shadows {
+            st.validate()?;
+        }
+        if self.threads == Some(0) {
+            return Err(Error::Parameter("threads must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Counts of what happened to the triangles of a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderStats {
+    pub triangles: usize,
+    /// Triangles cut by the near/far planes or the guard band.
+    pub clipped: usize,
+    /// Triangles with a NaN or infinite vertex after transformation, skipped.
+    pub non_finite: usize,
+    /// Triangles that reached the rasterizer.
+    pub rasterized: usize,
+    pub samples_shaded: usize,
+    /// Texels the texture filters read (for comparing their cost).
+    pub texels_read: u64,
+}
+

@@ -1,0 +1,226 @@
+//! Triangle setup for a frame (clipping, fixed-point setup in parallel chunks) and binning of
+//! the set-up triangles into tiles; the per-thread scratch buffers they reuse.
+
+use super::RenderStats;
+use crate::raster::clip::ClipVolume;
+use crate::raster::setup::{setup_triangle, SetupTri, Viewport};
+use crate::raster::tile::Rect;
+use crate::raster::vertex::ClipVertex;
+use crate::scene::Instance;
+use crate::{Error, Result};
+use rayon::prelude::*;
+
+thread_local! {
+    /// Per thread, the vertex buffer of the last frame (and of the last shadow pass), kept
+    /// for its capacity.
+    pub(crate) static VERTEX_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+    pub(crate) static SHADOW_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The scratch buffer, emptied (its capacity kept).
+pub(crate) fn take_scratch(
+    key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
+) -> Vec<ClipVertex> {
+    let mut v = key.with(|s| std::mem::take(&mut *s.borrow_mut()));
+    v.clear();
+    v
+}
+
+pub(crate) fn put_scratch(
+    key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
+    v: Vec<ClipVertex>,
+) {
+    key.with(|s| *s.borrow_mut() = v);
+}
+
+/// Clipping and setup of every instance's triangles, in parallel chunks (clipped triangles
+/// bring new vertices, appended to `pool`); `offsets[i]` is where instance i's vertices start.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn setup_triangles(
+    instances: &[Instance],
+    pool: &mut Vec<ClipVertex>,
+    offsets: &[u32],
+    vp: &Viewport,
+    vol: &ClipVolume,
+    perspective: bool,
+    cull_back: bool,
+    stats: &mut RenderStats,
+) -> Result<Triangles> {
+    // The per-chunk buffers of the previous frame, reused for their capacity (fresh pages for
+    // a million triangles' setup cost as much as the setup).
+    let free = std::sync::Mutex::new(CHUNK_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut())));
+    let mut used: Vec<Vec<SetupTri>> = Vec::new();
+    for (ii, inst) in instances.iter().enumerate() {
+        let base = offsets[ii];
+        stats.triangles += inst.mesh.indices.len();
+        let chunks: Vec<(Vec<SetupTri>, Vec<ClipVertex>, usize, usize)> = inst
+            .mesh
+            .indices
+            .par_chunks(SETUP_CHUNK)
+            .map(|chunk| {
+                let mut out = free
+                    .lock()
+                    .map(|mut f| f.pop())
+                    .ok()
+                    .flatten()
+                    .unwrap_or_default();
+                out.clear();
+                out.reserve(chunk.len());
+                let mut extra: Vec<ClipVertex> = Vec::new();
+                let (mut clipped, mut non_finite) = (0, 0);
+                let mut poly = Vec::with_capacity(9);
+                for idx in chunk {
+                    let gi = idx.map(|i| base + i);
+                    let v = gi.map(|i| &pool[i as usize]);
+                    if !(v[0].clip.is_finite() && v[1].clip.is_finite() && v[2].clip.is_finite()) {
+                        non_finite += 1;
+                        continue;
+                    }
+                    let codes = [vol.outcode(v[0]), vol.outcode(v[1]), vol.outcode(v[2])];
+                    if codes[0] & codes[1] & codes[2] != 0 {
+                        continue; // entirely outside one plane
+                    }
+                    if codes[0] | codes[1] | codes[2] == 0 {
+                        out.extend(setup_triangle(vp, gi, v, perspective, cull_back, ii as u32));
+                        continue;
+                    }
+                    clipped += 1;
+                    vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
+                    if poly.len() < 3 {
+                        continue;
+                    }
+                    // New vertices are numbered locally with the top bit set; fixed up below.
+                    let first = extra.len() as u32 | LOCAL;
+                    extra.extend_from_slice(&poly);
+                    for k in 1..poly.len() - 1 {
+                        let ids = [first, first + k as u32, first + k as u32 + 1];
+                        let vs = [&poly[0], &poly[k], &poly[k + 1]];
+                        out.extend(setup_triangle(
+                            vp,
+                            ids,
+                            vs,
+                            perspective,
+                            cull_back,
+                            ii as u32,
+                        ));
+                    }
+                }
+                (out, extra, clipped, non_finite)
+            })
+            .collect();
+        for (mut t, extra, clipped, non_finite) in chunks {
+            let shift = pool.len() as u32;
+            for tri in &mut t {
+                for v in &mut tri.v {
+                    if *v & LOCAL != 0 {
+                        *v = (*v & !LOCAL) + shift;
+                    }
+                }
+            }
+            pool.extend(extra);
+            used.push(t);
+            stats.clipped += clipped;
+            stats.non_finite += non_finite;
+        }
+    }
+    let total: usize = used.iter().map(Vec::len).sum();
+    stats.rasterized += total;
+    if used.len() > 1 << (32 - TRI_CHUNK_BITS) {
+        return Err(Error::Parameter(format!(
+            "too many triangles to draw: {total} after clipping, in {} chunks of {SETUP_CHUNK} \
+             input triangles; at most {} chunks fit a 32-bit triangle id",
+            used.len(),
+            1u64 << (32 - TRI_CHUNK_BITS)
+        )));
+    }
+    // The buffers this frame did not need stay for the next one.
+    let rest = free.into_inner().unwrap_or_default();
+    CHUNK_SCRATCH.with(|s| *s.borrow_mut() = rest);
+    Ok(Triangles { chunks: used })
+}
+
+/// Input triangles per setup chunk.
+const SETUP_CHUNK: usize = 8192;
+/// Bits of a triangle id that index within its chunk: a chunk's 8192 triangles give at most
+/// 7 each after clipping (a triangle clipped by six planes has at most 9 corners), 57344 < 2^16.
+const TRI_CHUNK_BITS: u32 = 16;
+
+/// The frame's set-up triangles, as the setup chunks made them (no copy into one array: a
+/// million triangles are ~170 MB); triangle id = chunk · 2^16 + index in the chunk, in
+/// submission order.
+pub(crate) struct Triangles {
+    chunks: Vec<Vec<SetupTri>>,
+}
+
+impl Triangles {
+    #[inline]
+    pub(crate) fn get(&self, id: u32) -> &SetupTri {
+        &self.chunks[(id >> TRI_CHUNK_BITS) as usize][(id & ((1 << TRI_CHUNK_BITS) - 1)) as usize]
+    }
+
+    /// Every triangle with its id, in submission order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (u32, &SetupTri)> {
+        self.chunks.iter().enumerate().flat_map(|(c, ch)| {
+            ch.iter()
+                .enumerate()
+                .map(move |(i, t)| (((c as u32) << TRI_CHUNK_BITS) | i as u32, t))
+        })
+    }
+
+    /// Gives the chunks' buffers back for the next frame's setup.
+    pub(crate) fn recycle(self) {
+        CHUNK_SCRATCH.with(|s| s.borrow_mut().extend(self.chunks));
+    }
+}
+
+impl crate::raster::tile::TriangleSource for Triangles {
+    #[inline]
+    fn triangle(&self, id: u32) -> &SetupTri {
+        self.get(id)
+    }
+}
+
+thread_local! {
+    /// The per-chunk setup buffers of the last frame, kept for their capacity (see
+    /// [`setup_triangles`]).
+    static CHUNK_SCRATCH: std::cell::RefCell<Vec<Vec<SetupTri>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Bins triangles into tiles of `ts`×`ts` samples by their bounding boxes, in order.
+pub(crate) fn bin_triangles(
+    tris: &Triangles,
+    ts: i32,
+    tiles_x: usize,
+    tiles_y: usize,
+) -> Vec<Vec<u32>> {
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
+    for (t, tri) in tris.iter() {
+        let (bx0, by0) = ((tri.bbox[0] / ts) as usize, (tri.bbox[1] / ts) as usize);
+        let (bx1, by1) = ((tri.bbox[2] / ts) as usize, (tri.bbox[3] / ts) as usize);
+        for by in by0..=by1.min(tiles_y - 1) {
+            for bx in bx0..=bx1.min(tiles_x - 1) {
+                bins[by * tiles_x + bx].push(t);
+            }
+        }
+    }
+    bins
+}
+
+/// The samples of tile `ti` (row-major, `tiles_x` tiles a row) of `ts`×`ts` samples, clipped to
+/// a target of `size` samples.
+pub(crate) fn tile_rect(ti: usize, tiles_x: usize, ts: i32, size: (u32, u32)) -> Rect {
+    let (tx, ty) = ((ti % tiles_x) as i32, (ti / tiles_x) as i32);
+    Rect {
+        x0: tx * ts,
+        y0: ty * ts,
+        x1: ((tx + 1) * ts).min(size.0 as i32),
+        y1: ((ty + 1) * ts).min(size.1 as i32),
+    }
+}
+
+/// Marks a vertex index local to a setup chunk.
+const LOCAL: u32 = 1 << 31;
+

@@ -1,0 +1,253 @@
+//! Shading a tile: visibility by the tile rasterizer, then every visible sample shaded once
+//! (a run of one triangle's samples along a row at a time, by a run shader where the material
+//! allows one, else sample by sample through the general path), the lines drawn over them,
+//! and the N×N samples of each pixel resolved.
+
+use super::fast;
+use super::fragment::Fragment;
+use super::rows::TileRows;
+use super::setup::Triangles;
+use super::shadow::ShadowMaps;
+use super::view::View;
+use super::RenderSettings;
+use crate::math::{Color, Vec2, Vec3};
+use crate::raster::lines;
+use crate::raster::setup::SetupTri;
+use crate::raster::tile::{rasterize_tile, Rect, NO_TRIANGLE};
+use crate::raster::vertex::ClipVertex;
+use crate::scene::{DrawList, Material};
+use crate::shading::{shade, Lighting, SurfaceNeeds};
+
+/// What every tile of a frame shades with.
+pub(crate) struct ShadeCtx<'a> {
+    pub(crate) dl: &'a DrawList,
+    pub(crate) segments: &'a [lines::Segment],
+    pub(crate) pool: &'a [ClipVertex],
+    pub(crate) tris: &'a Triangles,
+    pub(crate) view: &'a View,
+    pub(crate) s: &'a RenderSettings,
+    pub(crate) shadows: ShadowMaps<'a>,
+    /// Per instance, its material with the frame's overrides applied.
+    pub(crate) materials: &'a [Material],
+    /// Per instance, what its samples' surface points need.
+    pub(crate) needs: Vec<SurfaceNeeds>,
+    /// Per instance, the specialised run shader its material allows, if any.
+    pub(crate) fast: Vec<Option<fast::RunShader<'a>>>,
+}
+
+thread_local! {
+    /// Per thread, the depth, triangle-id, sample-colour and resolved-row buffers of the last
+    /// tile, kept for their capacity (every tile overwrites all of them).
+    #[allow(clippy::type_complexity)]
+    static TILE_SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<u32>, Vec<Color>, Vec<Color>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new(), Vec::new())) };
+}
+
+/// Where the run of samples starting at `start` ends: the first index after it that holds
+/// another triangle id (eight ids compared at a time while the run goes on).
+#[inline]
+fn run_end(row: &[u32], start: usize) -> usize {
+    let id = row[start];
+    let mut end = start + 1;
+    while let Some(chunk) = row.get(end..end + 8) {
+        if chunk.iter().fold(0, |acc, &x| acc | (x ^ id)) != 0 {
+            break;
+        }
+        end += 8;
+    }
+    while end < row.len() && row[end] == id {
+        end += 1;
+    }
+    end
+}
+
+/// Rasterizes and shades one tile into `out`, its rows of the frame; returns the tile's samples
+/// shaded and texels read. With one sample per pixel and a float frame the samples are shaded
+/// straight into the frame; otherwise into a per-thread buffer, resolved (the box filter over
+/// each pixel's N×N samples) and stored from there.
+pub(crate) fn shade_tile(
+    ctx: &ShadeCtx,
+    r: Rect,
+    bin: &[u32],
+    line_bin: &[u32],
+    n: u32,
+    out: &mut TileRows,
+) -> (usize, u64) {
+    // A tile no triangle or line reaches, over a plain background (the sky above a horizon,
+    // the margin around a model): every pixel is the background, resolved as the box filter
+    // would resolve N×N copies of it (the same sums, so the same bits).
+    if bin.is_empty()
+        && line_bin.is_empty()
+        && !ctx.dl.environment.as_ref().is_some_and(|e| e.background)
+    {
+        let b = ctx.s.background;
+        let c = if n == 1 {
+            b
+        } else {
+            let mut sum = Vec3::ZERO;
+            for _ in 0..n * n {
+                sum += b;
+            }
+            sum * (1.0 / (n * n) as f32)
+        };
+        out.fill(c);
+        return (0, 0);
+    }
+    TILE_SCRATCH.with(|scratch| {
+        let mut scratch = scratch.borrow_mut();
+        let (depth, ids, colors, line) = &mut *scratch;
+        let (w, h) = (r.width(), r.height());
+        depth.clear();
+        depth.resize(w * h, f32::INFINITY);
+        ids.clear();
+        ids.resize(w * h, NO_TRIANGLE);
+        rasterize_tile(r, ctx.tris, bin, depth, ids);
+        if n == 1 {
+            if let Some(rows) = out.colors() {
+                return shade_samples(ctx, r, line_bin, n, depth, ids, rows);
+            }
+        }
+        // No clearing: shade_samples writes every sample of the tile.
+        colors.resize(w * h, Color::ZERO);
+        let mut rows: Vec<&mut [Color]> = colors.chunks_mut(w).collect();
+        let counts = shade_samples(ctx, r, line_bin, n, depth, ids, &mut rows);
+        if n == 1 {
+            for (py, row) in rows.iter().enumerate() {
+                out.put_row(py, row);
+            }
+            return counts;
+        }
+        // Box-filter resolve of each pixel's N×N samples.
+        let nn = n as usize;
+        let inv = 1.0 / (n * n) as f32;
+        line.clear();
+        line.resize(w / nn, Color::ZERO);
+        for py in 0..h / nn {
+            for (px, o) in line.iter_mut().enumerate() {
+                let mut sum = Vec3::ZERO;
+                for row in &rows[py * nn..(py + 1) * nn] {
+                    for c in &row[px * nn..(px + 1) * nn] {
+                        sum += *c;
+                    }
+                }
+                *o = sum * inv;
+            }
+            out.put_row(py, line);
+        }
+        counts
+    })
+}
+
+/// Shades every visible sample of the rasterized tile (`depth`, `ids`) into `out`, its rows
+/// of samples, then draws the lines over them.
+fn shade_samples(
+    ctx: &ShadeCtx,
+    r: Rect,
+    line_bin: &[u32],
+    n: u32,
+    depth: &[f32],
+    ids: &[u32],
+    out_rows: &mut [&mut [Color]],
+) -> (usize, u64) {
+    let (w, h) = (r.width(), r.height());
+    debug_assert_eq!(out_rows.len(), h);
+    let mut shaded = 0;
+    let mut texels = 0u64;
+    // Shade every visible sample once, a run of samples of one triangle along a row at a time;
+    // every sample of the tile is written below.
+    let sky = match &ctx.dl.environment {
+        Some(env) if env.background => Some(env),
+        _ => None,
+    };
+    for ly in 0..h {
+        let row = &ids[ly * w..(ly + 1) * w];
+        let out_row = &mut *out_rows[ly];
+        let sy = r.y0 + ly as i32;
+        let mut lx = 0;
+        while lx < w {
+            let id = row[lx];
+            let end = run_end(row, lx);
+            let (sx0, sx1) = (r.x0 + lx as i32, r.x0 + end as i32);
+            let out = &mut out_row[lx..end];
+            if id == NO_TRIANGLE {
+                match sky {
+                    Some(env) => {
+                        for (o, sx) in out.iter_mut().zip(sx0..sx1) {
+                            *o = ctx.view.background(env, sx, sy, &mut texels);
+                        }
+                    }
+                    None => out.fill(ctx.s.background),
+                }
+            } else {
+                shaded += end - lx;
+                let tri = ctx.tris.get(id);
+                match &ctx.fast[tri.instance as usize] {
+                    Some(fast) => fast.shade_run(ctx, tri, sy, sx0, sx1, out, &mut texels),
+                    None => {
+                        for (o, sx) in out.iter_mut().zip(sx0..sx1) {
+                            *o = shade_sample(ctx, tri, sx, sy, &mut texels);
+                        }
+                    }
+                }
+            }
+            lx = end;
+        }
+    }
+    // Lines over the shaded samples, depth-tested against the surfaces.
+    if !line_bin.is_empty() {
+        let ls = &ctx.s.lines;
+        let half = ls.width.max(0.0) * n as f32 * 0.5;
+        let pad = half + 1.0;
+        for &k in line_bin {
+            let seg = &ctx.segments[k as usize];
+            let [x0, y0, x1, y1] = seg.bbox(pad);
+            for sy in y0.max(r.y0)..=y1.min(r.y1 - 1) {
+                for sx in x0.max(r.x0)..=x1.min(r.x1 - 1) {
+                    let p = Vec2::new(sx as f32 + 0.5, sy as f32 + 0.5);
+                    let Some((c, z)) = lines::coverage(seg, p, half) else {
+                        continue;
+                    };
+                    let i = (sy - r.y0) as usize * w + (sx - r.x0) as usize;
+                    let d_surface = depth[i];
+                    // Visible if in front of the surface seen at this sample, allowing what the
+                    // surface's own depth slope spans over the line's width (a slope-scaled
+                    // offset, as polygon offset does) plus a small relative tolerance.
+                    let visible = d_surface == f32::INFINITY || {
+                        let tri = ctx.tris.get(ids[i]);
+                        let (dx, dy) = (tri.dl_dx, tri.dl_dy);
+                        let zx = dx[0] * tri.z[0] + dx[1] * tri.z[1] + dx[2] * tri.z[2];
+                        let zy = dy[0] * tri.z[0] + dy[1] * tri.z[1] + dy[2] * tri.z[2];
+                        let slack = (zx.abs() + zy.abs()) * (half + 1.0);
+                        z <= d_surface + slack
+                            || ctx.view.distance(z)
+                                <= ctx.view.distance(d_surface) * (1.0 + ls.depth_tolerance)
+                    };
+                    if visible {
+                        let o = &mut out_rows[i / w][i % w];
+                        *o = *o * (1.0 - c) + seg.color * c;
+                    }
+                }
+            }
+        }
+    }
+    (shaded, texels)
+}
+
+
+/// Shades one sample by the general path: its fragment's surface point through
+/// [`crate::shading::shade`].
+#[inline]
+fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u64) -> Color {
+    let k = tri.instance as usize;
+    let needs = &ctx.needs[k];
+    let f = Fragment::with_derivatives(tri, sx, sy, needs.derivatives);
+    let v = tri.v.map(|i| &ctx.pool[i as usize]);
+    let sp = f.surface_point(v, &ctx.dl.instances[k], &ctx.materials[k], needs, ctx.view);
+    let lighting = Lighting {
+        lights: &ctx.dl.lights,
+        ambient: ctx.s.ambient,
+        environment: ctx.dl.environment.as_deref(),
+        shadows: &ctx.shadows,
+    };
+    shade(&sp, &lighting, texels)
+}

@@ -1,0 +1,196 @@
+//! Material evaluation: a surface point, its material and the light → the colour the viewer
+//! sees. Written once for every backend: the parameters of §11.4.1 read from maps, the normal
+//! perturbed by normal and bump maps (§11.4.2), the shading model (§10.2, §10.3.2), shadows
+//! through a [`ShadowQuery`], environment light and reflection (§11.4.5).
+
+use super::maps::{apply_bump, apply_normal_map, eval_param, procedural_point, sample_binding, scalar};
+use super::{
+    combine, gooch, light_terms_shadowed, reflect, LightTerms, Lighting, NormalMode, ShadingModel,
+    ShadowQuery, SurfacePoint,
+};
+use crate::math::{Color, Vec3};
+use crate::scene::material::{metallic_roughness_to_phong, roughness_to_exponent, ShininessMapping};
+
+/// The colour of surface point `sp` under `lighting`; `texels` counts the texels read.
+#[inline]
+pub fn shade<S: ShadowQuery>(sp: &SurfacePoint, lighting: &Lighting<S>, texels: &mut u64) -> Color {
+    let mat = sp.material;
+    let model = mat.model;
+
+    // Vertex colours, when the mesh has them.
+    let mut base = match sp.color {
+        Some(c) => mat.base_color * c,
+        None => mat.base_color,
+    };
+    if let Some(tb) = &mat.base_color_texture {
+        base *= sample_binding(tb, sp, texels);
+    }
+    if let Some(pb) = &mat.base_color_procedural {
+        base *= pb.texture.eval(procedural_point(pb, sp)).extend(1.0);
+    }
+    // Shading parameters (§11.4.1): constants, or read from maps.
+    let mut c_r = base.truncate();
+    let mut c_p = if mat.metal { c_r } else { mat.specular };
+    let mut shininess = mat.shininess;
+    if let Some(mr) = &mat.metallic_roughness {
+        let t = sample_binding(&mr.texture, sp, texels);
+        (c_r, c_p, shininess) =
+            metallic_roughness_to_phong(c_r, mr.metallic * t.z, mr.roughness * t.y);
+    }
+    if let Some(pm) = &mat.specular_map {
+        c_p *= eval_param(pm, sp, texels).truncate();
+    }
+    if let Some((pm, mapping)) = &mat.shininess_map {
+        let x = scalar(eval_param(pm, sp, texels)).clamp(0.0, 1.0);
+        shininess = match *mapping {
+            ShininessMapping::Range { lo, hi } => lo * (hi / lo).powf(x),
+            ShininessMapping::Roughness { factor } => roughness_to_exponent(factor * x),
+        };
+    }
+    let emission = match &mat.emission_map {
+        Some(pm) => mat.emission * eval_param(pm, sp, texels).truncate(),
+        None => mat.emission,
+    };
+    if model == ShadingModel::Unlit {
+        return c_r + emission;
+    }
+    let ambient = match &mat.occlusion_map {
+        Some((pm, strength)) => {
+            let ao = scalar(eval_param(pm, sp, texels));
+            lighting.ambient * (1.0 + strength * (ao - 1.0))
+        }
+        None => lighting.ambient,
+    };
+    let p = sp.p;
+    let g = sp.geometric_normal;
+    let shadows = lighting.shadows;
+    let normals = mat.normals.unwrap_or_default();
+    if let (Some(mut t), true) = (sp.vertex_light, normals == NormalMode::Gouraud) {
+        // Shadows with Gouraud shading: the interpolated lit part (everything but the ambient
+        // term) scaled by the mean visibility of the shadowed lights at the point (exact with
+        // one light).
+        let (sum, count) = lighting.lights.iter().enumerate().fold(
+            (0.0, 0),
+            |(sum, count), (k, light)| {
+                if shadows.casts_shadows(k) {
+                    (sum + shadows.visibility(k, p, g, light.at(p).0), count + 1)
+                } else {
+                    (sum, count)
+                }
+            },
+        );
+        if count > 0 {
+            let vis = sum / count as f32;
+            t.diffuse = lighting.ambient + (t.diffuse - lighting.ambient) * vis;
+            t.specular *= vis;
+        }
+        return combine(model, c_r, c_p, &t) + emission;
+    }
+    let e = sp.e;
+    // The normal on the side the vertex normals face (or the plane normal), and whether the
+    // eye sees the other side: two-sided lighting flips it toward the eye afterwards.
+    let (n0, flip) = match normals {
+        NormalMode::Flat => (g, g.dot(e) < 0.0),
+        _ => {
+            let n = sp.normal.normalize_or_zero();
+            if n == Vec3::ZERO {
+                (g, g.dot(e) < 0.0)
+            } else {
+                let gs = if g.dot(n) < 0.0 { -g } else { g };
+                (n, gs.dot(e) < 0.0)
+            }
+        }
+    };
+    // Normal and bump maps (§11.4.2) perturb the normal in its own frame, before the flip.
+    let mut n0 = n0;
+    if let Some(nm) = &mat.normal_map {
+        n0 = apply_normal_map(nm, n0, sp, texels);
+    }
+    if let Some(bm) = &mat.bump_map {
+        n0 = apply_bump(bm, n0, sp, texels);
+    }
+    let n = if flip { -n0 } else { n0 };
+    if model == ShadingModel::Gooch {
+        return gooch(
+            n,
+            p,
+            lighting.lights,
+            mat.cool + c_r * mat.gooch_alpha,
+            mat.warm + c_r * mat.gooch_beta,
+        ) + emission;
+    }
+    let mut t = light_terms_shadowed(
+        model,
+        n,
+        p,
+        e,
+        lighting.lights,
+        ambient,
+        shininess,
+        mat.bands,
+        |k, l| {
+            if shadows.casts_shadows(k) {
+                shadows.visibility(k, p, g, l)
+            } else {
+                1.0
+            }
+        },
+    );
+    let mut c = emission;
+    if let Some(env) = lighting.environment {
+        // Diffuse light from the whole environment: Lambert's E(n)/π (a uniform environment of
+        // radiance L adds L, like an ambient term of L).
+        if env.diffuse {
+            t.diffuse += env.irradiance(n) * std::f32::consts::FRAC_1_PI;
+        }
+        // Reflection mapping (§11.4.5): c += k_m · env(r), r the view direction mirrored
+        // about n, filtered over the screen footprint of r (or blurred to the lobe of p).
+        if mat.reflectivity != Vec3::ZERO {
+            let r = reflect(e, n);
+            let env_c = if mat.glossy_reflection {
+                env.glossy(r, shininess, texels)
+            } else {
+                let (drx, dry) = reflection_derivatives(sp, n, flip);
+                env.lookup(r, drx, dry, texels)
+            };
+            c += mat.reflectivity * env_c;
+        }
+    }
+    combine(model, c_r, c_p, &t) + c
+}
+
+/// Screen derivatives of the reflected view vector r = 2(e·n)n − e: with e and n changing
+/// across the sample, dr = 2[(de·n + e·dn) n + (e·n) dn] − de, with dn the interpolated
+/// normal's derivative projected off n and divided by its length (the derivative of the
+/// renormalised normal), turned with n when two-sided lighting flipped it.
+fn reflection_derivatives(sp: &SurfacePoint, n: Vec3, flip: bool) -> (Vec3, Vec3) {
+    let e = sp.e;
+    let len = sp.normal.length();
+    let dn = |d: Vec3| {
+        if len < 1e-12 {
+            return Vec3::ZERO;
+        }
+        let d = (d - n * n.dot(d)) / len;
+        if flip {
+            -d
+        } else {
+            d
+        }
+    };
+    let dr = |de: Vec3, dn: Vec3| 2.0 * ((de.dot(n) + e.dot(dn)) * n + e.dot(n) * dn) - de;
+    (dr(sp.dedx, dn(sp.dndx)), dr(sp.dedy, dn(sp.dndy)))
+}
+
+/// Gouraud shading's vertex stage (§10.2.2): the light terms at a vertex with unit normal n,
+/// for a material shaded with `model`, ignoring shadows (applied per sample).
+#[inline]
+pub fn vertex_light(
+    mat: &crate::scene::Material,
+    n: Vec3,
+    p: Vec3,
+    e: Vec3,
+    lights: &[crate::scene::light::Light],
+    ambient: Color,
+) -> LightTerms {
+    super::light_terms(mat.model, n, p, e, lights, ambient, mat.shininess, mat.bands)
+}

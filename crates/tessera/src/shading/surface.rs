@@ -1,0 +1,143 @@
+//! The surface point: everything shading needs to know about the point a sample sees, made
+//! once per sample by whichever backend found the surface. Texture coordinate functions, maps
+//! (§11.4) and procedural textures read it, never a backend's own data.
+//!
+//! A rasterizer fills it from its perspective-correct interpolation (§11.2.4) and the exact
+//! derivatives of the interpolation weights; a ray tracer would fill it from a hit and the
+//! ray's differentials. Derivatives are "per sample step": the change across one sample to
+//! the right (x) and one sample down (y), which is what the texture footprint of §11.3.1 is
+//! measured in.
+
+use super::LightTerms;
+use crate::math::{Color, Vec2, Vec3, Vec4};
+use crate::scene::light::Light;
+use crate::scene::{Instance, Material};
+use crate::texture::{Environment, Footprint, Space};
+
+/// One set of texture coordinates and its footprint (the Jacobian of §11.3.1).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UvSet {
+    pub uv: Vec2,
+    pub footprint: Footprint,
+}
+
+/// A surface point and its neighbourhood on the screen.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfacePoint<'a> {
+    /// The instance hit (for object-space coordinates and normals).
+    pub instance: &'a Instance,
+    /// Its material, with the frame's overrides already applied.
+    pub material: &'a Material,
+    /// World position p and its screen derivatives.
+    pub p: Vec3,
+    pub dpdx: Vec3,
+    pub dpdy: Vec3,
+    /// Unit normal of the triangle's plane (either orientation).
+    pub geometric_normal: Vec3,
+    /// The interpolated vertex normal as interpolated (not renormalised; zero where the mesh
+    /// has none) and its screen derivatives.
+    pub normal: Vec3,
+    pub dndx: Vec3,
+    pub dndy: Vec3,
+    /// Texture coordinates of UV sets 0 and 1 (zero where the mesh has none).
+    pub uv: [UvSet; 2],
+    /// The interpolated tangent (xyz) and handedness (w), where the mesh has tangents.
+    pub tangent: Option<Vec4>,
+    /// The interpolated vertex colour, where the mesh has colours.
+    pub color: Option<Vec4>,
+    /// Unit vector from p toward the viewer (the text's e) and its screen derivatives (zero
+    /// unless the backend was asked for them: see [`SurfaceNeeds::view_derivatives`]).
+    pub e: Vec3,
+    pub dedx: Vec3,
+    pub dedy: Vec3,
+    /// Light terms evaluated at the vertices and interpolated (Gouraud shading, §10.2.2).
+    pub vertex_light: Option<LightTerms>,
+}
+
+impl SurfacePoint<'_> {
+    /// The point and its screen derivatives in the space a coordinate function asks for.
+    #[inline]
+    pub fn point_in(&self, space: Space) -> (Vec3, Vec3, Vec3) {
+        match space {
+            Space::World => (self.p, self.dpdx, self.dpdy),
+            Space::Object => {
+                let m = &self.instance.object_from_world;
+                (
+                    m.transform_point3(self.p),
+                    m.transform_vector3(self.dpdx),
+                    m.transform_vector3(self.dpdy),
+                )
+            }
+        }
+    }
+
+    /// UV set `set` (sets past the second read the first, as a mesh has at most two).
+    #[inline]
+    pub fn uv_set(&self, set: usize) -> &UvSet {
+        &self.uv[if set == 1 { 1 } else { 0 }]
+    }
+}
+
+/// What of a [`SurfacePoint`] a material reads beyond position, normals and UVs, decided once
+/// per instance and frame so that a backend computes no more than that.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SurfaceNeeds {
+    /// Screen derivatives of position, normal and UVs (it reads textures or maps, or an
+    /// environment is reflected or seen).
+    pub derivatives: bool,
+    /// The derivatives of e (a sharp environment reflection, filtered over r's footprint).
+    pub view_derivatives: bool,
+    /// Light terms at the vertices (Gouraud shading).
+    pub vertex_light: bool,
+}
+
+impl SurfaceNeeds {
+    /// What `material` needs with `environment` around it.
+    pub fn of(material: &Material, environment: Option<&Environment>) -> SurfaceNeeds {
+        let gouraud = material.normals == Some(super::NormalMode::Gouraud)
+            && !matches!(
+                material.model,
+                super::ShadingModel::Gooch | super::ShadingModel::Unlit
+            );
+        SurfaceNeeds {
+            derivatives: material.reads_textures() || environment.is_some(),
+            view_derivatives: environment.is_some()
+                && material.reflectivity != Color::ZERO
+                && !material.glossy_reflection,
+            vertex_light: gouraud,
+        }
+    }
+}
+
+/// Whether a light reaches a point: the rasterizer answers with shadow maps, a ray tracer
+/// would with shadow rays.
+pub trait ShadowQuery {
+    /// The visible share of light `light` from p (1 lit, 0 in shadow), with g the geometric
+    /// normal at p and l the unit vector toward the light.
+    fn visibility(&self, light: usize, p: Vec3, g: Vec3, l: Vec3) -> f32;
+    /// Whether light `light` casts shadows at all.
+    fn casts_shadows(&self, light: usize) -> bool;
+}
+
+/// No shadows: every light reaches every point.
+pub struct Unshadowed;
+
+impl ShadowQuery for Unshadowed {
+    #[inline]
+    fn visibility(&self, _: usize, _: Vec3, _: Vec3, _: Vec3) -> f32 {
+        1.0
+    }
+    #[inline]
+    fn casts_shadows(&self, _: usize) -> bool {
+        false
+    }
+}
+
+/// The light a surface point is shaded with.
+pub struct Lighting<'a, S: ShadowQuery> {
+    pub lights: &'a [Light],
+    /// The ambient light c_a of Eq. 10.9.
+    pub ambient: Color,
+    pub environment: Option<&'a Environment>,
+    pub shadows: &'a S,
+}
