@@ -169,7 +169,8 @@ material = "m"
 fn cube_environment_background_follows_the_gl_faces() {
     // Looking down +X, −X, +Y (… ) the background must show that face's tint: the test cube
     // tints +x red, −x cyan, +y green, −y magenta, +z blue, −z yellow.
-    let dirs: [([f32; 3], [f32; 3], fn(Vec3) -> bool); 4] = [
+    type Case = ([f32; 3], [f32; 3], fn(Vec3) -> bool);
+    let dirs: [Case; 4] = [
         ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], |c| c.x > c.y && c.x > c.z),
         ([-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], |c| {
             c.y > c.x && c.z > c.x

@@ -605,7 +605,8 @@ mod tests {
         };
         for &(x, y, z) in voxels {
             // (neighbour offset, the face's four corners counter-clockwise seen from outside)
-            let faces: [((i32, i32, i32), [(i32, i32, i32); 4]); 6] = [
+            type Cell = (i32, i32, i32);
+            let faces: [(Cell, [Cell; 4]); 6] = [
                 ((1, 0, 0), [(1, 0, 0), (1, 1, 0), (1, 1, 1), (1, 0, 1)]),
                 ((-1, 0, 0), [(0, 0, 0), (0, 0, 1), (0, 1, 1), (0, 1, 0)]),
                 ((0, 1, 0), [(0, 1, 0), (0, 1, 1), (1, 1, 1), (1, 1, 0)]),

@@ -185,7 +185,8 @@ pub fn report(mesh: &Mesh) -> Option<LayoutReport> {
 
     // Seams: edges by position, with the UVs each side gives them.
     let key = |p: Vec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
-    let mut edges: HashMap<([u32; 3], [u32; 3]), Vec<(Vec2, Vec2)>> = HashMap::new();
+    type PositionEdge = ([u32; 3], [u32; 3]);
+    let mut edges: HashMap<PositionEdge, Vec<(Vec2, Vec2)>> = HashMap::new();
     for (p, q) in &tris {
         for k in 0..3 {
             let (a, b) = (k, (k + 1) % 3);

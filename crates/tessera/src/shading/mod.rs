@@ -44,6 +44,7 @@ pub fn half_vector(e: Vec3, l: Vec3) -> Vec3 {
 /// - Blinn-Phong: highlight c_l max(0, h·n)^p (Eq. 10.7; the max only guards the power against
 ///   a negative base, which Eq. 10.7 avoids for eye and light above the surface). As in
 ///   Eq. 10.9, the highlight is not gated by n·l.
+#[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn light_terms(
     model: ShadingModel,

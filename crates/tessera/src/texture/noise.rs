@@ -233,6 +233,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(clippy::approx_constant)] // 3.14 is the reference's own example input
     fn improved_noise_matches_the_reference_values() {
         // From scripts/improved_noise_reference.py, an independent transcription of Perlin's
         // Java ImprovedNoise in double precision. The first is the example on Perlin's page.

@@ -100,37 +100,6 @@ pub fn checkerboard(size: u32, squares: u32, a: Vec4, b: Vec4) -> Texture {
     Texture::new(size, size, texels)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn checker_average_is_exactly_half() {
-        let t = checkerboard(64, 8, Vec4::ONE, Vec4::ZERO);
-        let sum: f32 = t.texels().iter().map(|c| c.x).sum();
-        assert_eq!(sum, 64.0 * 64.0 / 2.0);
-        assert_eq!(t.texel(0, 0).x, 1.0);
-        assert_eq!(t.texel(8, 0).x, 0.0);
-        assert_eq!(t.texel(8, 8).x, 1.0);
-    }
-
-    #[test]
-    fn test_image_orientation_is_readable() {
-        let t = numbered_test_image(256, 4);
-        // The background is bluer at u = 0 and more orange at u = 1; lighter at v = 1.
-        let left = t.texel(5, 128);
-        let right = t.texel(250, 128);
-        assert!(left.z > left.x && right.x > right.z);
-        let bottom = t.texel(100, 5);
-        let top = t.texel(100, 250);
-        assert!(top.y > bottom.y);
-        // Somewhere in the cell (0,0) there is a white label pixel.
-        let any_white = (0..64)
-            .flat_map(|j| (0..64).map(move |i| (i, j)))
-            .any(|(i, j)| t.texel(i, j).x > 0.99);
-        assert!(any_white);
-    }
-}
 
 /// The height field of the built-in bump textures: h(u, v) = ½ + ½ sin(2πfu) sin(2πfv), in
 /// [0, 1], periodic over the unit square for whole f.
@@ -236,4 +205,36 @@ pub fn tiles(size: u32, tiles: u32, sub: u32) -> Texture {
         }
     }
     Texture::new(size, size, texels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checker_average_is_exactly_half() {
+        let t = checkerboard(64, 8, Vec4::ONE, Vec4::ZERO);
+        let sum: f32 = t.texels().iter().map(|c| c.x).sum();
+        assert_eq!(sum, 64.0 * 64.0 / 2.0);
+        assert_eq!(t.texel(0, 0).x, 1.0);
+        assert_eq!(t.texel(8, 0).x, 0.0);
+        assert_eq!(t.texel(8, 8).x, 1.0);
+    }
+
+    #[test]
+    fn test_image_orientation_is_readable() {
+        let t = numbered_test_image(256, 4);
+        // The background is bluer at u = 0 and more orange at u = 1; lighter at v = 1.
+        let left = t.texel(5, 128);
+        let right = t.texel(250, 128);
+        assert!(left.z > left.x && right.x > right.z);
+        let bottom = t.texel(100, 5);
+        let top = t.texel(100, 250);
+        assert!(top.y > bottom.y);
+        // Somewhere in the cell (0,0) there is a white label pixel.
+        let any_white = (0..64)
+            .flat_map(|j| (0..64).map(move |i| (i, j)))
+            .any(|(i, j)| t.texel(i, j).x > 0.99);
+        assert!(any_white);
+    }
 }
