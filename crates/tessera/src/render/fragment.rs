@@ -128,7 +128,10 @@ impl Fragment {
         view: &View,
     ) -> SurfacePoint<'a> {
         let (p, dpdx, dpdy) = self.pos_with_derivatives(v);
-        let uv_set = |at: usize| {
+        let uv_set = |k: usize, at: usize| {
+            if !needs.uv[k] {
+                return UvSet::default();
+            }
             let (uv, dx, dy) = self.uv_with_derivatives(v, at);
             UvSet {
                 uv,
@@ -136,9 +139,7 @@ impl Fragment {
             }
         };
         let mesh = &instance.mesh;
-        let tangent = mesh
-            .tangents
-            .is_some()
+        let tangent = (needs.tangent && mesh.tangents.is_some())
             .then(|| self.interp3(v, var::TANGENT).extend(self.interp(v, var::TANGENT + 3)));
         let color = mesh.colors.is_some().then(|| {
             Vec4::new(
@@ -152,27 +153,34 @@ impl Fragment {
             diffuse: self.interp3(v, var::DIFFUSE),
             specular: self.interp3(v, var::SPECULAR),
         });
-        let e = view.e(p);
+        let (normal, geometric_normal, e) = if needs.lit {
+            (self.interp3(v, var::NORMAL), geometric_normal(v), view.e(p))
+        } else {
+            (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO)
+        };
         // With a perspective eye, e = (eye − p)/|eye − p| changes as p does:
         // de = −(dp − e(e·dp))/|eye − p|; an orthographic e is constant.
-        let (dedx, dedy) = if needs.view_derivatives && !view.orthographic {
-            let dist = (view.eye - p).length().max(1e-12);
-            let de = |dp: Vec3| -(dp - e * e.dot(dp)) / dist;
-            (de(dpdx), de(dpdy))
-        } else {
-            (Vec3::ZERO, Vec3::ZERO)
-        };
+        let (mut dedx, mut dedy, mut dndx, mut dndy) = (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
+        if needs.view_derivatives {
+            if !view.orthographic {
+                let dist = (view.eye - p).length().max(1e-12);
+                let de = |dp: Vec3| -(dp - e * e.dot(dp)) / dist;
+                (dedx, dedy) = (de(dpdx), de(dpdy));
+            }
+            dndx = Self::weigh3(&self.dweights_dx, v, var::NORMAL);
+            dndy = Self::weigh3(&self.dweights_dy, v, var::NORMAL);
+        }
         SurfacePoint {
             instance,
             material,
             p,
             dpdx,
             dpdy,
-            geometric_normal: geometric_normal(v),
-            normal: self.interp3(v, var::NORMAL),
-            dndx: Self::weigh3(&self.dweights_dx, v, var::NORMAL),
-            dndy: Self::weigh3(&self.dweights_dy, v, var::NORMAL),
-            uv: [uv_set(var::UV0), uv_set(var::UV1)],
+            geometric_normal,
+            normal,
+            dndx,
+            dndy,
+            uv: [uv_set(0, var::UV0), uv_set(1, var::UV1)],
             tangent,
             color,
             e,

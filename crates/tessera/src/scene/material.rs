@@ -333,20 +333,6 @@ impl Material {
         }
     }
 
-    /// Whether shading reads any texture or map (and so needs screen derivatives).
-    #[inline]
-    pub fn reads_textures(&self) -> bool {
-        self.base_color_texture.is_some()
-            || self.base_color_procedural.is_some()
-            || self.specular_map.is_some()
-            || self.shininess_map.is_some()
-            || self.metallic_roughness.is_some()
-            || self.occlusion_map.is_some()
-            || self.emission_map.is_some()
-            || self.normal_map.is_some()
-            || self.bump_map.is_some()
-    }
-
     /// Calls `f` on every texture binding the material reads (colour, parameter, normal and
     /// bump maps), as a frame applies its sampler overrides.
     pub fn for_each_binding_mut(&mut self, mut f: impl FnMut(&mut TextureBinding)) {
@@ -367,6 +353,43 @@ impl Material {
             self.normal_map.as_mut().map(|m| &mut m.texture),
         ];
         direct.into_iter().flatten().chain(from_maps).for_each(&mut f);
+    }
+
+    /// Whether shading reads a texture image through a footprint, or bumps the normal: what
+    /// needs the screen derivatives of the surface point (procedural textures are evaluated
+    /// at the point alone).
+    pub fn reads_footprints(&self) -> bool {
+        let param = |pm: &ParamMap| matches!(pm.source, MapSource::Texture(_));
+        self.base_color_texture.is_some()
+            || self.metallic_roughness.is_some()
+            || self.normal_map.is_some()
+            || self.bump_map.is_some()
+            || self.specular_map.as_ref().is_some_and(param)
+            || self.shininess_map.as_ref().is_some_and(|m| param(&m.0))
+            || self.occlusion_map.as_ref().is_some_and(|m| param(&m.0))
+            || self.emission_map.as_ref().is_some_and(param)
+    }
+
+    /// Whether shading reads the vertex texture coordinates of UV set `set` (0 or 1; a
+    /// binding's sets past 1 read set 0): through a texture binding, or a 2D procedural.
+    pub fn reads_uv_set(&self, set: usize) -> bool {
+        let wanted = usize::from(set == 1);
+        let binding =
+            |tb: &TextureBinding| matches!(tb.coords, TexCoordFn::Uv(s) if usize::from(s == 1) == wanted);
+        let procedural = |pb: &ProceduralBinding| !pb.solid && wanted == 0;
+        let param = |pm: &ParamMap| match &pm.source {
+            MapSource::Texture(tb) => binding(tb),
+            MapSource::Procedural(pb) => procedural(pb),
+        };
+        self.base_color_texture.as_ref().is_some_and(binding)
+            || self.base_color_procedural.as_ref().is_some_and(procedural)
+            || self.metallic_roughness.as_ref().is_some_and(|m| binding(&m.texture))
+            || self.normal_map.as_ref().is_some_and(|m| binding(&m.texture))
+            || self.bump_map.as_ref().is_some_and(|b| param(&b.height))
+            || self.specular_map.as_ref().is_some_and(param)
+            || self.shininess_map.as_ref().is_some_and(|m| param(&m.0))
+            || self.occlusion_map.as_ref().is_some_and(|m| param(&m.0))
+            || self.emission_map.as_ref().is_some_and(param)
     }
 
     /// Whether shading needs the surface's tangent frame (normal or bump maps).

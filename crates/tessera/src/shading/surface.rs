@@ -35,7 +35,7 @@ pub struct SurfacePoint<'a> {
     /// Unit normal of the triangle's plane (either orientation).
     pub geometric_normal: Vec3,
     /// The interpolated vertex normal as interpolated (not renormalised; zero where the mesh
-    /// has none) and its screen derivatives.
+    /// has none) and its screen derivatives (zero unless the view derivatives were asked for).
     pub normal: Vec3,
     pub dndx: Vec3,
     pub dndy: Vec3,
@@ -78,17 +78,24 @@ impl SurfacePoint<'_> {
     }
 }
 
-/// What of a [`SurfacePoint`] a material reads beyond position, normals and UVs, decided once
-/// per instance and frame so that a backend computes no more than that.
+/// What of a [`SurfacePoint`] a material reads beyond its position, decided once per instance
+/// and frame so that a backend computes no more than that (what is not needed is left zero
+/// or None: shading never reads it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SurfaceNeeds {
-    /// Screen derivatives of position, normal and UVs (it reads textures or maps, or an
-    /// environment is reflected or seen).
+    /// Screen derivatives of position, normal and UVs (it reads texture images or bumps the
+    /// normal, or an environment is around).
     pub derivatives: bool,
     /// The derivatives of e (a sharp environment reflection, filtered over r's footprint).
     pub view_derivatives: bool,
     /// Light terms at the vertices (Gouraud shading).
     pub vertex_light: bool,
+    /// Which UV sets it reads.
+    pub uv: [bool; 2],
+    /// The mesh's tangents (normal and bump maps).
+    pub tangent: bool,
+    /// The normals and e (every model but unlit).
+    pub lit: bool,
 }
 
 impl SurfaceNeeds {
@@ -100,11 +107,14 @@ impl SurfaceNeeds {
                 super::ShadingModel::Gooch | super::ShadingModel::Unlit
             );
         SurfaceNeeds {
-            derivatives: material.reads_textures() || environment.is_some(),
+            derivatives: material.reads_footprints() || environment.is_some(),
             view_derivatives: environment.is_some()
                 && material.reflectivity != Color::ZERO
                 && !material.glossy_reflection,
             vertex_light: gouraud,
+            uv: [material.reads_uv_set(0), material.reads_uv_set(1)],
+            tangent: material.needs_tangent_frame(),
+            lit: material.model != super::ShadingModel::Unlit,
         }
     }
 }
