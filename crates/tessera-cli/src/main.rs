@@ -1,6 +1,7 @@
 //! `tessera`: the command-line front end. Thin: each subcommand is a few calls into the library.
 
 use anyhow::{bail, Context, Result};
+use clap::builder::TypedValueParser;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -10,6 +11,19 @@ use tessera::io::Limits;
 use tessera::output::{Clobber, ColorSpace};
 use tessera::raster::{Cull, Interpolation};
 use tessera::render::NormalMode;
+
+/// A clap value parser for one of tessera's modes: the canonical names listed in `--help`,
+/// the aliases accepted too, and the words parsed by the library's own parser.
+macro_rules! mode_parser {
+    ($mode:ty) => {
+        clap::builder::PossibleValuesParser::new(<$mode>::NAMES.iter().zip(<$mode>::ALIASES).map(
+            |(name, aliases)| {
+                clap::builder::PossibleValue::new(*name).aliases(aliases.iter().copied())
+            },
+        ))
+        .try_map(|word| word.parse::<$mode>())
+    };
+}
 use tessera::io::scene::{load_scene_file, scene_from_model, SceneDescription};
 use tessera::scene::ShadingModel;
 use tessera::texture::Filter;
@@ -118,9 +132,10 @@ enum Command {
 struct BenchArgs {
     /// A scene file (.toml) or a model.
     scene: PathBuf,
-    /// Filter for every texture (as `render --filter`; `aniso` = anisotropic, at most 16×).
-    #[arg(long)]
-    filter: Option<String>,
+    /// Filter for every texture, as `render --filter` (`aniso`: anisotropic, at most 16×)
+    /// [default: each texture's own].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Filter))]
+    filter: Option<Filter>,
     /// Timed frames.
     #[arg(long, default_value_t = 10)]
     frames: usize,
@@ -242,22 +257,21 @@ struct RenderArgs {
     /// [default: the scene's, else 1].
     #[arg(long, value_parser = parse_spp)]
     spp: Option<u32>,
-    /// Shading model for every material: unlit, lambert, phong, blinn-phong
-    /// [default: each material's own].
-    #[arg(long)]
+    /// Shading model for every material [default: each material's own].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(ShadingModel))]
     shading: Option<ShadingModel>,
     /// Normals used for lighting: phong (interpolated per pixel), gouraud (lighting per
     /// vertex), flat (per triangle) [default: the scene's, else phong].
-    #[arg(long)]
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(NormalMode))]
     normals: Option<NormalMode>,
     /// Attribute interpolation: perspective (correct) or screen (affine in screen space, to
     /// see the error of Figure 11.15) [default: perspective].
-    #[arg(long)]
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Interpolation))]
     interpolation: Option<Interpolation>,
     /// Filter for every texture: nearest, bilinear (level 0 only), nearest-level, trilinear
     /// (mipmaps), aniso (anisotropic), ewa (elliptical weighted average)
     /// [default: each texture's own].
-    #[arg(long)]
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Filter))]
     filter: Option<Filter>,
     /// Maximum anisotropy of the aniso and EWA filters [default: each texture's own, else 16].
     #[arg(long)]
@@ -293,12 +307,11 @@ struct RenderArgs {
     /// Scales the environment's radiance [default: 1].
     #[arg(long, value_name = "X", default_value_t = 1.0)]
     env_intensity: f32,
-    /// Face culling: none or back [default: none].
-    #[arg(long)]
+    /// Face culling [default: none].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Cull))]
     cull: Option<Cull>,
-    /// Colour space of 8-bit textures and output: srgb or linear [default: the scene's, else
-    /// srgb].
-    #[arg(long)]
+    /// Colour space of 8-bit textures and output [default: the scene's, else srgb].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(ColorSpace))]
     color_space: Option<ColorSpace>,
     /// For a model file: ignore the cameras it contains and frame its bounds instead.
     #[arg(long)]
@@ -410,15 +423,10 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     };
     let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
     let s = &mut scene.settings;
-    if let Some(f) = &args.filter {
-        match f.as_str() {
-            "aniso" | "aniso16" | "anisotropic" => {
-                s.filter_override = Some(Filter::Anisotropic);
-                s.max_aniso = Some(16.0);
-            }
-            other => {
-                s.filter_override = Some(other.parse().map_err(|e: String| anyhow::anyhow!(e))?)
-            }
+    if let Some(f) = args.filter {
+        s.filter_override = Some(f);
+        if f == Filter::Anisotropic {
+            s.max_aniso = Some(16.0);
         }
     }
     s.threads = None;
@@ -470,7 +478,7 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let filter = args.filter.clone().unwrap_or_else(|| "scene".into());
+    let filter = args.filter.map_or("scene", Filter::name);
     if args.json {
         let list: Vec<String> = times.iter().map(|t| format!("{t:.3}")).collect();
         println!(

@@ -11,8 +11,16 @@ use exr::prelude::read_first_rgba_layer_from_file;
 fn pixels(path: &str) -> Result<(usize, usize, Vec<[f32; 4]>), String> {
     let img = read_first_rgba_layer_from_file(
         path,
-        |res, _| (res.width(), res.height(), vec![[0f32; 4]; res.width() * res.height()]),
-        |(w, _, px), pos, (r, g, b, a): (f32, f32, f32, f32)| px[pos.y() * *w + pos.x()] = [r, g, b, a],
+        |res, _| {
+            (
+                res.width(),
+                res.height(),
+                vec![[0f32; 4]; res.width() * res.height()],
+            )
+        },
+        |(w, _, px), pos, (r, g, b, a): (f32, f32, f32, f32)| {
+            px[pos.y() * *w + pos.x()] = [r, g, b, a]
+        },
     )
     .map_err(|e| format!("{path}: {e}"))?;
     Ok(img.layer_data.channel_data.pixels)
@@ -29,7 +37,10 @@ fn main() {
         match (pixels(&pair[0]), pixels(&pair[1])) {
             (Ok(a), Ok(b)) => {
                 if (a.0, a.1) != (b.0, b.1) {
-                    println!("{} {}: sizes {}×{} and {}×{}", pair[0], pair[1], a.0, a.1, b.0, b.1);
+                    println!(
+                        "{} {}: sizes {}×{} and {}×{}",
+                        pair[0], pair[1], a.0, a.1, b.0, b.1
+                    );
                     failed = true;
                     continue;
                 }
@@ -43,7 +54,10 @@ fn main() {
                     }
                 }
                 if n > 0 {
-                    println!("{} {}: {n} pixels differ, by at most {worst:e}", pair[0], pair[1]);
+                    println!(
+                        "{} {}: {n} pixels differ, by at most {worst:e}",
+                        pair[0], pair[1]
+                    );
                     failed = true;
                 }
             }

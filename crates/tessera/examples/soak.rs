@@ -9,9 +9,9 @@ use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use tessera::io::scene::scene_from_model;
 use tessera::io::Limits;
 use tessera::render::{render, RenderSettings};
-use tessera::io::scene::scene_from_model;
 
 /// Resident set size of this process in KiB (Linux), and its peak.
 fn rss_kib() -> (u64, u64) {

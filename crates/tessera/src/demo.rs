@@ -2,8 +2,8 @@
 //! image (Figure 11.4), all generated in code, so `tessera render -o demo.png` needs no files.
 //! It is an ordinary scene file, kept as text so it also documents the format.
 
-use crate::io::Limits;
 use crate::io::scene::{parse_scene, SceneDescription};
+use crate::io::Limits;
 use crate::Result;
 use std::path::Path;
 

@@ -50,6 +50,7 @@ pub mod figures;
 pub mod io;
 pub mod math;
 pub mod mesh;
+pub mod mode;
 pub mod output;
 pub mod raster;
 pub mod render;

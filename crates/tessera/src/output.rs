@@ -3,41 +3,20 @@
 //! renamed into place, so an existing file is never left half-overwritten.
 
 use crate::math::{linear_to_srgb8, to_u8, Color};
+use crate::mode::modes;
 
 use crate::{Error, Result};
-use std::fmt;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
-/// How linear values become 8-bit codes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum ColorSpace {
-    /// Decode colour textures from sRGB and encode 8-bit output to sRGB (the default).
-    #[default]
-    Srgb,
-    /// No conversion in or out: 8-bit values are the linear values × 255.
-    Linear,
-}
-
-impl fmt::Display for ColorSpace {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            ColorSpace::Srgb => "srgb",
-            ColorSpace::Linear => "linear",
-        })
-    }
-}
-
-impl FromStr for ColorSpace {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "srgb" => Ok(ColorSpace::Srgb),
-            "linear" => Ok(ColorSpace::Linear),
-            _ => Err(format!(
-                "unknown colour space '{s}' (expected srgb or linear)"
-            )),
-        }
+modes! {
+    /// How linear values become 8-bit codes.
+    #[derive(Default)]
+    pub enum ColorSpace ("colour space") {
+        /// Decode colour textures from sRGB and encode 8-bit output to sRGB (the default).
+        #[default]
+        Srgb = "srgb",
+        /// No conversion in or out: 8-bit values are the linear values × 255.
+        Linear = "linear",
     }
 }
 
@@ -201,9 +180,7 @@ pub fn write_frame_with(
             .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
         }
         Format::Exr => {
-            use exr::prelude::{
-                Encoding, Image, LineOrder, SpecificChannels, Vec2, WritableImage,
-            };
+            use exr::prelude::{Encoding, Image, LineOrder, SpecificChannels, Vec2, WritableImage};
             let w = frame.width as usize;
             let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
                 let c: Color = frame.pixels[y * w + x];

@@ -1,9 +1,9 @@
 //! Displacement maps (§11.4.3) change the silhouette; bump maps do not.
 
 use std::path::Path;
+use tessera::io::scene::parse_scene;
 use tessera::io::Limits;
 use tessera::render::render;
-use tessera::io::scene::parse_scene;
 
 /// Which pixels the sphere covers, with the given material keys and object keys.
 fn coverage(material: &str, object: &str) -> Vec<bool> {

@@ -5,10 +5,10 @@
 use std::f32::consts::PI;
 use std::path::Path;
 use std::sync::Arc;
+use tessera::io::scene::parse_scene;
 use tessera::io::Limits;
 use tessera::math::{Mat3, Vec3};
 use tessera::render::render;
-use tessera::io::scene::parse_scene;
 use tessera::texture::{
     test_image, DownsampleFilter, EnvImage, Environment, MipMap, Sampler, Wrap,
 };

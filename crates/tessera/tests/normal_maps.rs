@@ -2,9 +2,9 @@
 //! identity map against the unmapped image.
 
 use std::path::Path;
+use tessera::io::scene::parse_scene;
 use tessera::io::Limits;
 use tessera::render::{render, Frame};
-use tessera::io::scene::parse_scene;
 use tessera::texture::test_image::bumps_height;
 
 const W: u32 = 200;

@@ -4,9 +4,9 @@
 mod common;
 
 use common::{check_golden, model};
+use tessera::io::scene::scene_from_model;
 use tessera::io::{load_model, Limits};
 use tessera::render::{render, RenderSettings};
-use tessera::io::scene::scene_from_model;
 
 fn settings() -> RenderSettings {
     RenderSettings {

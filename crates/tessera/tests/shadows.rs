@@ -7,9 +7,9 @@
 //! ground point x = (px + ½)/W·2m − m, z = (py + ½)/H·2m − m (m = xmag = ymag).
 
 use std::path::Path;
+use tessera::io::scene::parse_scene;
 use tessera::io::Limits;
 use tessera::render::{render, Frame};
-use tessera::io::scene::parse_scene;
 
 const W: u32 = 256;
 

@@ -306,9 +306,7 @@ pub struct FilterResult {
 
 /// The test's scene, with the texture stored in `layout` (the file leaves the default,
 /// row-major).
-pub fn scene(
-    layout: crate::texture::Layout,
-) -> crate::Result<crate::io::scene::SceneDescription> {
+pub fn scene(layout: crate::texture::Layout) -> crate::Result<crate::io::scene::SceneDescription> {
     let text = match layout {
         crate::texture::Layout::RowMajor => SCENE.to_string(),
         crate::texture::Layout::Tiled => {

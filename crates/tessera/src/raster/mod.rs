@@ -16,68 +16,29 @@ pub mod vertex;
 pub use setup::SetupTri;
 pub use vertex::{ClipVertex, NV};
 
-use std::fmt;
-use std::str::FromStr;
+use crate::mode::modes;
 
-/// How vertex attributes are interpolated across a triangle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Interpolation {
-    /// Perspective-correct (§11.2.4): interpolate a/w and 1/w linearly in screen space, divide.
-    #[default]
-    Perspective,
-    /// Plain screen-space barycentric interpolation: wrong under perspective, kept to reproduce
-    /// the right half of the text's Figure 11.15.
-    Screen,
-}
-
-/// Which triangles are discarded before rasterization.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Cull {
-    #[default]
-    None,
-    /// Discard triangles seen from behind (clockwise on screen; glTF's front faces are
-    /// counter-clockwise).
-    Back,
-}
-
-impl fmt::Display for Interpolation {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Interpolation::Perspective => "perspective",
-            Interpolation::Screen => "screen",
-        })
+modes! {
+    /// How vertex attributes are interpolated across a triangle.
+    #[derive(Default)]
+    pub enum Interpolation ("interpolation") {
+        /// Perspective-correct (§11.2.4): interpolate a/w and 1/w linearly in screen space, divide.
+        #[default]
+        Perspective = "perspective" | "perspective-correct",
+        /// Plain screen-space barycentric interpolation: wrong under perspective, kept to reproduce
+        /// the right half of the text's Figure 11.15.
+        Screen = "screen" | "affine" | "linear",
     }
 }
 
-impl FromStr for Interpolation {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "perspective" | "perspective-correct" => Ok(Interpolation::Perspective),
-            "screen" | "affine" | "linear" => Ok(Interpolation::Screen),
-            _ => Err(format!(
-                "unknown interpolation '{s}' (expected perspective or screen)"
-            )),
-        }
-    }
-}
-
-impl fmt::Display for Cull {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Cull::None => "none",
-            Cull::Back => "back",
-        })
-    }
-}
-
-impl FromStr for Cull {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "none" | "off" => Ok(Cull::None),
-            "back" => Ok(Cull::Back),
-            _ => Err(format!("unknown cull mode '{s}' (expected none or back)")),
-        }
+modes! {
+    /// Which triangles are discarded before rasterization.
+    #[derive(Default)]
+    pub enum Cull ("cull mode") {
+        #[default]
+        None = "none" | "off",
+        /// Discard triangles seen from behind (clockwise on screen; glTF's front faces are
+        /// counter-clockwise).
+        Back = "back",
     }
 }

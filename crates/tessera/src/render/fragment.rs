@@ -118,7 +118,7 @@ impl Fragment {
     /// [`crate::shading::shade`] reads, interpolated perspective-correctly, with the
     /// derivatives of the weights carried through (zero when they were not computed), and as
     /// much as `needs` asks beyond that.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn surface_point<'a>(
         &self,
         v: [&ClipVertex; 3],
@@ -127,7 +127,11 @@ impl Fragment {
         needs: &SurfaceNeeds,
         view: &View,
     ) -> SurfacePoint<'a> {
-        let (p, dpdx, dpdy) = self.pos_with_derivatives(v);
+        let (p, dpdx, dpdy) = if needs.derivatives {
+            self.pos_with_derivatives(v)
+        } else {
+            (self.interp3(v, var::POS), Vec3::ZERO, Vec3::ZERO)
+        };
         let uv_set = |k: usize, at: usize| {
             if !needs.uv[k] {
                 return UvSet::default();
@@ -139,8 +143,10 @@ impl Fragment {
             }
         };
         let mesh = &instance.mesh;
-        let tangent = (needs.tangent && mesh.tangents.is_some())
-            .then(|| self.interp3(v, var::TANGENT).extend(self.interp(v, var::TANGENT + 3)));
+        let tangent = (needs.tangent && mesh.tangents.is_some()).then(|| {
+            self.interp3(v, var::TANGENT)
+                .extend(self.interp(v, var::TANGENT + 3))
+        });
         let color = mesh.colors.is_some().then(|| {
             Vec4::new(
                 self.interp(v, var::COLOR),
@@ -153,14 +159,21 @@ impl Fragment {
             diffuse: self.interp3(v, var::DIFFUSE),
             specular: self.interp3(v, var::SPECULAR),
         });
-        let (normal, geometric_normal, e) = if needs.lit {
-            (self.interp3(v, var::NORMAL), geometric_normal(v), view.e(p))
+        let normal = if needs.normal {
+            self.interp3(v, var::NORMAL)
         } else {
-            (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO)
+            Vec3::ZERO
         };
+        let geometric_normal = if needs.geometric_normal {
+            geometric_normal(v)
+        } else {
+            Vec3::ZERO
+        };
+        let e = if needs.eye { view.e(p) } else { Vec3::ZERO };
         // With a perspective eye, e = (eye − p)/|eye − p| changes as p does:
         // de = −(dp − e(e·dp))/|eye − p|; an orthographic e is constant.
-        let (mut dedx, mut dedy, mut dndx, mut dndy) = (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
+        let (mut dedx, mut dedy, mut dndx, mut dndy) =
+            (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
         if needs.view_derivatives {
             if !view.orthographic {
                 let dist = (view.eye - p).length().max(1e-12);
@@ -201,4 +214,3 @@ pub(crate) fn geometric_normal(v: [&ClipVertex; 3]) -> Vec3 {
     );
     (p1 - p0).cross(p2 - p0).normalize_or_zero()
 }
-

@@ -14,8 +14,8 @@ use crate::raster::clip::ClipVolume;
 use crate::raster::lines;
 use crate::raster::setup::Viewport;
 use crate::raster::vertex::ClipVertex;
-use crate::raster::Interpolation;
 use crate::raster::Cull;
+use crate::raster::Interpolation;
 use crate::scene::{DrawList, Material, PlacedCamera};
 use crate::shading::SurfaceNeeds;
 use crate::{Error, Result};
@@ -43,8 +43,8 @@ pub use settings::{RenderSettings, RenderStats, MAX_SAMPLES, MAX_SIDE, TILE};
 pub(crate) use rows::split_into_tiles;
 use rows::{FramePixels, TileRows};
 pub(crate) use setup::{
-    bin_triangles, put_scratch, setup_triangles, take_scratch, tile_rect,
-    SHADOW_SCRATCH, VERTEX_SCRATCH,
+    bin_triangles, put_scratch, setup_triangles, take_scratch, tile_rect, SHADOW_SCRATCH,
+    VERTEX_SCRATCH,
 };
 use tile::{shade_tile, ShadeCtx};
 use view::View;
@@ -311,7 +311,6 @@ fn render_inner(
     tris.recycle();
     Ok(stats)
 }
-
 
 #[cfg(test)]
 mod tests;

@@ -137,4 +137,3 @@ pub struct RenderStats {
     /// Texels the texture filters read (for comparing their cost).
     pub texels_read: u64,
 }
-

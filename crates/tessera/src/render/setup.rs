@@ -223,4 +223,3 @@ pub(crate) fn tile_rect(ti: usize, tiles_x: usize, ts: i32, size: (u32, u32)) ->
 
 /// Marks a vertex index local to a setup chunk.
 const LOCAL: u32 = 1 << 31;
-

@@ -343,7 +343,8 @@ fn camera_from_look_at_sees_its_target() {
 
 /// A lit scene that takes the run shaders: Phong, Blinn-Phong (metal) and Lambert, textured
 /// and not, under a shadow-casting sun, a point light with a range and a spot light, with a
-/// non-integer exponent and an emissive surface, at 2×2 samples per pixel.
+/// non-integer exponent and an emissive surface, at 2×2 samples per pixel (rendered with each
+/// normal mode).
 const RUN_SHADER_SCENE: &str = r#"
 [render]
 width = 160
@@ -433,30 +434,36 @@ fn run_shaders_give_the_general_paths_image() {
     )
     .unwrap();
     assert!(d.warnings.is_empty(), "{:?}", d.warnings);
-    let s = &d.settings;
-    // Every instance takes a run shader (else the comparison would be of one path with itself).
-    let materials = resolve_materials(&d.draw, s);
-    for (inst, mat) in d.draw.instances.iter().zip(&materials) {
-        assert!(fast::RunShader::for_instance(inst, mat, &d.draw).is_some());
-    }
-    let (fast, _) = render(&d.draw, &d.camera, s, None).unwrap();
-    let general = RenderSettings {
-        run_shaders: false,
-        ..s.clone()
-    };
-    let (slow, _) = render(&d.draw, &d.camera, &general, None).unwrap();
-    let lit = fast.pixels.iter().filter(|c| c.max_element() > 0.2).count();
-    assert!(
-        lit > fast.pixels.len() / 4,
-        "{lit} of {} lit",
-        fast.pixels.len()
-    );
-    for (i, (a, b)) in fast.pixels.iter().zip(&slow.pixels).enumerate() {
-        assert_eq!(
-            a.to_array().map(f32::to_bits),
-            b.to_array().map(f32::to_bits),
-            "pixel {i}: {a} (run shader) vs {b} (general path)"
+    for normals in NormalMode::ALL {
+        let s = &RenderSettings {
+            normals: *normals,
+            ..d.settings.clone()
+        };
+        // Every instance takes a run shader (else the comparison would be of one path with
+        // itself).
+        let materials = resolve_materials(&d.draw, s);
+        for (inst, mat) in d.draw.instances.iter().zip(&materials) {
+            assert!(fast::RunShader::for_instance(inst, mat, &d.draw).is_some());
+        }
+        let (fast, _) = render(&d.draw, &d.camera, s, None).unwrap();
+        let general = RenderSettings {
+            run_shaders: false,
+            ..s.clone()
+        };
+        let (slow, _) = render(&d.draw, &d.camera, &general, None).unwrap();
+        let lit = fast.pixels.iter().filter(|c| c.max_element() > 0.2).count();
+        assert!(
+            lit > fast.pixels.len() / 4,
+            "{normals}: {lit} of {} lit",
+            fast.pixels.len()
         );
+        for (i, (a, b)) in fast.pixels.iter().zip(&slow.pixels).enumerate() {
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits),
+                "{normals} normals, pixel {i}: {a} (run shader) vs {b} (general path)"
+            );
+        }
     }
 }
 

@@ -233,7 +233,6 @@ fn shade_samples(
     (shaded, texels)
 }
 
-
 /// Shades one sample by the general path: its fragment's surface point through
 /// [`crate::shading::shade`].
 #[inline]

@@ -20,7 +20,6 @@ impl View {
     /// plane; orthographic z/w = (d − n)/(f − n)).
     #[inline]
     pub(crate) fn distance(&self, z: f32) -> f32 {
-
         match self.projection {
             Projection::Perspective {
                 znear,
@@ -74,4 +73,3 @@ impl View {
         }
     }
 }
-

@@ -1,10 +1,10 @@
 //! Materials: which shading model of §10.2 a surface uses and its parameters.
 
 use crate::math::{Color, Mat3, Vec2, Vec3, Vec4};
+use crate::mode::modes;
 pub use crate::shading::model::{NormalMode, ShadingModel};
 use crate::texture::procedural::ProceduralTexture;
 use crate::texture::{CubeMap, Footprint, MipMap, Sampler, Space, TexCoordFn};
-use std::str::FromStr;
 use std::sync::Arc;
 
 /// The image data a binding reads.
@@ -115,34 +115,19 @@ pub enum MapSource {
     Procedural(ProceduralBinding),
 }
 
-/// Which part of a map's RGBA value a parameter reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Channel {
-    /// The colour (for colour parameters; a scalar parameter reads its mean).
-    #[default]
-    Rgb,
-    R,
-    G,
-    B,
-    A,
-    /// Rec. 709 luminance 0.2126 R + 0.7152 G + 0.0722 B.
-    Luminance,
-}
-
-impl FromStr for Channel {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "rgb" => Ok(Channel::Rgb),
-            "r" | "red" => Ok(Channel::R),
-            "g" | "green" => Ok(Channel::G),
-            "b" | "blue" => Ok(Channel::B),
-            "a" | "alpha" => Ok(Channel::A),
-            "luminance" | "l" | "y" => Ok(Channel::Luminance),
-            _ => Err(format!(
-                "unknown channel '{s}' (expected rgb, r, g, b, a or luminance)"
-            )),
-        }
+modes! {
+    /// Which part of a map's RGBA value a parameter reads.
+    #[derive(Default)]
+    pub enum Channel ("channel") {
+        /// The colour (for colour parameters; a scalar parameter reads its mean).
+        #[default]
+        Rgb = "rgb",
+        R = "r" | "red",
+        G = "g" | "green",
+        B = "b" | "blue",
+        A = "a" | "alpha",
+        /// Rec. 709 luminance 0.2126 R + 0.7152 G + 0.0722 B.
+        Luminance = "luminance" | "l" | "y",
     }
 }
 
@@ -343,16 +328,23 @@ impl Material {
             self.emission_map.as_mut(),
             self.bump_map.as_mut().map(|b| &mut b.height),
         ];
-        let from_maps = maps.into_iter().flatten().filter_map(|pm| match &mut pm.source {
-            MapSource::Texture(tb) => Some(tb),
-            MapSource::Procedural(_) => None,
-        });
+        let from_maps = maps
+            .into_iter()
+            .flatten()
+            .filter_map(|pm| match &mut pm.source {
+                MapSource::Texture(tb) => Some(tb),
+                MapSource::Procedural(_) => None,
+            });
         let direct = [
             self.base_color_texture.as_mut(),
             self.metallic_roughness.as_mut().map(|m| &mut m.texture),
             self.normal_map.as_mut().map(|m| &mut m.texture),
         ];
-        direct.into_iter().flatten().chain(from_maps).for_each(&mut f);
+        direct
+            .into_iter()
+            .flatten()
+            .chain(from_maps)
+            .for_each(&mut f);
     }
 
     /// Whether shading reads a texture image through a footprint, or bumps the normal: what
@@ -374,8 +366,7 @@ impl Material {
     /// binding's sets past 1 read set 0): through a texture binding, or a 2D procedural.
     pub fn reads_uv_set(&self, set: usize) -> bool {
         let wanted = usize::from(set == 1);
-        let binding =
-            |tb: &TextureBinding| matches!(tb.coords, TexCoordFn::Uv(s) if usize::from(s == 1) == wanted);
+        let binding = |tb: &TextureBinding| matches!(tb.coords, TexCoordFn::Uv(s) if usize::from(s == 1) == wanted);
         let procedural = |pb: &ProceduralBinding| !pb.solid && wanted == 0;
         let param = |pm: &ParamMap| match &pm.source {
             MapSource::Texture(tb) => binding(tb),
@@ -383,8 +374,14 @@ impl Material {
         };
         self.base_color_texture.as_ref().is_some_and(binding)
             || self.base_color_procedural.as_ref().is_some_and(procedural)
-            || self.metallic_roughness.as_ref().is_some_and(|m| binding(&m.texture))
-            || self.normal_map.as_ref().is_some_and(|m| binding(&m.texture))
+            || self
+                .metallic_roughness
+                .as_ref()
+                .is_some_and(|m| binding(&m.texture))
+            || self
+                .normal_map
+                .as_ref()
+                .is_some_and(|m| binding(&m.texture))
             || self.bump_map.as_ref().is_some_and(|b| param(&b.height))
             || self.specular_map.as_ref().is_some_and(param)
             || self.shininess_map.as_ref().is_some_and(|m| param(&m.0))

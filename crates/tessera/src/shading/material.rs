@@ -3,16 +3,21 @@
 //! perturbed by normal and bump maps (§11.4.2), the shading model (§10.2, §10.3.2), shadows
 //! through a [`ShadowQuery`], environment light and reflection (§11.4.5).
 
-use super::maps::{apply_bump, apply_normal_map, eval_param, procedural_point, sample_binding, scalar};
+use super::lanes::{facing_normal, V3};
+use super::maps::{
+    apply_bump, apply_normal_map, eval_param, procedural_point, sample_binding, scalar,
+};
 use super::{
     combine, gooch, light_terms_shadowed, reflect, LightTerms, Lighting, NormalMode, ShadingModel,
     ShadowQuery, SurfacePoint,
 };
 use crate::math::{Color, Vec3};
-use crate::scene::material::{metallic_roughness_to_phong, roughness_to_exponent, ShininessMapping};
+use crate::scene::material::{
+    metallic_roughness_to_phong, roughness_to_exponent, ShininessMapping,
+};
 
 /// The colour of surface point `sp` under `lighting`; `texels` counts the texels read.
-#[inline]
+#[inline(always)]
 pub fn shade<S: ShadowQuery>(sp: &SurfacePoint, lighting: &Lighting<S>, texels: &mut u64) -> Color {
     let mat = sp.material;
     let model = mat.model;
@@ -69,16 +74,18 @@ pub fn shade<S: ShadowQuery>(sp: &SurfacePoint, lighting: &Lighting<S>, texels: 
         // Shadows with Gouraud shading: the interpolated lit part (everything but the ambient
         // term) scaled by the mean visibility of the shadowed lights at the point (exact with
         // one light).
-        let (sum, count) = lighting.lights.iter().enumerate().fold(
-            (0.0, 0),
-            |(sum, count), (k, light)| {
-                if shadows.casts_shadows(k) {
-                    (sum + shadows.visibility(k, p, g, light.at(p).0), count + 1)
-                } else {
-                    (sum, count)
-                }
-            },
-        );
+        let (sum, count) =
+            lighting
+                .lights
+                .iter()
+                .enumerate()
+                .fold((0.0, 0), |(sum, count), (k, light)| {
+                    if shadows.casts_shadows(k) {
+                        (sum + shadows.visibility(k, p, g, light.at(p).0), count + 1)
+                    } else {
+                        (sum, count)
+                    }
+                });
         if count > 0 {
             let vis = sum / count as f32;
             t.diffuse = lighting.ambient + (t.diffuse - lighting.ambient) * vis;
@@ -89,20 +96,14 @@ pub fn shade<S: ShadowQuery>(sp: &SurfacePoint, lighting: &Lighting<S>, texels: 
     let e = sp.e;
     // The normal on the side the vertex normals face (or the plane normal), and whether the
     // eye sees the other side: two-sided lighting flips it toward the eye afterwards.
-    let (n0, flip) = match normals {
-        NormalMode::Flat => (g, g.dot(e) < 0.0),
-        _ => {
-            let n = sp.normal.normalize_or_zero();
-            if n == Vec3::ZERO {
-                (g, g.dot(e) < 0.0)
-            } else {
-                let gs = if g.dot(n) < 0.0 { -g } else { g };
-                (n, gs.dot(e) < 0.0)
-            }
-        }
-    };
+    let (n0, flip) = facing_normal(
+        V3::splat(g),
+        V3::splat(sp.normal),
+        V3::splat(e),
+        normals == NormalMode::Flat,
+    );
     // Normal and bump maps (§11.4.2) perturb the normal in its own frame, before the flip.
-    let mut n0 = n0;
+    let mut n0 = n0.vec3();
     if let Some(nm) = &mat.normal_map {
         n0 = apply_normal_map(nm, n0, sp, texels);
     }
@@ -192,5 +193,14 @@ pub fn vertex_light(
     lights: &[crate::scene::light::Light],
     ambient: Color,
 ) -> LightTerms {
-    super::light_terms(mat.model, n, p, e, lights, ambient, mat.shininess, mat.bands)
+    super::light_terms(
+        mat.model,
+        n,
+        p,
+        e,
+        lights,
+        ambient,
+        mat.shininess,
+        mat.bands,
+    )
 }

@@ -7,6 +7,7 @@
 use crate::math::{Color, Vec3};
 use crate::scene::light::Light;
 
+pub mod lanes;
 pub mod maps;
 mod material;
 pub mod model;
@@ -15,6 +16,8 @@ mod surface;
 pub use material::{shade, vertex_light};
 pub use model::{NormalMode, ShadingModel};
 pub use surface::{Lighting, ShadowQuery, SurfaceNeeds, SurfacePoint, Unshadowed, UvSet};
+
+use lanes::V3;
 
 /// The two light factors of Eq. 10.9, c = c_r·diffuse + c_p·specular:
 /// diffuse = c_a + Σ c_l max(0, n·l) and specular = Σ c_l (highlight)^p.
@@ -78,42 +81,22 @@ pub fn light_terms_shadowed(
     bands: u32,
     visibility: impl Fn(usize, Vec3) -> f32,
 ) -> LightTerms {
-    let mut t = LightTerms {
-        diffuse: ambient,
-        specular: Vec3::ZERO,
-    };
-    if model == ShadingModel::Unlit {
-        return t;
+    let (diffuse, specular) = lanes::light_terms_lanes::<f32>(
+        model,
+        V3::splat(n),
+        V3::splat(p),
+        V3::splat(e),
+        lights,
+        V3::splat(ambient),
+        shininess,
+        bands,
+        true,
+        |k, l| visibility(k, l.vec3()),
+    );
+    LightTerms {
+        diffuse: diffuse.vec3(),
+        specular: specular.vec3(),
     }
-    for (k, light) in lights.iter().enumerate() {
-        let (l, c_l) = light.at(p);
-        if c_l == Vec3::ZERO {
-            continue;
-        }
-        let vis = visibility(k, l);
-        if vis <= 0.0 {
-            continue;
-        }
-        let c_l = c_l * vis;
-        if model == ShadingModel::Toon {
-            t.diffuse += c_l * toon_band(n.dot(l), bands);
-            // A hard highlight where the Blinn-Phong term passes one half.
-            if half_vector(e, l).dot(n).max(0.0).powf(shininess) > 0.5 {
-                t.specular += c_l;
-            }
-            continue;
-        }
-        t.diffuse += c_l * n.dot(l).max(0.0);
-        let s = match model {
-            ShadingModel::Phong => e.dot(reflect(l, n)).max(0.0),
-            ShadingModel::BlinnPhong => half_vector(e, l).dot(n).max(0.0),
-            _ => continue,
-        };
-        if s > 0.0 {
-            t.specular += c_l * crate::math::fast_powf(s, shininess);
-        }
-    }
-    t
 }
 
 /// Cool-to-warm shading (§10.3.2): k_w = (1 + n·l)/2, c = k_w c_warm + (1 − k_w) c_cool, with l

@@ -94,8 +94,12 @@ pub struct SurfaceNeeds {
     pub uv: [bool; 2],
     /// The mesh's tangents (normal and bump maps).
     pub tangent: bool,
-    /// The normals and e (every model but unlit).
-    pub lit: bool,
+    /// The interpolated vertex normal.
+    pub normal: bool,
+    /// The plane's normal (every lit model: flat normals, facing, shadow bias).
+    pub geometric_normal: bool,
+    /// The eye vector e (every lit model but Gouraud's, which lit its vertices).
+    pub eye: bool,
 }
 
 impl SurfaceNeeds {
@@ -106,15 +110,21 @@ impl SurfaceNeeds {
                 material.model,
                 super::ShadingModel::Gooch | super::ShadingModel::Unlit
             );
+        let lit = material.model != super::ShadingModel::Unlit;
+        let eye = lit && !gouraud;
+        let view_derivatives = eye
+            && environment.is_some()
+            && material.reflectivity != Color::ZERO
+            && !material.glossy_reflection;
         SurfaceNeeds {
             derivatives: material.reads_footprints() || environment.is_some(),
-            view_derivatives: environment.is_some()
-                && material.reflectivity != Color::ZERO
-                && !material.glossy_reflection,
+            view_derivatives,
             vertex_light: gouraud,
             uv: [material.reads_uv_set(0), material.reads_uv_set(1)],
             tangent: material.needs_tangent_frame(),
-            lit: material.model != super::ShadingModel::Unlit,
+            normal: eye && (material.normals != Some(super::NormalMode::Flat) || view_derivatives),
+            geometric_normal: lit,
+            eye,
         }
     }
 }

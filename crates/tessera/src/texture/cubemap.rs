@@ -20,8 +20,7 @@
 
 use super::{DownsampleFilter, Footprint, MipMap, Sampler, TexelCounter, Texture, Wrap};
 use crate::math::{Vec2, Vec3, Vec4};
-use std::fmt;
-use std::str::FromStr;
+use crate::mode::modes;
 
 /// The faces in GL's order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -43,15 +42,16 @@ pub const FACES: [Face; 6] = [
     Face::NegZ,
 ];
 
-/// How six faces are packed into one image.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CubeLayout {
-    /// 4×3 faces: +y above, then −x +z +x −z, then −y below (+z's column).
-    HorizontalCross,
-    /// 3×4 faces: +y, then −x +z +x, then −y, then −z upside down, all in the middle column.
-    VerticalCross,
-    /// 6×1 faces: +x −x +y −y +z −z.
-    Strip,
+modes! {
+    /// How six faces are packed into one image.
+    pub enum CubeLayout ("cube layout") {
+        /// 4×3 faces: +y above, then −x +z +x −z, then −y below (+z's column).
+        HorizontalCross = "horizontal-cross" | "hcross",
+        /// 3×4 faces: +y, then −x +z +x, then −y, then −z upside down, all in the middle column.
+        VerticalCross = "vertical-cross" | "vcross",
+        /// 6×1 faces: +x −x +y −y +z −z.
+        Strip = "strip" | "6x1",
+    }
 }
 
 /// The face and the GL (s, t) on it for direction d (any length; zero gives +x's centre).
@@ -227,30 +227,6 @@ impl CubeMap {
         s.wrap_u = Wrap::ClampToEdge;
         s.wrap_v = Wrap::ClampToEdge;
         s.sample_counted(self.face(face), uv, &fp, count)
-    }
-}
-
-impl fmt::Display for CubeLayout {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            CubeLayout::HorizontalCross => "horizontal-cross",
-            CubeLayout::VerticalCross => "vertical-cross",
-            CubeLayout::Strip => "strip",
-        })
-    }
-}
-
-impl FromStr for CubeLayout {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "horizontal-cross" | "hcross" => Ok(CubeLayout::HorizontalCross),
-            "vertical-cross" | "vcross" => Ok(CubeLayout::VerticalCross),
-            "strip" | "6x1" => Ok(CubeLayout::Strip),
-            _ => Err(format!(
-                "unknown cube layout '{s}' (expected horizontal-cross, vertical-cross or strip)"
-            )),
-        }
     }
 }
 

@@ -14,14 +14,15 @@
 
 use super::{Texture, Wrap};
 use crate::math::Vec4;
-use std::fmt;
-use std::str::FromStr;
+use crate::mode::modes;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum DownsampleFilter {
-    #[default]
-    Box,
-    Lanczos,
+modes! {
+    #[derive(Default)]
+    pub enum DownsampleFilter ("mipmap filter") {
+        #[default]
+        Box = "box",
+        Lanczos = "lanczos" | "lanczos2",
+    }
 }
 
 /// A texture and its pyramid of downsampled levels.
@@ -215,28 +216,6 @@ fn downsample(t: &Texture, filter: DownsampleFilter, wrap: (Wrap, Wrap)) -> Text
         }
     }
     Texture::new(w2, h2, out)
-}
-
-impl fmt::Display for DownsampleFilter {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            DownsampleFilter::Box => "box",
-            DownsampleFilter::Lanczos => "lanczos",
-        })
-    }
-}
-
-impl FromStr for DownsampleFilter {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "box" => Ok(DownsampleFilter::Box),
-            "lanczos" | "lanczos2" => Ok(DownsampleFilter::Lanczos),
-            _ => Err(format!(
-                "unknown mipmap filter '{s}' (expected box or lanczos)"
-            )),
-        }
-    }
 }
 
 #[cfg(test)]

@@ -4,45 +4,48 @@
 
 use super::{MipMap, Texture};
 use crate::math::{madd1, madd4, Vec2, Vec4};
-use std::fmt;
-use std::str::FromStr;
+use crate::mode::modes;
 
-/// What happens to texel indices outside the image (§11.2.3).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Wrap {
-    /// Tiling: the index is taken modulo the size (the text's `texture_lookup_wrap`, first form;
-    /// GL's `REPEAT`).
-    #[default]
-    Repeat,
-    /// Clamped to the first and last texel (the text's second lookup, printed with the name
-    /// `texture_lookup_wrap` by mistake; it clamps; GL's `CLAMP_TO_EDGE`).
-    ClampToEdge,
-    /// Outside the image the sampler's border colour (GL's `CLAMP_TO_BORDER`): the text's
-    /// "constant background color" for a texture that covers only part of a surface.
-    ClampToBorder,
-    /// Reflected every other repetition (GL's `MIRRORED_REPEAT`).
-    MirroredRepeat,
+modes! {
+    /// What happens to texel indices outside the image (§11.2.3).
+    #[derive(Default)]
+    pub enum Wrap ("wrap mode") {
+        /// Tiling: the index is taken modulo the size (the text's `texture_lookup_wrap`, first form;
+        /// GL's `REPEAT`).
+        #[default]
+        Repeat = "repeat" | "tile",
+        /// Clamped to the first and last texel (the text's second lookup, printed with the name
+        /// `texture_lookup_wrap` by mistake; it clamps; GL's `CLAMP_TO_EDGE`).
+        ClampToEdge = "clamp" | "clamp-to-edge",
+        /// Outside the image the sampler's border colour (GL's `CLAMP_TO_BORDER`): the text's
+        /// "constant background color" for a texture that covers only part of a surface.
+        ClampToBorder = "border" | "clamp-to-border",
+        /// Reflected every other repetition (GL's `MIRRORED_REPEAT`).
+        MirroredRepeat = "mirror" | "mirrored-repeat",
+    }
 }
 
-/// The filter that turns a footprint into a texture value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Filter {
-    /// The texel whose square contains the point, level 0 (§11.1 `texture_lookup`).
-    Nearest,
-    /// Bilinear interpolation of the four nearest texel centres, level 0 (§11.3.2).
-    #[default]
-    Bilinear,
-    /// Bilinear in the one mipmap level nearest to k = log₂ D (GL's `LINEAR_MIPMAP_NEAREST`).
-    NearestLevel,
-    /// Bilinear in the two levels around k, blended (§11.3.4 `mipmap_sample_trilinear`; GL's
-    /// `LINEAR_MIPMAP_LINEAR`).
-    Trilinear,
-    /// Level from the footprint's minor axis, several trilinear probes along the major axis
-    /// (§11.3.5).
-    Anisotropic,
-    /// Elliptical weighted average: a Gaussian over the elliptical footprint (the margin note of
-    /// §11.3.1), the best and most expensive.
-    Ewa,
+modes! {
+    /// The filter that turns a footprint into a texture value.
+    #[derive(Default)]
+    pub enum Filter ("filter") {
+        /// The texel whose square contains the point, level 0 (§11.1 `texture_lookup`).
+        Nearest = "nearest",
+        /// Bilinear interpolation of the four nearest texel centres, level 0 (§11.3.2).
+        #[default]
+        Bilinear = "bilinear" | "linear",
+        /// Bilinear in the one mipmap level nearest to k = log₂ D (GL's `LINEAR_MIPMAP_NEAREST`).
+        NearestLevel = "nearest-level" | "mipmap-nearest",
+        /// Bilinear in the two levels around k, blended (§11.3.4 `mipmap_sample_trilinear`; GL's
+        /// `LINEAR_MIPMAP_LINEAR`).
+        Trilinear = "trilinear" | "mipmap",
+        /// Level from the footprint's minor axis, several trilinear probes along the major axis
+        /// (§11.3.5).
+        Anisotropic = "aniso" | "anisotropic" | "aniso16",
+        /// Elliptical weighted average: a Gaussian over the elliptical footprint (the margin note of
+        /// §11.3.1), the best and most expensive.
+        Ewa = "ewa",
+    }
 }
 
 /// How the footprint's size D for the level of detail is measured.
@@ -598,62 +601,6 @@ impl Sampler {
             sum / wsum
         } else {
             self.bilinear(t, uv, count)
-        }
-    }
-}
-
-impl fmt::Display for Wrap {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Wrap::Repeat => "repeat",
-            Wrap::ClampToEdge => "clamp",
-            Wrap::ClampToBorder => "border",
-            Wrap::MirroredRepeat => "mirror",
-        })
-    }
-}
-
-impl FromStr for Wrap {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "repeat" | "tile" => Ok(Wrap::Repeat),
-            "clamp" | "clamp-to-edge" => Ok(Wrap::ClampToEdge),
-            "border" | "clamp-to-border" => Ok(Wrap::ClampToBorder),
-            "mirror" | "mirrored-repeat" => Ok(Wrap::MirroredRepeat),
-            _ => Err(format!(
-                "unknown wrap mode '{s}' (expected repeat, clamp, border or mirror)"
-            )),
-        }
-    }
-}
-
-impl fmt::Display for Filter {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Filter::Nearest => "nearest",
-            Filter::Bilinear => "bilinear",
-            Filter::NearestLevel => "nearest-level",
-            Filter::Trilinear => "trilinear",
-            Filter::Anisotropic => "aniso",
-            Filter::Ewa => "ewa",
-        })
-    }
-}
-
-impl FromStr for Filter {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "nearest" => Ok(Filter::Nearest),
-            "bilinear" | "linear" => Ok(Filter::Bilinear),
-            "nearest-level" | "mipmap-nearest" => Ok(Filter::NearestLevel),
-            "trilinear" | "mipmap" => Ok(Filter::Trilinear),
-            "aniso" | "anisotropic" => Ok(Filter::Anisotropic),
-            "ewa" => Ok(Filter::Ewa),
-            _ => Err(format!(
-                "unknown filter '{s}' (expected nearest, bilinear, nearest-level, trilinear, aniso or ewa)"
-            )),
         }
     }
 }

@@ -100,7 +100,6 @@ pub fn checkerboard(size: u32, squares: u32, a: Vec4, b: Vec4) -> Texture {
     Texture::new(size, size, texels)
 }
 
-
 /// The height field of the built-in bump textures: h(u, v) = ½ + ½ sin(2πfu) sin(2πfv), in
 /// [0, 1], periodic over the unit square for whole f.
 #[inline]

@@ -13,13 +13,13 @@ use crate::raster::{Cull, Interpolation};
 use crate::render::RenderSettings;
 use crate::scene::camera::look_at;
 use crate::scene::light::{Pcf, ShadowFit, ShadowSettings};
+use crate::scene::material::{
+    BumpMap, Channel, MapSource, NormalMap, NormalSpace, ParamMap, ShininessMapping,
+};
 use crate::scene::{
     Camera, DrawList, Light, LightKind, Material, PlacedCamera, Projection, TextureBinding,
 };
 use crate::shading::{NormalMode, ShadingModel};
-use crate::scene::material::{
-    BumpMap, Channel, MapSource, NormalMap, NormalSpace, ParamMap, ShininessMapping,
-};
 use crate::texture::{
     test_image, DownsampleFilter, Filter, Layout, LodMetric, MipMap, Sampler, Space, TexCoordFn,
     Texture, Wrap,
@@ -338,7 +338,7 @@ enum Scale {
     Axes([f32; 3]),
 }
 
-fn parse_enum<T: std::str::FromStr<Err = String>>(
+fn parse_enum<T: std::str::FromStr<Err = crate::mode::ModeError>>(
     v: &Option<String>,
     what: &str,
     file: &Path,
@@ -348,7 +348,7 @@ fn parse_enum<T: std::str::FromStr<Err = String>>(
         Some(s) => s
             .parse::<T>()
             .map(Some)
-            .map_err(|e| Error::invalid(file, what, e)),
+            .map_err(|e| Error::invalid(file, what, e.to_string())),
     }
 }
 
