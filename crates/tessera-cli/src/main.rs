@@ -480,19 +480,27 @@ fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let filter = args.filter.map_or("scene", Filter::name);
     if args.json {
-        let list: Vec<String> = times.iter().map(|t| format!("{t:.3}")).collect();
-        println!(
-            "{{\"scene\": {:?}, \"filter\": {:?}, \"width\": {}, \"height\": {}, \"spp\": {}, \"threads\": {threads}, \"frames\": {n}, \"warmup\": {}, \"setup_ms\": {setup_ms:.3}, \"target\": \"{target}\", \"min_ms\": {:.3}, \"median_ms\": {median:.3}, \"mean_ms\": {mean:.3}, \"max_ms\": {:.3}, \"frame_ms\": [{}]}}",
-            args.scene.display().to_string(),
-            filter,
-            settings.width,
-            settings.height,
-            settings.spp,
-            args.warmup,
-            sorted[0],
-            sorted[n - 1],
-            list.join(", ")
-        );
+        // Milliseconds to the microsecond, as measured.
+        let ms = |t: f64| (t * 1e3).round() / 1e3;
+        let j = serde_json::json!({
+            "path": args.scene.display().to_string(),
+            "scene": args.scene.display().to_string(),
+            "filter": filter,
+            "width": settings.width,
+            "height": settings.height,
+            "spp": settings.spp,
+            "threads": threads,
+            "frames": n,
+            "warmup": args.warmup,
+            "setup_ms": ms(setup_ms),
+            "target": target,
+            "min_ms": ms(sorted[0]),
+            "median_ms": ms(median),
+            "mean_ms": ms(mean),
+            "max_ms": ms(sorted[n - 1]),
+            "frame_ms": times.iter().map(|&t| ms(t)).collect::<Vec<_>>(),
+        });
+        println!("{j}");
     } else {
         println!(
             "{}: {}×{}, {} spp, filter {filter}, {threads} threads, {target} frame: setup {setup_ms:.1} ms; {n} frames after {} warm-up: min {:.2} ms, median {median:.2} ms, max {:.2} ms",
@@ -1029,11 +1037,11 @@ fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         render_problems(&all, args.weld, out, ctx.clobber)?;
     }
     if args.json {
-        let j = r.to_json();
-        println!(
-            "{}, \"memory_indexed_bytes\": {indexed}, \"memory_separate_bytes\": {separate}}}",
-            &j[..j.len() - 1]
-        );
+        let mut j = serde_json::to_value(&r)?;
+        j["path"] = args.mesh.display().to_string().into();
+        j["memory_indexed_bytes"] = indexed.into();
+        j["memory_separate_bytes"] = separate.into();
+        println!("{}", serde_json::to_string_pretty(&j)?);
         return Ok(());
     }
     let yn = |b: bool| if b { "yes" } else { "no" };

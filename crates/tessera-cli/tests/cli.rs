@@ -266,20 +266,21 @@ fn check_reports_topology_as_json() {
     let cube = models().join("OFF/Cube.off");
     let o = tessera(&["check", cube.to_str().unwrap(), "--weld", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let j = String::from_utf8_lossy(&o.stdout);
-    for field in [
-        "\"vertices\": 8",
-        "\"faces\": 12",
-        "\"edges\": 18",
-        "\"euler_characteristic\": 2",
-        "\"genus\": 0",
-        "\"is_manifold\": true",
-        "\"is_watertight\": true",
-        "\"boundary_loops\": 0",
-        "\"memory_indexed_bytes\": ",
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (field, value) in [
+        ("vertices", serde_json::json!(8)),
+        ("faces", 12.into()),
+        ("edges", 18.into()),
+        ("euler_characteristic", 2.into()),
+        ("genus", 0.into()),
+        ("is_manifold", true.into()),
+        ("is_watertight", true.into()),
+        ("boundary_loops", 0.into()),
+        ("path", cube.to_str().unwrap().into()),
     ] {
-        assert!(j.contains(field), "{field} missing in {j}");
+        assert_eq!(j[field], value, "{field} in {j}");
     }
+    assert!(j["memory_indexed_bytes"].as_u64().is_some_and(|b| b > 0), "{j}");
     let o = tessera(&["check", "/nonexistent.ply"]);
     assert_eq!(o.status.code(), Some(1));
     // --render draws the problems (Wuson: 412 boundary edges, 6 non-manifold vertices).
@@ -318,9 +319,9 @@ fn repair_writes_a_consistently_oriented_mesh() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("removed 56 degenerate"));
     let o = tessera(&["check", out.to_str().unwrap(), "--weld", "--json"]);
-    let j = String::from_utf8_lossy(&o.stdout);
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(
-        j.contains("\"is_consistently_oriented\": true") && j.contains("\"degenerate_faces\": 0"),
+        j["is_consistently_oriented"] == true && j["degenerate_faces"] == 0,
         "{j}"
     );
 }
@@ -667,4 +668,25 @@ fn element_limit_covers_generated_shapes_and_tessellation() {
     );
     let o = run("200000");
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn bench_json_is_valid_for_any_path() {
+    // A quote, a backslash and a tab in the scene's name must not break the JSON.
+    let d = scratch("bench-json");
+    let scene = d.join("a \"quoted\"\\ \tname.toml");
+    std::fs::write(
+        &scene,
+        "[render]\nwidth = 32\nheight = 24\n\n[[object]]\nshape = \"cube\"\n",
+    )
+    .unwrap();
+    let s = scene.to_str().unwrap();
+    let o = tessera(&["bench", s, "--frames", "2", "--warmup", "0", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["path"], s);
+    assert_eq!(j["frames"], 2);
+    assert_eq!(j["frame_ms"].as_array().map(Vec::len), Some(2));
+    assert!(j["median_ms"].as_f64().is_some_and(|t| t > 0.0), "{j}");
+    assert_eq!((j["width"].clone(), j["filter"].clone()), (32.into(), "scene".into()));
 }

@@ -28,7 +28,8 @@ use super::Mesh;
 use std::collections::HashMap;
 
 /// The topology report. `None` where a quantity is not defined for the mesh.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// Serialised (serde) with these field names; `None` becomes null.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct TopologyReport {
     pub vertices: usize,
     pub faces: usize,
@@ -519,20 +520,6 @@ pub fn problems(mesh: &Mesh, weld: bool) -> Problems {
     out
 }
 
-impl TopologyReport {
-    /// One JSON object with the report's field names (null where not defined).
-    pub fn to_json(&self) -> String {
-        let opt = |x: Option<i64>| x.map(|v| v.to_string()).unwrap_or_else(|| "null".into());
-        format!(
-            "{{\"vertices\": {}, \"faces\": {}, \"edges\": {}, \"boundary_edges\": {}, \"nonmanifold_edges\": {}, \"nonmanifold_vertices\": {}, \"degenerate_faces\": {}, \"zero_area_faces\": {}, \"duplicate_faces\": {}, \"components\": {}, \"boundary_loops\": {}, \"euler_characteristic\": {}, \"genus\": {}, \"is_manifold\": {}, \"is_manifold_with_boundary\": {}, \"is_consistently_oriented\": {}, \"is_orientable\": {}, \"is_watertight\": {}}}",
-            self.vertices, self.faces, self.edges, self.boundary_edges, self.nonmanifold_edges, self.nonmanifold_vertices,
-            self.degenerate_faces, self.zero_area_faces, self.duplicate_faces, self.components,
-            opt(self.boundary_loops.map(|x| x as i64)), self.euler_characteristic, opt(self.genus),
-            self.is_manifold, self.is_manifold_with_boundary, self.is_consistently_oriented, self.is_orientable, self.is_watertight
-        )
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -726,9 +713,9 @@ mod tests {
             ),
             (1, 1, 1, 3)
         );
-        let j = r.to_json();
+        let j = serde_json::to_value(r).unwrap();
         assert!(
-            j.contains("\"degenerate_faces\": 1") && j.contains("\"genus\": null"),
+            j["degenerate_faces"] == 1 && j["genus"].is_null(),
             "{j}"
         );
     }
