@@ -280,7 +280,10 @@ fn check_reports_topology_as_json() {
     ] {
         assert_eq!(j[field], value, "{field} in {j}");
     }
-    assert!(j["memory_indexed_bytes"].as_u64().is_some_and(|b| b > 0), "{j}");
+    assert!(
+        j["memory_indexed_bytes"].as_u64().is_some_and(|b| b > 0),
+        "{j}"
+    );
     let o = tessera(&["check", "/nonexistent.ply"]);
     assert_eq!(o.status.code(), Some(1));
     // --render draws the problems (Wuson: 412 boundary edges, 6 non-manifold vertices).
@@ -688,5 +691,8 @@ fn bench_json_is_valid_for_any_path() {
     assert_eq!(j["frames"], 2);
     assert_eq!(j["frame_ms"].as_array().map(Vec::len), Some(2));
     assert!(j["median_ms"].as_f64().is_some_and(|t| t > 0.0), "{j}");
-    assert_eq!((j["width"].clone(), j["filter"].clone()), (32.into(), "scene".into()));
+    assert_eq!(
+        (j["width"].clone(), j["filter"].clone()),
+        (32.into(), "scene".into())
+    );
 }

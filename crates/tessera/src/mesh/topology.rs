@@ -714,9 +714,6 @@ mod tests {
             (1, 1, 1, 3)
         );
         let j = serde_json::to_value(r).unwrap();
-        assert!(
-            j["degenerate_faces"] == 1 && j["genus"].is_null(),
-            "{j}"
-        );
+        assert!(j["degenerate_faces"] == 1 && j["genus"].is_null(), "{j}");
     }
 }

@@ -1,0 +1,236 @@
+//! `tessera check` and `tessera repair`: a mesh's topology reported (§12.1.1), drawn, and repaired.
+
+use crate::Ctx;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use tessera::io::Limits;
+use tessera::output::{Clobber, ColorSpace};
+
+#[derive(Args)]
+pub(crate) struct CheckArgs {
+    /// A model file (.gltf, .glb, .obj, .ply, .off, .stl); all its meshes are checked as one.
+    mesh: PathBuf,
+    /// Treat vertices with exactly equal positions (−0 = +0) as one vertex.
+    #[arg(long)]
+    weld: bool,
+    /// Print one JSON object instead of words.
+    #[arg(long)]
+    json: bool,
+    /// Also draw the mesh with its problems highlighted: boundary edges red, non-manifold
+    /// edges magenta, non-manifold vertices yellow, inconsistently oriented faces orange; a
+    /// legend of colour swatches with their counts at the top left (in that order).
+    #[arg(long, value_name = "PNG")]
+    pub(crate) render: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub(crate) struct RepairArgs {
+    /// A model file; all its meshes are repaired and written as one.
+    mesh: PathBuf,
+    /// Output mesh (.obj or .ply), written atomically.
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    /// Merge vertices with exactly equal positions first.
+    #[arg(long)]
+    weld: bool,
+    /// Also split non-manifold vertices: each extra fan gets its own copy of the vertex.
+    #[arg(long)]
+    split_nonmanifold: bool,
+}
+
+/// All of a model's meshes in world space, as one (positions and triangles).
+fn whole_mesh(path: &Path, limits: &Limits) -> Result<tessera::mesh::Mesh> {
+    Ok(whole_mesh_and_memory(path, limits)?.0)
+}
+
+/// [`whole_mesh`], and the bytes the model's meshes (with their attributes) take as indexed
+/// meshes and as separate triangles (§12.1.2).
+fn whole_mesh_and_memory(
+    path: &Path,
+    limits: &Limits,
+) -> Result<(tessera::mesh::Mesh, usize, usize)> {
+    let loaded = tessera::io::load_model(path, limits)?;
+    let dl = loaded.scene.flatten()?;
+    let indexed: usize = dl.instances.iter().map(|i| i.mesh.memory_bytes()).sum();
+    let separate: usize = dl
+        .instances
+        .iter()
+        .map(|i| tessera::mesh::separate::TriangleSoup::from_indexed(&i.mesh).memory_bytes())
+        .sum();
+    let mut all = tessera::mesh::Mesh::default();
+    for inst in &dl.instances {
+        let base = all.positions.len() as u32;
+        all.positions.extend(
+            inst.mesh
+                .positions
+                .iter()
+                .map(|&p| inst.model.transform_point3(p)),
+        );
+        all.indices
+            .extend(inst.mesh.indices.iter().map(|t| t.map(|i| i + base)));
+    }
+    Ok((all, indexed, separate))
+}
+
+pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
+    use tessera::mesh::topology;
+    let (all, indexed, separate) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
+    let r = topology::report(&all, args.weld);
+    if let Some(out) = &args.render {
+        render_problems(&all, args.weld, out, ctx.clobber)?;
+    }
+    if args.json {
+        let mut j = serde_json::to_value(&r)?;
+        j["path"] = args.mesh.display().to_string().into();
+        j["memory_indexed_bytes"] = indexed.into();
+        j["memory_separate_bytes"] = separate.into();
+        println!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(());
+    }
+    let yn = |b: bool| if b { "yes" } else { "no" };
+    let opt = |x: Option<i64>| {
+        x.map(|v| v.to_string())
+            .unwrap_or_else(|| "not defined".into())
+    };
+    println!(
+        "{}{}",
+        args.mesh.display(),
+        if args.weld { " (welded)" } else { "" }
+    );
+    println!(
+        "  vertices {}, faces {}, edges {}",
+        r.vertices, r.faces, r.edges
+    );
+    println!(
+        "  boundary edges {}, non-manifold edges {}, non-manifold vertices {}",
+        r.boundary_edges, r.nonmanifold_edges, r.nonmanifold_vertices
+    );
+    println!(
+        "  degenerate faces {} (dropped), zero-area faces {}, duplicate faces {}",
+        r.degenerate_faces, r.zero_area_faces, r.duplicate_faces
+    );
+    println!(
+        "  components {}, boundary loops {}, Euler characteristic {}, genus {}",
+        r.components,
+        opt(r.boundary_loops.map(|x| x as i64)),
+        r.euler_characteristic,
+        opt(r.genus)
+    );
+    println!(
+        "  watertight {}, manifold {}, manifold with boundary {}, consistently oriented {}, orientable {}",
+        yn(r.is_watertight), yn(r.is_manifold), yn(r.is_manifold_with_boundary), yn(r.is_consistently_oriented), yn(r.is_orientable)
+    );
+    println!(
+        "  storage as loaded (positions and attributes): indexed {indexed} bytes, separate triangles {separate} bytes"
+    );
+    Ok(())
+}
+
+pub(crate) fn repair(args: RepairArgs, ctx: &Ctx) -> Result<()> {
+    let all = whole_mesh(&args.mesh, &ctx.limits)?;
+    let (fixed, r) = tessera::mesh::repair::repair_with(&all, args.weld, args.split_nonmanifold);
+    tessera::io::write::write_mesh_with(&fixed, &args.output, ctx.clobber)?;
+    println!(
+        "merged {} vertices, removed {} degenerate and {} duplicate triangles, split {} non-manifold vertex fans, flipped {} for consistency and {} outward; {} components not orientable",
+        r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.vertices_split, r.flipped_for_consistency, r.flipped_outward, r.non_orientable_components
+    );
+    eprintln!("wrote {}", args.output.display());
+    Ok(())
+}
+
+fn render_problems(
+    mesh: &tessera::mesh::Mesh,
+    weld: bool,
+    out: &Path,
+    clobber: Clobber,
+) -> Result<()> {
+    use std::sync::Arc;
+    use tessera::math::{Mat4, Vec3, Vec4};
+    use tessera::scene::{DrawList, Instance, Material, ShadingModel};
+    tessera::output::Format::from_path(out)?;
+    let p = tessera::mesh::topology::problems(mesh, weld);
+    let bad: std::collections::HashSet<usize> = p.inconsistent_faces.iter().copied().collect();
+    let part = |keep: bool| tessera::mesh::Mesh {
+        positions: mesh.positions.clone(),
+        indices: mesh
+            .indices
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| bad.contains(k) == keep)
+            .map(|(_, t)| *t)
+            .collect(),
+        ..Default::default()
+    };
+    let mat = |c: Vec3| {
+        Arc::new(Material {
+            model: ShadingModel::Lambert,
+            base_color: c.extend(1.0),
+            lines: false,
+            ..Default::default()
+        })
+    };
+    let (red, magenta, yellow, orange) = (
+        Vec3::new(0.9, 0.05, 0.05),
+        Vec3::new(0.8, 0.0, 0.8),
+        Vec3::new(1.0, 0.85, 0.0),
+        Vec3::new(1.0, 0.45, 0.05),
+    );
+    let mut dl = DrawList::default();
+    for (m, c) in [(part(false), Vec3::splat(0.7)), (part(true), orange)] {
+        if !m.indices.is_empty() {
+            let mut m = m;
+            m.ensure_normals();
+            dl.instances
+                .push(Instance::new(Arc::new(m), mat(c), Mat4::IDENTITY));
+        }
+    }
+    if dl.instances.is_empty() {
+        bail!("the mesh has no faces to draw");
+    }
+    let size = dl.bounds().radius().max(1e-6) * 0.012;
+    dl.lines
+        .extend(p.boundary_edges.iter().map(|&(a, b)| (a, b, red)));
+    dl.lines
+        .extend(p.nonmanifold_edges.iter().map(|&(a, b)| (a, b, magenta)));
+    for &v in &p.nonmanifold_vertices {
+        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+            dl.lines.push((v - axis * size, v + axis * size, yellow));
+        }
+    }
+    let mut s = tessera::render::RenderSettings {
+        width: 960,
+        height: 720,
+        spp: 4,
+        background: Vec3::splat(0.95),
+        ..Default::default()
+    };
+    s.lines.width = 2.5;
+    let cam = tessera::io::scene::auto_camera(&dl, s.width as f32 / s.height as f32);
+    dl.lights = tessera::io::scene::default_lights(&cam);
+    let (mut frame, _) = tessera::render::render(&dl, &cam, &s, None)?;
+    // Legend: swatch and count per problem kind.
+    let counts = [
+        p.boundary_edges.len(),
+        p.nonmanifold_edges.len(),
+        p.nonmanifold_vertices.len(),
+        p.inconsistent_faces.len(),
+    ];
+    for (k, (&c, n)) in [red, magenta, yellow, orange]
+        .iter()
+        .zip(counts)
+        .enumerate()
+    {
+        let y = 12 + k as u32 * 26;
+        tessera::figures::fill_rect(&mut frame, 12, y, 20, 20, c);
+        tessera::figures::draw_number(&mut frame, 42, y + 2, n, 3, Vec3::splat(0.1));
+    }
+    tessera::output::write_frame_with(&frame, out, ColorSpace::Srgb, clobber)
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    eprintln!(
+        "wrote {}: boundary edges (red) {}, non-manifold edges (magenta) {}, non-manifold vertices (yellow) {}, inconsistently oriented faces (orange) {}",
+        out.display(), counts[0], counts[1], counts[2], counts[3]
+    );
+    let _ = Vec4::ZERO;
+    Ok(())
+}

@@ -1,0 +1,334 @@
+//! `tessera render`: a scene file or a model (or the built-in demo) to an image.
+
+use crate::{display, Ctx};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::time::Instant;
+use tessera::io::scene::{load_scene_file, scene_from_model, SceneDescription};
+use tessera::io::Limits;
+use tessera::output::ColorSpace;
+use tessera::raster::{Cull, Interpolation};
+use tessera::render::NormalMode;
+use tessera::scene::ShadingModel;
+use tessera::texture::Filter;
+
+#[derive(Args)]
+pub(crate) struct RenderArgs {
+    /// A scene file (.toml) or a model (.gltf, .glb, .obj, .ply, .off, .stl). Omit it to render
+    /// the built-in demo scene. A model gets its own first camera, or one that frames its
+    /// bounds, and its own lights, or a default key and fill light.
+    input: Option<PathBuf>,
+    /// Output image: .png (8-bit, sRGB unless the scene says linear) or .exr (32-bit float,
+    /// linear). Written to a temporary file and renamed, so it is never left half-written.
+    #[arg(short, long, default_value = "out.png")]
+    pub(crate) output: PathBuf,
+    /// Image width in pixels [default: the scene's, else 960; with only --height given, from
+    /// the camera's aspect ratio].
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels [default: the scene's, else 540; with only --width given, from
+    /// the camera's aspect ratio].
+    #[arg(long)]
+    height: Option<u32>,
+    /// Samples per pixel: a perfect square N², taken on an N×N grid and box-filtered
+    /// [default: the scene's, else 1].
+    #[arg(long, value_parser = parse_spp)]
+    spp: Option<u32>,
+    /// Shading model for every material [default: each material's own].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(ShadingModel))]
+    shading: Option<ShadingModel>,
+    /// Normals used for lighting: phong (interpolated per pixel), gouraud (lighting per
+    /// vertex), flat (per triangle) [default: the scene's, else phong].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(NormalMode))]
+    normals: Option<NormalMode>,
+    /// Attribute interpolation: perspective (correct) or screen (affine in screen space, to
+    /// see the error of Figure 11.15) [default: perspective].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Interpolation))]
+    interpolation: Option<Interpolation>,
+    /// Filter for every texture: nearest, bilinear (level 0 only), nearest-level, trilinear
+    /// (mipmaps), aniso (anisotropic), ewa (elliptical weighted average)
+    /// [default: each texture's own].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Filter))]
+    filter: Option<Filter>,
+    /// Maximum anisotropy of the aniso and EWA filters [default: each texture's own, else 16].
+    #[arg(long)]
+    max_aniso: Option<f32>,
+    /// Lines to draw over the surfaces (§10.3.1), comma-separated: silhouettes, creases,
+    /// boundaries, wireframe; `drawing` = the first three; `none` [default: the scene's, else none].
+    #[arg(long, value_name = "LIST")]
+    lines: Option<String>,
+    /// Line width in pixels (antialiased).
+    #[arg(long)]
+    line_width: Option<f32>,
+    /// Edges whose faces meet at more than this angle (degrees) are creases [default: 30].
+    #[arg(long)]
+    crease_angle: Option<f32>,
+    /// Shadow maps (§11.4.4) for every light that has no shadow set-up of its own in the scene.
+    #[arg(long)]
+    shadows: bool,
+    /// Shadow map side in texels (per cube face for point lights) [default: 2048]; implies
+    /// --shadows.
+    #[arg(long, value_name = "N")]
+    shadow_resolution: Option<u32>,
+    /// Constant shadow bias ε in world units [default: one shadow texel]; implies --shadows.
+    #[arg(long, value_name = "EPS")]
+    shadow_bias: Option<f32>,
+    /// Percentage-closer filtering: an odd kernel size K (K×K taps) or `poisson` (16 taps)
+    /// [default: 3]; implies --shadows.
+    #[arg(long, value_name = "K")]
+    pcf: Option<String>,
+    /// An environment map (§11.4.5): a latitude–longitude image (.hdr, .exr, .png, .jpg) or
+    /// `sky` (built in). It fills the background and lights the surfaces; replaces the scene's.
+    #[arg(long, value_name = "IMAGE")]
+    environment: Option<String>,
+    /// Scales the environment's radiance [default: 1].
+    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    env_intensity: f32,
+    /// Face culling [default: none].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Cull))]
+    cull: Option<Cull>,
+    /// Colour space of 8-bit textures and output [default: the scene's, else srgb].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(ColorSpace))]
+    color_space: Option<ColorSpace>,
+    /// For a model file: ignore the cameras it contains and frame its bounds instead.
+    #[arg(long)]
+    auto_camera: bool,
+    /// Worker threads [default: one per core]. The image is the same for any number.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar, warnings or summary on stderr.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+/// `--spp` must be a perfect square (an N×N grid).
+fn parse_spp(s: &str) -> Result<u32, String> {
+    let n: u32 = s
+        .parse()
+        .map_err(|_| format!("'{s}' is not a whole number"))?;
+    let r = (n as f64).sqrt().round() as u32;
+    if n == 0 || r * r != n {
+        return Err(format!(
+            "{n} is not a perfect square (1, 4, 9, 16, …): samples lie on an N×N grid"
+        ));
+    }
+    Ok(n)
+}
+
+fn load(args: &RenderArgs, limits: &Limits) -> Result<SceneDescription> {
+    let Some(input) = &args.input else {
+        return Ok(tessera::demo::demo_scene()?);
+    };
+    let is_toml = input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_toml {
+        Ok(load_scene_file(input, limits)?)
+    } else if tessera::io::is_model_file(input) {
+        let mut s = tessera::render::RenderSettings::default();
+        // Pick the image size first: the automatic camera frames the model for it.
+        apply_size(&mut s, args, None);
+        let mut scene = scene_from_model(input, s, limits, args.auto_camera)?;
+        // With no size given, a camera from the file sets the image's shape.
+        let aspect = scene.camera.camera.aspect().filter(|_| !args.auto_camera);
+        if let (None, None, Some(a)) = (args.width, args.height, aspect) {
+            if a.is_finite() && a > 0.0 {
+                let s = &mut scene.settings;
+                s.height = ((s.width as f32 / a).round() as u32).clamp(1, 16384);
+            }
+        }
+        Ok(scene)
+    } else {
+        bail!(
+            "{}: not a scene file (.toml) or a model ({})",
+            input.display(),
+            tessera::io::MODEL_EXTENSIONS.join(", ")
+        )
+    }
+}
+
+/// Width and height from the options; with only one given, the other follows the camera's
+/// aspect ratio when it has one.
+fn apply_size(
+    s: &mut tessera::render::RenderSettings,
+    args: &RenderArgs,
+    camera_aspect: Option<f32>,
+) {
+    let aspect = camera_aspect.unwrap_or(s.width as f32 / s.height as f32);
+    match (args.width, args.height) {
+        (Some(w), Some(h)) => (s.width, s.height) = (w, h),
+        (Some(w), None) => (s.width, s.height) = (w, ((w as f32 / aspect).round() as u32).max(1)),
+        (None, Some(h)) => (s.width, s.height) = (((h as f32 * aspect).round() as u32).max(1), h),
+        (None, None) => {}
+    }
+}
+
+pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
+    let limits = ctx.limits;
+    // Check the output name before doing any work.
+    tessera::output::Format::from_path(&args.output)?;
+    let t0 = Instant::now();
+    let mut scene = load(&args, &limits)?;
+    let s = &mut scene.settings;
+    apply_size(s, &args, scene.camera.camera.aspect());
+    if let Some(n) = args.spp {
+        s.spp = n;
+    }
+    if let Some(m) = args.shading {
+        s.shading_override = Some(m);
+    }
+    if let Some(n) = args.normals {
+        s.normals = n;
+    }
+    if let Some(i) = args.interpolation {
+        s.interpolation = i;
+    }
+    if let Some(f) = args.filter {
+        s.filter_override = Some(f);
+    }
+    if let Some(c) = args.cull {
+        s.cull = c;
+    }
+    if let Some(list) = &args.lines {
+        let l = &mut s.lines;
+        (l.silhouettes, l.creases, l.boundaries, l.wireframe) = (false, false, false, false);
+        for item in list.split(',').map(str::trim).filter(|x| !x.is_empty()) {
+            match item {
+                "silhouettes" => l.silhouettes = true,
+                "creases" => l.creases = true,
+                "boundaries" => l.boundaries = true,
+                "wireframe" => l.wireframe = true,
+                "drawing" => (l.silhouettes, l.creases, l.boundaries) = (true, true, true),
+                "none" => {}
+                other => bail!("unknown --lines entry '{other}' (expected silhouettes, creases, boundaries, wireframe, drawing or none)"),
+            }
+        }
+    }
+    if let Some(w) = args.line_width {
+        if !(0.0..=64.0).contains(&w) {
+            bail!("--line-width must be between 0 and 64 pixels, got {w}");
+        }
+        s.lines.width = w;
+    }
+    if let Some(a) = args.crease_angle {
+        s.lines.crease_angle_deg = a;
+    }
+    if let Some(a) = args.max_aniso {
+        if a.is_nan() || a < 1.0 {
+            bail!("--max-aniso must be at least 1, got {a}");
+        }
+        s.max_aniso = Some(a);
+    }
+    if args.shadows
+        || args.shadow_resolution.is_some()
+        || args.shadow_bias.is_some()
+        || args.pcf.is_some()
+    {
+        let mut st = s.shadows.unwrap_or_default();
+        if let Some(r) = args.shadow_resolution {
+            st.resolution = r;
+        }
+        if let Some(b) = args.shadow_bias {
+            st.bias = Some(b);
+        }
+        if let Some(p) = &args.pcf {
+            st.pcf = match p.as_str() {
+                "poisson" => tessera::render::shadow::Pcf::Poisson {
+                    taps: 16,
+                    radius: 1.5,
+                },
+                k => tessera::render::shadow::Pcf::Box(k.parse().map_err(|_| {
+                    anyhow::anyhow!("--pcf must be an odd kernel size or 'poisson', got '{k}'")
+                })?),
+            };
+        }
+        st.validate()?;
+        s.shadows = Some(st);
+    }
+    if args.threads.is_some() {
+        s.threads = args.threads;
+    }
+    s.max_samples = ctx.max_samples;
+    s.validate()?;
+    if let Some(spec) = &args.environment {
+        let env = tessera::io::scene::environment_from_image(spec, args.env_intensity, &limits)?;
+        scene.draw.environment = Some(std::sync::Arc::new(env));
+    }
+    if let Some(cs) = args.color_space {
+        scene.color_space = cs;
+    }
+    if !args.quiet {
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    let load_time = t0.elapsed();
+
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(0);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} rendering [{bar:30}] {pos}/{len} tiles {elapsed}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b
+    };
+    let progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let t1 = Instant::now();
+    // A PNG gets its bytes straight from the tiles; EXR keeps the float frame.
+    let (stats, render_time) = if tessera::output::Format::from_path(&args.output)?
+        == tessera::output::Format::Png
+    {
+        let mut f8 = tessera::output::Rgb8Frame::default();
+        let stats = tessera::render::render_rgb8_into(
+            &scene.draw,
+            &scene.camera,
+            &scene.settings,
+            scene.color_space,
+            Some(&progress),
+            &mut f8,
+        )?;
+        bar.finish_and_clear();
+        let render_time = t1.elapsed();
+        tessera::output::write_rgb8_with(&f8, &args.output, ctx.clobber)
+            .with_context(|| format!("cannot write {}", args.output.display()))?;
+        (stats, render_time)
+    } else {
+        let (frame, stats) =
+            tessera::render::render(&scene.draw, &scene.camera, &scene.settings, Some(&progress))?;
+        bar.finish_and_clear();
+        let render_time = t1.elapsed();
+        tessera::output::write_frame_with(&frame, &args.output, scene.color_space, ctx.clobber)
+            .with_context(|| format!("cannot write {}", args.output.display()))?;
+        (stats, render_time)
+    };
+    if !args.quiet {
+        if stats.non_finite > 0 {
+            eprintln!(
+                "warning: skipped {} triangles with non-finite vertices",
+                stats.non_finite
+            );
+        }
+        eprintln!(
+            "wrote {} ({}×{}, {} spp, {} triangles, {} clipped): load {:.1} ms, render {:.1} ms",
+            display(&args.output),
+            scene.settings.width,
+            scene.settings.height,
+            scene.settings.spp,
+            stats.triangles,
+            stats.clipped,
+            load_time.as_secs_f64() * 1e3,
+            render_time.as_secs_f64() * 1e3
+        );
+    }
+    Ok(())
+}
