@@ -1,6 +1,6 @@
 //! Modes: the small enums the scene file and the command line name by a word (`filter =
 //! "trilinear"`, `--shading gooch`). Each is declared once with [`modes!`], which gives it
-//! one parser (case-insensitive, `_` read as `-`, aliases allowed) whose error lists the valid
+//! one parser (case-insensitive, `_` and `-` alike, aliases allowed) whose error lists the valid
 //! names, its canonical name for printing, and the lists of its values and names that help
 //! texts and front ends use. The scene file and the CLI both parse through it, so a word
 //! means the same thing everywhere.
@@ -35,9 +35,15 @@ impl fmt::Display for ModeError {
 
 impl std::error::Error for ModeError {}
 
-/// The form a word is compared in: lower case, `_` as `-`.
-pub fn normalize(word: &str) -> String {
-    word.trim().to_ascii_lowercase().replace('_', "-")
+/// Whether two words name the same thing: ASCII case ignored, `_` and `-` alike, surrounding
+/// white space ignored.
+pub fn same(word: &str, name: &str) -> bool {
+    let fold = |c: u8| match c {
+        b'_' => b'-',
+        c => c.to_ascii_lowercase(),
+    };
+    let (a, b) = (word.trim().as_bytes(), name.as_bytes());
+    a.len() == b.len() && a.iter().zip(b).all(|(&x, &y)| fold(x) == fold(y))
 }
 
 /// Declares a mode enum: each variant with its canonical name and any aliases,
@@ -90,9 +96,8 @@ macro_rules! modes {
         impl std::str::FromStr for $name {
             type Err = $crate::mode::ModeError;
             fn from_str(s: &str) -> Result<Self, $crate::mode::ModeError> {
-                let word = $crate::mode::normalize(s);
                 $(
-                    if word == $canon $(|| word == $alias)* {
+                    if $crate::mode::same(s, $canon) $(|| $crate::mode::same(s, $alias))* {
                         return Ok($name::$variant);
                     }
                 )+

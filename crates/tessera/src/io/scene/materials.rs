@@ -1,0 +1,538 @@
+//! The scene file's materials and textures: `[[material]]`, texture and procedural bindings,
+//! parameter maps, cubemaps.
+
+use super::schema::*;
+use crate::io::{self, Limits};
+use crate::math::{Mat3, Mat4, Vec3, Vec4};
+use crate::scene::material::{
+    BumpMap, Channel, MapSource, NormalMap, NormalSpace, ParamMap, ShininessMapping,
+};
+use crate::scene::{Material, TextureBinding};
+use crate::shading::{NormalMode, ShadingModel};
+use crate::texture::{
+    test_image, DownsampleFilter, Filter, Layout, LodMetric, MipMap, Sampler, Space, TexCoordFn,
+    Texture, Wrap,
+};
+use crate::{Error, Result};
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+use super::resolve;
+
+/// The `[[material]]` sections, by name.
+pub(super) fn materials(
+    sections: &[MaterialSection],
+    name: &Path,
+    base: &Path,
+    srgb: bool,
+    limits: &Limits,
+) -> Result<HashMap<String, Arc<Material>>> {
+    let mut materials: HashMap<String, Arc<Material>> = HashMap::new();
+    for (i, m) in sections.iter().enumerate() {
+        let el = format!("material {i} ('{}')", m.name);
+        let mut mat = Material {
+            name: m.name.clone(),
+            ..Default::default()
+        };
+        if let Some(model) = parse_enum::<ShadingModel>(&m.model, &el, name)? {
+            mat.model = model;
+        }
+        if let Some(c) = &m.base_color {
+            mat.base_color = match c.as_slice() {
+                [r, g, b] => Vec4::new(*r, *g, *b, 1.0),
+                [r, g, b, a] => Vec4::new(*r, *g, *b, *a),
+                _ => return Err(Error::invalid(name, &el, "base_color needs 3 or 4 numbers")),
+            };
+        }
+        if let Some(sp) = m.specular {
+            mat.specular = sp.rgb();
+        }
+        if let Some(p) = m.shininess {
+            mat.shininess = p;
+        }
+        mat.metal = m.metal.unwrap_or(false);
+        mat.normals = parse_enum::<NormalMode>(&m.normals, &el, name)?;
+        mat.lines = m.lines.unwrap_or(true);
+        if let Some(c) = m.cool {
+            mat.cool = Vec3::from_array(c);
+        }
+        if let Some(c) = m.warm {
+            mat.warm = Vec3::from_array(c);
+        }
+        mat.gooch_alpha = m.gooch_alpha.unwrap_or(0.0);
+        mat.gooch_beta = m.gooch_beta.unwrap_or(0.0);
+        mat.bands = m.bands.unwrap_or(3).clamp(2, 64);
+        if let Some(t) = &m.texture {
+            mat.base_color_texture = Some(texture_binding(t, &el, name, base, srgb, limits)?);
+            if m.base_color.is_none() {
+                mat.base_color = Vec4::ONE;
+            }
+        }
+        if let Some(pr) = &m.procedural {
+            mat.base_color_procedural = Some(procedural_binding(pr, &el, name)?);
+            if m.base_color.is_none() {
+                mat.base_color = Vec4::ONE;
+            }
+        }
+        let map = |t: &TextureSection, what: &str, srgb_map: bool| {
+            param_map(
+                t,
+                &format!("{el} {what}"),
+                name,
+                base,
+                srgb_map && srgb,
+                limits,
+            )
+        };
+        if let Some(t) = &m.specular_map {
+            mat.specular_map = Some(map(t, "specular_map", true)?);
+        }
+        if let Some(t) = &m.shininess_map {
+            let pm = map(t, "shininess_map", false)?;
+            let mapping = match (t.range, t.roughness) {
+                (Some(_), Some(_)) => {
+                    return Err(Error::invalid(
+                        name,
+                        &el,
+                        "shininess_map takes 'range' or 'roughness', not both",
+                    ))
+                }
+                (_, Some(f)) => ShininessMapping::Roughness { factor: f },
+                (r, None) => {
+                    let [lo, hi] = r.unwrap_or([1.0, mat.shininess]);
+                    if !(lo > 0.0 && hi > 0.0) {
+                        return Err(Error::invalid(
+                            name,
+                            &el,
+                            "shininess_map range must be positive",
+                        ));
+                    }
+                    ShininessMapping::Range { lo, hi }
+                }
+            };
+            mat.shininess_map = Some((pm, mapping));
+        }
+        if let Some(t) = &m.occlusion_map {
+            mat.occlusion_map = Some((map(t, "occlusion_map", false)?, t.strength.unwrap_or(1.0)));
+        }
+        if let Some(e) = m.emission {
+            mat.emission = Vec3::from_array(e);
+        }
+        if let Some(t) = &m.emission_map {
+            mat.emission_map = Some(map(t, "emission_map", true)?);
+            if m.emission.is_none() {
+                mat.emission = Vec3::ONE;
+            }
+        }
+        if let Some(t) = &m.normal_map {
+            let el = format!("{el} normal_map");
+            if t.procedural.is_some() {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    "a normal map is an image; use bump_map for a procedural height",
+                ));
+            }
+            let space = match t.normal_space.as_deref().unwrap_or("tangent") {
+                "tangent" => NormalSpace::Tangent,
+                "object" => NormalSpace::Object,
+                other => {
+                    return Err(Error::invalid(
+                        name,
+                        &el,
+                        format!("unknown normal_space '{other}' (expected tangent or object)"),
+                    ))
+                }
+            };
+            mat.normal_map = Some(NormalMap {
+                texture: texture_binding(t, &el, name, base, false, limits)?,
+                space,
+                scale: t.strength.unwrap_or(1.0),
+            });
+        }
+        if let Some(t) = &m.bump_map {
+            let height = map(t, "bump_map", false)?;
+            mat.bump_map = Some(BumpMap {
+                height,
+                strength: t.strength.unwrap_or(0.05),
+            });
+        }
+        if let Some(k) = m.reflectivity {
+            mat.reflectivity = k.rgb();
+        }
+        mat.glossy_reflection = m.glossy.unwrap_or(false);
+        if materials.insert(m.name.clone(), Arc::new(mat)).is_some() {
+            return Err(Error::invalid(
+                name,
+                &el,
+                "a material of this name is already defined",
+            ));
+        }
+    }
+    Ok(materials)
+}
+
+/// The side of a built-in texture: `size` or `default`, at least 1 and at most the image limit.
+pub(super) fn builtin_size(
+    t: &TextureSection,
+    default: u32,
+    limits: &Limits,
+    name: &Path,
+    el: &str,
+) -> Result<u32> {
+    let size = t.size.unwrap_or(default);
+    let bytes = size as u64 * size as u64 * 16;
+    if bytes > limits.max_image_bytes {
+        return Err(Error::limit(
+            name,
+            format!("{el}: a built-in {size}×{size} texture ({bytes} bytes)"),
+            limits.max_image_bytes,
+        ));
+    }
+    if size == 0 || size > limits.max_image_side {
+        return Err(Error::invalid(
+            name,
+            el,
+            format!(
+                "size {size} is outside 1..={} (the image side limit)",
+                limits.max_image_side
+            ),
+        ));
+    }
+    Ok(size)
+}
+
+pub(super) fn texture_binding(
+    t: &TextureSection,
+    el: &str,
+    name: &Path,
+    base: &Path,
+    srgb: bool,
+    limits: &Limits,
+) -> Result<TextureBinding> {
+    let el = format!("{el} texture");
+    if t.cube.is_some() || t.cube_faces.is_some() || t.builtin.as_deref() == Some("test-cube") {
+        return cube_binding(t, &el, name, base, srgb, limits);
+    }
+    let texture: Texture = match (&t.file, &t.builtin) {
+        (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)?,
+        (None, Some(b)) => match b.as_str() {
+            "test-image" => test_image::numbered_test_image(
+                builtin_size(t, 512, limits, name, &el)?,
+                t.squares.unwrap_or(10).max(1),
+            ),
+            "checker" | "checkerboard" => {
+                let [a, b] = t.colors.unwrap_or([[1.0; 3], [0.0; 3]]);
+                let size = builtin_size(t, 512, limits, name, &el)?;
+                test_image::checkerboard(
+                    size,
+                    t.squares.unwrap_or(8),
+                    Vec3::from_array(a).extend(1.0),
+                    Vec3::from_array(b).extend(1.0),
+                )
+            }
+            "tiles" => {
+                let size = builtin_size(t, 1024, limits, name, &el)?;
+                test_image::tiles(size, t.squares.unwrap_or(16), t.sub.unwrap_or(8))
+            }
+            "sky" => {
+                let size = builtin_size(t, 1024, limits, name, &el)?;
+                test_image::sky(size)
+            }
+            "bumps-height" | "bumps-normal" => {
+                let size = builtin_size(t, 512, limits, name, &el)?;
+                let f = t.squares.unwrap_or(8) as f32;
+                if t.builtin.as_deref() == Some("bumps-height") {
+                    test_image::bumps_height_texture(size, f)
+                } else {
+                    test_image::bumps_normal_texture(size, f, t.depth.unwrap_or(0.02))
+                }
+            }
+            other => {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    format!("unknown builtin '{other}' (expected test-image, checker, tiles, sky, bumps-height or bumps-normal)"),
+                ))
+            }
+        },
+        _ => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                "needs exactly one of 'file' or 'builtin'",
+            ))
+        }
+    };
+    let sampler = sampler_of(t, &el, name)?;
+    let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, &el, name)?.unwrap_or_default();
+    let layout = match t.layout.as_deref() {
+        Some("tiled") => Layout::Tiled,
+        None | Some("row-major") | Some("rows") => Layout::RowMajor,
+        Some(other) => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown layout '{other}' (expected tiled or row-major)"),
+            ))
+        }
+    };
+    // Exactly 8-bit images (linear 8-bit files, data maps, the built-in checkers and tiles) are
+    // held as RGBA8, a quarter of the memory; others stay float.
+    let mip = MipMap::new(texture, mip_filter, (sampler.wrap_u, sampler.wrap_v))
+        .compact8_if_exact()
+        .with_layout(layout);
+    let mut b = TextureBinding::new(Arc::new(mip), sampler);
+    let m = t
+        .matrix
+        .map(|rows| Mat4::from_cols_array_2d(&rows).transpose())
+        .unwrap_or(Mat4::IDENTITY);
+    b.coords = match t.coords.as_deref().unwrap_or("uv") {
+        "uv" => TexCoordFn::Uv(t.uv_set.unwrap_or(0)),
+        "planar" => TexCoordFn::Planar(m),
+        "projective" => TexCoordFn::Projective(m),
+        "spherical" => TexCoordFn::Spherical(m),
+        "cylindrical" => TexCoordFn::Cylindrical(m),
+        "cube" => {
+            return Err(Error::invalid(name, &el, "coords = \"cube\" needs a cube texture ('cube', 'cube_faces' or builtin = \"test-cube\")"))
+        }
+        other => {
+            return Err(Error::invalid(name, &el, format!("unknown coords '{other}' (expected uv, planar, projective, spherical or cylindrical)")))
+        }
+    };
+    b.space = match t.space.as_deref().unwrap_or("object") {
+        "object" => Space::Object,
+        "world" => Space::World,
+        other => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown space '{other}' (expected object or world)"),
+            ))
+        }
+    };
+    // M_T = T(offset) · R(rotation) · S(scale), acting on (u, v, 1) in our v-up space.
+    let [ox, oy] = t.offset.unwrap_or([0.0, 0.0]);
+    let [sx, sy] = t.scale.unwrap_or([1.0, 1.0]);
+    let rot = t.rotation_deg.unwrap_or(0.0).to_radians();
+    b.transform = Mat3::from_translation(crate::math::Vec2::new(ox, oy))
+        * Mat3::from_angle(rot)
+        * Mat3::from_scale(crate::math::Vec2::new(sx, sy));
+    Ok(b)
+}
+
+/// A parameter map: an image texture (decoded from sRGB if `srgb`) or, with `procedural`, a
+/// procedural texture; `channel` and `invert` select what is read.
+pub(super) fn param_map(
+    t: &TextureSection,
+    el: &str,
+    name: &Path,
+    base: &Path,
+    srgb: bool,
+    limits: &Limits,
+) -> Result<ParamMap> {
+    let source = match &t.procedural {
+        Some(p) => {
+            if t.file.is_some() || t.builtin.is_some() {
+                return Err(Error::invalid(
+                    name,
+                    el,
+                    "takes an image ('file' or 'builtin') or 'procedural', not both",
+                ));
+            }
+            MapSource::Procedural(procedural_binding(p, el, name)?)
+        }
+        None => MapSource::Texture(texture_binding(t, el, name, base, srgb, limits)?),
+    };
+    Ok(ParamMap {
+        source,
+        channel: parse_enum::<Channel>(&t.channel, el, name)?.unwrap_or_default(),
+        invert: t.invert.unwrap_or(false),
+    })
+}
+
+pub(super) fn sampler_of(t: &TextureSection, el: &str, name: &Path) -> Result<Sampler> {
+    let filter = parse_enum::<Filter>(&t.filter, el, name)?.unwrap_or(Filter::Trilinear);
+    let wrap = parse_enum::<Wrap>(&t.wrap, el, name)?.unwrap_or_default();
+    let d = Sampler::default();
+    Ok(Sampler {
+        filter,
+        wrap_u: parse_enum::<Wrap>(&t.wrap_u, el, name)?.unwrap_or(wrap),
+        wrap_v: parse_enum::<Wrap>(&t.wrap_v, el, name)?.unwrap_or(wrap),
+        border: t.border.map(Vec4::from_array).unwrap_or(d.border),
+        max_aniso: t.max_aniso.unwrap_or(d.max_aniso).max(1.0),
+        lod_bias: t.lod_bias.unwrap_or(d.lod_bias),
+        min_lod: t.min_lod.unwrap_or(d.min_lod),
+        max_lod: t.max_lod.unwrap_or(d.max_lod),
+        lod_metric: match t.lod_metric.as_deref() {
+            None | Some("norm") => LodMetric::ColumnNorm,
+            Some("component-max") => LodMetric::ComponentMax,
+            Some(other) => {
+                return Err(Error::invalid(
+                    name,
+                    el,
+                    format!("unknown lod_metric '{other}' (expected norm or component-max)"),
+                ))
+            }
+        },
+    })
+}
+
+/// A cubemap texture: from one image in a cross or strip layout, six face images, or the
+/// built-in test cube; looked up by the direction M·p (coords "cube", M from `matrix`).
+pub(super) fn cube_binding(
+    t: &TextureSection,
+    el: &str,
+    name: &Path,
+    base: &Path,
+    srgb: bool,
+    limits: &Limits,
+) -> Result<TextureBinding> {
+    use crate::texture::CubeLayout;
+    let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, el, name)?.unwrap_or_default();
+    let cube = match (&t.cube, &t.cube_faces, t.builtin.as_deref()) {
+        (Some(file), None, None) => {
+            let img = io::image::read_texture(&resolve(base, file), srgb, limits)?;
+            let layout = parse_enum::<CubeLayout>(&t.cube_layout, el, name)?
+                .unwrap_or(CubeLayout::HorizontalCross);
+            crate::texture::CubeMap::from_layout(&img, layout, mip_filter)
+                .map_err(|e| Error::invalid(resolve(base, file), el, e))?
+        }
+        (None, Some(files), None) => {
+            if files.len() != 6 {
+                return Err(Error::invalid(
+                    name,
+                    el,
+                    format!(
+                        "cube_faces needs 6 images (+x −x +y −y +z −z), got {}",
+                        files.len()
+                    ),
+                ));
+            }
+            let faces = files
+                .iter()
+                .map(|f| io::image::read_texture(&resolve(base, f), srgb, limits))
+                .collect::<Result<Vec<_>>>()?;
+            crate::texture::CubeMap::from_faces(faces, mip_filter)
+                .map_err(|e| Error::invalid(name, el, e))?
+        }
+        (None, None, Some("test-cube")) => {
+            crate::texture::cubemap::test_cube(builtin_size(t, 256, limits, name, el)?)
+                .map_err(|e| Error::invalid(name, el, e))?
+        }
+        _ => return Err(Error::invalid(
+            name,
+            el,
+            "a cube texture needs exactly one of 'cube', 'cube_faces' or builtin = \"test-cube\"",
+        )),
+    };
+    if let Some(c) = t.coords.as_deref() {
+        if c != "cube" {
+            return Err(Error::invalid(
+                name,
+                el,
+                format!("a cube texture is read with coords = \"cube\", not '{c}'"),
+            ));
+        }
+    }
+    let frame = t
+        .matrix
+        .map(|rows| Mat4::from_cols_array_2d(&rows).transpose())
+        .unwrap_or(Mat4::IDENTITY);
+    let mut b = TextureBinding::cube(Arc::new(cube), sampler_of(t, el, name)?, frame);
+    b.space = match t.space.as_deref().unwrap_or("object") {
+        "object" => Space::Object,
+        "world" => Space::World,
+        other => {
+            return Err(Error::invalid(
+                name,
+                el,
+                format!("unknown space '{other}' (expected object or world)"),
+            ))
+        }
+    };
+    Ok(b)
+}
+
+pub(super) fn procedural_binding(
+    p: &ProceduralSection,
+    el: &str,
+    name: &Path,
+) -> Result<crate::scene::ProceduralBinding> {
+    use crate::texture::noise::{Noise, SolidNoise};
+    use crate::texture::procedural::{NoiseMapping, Procedural, ProceduralTexture};
+    let el = format!("{el} procedural");
+    let noise = match p.noise.as_deref().unwrap_or("improved") {
+        "improved" | "perlin" => Noise::Improved,
+        "solid" | "text" => Noise::Solid(Arc::new(SolidNoise::new(p.seed.unwrap_or(0)))),
+        other => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown noise '{other}' (expected improved or solid)"),
+            ))
+        }
+    };
+    let w = p.width.unwrap_or(1.0);
+    if !(w > 0.0) {
+        return Err(Error::invalid(name, &el, "width must be positive"));
+    }
+    let octaves = p.octaves.unwrap_or(6).clamp(1, 24);
+    let kind = match p.kind.as_str() {
+        "stripes-sine" => Procedural::StripesSine,
+        "stripes" => Procedural::StripesWidth { w },
+        "stripes-smooth" => Procedural::StripesSmooth { w },
+        "noise" => Procedural::Noise {
+            noise,
+            mapping: match p.mapping.as_deref().unwrap_or("scaled") {
+                "abs" => NoiseMapping::Abs,
+                "scaled" => NoiseMapping::Scaled(p.contrast.unwrap_or(0.5)),
+                other => return Err(Error::invalid(name, &el, format!("unknown mapping '{other}' (expected abs or scaled)"))),
+            },
+        },
+        "turbulence" => Procedural::Turbulence { noise, octaves },
+        "marble" => Procedural::Marble { noise, octaves, k1: p.k1.unwrap_or(1.0), k2: p.k2.unwrap_or(1.0), w },
+        other => {
+            return Err(Error::invalid(name, &el, format!("unknown type '{other}' (expected stripes-sine, stripes, stripes-smooth, noise, turbulence or marble)")))
+        }
+    };
+    let [c0, c1] = p.colors.unwrap_or([[1.0; 3], [0.0; 3]]);
+    let solid = match p.dimension.as_deref().unwrap_or("3d") {
+        "3d" | "solid" => true,
+        "2d" | "uv" => false,
+        other => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown dimension '{other}' (expected 3d or 2d)"),
+            ))
+        }
+    };
+    let space = match p.space.as_deref().unwrap_or("object") {
+        "object" => Space::Object,
+        "world" => Space::World,
+        other => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown space '{other}' (expected object or world)"),
+            ))
+        }
+    };
+    let matrix = match (p.matrix, p.scale) {
+        (Some(rows), _) => Mat4::from_cols_array_2d(&rows).transpose(),
+        (None, Some(s)) => Mat4::from_scale(Vec3::splat(s)),
+        (None, None) => Mat4::IDENTITY,
+    };
+    Ok(crate::scene::ProceduralBinding {
+        texture: ProceduralTexture {
+            kind,
+            c0: Vec3::from_array(c0),
+            c1: Vec3::from_array(c1),
+        },
+        solid,
+        space,
+        matrix,
+    })
+}

@@ -1,0 +1,150 @@
+//! The scene file's `[render]` section.
+
+use super::schema::*;
+use crate::math::Vec3;
+use crate::output::ColorSpace;
+use crate::raster::{Cull, Interpolation};
+use crate::render::RenderSettings;
+use crate::scene::light::{Pcf, ShadowFit, ShadowSettings};
+use crate::shading::{NormalMode, ShadingModel};
+use crate::texture::Filter;
+use crate::{Error, Result};
+use std::path::Path;
+
+/// The `[render]` section over the default settings, and the colour space.
+pub(super) fn render_settings(
+    r: &RenderSection,
+    name: &Path,
+) -> Result<(RenderSettings, ColorSpace)> {
+    let mut s = RenderSettings::default();
+    if let Some(w) = r.width {
+        s.width = w;
+    }
+    if let Some(h) = r.height {
+        s.height = h;
+    }
+    if let Some(n) = r.spp {
+        s.spp = n;
+    }
+    if let Some(n) = parse_enum::<NormalMode>(&r.normals, "render.normals", name)? {
+        s.normals = n;
+    }
+    if let Some(i) = parse_enum::<Interpolation>(&r.interpolation, "render.interpolation", name)? {
+        s.interpolation = i;
+    }
+    if let Some(c) = parse_enum::<Cull>(&r.cull, "render.cull", name)? {
+        s.cull = c;
+    }
+    s.shading_override = parse_enum::<ShadingModel>(&r.shading, "render.shading", name)?;
+    s.filter_override = parse_enum::<Filter>(&r.filter, "render.filter", name)?;
+    if let Some(b) = r.background {
+        s.background = Vec3::from_array(b);
+    }
+    if let Some(a) = r.ambient {
+        s.ambient = Vec3::from_array(a);
+    }
+    s.shadows = shadow_settings(r.shadows.as_ref(), "render", name)?;
+    if let Some(l) = &r.lines {
+        let d = crate::raster::lines::LineSettings::default();
+        s.lines = crate::raster::lines::LineSettings {
+            silhouettes: l.silhouettes.unwrap_or(false),
+            creases: l.creases.unwrap_or(false),
+            crease_angle_deg: l.crease_angle_deg.unwrap_or(d.crease_angle_deg),
+            boundaries: l.boundaries.unwrap_or(false),
+            wireframe: l.wireframe.unwrap_or(false),
+            width: l.width.unwrap_or(d.width).clamp(0.0, 64.0),
+            color: l.color.map(Vec3::from_array).unwrap_or(d.color),
+            depth_tolerance: l.depth_tolerance.unwrap_or(d.depth_tolerance).max(0.0),
+        };
+    }
+    let color_space =
+        parse_enum::<ColorSpace>(&r.color_space, "render.color_space", name)?.unwrap_or_default();
+    let _srgb = color_space == ColorSpace::Srgb;
+    Ok((s, color_space))
+}
+
+/// A shadow-map set-up from `shadow = true | { … }` (false or absent: None).
+pub(super) fn shadow_settings(
+    spec: Option<&ShadowSpec>,
+    el: &str,
+    name: &Path,
+) -> Result<Option<ShadowSettings>> {
+    let t = match spec {
+        None | Some(ShadowSpec::On(false)) => return Ok(None),
+        Some(ShadowSpec::On(true)) => ShadowSection::default(),
+        Some(ShadowSpec::Table(t)) => t.clone(),
+    };
+    let el = format!("{el} shadow");
+    let d = ShadowSettings::default();
+    let pcf = match &t.pcf {
+        None => match t.taps {
+            Some(taps) => Pcf::Poisson {
+                taps,
+                radius: t.radius.unwrap_or(1.5),
+            },
+            None => d.pcf,
+        },
+        Some(PcfSpec::Size(k)) => Pcf::Box(*k),
+        Some(PcfSpec::Name(n)) if n == "poisson" => Pcf::Poisson {
+            taps: t.taps.unwrap_or(16),
+            radius: t.radius.unwrap_or(1.5),
+        },
+        Some(PcfSpec::Name(n)) if n == "none" => Pcf::Box(1),
+        Some(PcfSpec::Name(other)) => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!(
+                    "unknown pcf '{other}' (expected an odd kernel size, \"poisson\" or \"none\")"
+                ),
+            ))
+        }
+    };
+    let fit = match t.fit.as_deref() {
+        None if t.center.is_none() => ShadowFit::Scene,
+        Some("scene") => ShadowFit::Scene,
+        Some("view") => ShadowFit::View,
+        None | Some("explicit") => {
+            let (Some(c), Some(e), Some(dist), Some(n), Some(f)) =
+                (t.center, t.half_extent, t.distance, t.near, t.far)
+            else {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    "an explicit fit needs center, half_extent, distance, near and far",
+                ));
+            };
+            if !(e > 0.0 && n < f) {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    "needs half_extent > 0 and near < far",
+                ));
+            }
+            ShadowFit::Explicit {
+                center: Vec3::from_array(c),
+                half_extent: e,
+                distance: dist,
+                near: n,
+                far: f,
+            }
+        }
+        Some(other) => {
+            return Err(Error::invalid(
+                name,
+                &el,
+                format!("unknown fit '{other}' (expected scene, view or explicit)"),
+            ))
+        }
+    };
+    let st = ShadowSettings {
+        resolution: t.resolution.unwrap_or(d.resolution),
+        bias: t.bias,
+        slope_bias: t.slope_bias.unwrap_or(d.slope_bias),
+        pcf,
+        fit,
+    };
+    st.validate()
+        .map_err(|e| Error::invalid(name, &el, e.to_string()))?;
+    Ok(Some(st))
+}
