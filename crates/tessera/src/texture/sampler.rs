@@ -359,8 +359,8 @@ impl Sampler {
     /// taken into the four texel weights: Σ stored texel · ((a_u·k)·a_v) over the four
     /// texels, k = stored scale · lw, a_u and a_v each texel's two linear weights. One sum
     /// then gives a level's share of a trilinear lookup, with no scaling and no blend after
-    /// it. With `lw` = 1 this is the bilinear lookup itself (on float textures bit for bit
-    /// what it was before the factor existed: k = 1).
+    /// it. With `lw` = 1 this is the bilinear lookup itself (on float textures k = 1, so the
+    /// weights are the plain linear ones).
     #[inline(always)]
     pub fn bilinear_weighted<C: TexelCounter>(
         &self,
