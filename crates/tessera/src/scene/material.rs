@@ -190,14 +190,16 @@ pub struct MetallicRoughness {
     pub texture: TextureBinding,
 }
 
-/// Which space a normal map's normals are written in (§11.4.2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum NormalSpace {
-    /// The surface's tangent frame (t, b, n): (0, 0, 1) is the unperturbed normal.
-    #[default]
-    Tangent,
-    /// The object's own coordinates, transformed to world space like vertex normals.
-    Object,
+modes! {
+    /// Which space a normal map's normals are written in (§11.4.2).
+    #[derive(Default)]
+    pub enum NormalSpace ("normal space") {
+        /// The surface's tangent frame (t, b, n): (0, 0, 1) is the unperturbed normal.
+        #[default]
+        Tangent = "tangent",
+        /// The object's own coordinates, transformed to world space like vertex normals.
+        Object = "object",
+    }
 }
 
 /// A normal map: texel (r, g, b) ∈ [0, 1]³ holds the normal 2·(r, g, b) − 1; `scale` multiplies

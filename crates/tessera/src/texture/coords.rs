@@ -8,16 +8,19 @@
 
 use super::Footprint;
 use crate::math::{Mat4, Vec2, Vec3, Vec4};
+use crate::mode::modes;
 use std::f32::consts::{PI, TAU};
 
-/// Where the point comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Space {
-    /// The object's own coordinates (the texture moves with the object).
-    #[default]
-    Object,
-    /// World coordinates.
-    World,
+modes! {
+    /// Where the point comes from.
+    #[derive(Default)]
+    pub enum Space ("space") {
+        /// The object's own coordinates (the texture moves with the object).
+        #[default]
+        Object = "object",
+        /// World coordinates.
+        World = "world",
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -23,16 +23,19 @@ pub use mipmap::{DownsampleFilter, MipMap};
 pub use sampler::{Filter, Footprint, LodMetric, Sampler, TexelCounter, Wrap};
 
 use crate::math::Vec4;
+use crate::mode::modes;
 
-/// How texels are laid out in memory (chapter 12's tiled multidimensional arrays).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Layout {
-    /// Row after row (the default: measured faster here, see the README).
-    #[default]
-    RowMajor,
-    /// 8×8-texel tiles, tile after tile, rows inside a tile: a bilinear or EWA footprint
-    /// touches one or a few tiles (1 KiB each) instead of several distant rows.
-    Tiled,
+modes! {
+    /// How texels are laid out in memory (chapter 12's tiled multidimensional arrays).
+    #[derive(Default)]
+    pub enum Layout ("texel layout") {
+        /// Row after row (the default: measured faster here, see the README).
+        #[default]
+        RowMajor = "row-major" | "rows",
+        /// 8×8-texel tiles, tile after tile, rows inside a tile: a bilinear or EWA footprint
+        /// touches one or a few tiles (1 KiB each) instead of several distant rows.
+        Tiled = "tiled",
+    }
 }
 
 /// Tile side of [`Layout::Tiled`] as a shift (8 texels).

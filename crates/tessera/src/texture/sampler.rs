@@ -48,15 +48,17 @@ modes! {
     }
 }
 
-/// How the footprint's size D for the level of detail is measured.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum LodMetric {
-    /// D = max(‖u_x‖, ‖u_y‖): the text's choice (§11.3.4) and GL 4.6's ideal ρ (Eq. 8.7).
-    #[default]
-    ColumnNorm,
-    /// D = max(|∂u/∂x|, |∂u/∂y|, |∂v/∂x|, |∂v/∂y|) in texels: the smallest approximation GL 4.6
-    /// §8.14.1 permits; sharper (lower levels) on diagonal footprints.
-    ComponentMax,
+modes! {
+    /// How the footprint's size D for the level of detail is measured.
+    #[derive(Default)]
+    pub enum LodMetric ("LOD metric") {
+        /// D = max(‖u_x‖, ‖u_y‖): the text's choice (§11.3.4) and GL 4.6's ideal ρ (Eq. 8.7).
+        #[default]
+        ColumnNorm = "norm" | "column-norm",
+        /// D = max(|∂u/∂x|, |∂u/∂y|, |∂v/∂x|, |∂v/∂y|) in texels: the smallest approximation GL 4.6
+        /// §8.14.1 permits; sharper (lower levels) on diagonal footprints.
+        ComponentMax = "component-max",
+    }
 }
 
 /// The pixel footprint in texture space: the columns of the Jacobian J of §11.3.1,

@@ -1,5 +1,6 @@
 //! The scene file's camera, and the automatic camera that frames a scene.
 
+use super::kinds::*;
 use super::schema::*;
 use crate::math::Vec3;
 use crate::scene::camera::look_at;
@@ -39,14 +40,18 @@ pub(super) fn camera(c: &CameraSection, draw: &DrawList, name: &Path) -> Result<
         ));
     }
     let znear = c.znear.unwrap_or(0.1);
-    let projection = match c.projection.as_deref().unwrap_or("perspective") {
-        "perspective" => Projection::Perspective {
+    let projection = match parse_mode::<ProjectionKind>(
+        c.projection.as_deref().unwrap_or("perspective"),
+        "camera",
+        name,
+    )? {
+        ProjectionKind::Perspective => Projection::Perspective {
             yfov: c.yfov_deg.unwrap_or(45.0).to_radians(),
             aspect: c.aspect,
             znear,
             zfar: c.zfar,
         },
-        "orthographic" => {
+        ProjectionKind::Orthographic => {
             let ymag = c.ymag.unwrap_or(1.0);
             Projection::Orthographic {
                 xmag: c.xmag.unwrap_or(ymag),
@@ -54,13 +59,6 @@ pub(super) fn camera(c: &CameraSection, draw: &DrawList, name: &Path) -> Result<
                 znear,
                 zfar: c.zfar.unwrap_or(1000.0),
             }
-        }
-        other => {
-            return Err(Error::invalid(
-                name,
-                "camera",
-                format!("unknown projection '{other}'"),
-            ))
         }
     };
     let valid = match projection {

@@ -1,5 +1,6 @@
 //! The scene file's lights and environment, and the default lights.
 
+use super::kinds::*;
 use super::schema::*;
 use crate::io::Limits;
 use crate::math::{Mat3, Vec3};
@@ -14,20 +15,13 @@ use super::settings::shadow_settings;
 pub(super) fn light(l: &LightSection, el: &str, name: &Path) -> Result<Light> {
     let color = Vec3::from_array(l.color.unwrap_or([1.0; 3]));
     let intensity = l.intensity.unwrap_or(1.0);
-    let kind = match l.kind.as_str() {
-        "directional" | "sun" => LightKind::Directional,
-        "point" => LightKind::Point,
-        "spot" => LightKind::Spot {
+    let kind = match parse_mode::<LightType>(&l.kind, el, name)? {
+        LightType::Directional => LightKind::Directional,
+        LightType::Point => LightKind::Point,
+        LightType::Spot => LightKind::Spot {
             inner: l.inner_cone_deg.unwrap_or(0.0).to_radians(),
             outer: l.outer_cone_deg.unwrap_or(45.0).to_radians(),
         },
-        other => {
-            return Err(Error::invalid(
-                name,
-                el,
-                format!("unknown light type '{other}' (expected directional, point or spot)"),
-            ))
-        }
     };
     let need_dir = !matches!(kind, LightKind::Point);
     let need_pos = !matches!(kind, LightKind::Directional);

@@ -1,6 +1,7 @@
 //! The scene file's materials and textures: `[[material]]`, texture and procedural bindings,
 //! parameter maps, cubemaps.
 
+use super::kinds::*;
 use super::schema::*;
 use crate::io::{self, Limits};
 use crate::math::{Mat3, Mat4, Vec3, Vec4};
@@ -134,17 +135,8 @@ pub(super) fn materials(
                     "a normal map is an image; use bump_map for a procedural height",
                 ));
             }
-            let space = match t.normal_space.as_deref().unwrap_or("tangent") {
-                "tangent" => NormalSpace::Tangent,
-                "object" => NormalSpace::Object,
-                other => {
-                    return Err(Error::invalid(
-                        name,
-                        &el,
-                        format!("unknown normal_space '{other}' (expected tangent or object)"),
-                    ))
-                }
-            };
+            let space: NormalSpace =
+                parse_mode(t.normal_space.as_deref().unwrap_or("tangent"), &el, name)?;
             mat.normal_map = Some(NormalMap {
                 texture: texture_binding(t, &el, name, base, false, limits)?,
                 space,
@@ -212,17 +204,21 @@ pub(super) fn texture_binding(
     limits: &Limits,
 ) -> Result<TextureBinding> {
     let el = format!("{el} texture");
-    if t.cube.is_some() || t.cube_faces.is_some() || t.builtin.as_deref() == Some("test-cube") {
+    let builtin: Option<Builtin> = match &t.builtin {
+        Some(b) => Some(parse_mode(b, &el, name)?),
+        None => None,
+    };
+    if t.cube.is_some() || t.cube_faces.is_some() || builtin == Some(Builtin::TestCube) {
         return cube_binding(t, &el, name, base, srgb, limits);
     }
     let texture: Texture = match (&t.file, &t.builtin) {
         (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)?,
-        (None, Some(b)) => match b.as_str() {
-            "test-image" => test_image::numbered_test_image(
+        (None, Some(_)) => match builtin {
+            Some(Builtin::TestImage) => test_image::numbered_test_image(
                 builtin_size(t, 512, limits, name, &el)?,
                 t.squares.unwrap_or(10).max(1),
             ),
-            "checker" | "checkerboard" => {
+            Some(Builtin::Checker) => {
                 let [a, b] = t.colors.unwrap_or([[1.0; 3], [0.0; 3]]);
                 let size = builtin_size(t, 512, limits, name, &el)?;
                 test_image::checkerboard(
@@ -232,28 +228,28 @@ pub(super) fn texture_binding(
                     Vec3::from_array(b).extend(1.0),
                 )
             }
-            "tiles" => {
+            Some(Builtin::Tiles) => {
                 let size = builtin_size(t, 1024, limits, name, &el)?;
                 test_image::tiles(size, t.squares.unwrap_or(16), t.sub.unwrap_or(8))
             }
-            "sky" => {
+            Some(Builtin::Sky) => {
                 let size = builtin_size(t, 1024, limits, name, &el)?;
                 test_image::sky(size)
             }
-            "bumps-height" | "bumps-normal" => {
+            Some(b @ (Builtin::BumpsHeight | Builtin::BumpsNormal)) => {
                 let size = builtin_size(t, 512, limits, name, &el)?;
                 let f = t.squares.unwrap_or(8) as f32;
-                if t.builtin.as_deref() == Some("bumps-height") {
+                if b == Builtin::BumpsHeight {
                     test_image::bumps_height_texture(size, f)
                 } else {
                     test_image::bumps_normal_texture(size, f, t.depth.unwrap_or(0.02))
                 }
             }
-            other => {
+            Some(Builtin::TestCube) | None => {
                 return Err(Error::invalid(
                     name,
                     &el,
-                    format!("unknown builtin '{other}' (expected test-image, checker, tiles, sky, bumps-height or bumps-normal)"),
+                    "builtin = \"test-cube\" is a cube texture",
                 ))
             }
         },
@@ -267,17 +263,7 @@ pub(super) fn texture_binding(
     };
     let sampler = sampler_of(t, &el, name)?;
     let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, &el, name)?.unwrap_or_default();
-    let layout = match t.layout.as_deref() {
-        Some("tiled") => Layout::Tiled,
-        None | Some("row-major") | Some("rows") => Layout::RowMajor,
-        Some(other) => {
-            return Err(Error::invalid(
-                name,
-                &el,
-                format!("unknown layout '{other}' (expected tiled or row-major)"),
-            ))
-        }
-    };
+    let layout = parse_enum::<Layout>(&t.layout, &el, name)?.unwrap_or_default();
     // Exactly 8-bit images (linear 8-bit files, data maps, the built-in checkers and tiles) are
     // held as RGBA8, a quarter of the memory; others stay float.
     let mip = MipMap::new(texture, mip_filter, (sampler.wrap_u, sampler.wrap_v))
@@ -288,30 +274,17 @@ pub(super) fn texture_binding(
         .matrix
         .map(|rows| Mat4::from_cols_array_2d(&rows).transpose())
         .unwrap_or(Mat4::IDENTITY);
-    b.coords = match t.coords.as_deref().unwrap_or("uv") {
-        "uv" => TexCoordFn::Uv(t.uv_set.unwrap_or(0)),
-        "planar" => TexCoordFn::Planar(m),
-        "projective" => TexCoordFn::Projective(m),
-        "spherical" => TexCoordFn::Spherical(m),
-        "cylindrical" => TexCoordFn::Cylindrical(m),
-        "cube" => {
+    b.coords = match parse_mode(t.coords.as_deref().unwrap_or("uv"), &el, name)? {
+        Coords::Uv => TexCoordFn::Uv(t.uv_set.unwrap_or(0)),
+        Coords::Planar => TexCoordFn::Planar(m),
+        Coords::Projective => TexCoordFn::Projective(m),
+        Coords::Spherical => TexCoordFn::Spherical(m),
+        Coords::Cylindrical => TexCoordFn::Cylindrical(m),
+        Coords::Cube => {
             return Err(Error::invalid(name, &el, "coords = \"cube\" needs a cube texture ('cube', 'cube_faces' or builtin = \"test-cube\")"))
         }
-        other => {
-            return Err(Error::invalid(name, &el, format!("unknown coords '{other}' (expected uv, planar, projective, spherical or cylindrical)")))
-        }
     };
-    b.space = match t.space.as_deref().unwrap_or("object") {
-        "object" => Space::Object,
-        "world" => Space::World,
-        other => {
-            return Err(Error::invalid(
-                name,
-                &el,
-                format!("unknown space '{other}' (expected object or world)"),
-            ))
-        }
-    };
+    b.space = parse_enum::<Space>(&t.space, &el, name)?.unwrap_or_default();
     // M_T = T(offset) · R(rotation) · S(scale), acting on (u, v, 1) in our v-up space.
     let [ox, oy] = t.offset.unwrap_or([0.0, 0.0]);
     let [sx, sy] = t.scale.unwrap_or([1.0, 1.0]);
@@ -365,17 +338,7 @@ pub(super) fn sampler_of(t: &TextureSection, el: &str, name: &Path) -> Result<Sa
         lod_bias: t.lod_bias.unwrap_or(d.lod_bias),
         min_lod: t.min_lod.unwrap_or(d.min_lod),
         max_lod: t.max_lod.unwrap_or(d.max_lod),
-        lod_metric: match t.lod_metric.as_deref() {
-            None | Some("norm") => LodMetric::ColumnNorm,
-            Some("component-max") => LodMetric::ComponentMax,
-            Some(other) => {
-                return Err(Error::invalid(
-                    name,
-                    el,
-                    format!("unknown lod_metric '{other}' (expected norm or component-max)"),
-                ))
-            }
-        },
+        lod_metric: parse_enum::<LodMetric>(&t.lod_metric, el, name)?.unwrap_or_default(),
     })
 }
 
@@ -391,7 +354,11 @@ pub(super) fn cube_binding(
 ) -> Result<TextureBinding> {
     use crate::texture::CubeLayout;
     let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, el, name)?.unwrap_or_default();
-    let cube = match (&t.cube, &t.cube_faces, t.builtin.as_deref()) {
+    let test_cube = match &t.builtin {
+        Some(word) => Some(parse_mode::<Builtin>(word, el, name)? == Builtin::TestCube),
+        None => None,
+    };
+    let cube = match (&t.cube, &t.cube_faces, test_cube) {
         (Some(file), None, None) => {
             let img = io::image::read_texture(&resolve(base, file), srgb, limits)?;
             let layout = parse_enum::<CubeLayout>(&t.cube_layout, el, name)?
@@ -417,7 +384,7 @@ pub(super) fn cube_binding(
             crate::texture::CubeMap::from_faces(faces, mip_filter)
                 .map_err(|e| Error::invalid(name, el, e))?
         }
-        (None, None, Some("test-cube")) => {
+        (None, None, Some(true)) => {
             crate::texture::cubemap::test_cube(builtin_size(t, 256, limits, name, el)?)
                 .map_err(|e| Error::invalid(name, el, e))?
         }
@@ -441,17 +408,7 @@ pub(super) fn cube_binding(
         .map(|rows| Mat4::from_cols_array_2d(&rows).transpose())
         .unwrap_or(Mat4::IDENTITY);
     let mut b = TextureBinding::cube(Arc::new(cube), sampler_of(t, el, name)?, frame);
-    b.space = match t.space.as_deref().unwrap_or("object") {
-        "object" => Space::Object,
-        "world" => Space::World,
-        other => {
-            return Err(Error::invalid(
-                name,
-                el,
-                format!("unknown space '{other}' (expected object or world)"),
-            ))
-        }
-    };
+    b.space = parse_enum::<Space>(&t.space, el, name)?.unwrap_or_default();
     Ok(b)
 }
 
@@ -463,63 +420,39 @@ pub(super) fn procedural_binding(
     use crate::texture::noise::{Noise, SolidNoise};
     use crate::texture::procedural::{NoiseMapping, Procedural, ProceduralTexture};
     let el = format!("{el} procedural");
-    let noise = match p.noise.as_deref().unwrap_or("improved") {
-        "improved" | "perlin" => Noise::Improved,
-        "solid" | "text" => Noise::Solid(Arc::new(SolidNoise::new(p.seed.unwrap_or(0)))),
-        other => {
-            return Err(Error::invalid(
-                name,
-                &el,
-                format!("unknown noise '{other}' (expected improved or solid)"),
-            ))
-        }
+    let noise = match parse_mode(p.noise.as_deref().unwrap_or("improved"), &el, name)? {
+        NoiseKind::Improved => Noise::Improved,
+        NoiseKind::Solid => Noise::Solid(Arc::new(SolidNoise::new(p.seed.unwrap_or(0)))),
     };
     let w = p.width.unwrap_or(1.0);
     if !(w > 0.0) {
         return Err(Error::invalid(name, &el, "width must be positive"));
     }
     let octaves = p.octaves.unwrap_or(6).clamp(1, 24);
-    let kind = match p.kind.as_str() {
-        "stripes-sine" => Procedural::StripesSine,
-        "stripes" => Procedural::StripesWidth { w },
-        "stripes-smooth" => Procedural::StripesSmooth { w },
-        "noise" => Procedural::Noise {
+    let kind = match parse_mode(&p.kind, &el, name)? {
+        ProceduralKind::StripesSine => Procedural::StripesSine,
+        ProceduralKind::Stripes => Procedural::StripesWidth { w },
+        ProceduralKind::StripesSmooth => Procedural::StripesSmooth { w },
+        ProceduralKind::Noise => Procedural::Noise {
             noise,
-            mapping: match p.mapping.as_deref().unwrap_or("scaled") {
-                "abs" => NoiseMapping::Abs,
-                "scaled" => NoiseMapping::Scaled(p.contrast.unwrap_or(0.5)),
-                other => return Err(Error::invalid(name, &el, format!("unknown mapping '{other}' (expected abs or scaled)"))),
+            mapping: match parse_mode(p.mapping.as_deref().unwrap_or("scaled"), &el, name)? {
+                MappingKind::Abs => NoiseMapping::Abs,
+                MappingKind::Scaled => NoiseMapping::Scaled(p.contrast.unwrap_or(0.5)),
             },
         },
-        "turbulence" => Procedural::Turbulence { noise, octaves },
-        "marble" => Procedural::Marble { noise, octaves, k1: p.k1.unwrap_or(1.0), k2: p.k2.unwrap_or(1.0), w },
-        other => {
-            return Err(Error::invalid(name, &el, format!("unknown type '{other}' (expected stripes-sine, stripes, stripes-smooth, noise, turbulence or marble)")))
-        }
+        ProceduralKind::Turbulence => Procedural::Turbulence { noise, octaves },
+        ProceduralKind::Marble => Procedural::Marble {
+            noise,
+            octaves,
+            k1: p.k1.unwrap_or(1.0),
+            k2: p.k2.unwrap_or(1.0),
+            w,
+        },
     };
     let [c0, c1] = p.colors.unwrap_or([[1.0; 3], [0.0; 3]]);
-    let solid = match p.dimension.as_deref().unwrap_or("3d") {
-        "3d" | "solid" => true,
-        "2d" | "uv" => false,
-        other => {
-            return Err(Error::invalid(
-                name,
-                &el,
-                format!("unknown dimension '{other}' (expected 3d or 2d)"),
-            ))
-        }
-    };
-    let space = match p.space.as_deref().unwrap_or("object") {
-        "object" => Space::Object,
-        "world" => Space::World,
-        other => {
-            return Err(Error::invalid(
-                name,
-                &el,
-                format!("unknown space '{other}' (expected object or world)"),
-            ))
-        }
-    };
+    let solid = parse_mode::<Dimension>(p.dimension.as_deref().unwrap_or("3d"), &el, name)?
+        == Dimension::Solid;
+    let space = parse_enum::<Space>(&p.space, &el, name)?.unwrap_or_default();
     let matrix = match (p.matrix, p.scale) {
         (Some(rows), _) => Mat4::from_cols_array_2d(&rows).transpose(),
         (None, Some(s)) => Mat4::from_scale(Vec3::splat(s)),

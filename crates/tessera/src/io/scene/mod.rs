@@ -6,6 +6,7 @@
 //! resolved against the scene file's folder.
 
 mod camera;
+mod kinds;
 mod lights;
 mod materials;
 mod objects;

@@ -304,6 +304,16 @@ pub(super) enum Scale {
     Axes([f32; 3]),
 }
 
+/// A mode word that must be there: `word` parsed, the error naming `what` in `file`.
+pub(super) fn parse_mode<T: std::str::FromStr<Err = crate::mode::ModeError>>(
+    word: &str,
+    what: &str,
+    file: &Path,
+) -> Result<T> {
+    word.parse::<T>()
+        .map_err(|e| Error::invalid(file, what, e.to_string()))
+}
+
 pub(super) fn parse_enum<T: std::str::FromStr<Err = crate::mode::ModeError>>(
     v: &Option<String>,
     what: &str,

@@ -1,5 +1,6 @@
 //! The scene file's `[render]` section.
 
+use super::kinds::*;
 use super::schema::*;
 use crate::math::Vec3;
 use crate::output::ColorSpace;
@@ -100,11 +101,15 @@ pub(super) fn shadow_settings(
             ))
         }
     };
-    let fit = match t.fit.as_deref() {
-        None if t.center.is_none() => ShadowFit::Scene,
-        Some("scene") => ShadowFit::Scene,
-        Some("view") => ShadowFit::View,
-        None | Some("explicit") => {
+    let fit_kind = match &t.fit {
+        Some(word) => parse_mode(word, &el, name)?,
+        None if t.center.is_none() => FitKind::Scene,
+        None => FitKind::Explicit,
+    };
+    let fit = match fit_kind {
+        FitKind::Scene => ShadowFit::Scene,
+        FitKind::View => ShadowFit::View,
+        FitKind::Explicit => {
             let (Some(c), Some(e), Some(dist), Some(n), Some(f)) =
                 (t.center, t.half_extent, t.distance, t.near, t.far)
             else {
@@ -128,13 +133,6 @@ pub(super) fn shadow_settings(
                 near: n,
                 far: f,
             }
-        }
-        Some(other) => {
-            return Err(Error::invalid(
-                name,
-                &el,
-                format!("unknown fit '{other}' (expected scene, view or explicit)"),
-            ))
         }
     };
     let st = ShadowSettings {
