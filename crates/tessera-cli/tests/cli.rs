@@ -696,3 +696,28 @@ fn bench_json_is_valid_for_any_path() {
         (32.into(), "scene".into())
     );
 }
+
+#[test]
+fn a_missing_or_special_input_is_named_once() {
+    let o = tessera(&["render", "/nonexistent/model.obj", "-o", "/tmp/never.png"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert_eq!(e.matches("No such file or directory").count(), 1, "{e}");
+    assert!(e.contains("/nonexistent/model.obj"), "{e}");
+    // A FIFO named as the input is refused at once, not waited on.
+    let d = scratch("fifo-input");
+    let fifo = d.join("pipe.obj");
+    let _ = std::fs::remove_file(&fifo);
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let o = tessera(&[
+            "render",
+            fifo.to_str().unwrap(),
+            "-o",
+            d.join("x.png").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+        assert!(!d.join("x.png").exists());
+    }
+}

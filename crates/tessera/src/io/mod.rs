@@ -114,19 +114,34 @@ pub fn load_model(path: &Path, limits: &Limits) -> Result<Loaded> {
     }
 }
 
-/// Reads a whole file, refusing files larger than `max` bytes. The size is checked before
-/// reading and the read itself stops at `max + 1` bytes, so a file that reports no length
-/// (a pipe, `/dev/zero`) or grows while we read cannot make us allocate more.
+/// Reads a whole file, refusing files larger than `max` bytes and anything but a regular file.
+/// The kind is checked before opening (opening a FIFO blocks until a writer comes; a device
+/// such as `/dev/zero` never ends), and again on the open file; the size is checked before
+/// reading and the read itself stops at `max + 1` bytes, so a file that grows while we read
+/// cannot make us allocate more.
 pub(crate) fn read_file(path: &Path, max: u64) -> Result<Vec<u8>> {
     use std::io::Read;
     let too_big = |n: u64| Error::limit(path, format!("file size {n} bytes"), max);
+    let not_regular = |meta: &std::fs::Metadata| {
+        let what = if meta.is_dir() {
+            "is a folder, not a file"
+        } else {
+            "is not a regular file (a FIFO, socket or device)"
+        };
+        Error::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, what),
+        )
+    };
+    // `metadata` follows symbolic links, so a link to a device is refused too.
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let meta = file.metadata().map_err(|e| Error::io(path, e))?;
-    if meta.is_dir() {
-        return Err(Error::io(
-            path,
-            std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a folder, not a file"),
-        ));
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
     }
     if meta.len() > max {
         return Err(too_big(meta.len()));
@@ -195,10 +210,26 @@ mod tests {
 
     #[cfg(unix)]
     #[test]
-    fn endless_file_is_cut_at_the_limit() {
-        // /dev/zero reports length 0 and never ends: the read must stop at the cap.
+    fn special_files_are_refused_before_reading() {
+        // /dev/zero never ends, a FIFO blocks on open until a writer comes: neither is read,
+        // directly or through a symbolic link.
         let e = read_file(Path::new("/dev/zero"), 1 << 20).unwrap_err();
-        assert!(e.to_string().contains("exceeds the limit"), "{e}");
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        let dir = std::env::temp_dir().join(format!("tessera-special-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let link = dir.join("zero.obj");
+        let _ = std::fs::remove_file(&link);
+        std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+        let e = read_file(&link, 1 << 20).unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        let fifo = dir.join("pipe.obj");
+        let _ = std::fs::remove_file(&fifo);
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            let e = read_file(&fifo, 1 << 20).unwrap_err();
+            assert!(e.to_string().contains("not a regular file"), "{e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -83,7 +83,8 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
     let nf = num(counts[1], t.line)?;
     // Each vertex needs at least "0 0 0\n" (6 bytes) and each face "3 0 0 0\n" (8 bytes).
     let room = text.len() as u64;
-    if nv > limits.max_elements || nf > limits.max_elements || nv * 6 + nf * 8 > room + 16 {
+    let needs = nv.saturating_mul(6).saturating_add(nf.saturating_mul(8));
+    if nv > limits.max_elements || nf > limits.max_elements || needs > room.saturating_add(16) {
         return Err(Error::limit(
             path,
             format!("header counts ({nv} vertices, {nf} faces) for a file of {room} bytes"),
@@ -134,14 +135,15 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
         let l = t
             .next_line()
             .ok_or_else(|| bad(t.line, format!("file ends before face {i}")))?;
-        let n = num(l[0], t.line)? as usize;
-        if l.len() < n + 1 {
+        let n = num(l[0], t.line)?;
+        // Compared as declared (a count near 2^64 must not wrap when one is added).
+        if n >= l.len() as u64 {
             return Err(bad(
                 t.line,
                 format!("face {i} lists fewer than its {n} vertices"),
             ));
         }
-        let poly: Vec<u32> = l[1..=n]
+        let poly: Vec<u32> = l[1..=n as usize]
             .iter()
             .map(|s| s.parse::<u32>())
             .collect::<std::result::Result<_, _>>()
@@ -190,5 +192,13 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("vertex index 7"), "{e}");
         assert!(parse("", Path::new("e.off"), &l).is_err());
+        // A face count of 2^64 − 1 is an error, not an index past the line.
+        let e = parse(
+            "OFF\n3 1 0\n0 0 0\n1 0 0\n1 1 0\n18446744073709551615 0 1 2\n",
+            Path::new("x.off"),
+            &l,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("fewer than its"), "{e}");
     }
 }

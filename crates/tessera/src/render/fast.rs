@@ -159,7 +159,8 @@ impl<'a> FastUnlit<'a> {
         let mut chunk = 0;
         for pair in &mut pairs {
             let (a, b) = (points(chunk), points(chunk + 1));
-            self.tex.sample_rgb2(&a, &b, &mut rgba, &mut rgba_b, texels);
+            self.tex
+                .sample_rgb_pair(&a, &b, &mut rgba, &mut rgba_b, texels);
             let (oa, ob) = pair.split_at_mut(LANES);
             put(&rgba, oa);
             put(&rgba_b, ob);

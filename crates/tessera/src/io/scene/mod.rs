@@ -39,9 +39,14 @@ pub struct SceneDescription {
     pub warnings: Vec<String>,
 }
 
+/// The largest scene file read (it is text: 64 MiB is far more than any scene needs).
+const MAX_SCENE_FILE: u64 = 64 << 20;
+
 /// Reads a scene file.
 pub fn load_scene_file(path: &Path, limits: &Limits) -> Result<SceneDescription> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let bytes = io::read_file(path, MAX_SCENE_FILE)?;
+    let text = String::from_utf8(bytes)
+        .map_err(|e| Error::invalid(path, "scene file", format!("is not UTF-8 text ({e})")))?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     parse_scene(&text, path, &base, limits)
 }

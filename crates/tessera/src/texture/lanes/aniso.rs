@@ -34,14 +34,14 @@ impl<'a> LaneSampler<'a> {
     /// [`LaneSampler::anisotropic`] of two sets of eight points, their probes side by side
     /// (two independent chains of dependent steps in flight instead of one).
     #[inline(always)]
-    pub(super) fn anisotropic2<const CH: usize, const RP: bool>(
+    pub(super) fn anisotropic_pair<const CH: usize, const RP: bool>(
         &self,
         (a, ua, va): (&Points8, f32x8, f32x8),
         (b, ub, vb): (&Points8, f32x8, f32x8),
     ) -> [(Rgba8, f32x8, i32x8); 2] {
         let (pa, pb) = (self.aniso_plan(a, ua, va), self.aniso_plan(b, ub, vb));
         let (sa, sb) = if pa.in_range && pb.in_range {
-            self.probe_sum2::<CH, RP>((&pa.levels, &pa.line), (&pb.levels, &pb.line))
+            self.probe_sum_pair::<CH, RP>((&pa.levels, &pa.line), (&pb.levels, &pb.line))
         } else {
             (
                 self.plan_probes::<CH, RP>(&pa),
@@ -132,7 +132,7 @@ impl<'a> LaneSampler<'a> {
     /// [`LaneSampler::probe_sum`] (without checks) of two sets of lanes, the two lookups of
     /// each probe index side by side: each one's reads, then each one's sums.
     #[inline(always)]
-    pub(super) fn probe_sum2<const CH: usize, const RP: bool>(
+    pub(super) fn probe_sum_pair<const CH: usize, const RP: bool>(
         &self,
         (la, pa): (&TrilinearLevels, &ProbeLine),
         (lb, pb): (&TrilinearLevels, &ProbeLine),

@@ -160,7 +160,7 @@ impl<'a> PointSampler<'a> {
     /// values, the same counts): the two sets' independent work side by side, so that one's
     /// long dependency chains (level of detail → texel addresses → gathers → blend) overlap the
     /// other's.
-    pub fn sample_rgb2<C: TexelCounter>(
+    pub fn sample_rgb_pair<C: TexelCounter>(
         &self,
         a: &Points8,
         b: &Points8,
@@ -169,7 +169,7 @@ impl<'a> PointSampler<'a> {
         count: &mut C,
     ) {
         match &self.lanes {
-            Some(lanes) => lanes.sample_channels2::<3, C>(a, b, out_a, out_b, count),
+            Some(lanes) => lanes.sample_channels_pair::<3, C>(a, b, out_a, out_b, count),
             None => {
                 self.sample_channels::<3, C>(a, LANES, out_a, count);
                 self.sample_channels::<3, C>(b, LANES, out_b, count);
@@ -262,7 +262,7 @@ impl<'a> LaneSampler<'a> {
 
     /// [`LaneSampler::sample_channels`] of two full sets of eight points, their work side by
     /// side.
-    pub fn sample_channels2<const CH: usize, C: TexelCounter>(
+    pub fn sample_channels_pair<const CH: usize, C: TexelCounter>(
         &self,
         a: &Points8,
         b: &Points8,
@@ -271,14 +271,14 @@ impl<'a> LaneSampler<'a> {
         count: &mut C,
     ) {
         if self.rp {
-            self.sample_channels2_in::<CH, true, C>(a, b, out_a, out_b, count)
+            self.sample_channels_pair_in::<CH, true, C>(a, b, out_a, out_b, count)
         } else {
-            self.sample_channels2_in::<CH, false, C>(a, b, out_a, out_b, count)
+            self.sample_channels_pair_in::<CH, false, C>(a, b, out_a, out_b, count)
         }
     }
 
-    /// [`LaneSampler::sample_channels2`] with `RP` = [`LaneSampler::rp`].
-    fn sample_channels2_in<const CH: usize, const RP: bool, C: TexelCounter>(
+    /// [`LaneSampler::sample_channels_pair`] with `RP` = [`LaneSampler::rp`].
+    fn sample_channels_pair_in<const CH: usize, const RP: bool, C: TexelCounter>(
         &self,
         a: &Points8,
         b: &Points8,
@@ -313,7 +313,7 @@ impl<'a> LaneSampler<'a> {
                 ((ca, oka & fa, ta), (cb, okb & fb, tb))
             }
             Filter::Anisotropic => {
-                let [ra, rb] = self.anisotropic2::<CH, RP>((a, ua, va), (b, ub, vb));
+                let [ra, rb] = self.anisotropic_pair::<CH, RP>((a, ua, va), (b, ub, vb));
                 (ra, rb)
             }
             _ => {
@@ -582,7 +582,9 @@ mod tests {
                             other.dvdy.reverse();
                             let (mut oa, mut ob) = ([[0f32; LANES]; 4], [[0f32; LANES]; 4]);
                             let mut c2 = 0u64;
-                            lanes.sample_channels2::<3, _>(&pts, &other, &mut oa, &mut ob, &mut c2);
+                            lanes.sample_channels_pair::<3, _>(
+                                &pts, &other, &mut oa, &mut ob, &mut c2,
+                            );
                             let (mut ea, mut eb) = ([[0f32; LANES]; 4], [[0f32; LANES]; 4]);
                             let mut c1 = 0u64;
                             lanes.sample_channels::<3, _>(&pts, LANES, &mut ea, &mut c1);
