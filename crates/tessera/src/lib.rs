@@ -48,6 +48,7 @@ pub mod demo;
 pub mod error;
 pub mod figures;
 pub mod io;
+pub mod lanes;
 pub mod math;
 pub mod mesh;
 pub mod mode;

@@ -12,7 +12,7 @@ use crate::math::{Color, Mat3};
 use crate::raster::setup::SetupTri;
 use crate::raster::vertex::{var, ClipVertex};
 use crate::scene::{DrawList, Instance, Material, ShadingModel};
-use crate::shading::lanes::{facing_normal, light_terms_lanes, Lane, LIVE};
+use crate::shading::lanes::{facing_normal, light_terms_lanes, LightLanes, LIVE};
 
 /// Eight 3-vectors, one per lane.
 type V3 = crate::shading::lanes::V3<f32x8>;

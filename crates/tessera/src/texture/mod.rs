@@ -9,6 +9,7 @@
 pub mod coords;
 pub mod cubemap;
 pub mod environment;
+pub mod filter_math;
 pub mod lanes;
 pub mod mipmap;
 pub mod noise;

@@ -2,8 +2,9 @@
 //! filter (§11.1 nearest, §11.3.2 bilinear). The conventions are the OpenGL 4.6 specification's
 //! (§8.14 "Texture minification", §8.14.2 "Coordinate wrapping and texel selection").
 
+use super::filter_math;
 use super::{MipMap, Texture};
-use crate::math::{madd1, madd4, Vec2, Vec4};
+use crate::math::{madd4, Vec2, Vec4};
 use crate::mode::modes;
 
 modes! {
@@ -307,22 +308,15 @@ impl Sampler {
     /// texels of level 0 (§11.3.4; GL 4.6 Eq. 8.7 with ρ = max of the column norms).
     #[inline(always)]
     pub fn lod(&self, t0: &Texture, fp: &Footprint) -> f32 {
-        let size = Vec2::new(t0.width() as f32, t0.height() as f32);
-        let (x, y) = (fp.dx * size, fp.dy * size);
-        // log₂ D = ½ log₂ D² for the column norms: no square roots.
-        let log2_d = match self.lod_metric {
-            LodMetric::ColumnNorm => 0.5 * fast_log2(x.length_squared().max(y.length_squared())),
-            LodMetric::ComponentMax => fast_log2(x.abs().max_element().max(y.abs().max_element())),
-        };
-        self.clamp_lod(log2_d + self.lod_bias)
+        let (w, h) = (t0.width() as f32, t0.height() as f32);
+        let texels = [fp.dx.x * w, fp.dx.y * h, fp.dy.x * w, fp.dy.y * h];
+        self.clamp_lod(filter_math::log2_footprint(self.lod_metric, texels) + self.lod_bias)
     }
 
+    /// [`filter_math::clamp_lod`] with this sampler's range.
     #[inline(always)]
     pub(crate) fn clamp_lod(&self, k: f32) -> f32 {
-        if k.is_nan() {
-            return self.min_lod.max(0.0);
-        }
-        k.clamp(self.min_lod, self.max_lod)
+        filter_math::clamp_lod(k, self.min_lod, self.max_lod)
     }
 
     /// §11.1: the texel containing (u, v). The text writes i = round(u·W − ½); we use
@@ -372,9 +366,8 @@ impl Sampler {
         count: &mut C,
     ) -> Vec4 {
         count.add(4);
-        // Texel-centre coordinates (centres at half-integers, §11.3.2): one multiply-add each.
-        let up = madd1(uv.x, t.width() as f32, -0.5);
-        let vp = madd1(uv.y, t.height() as f32, -0.5);
+        let up = filter_math::texel_centre(uv.x, t.width() as f32);
+        let vp = filter_math::texel_centre(uv.y, t.height() as f32);
         // The common case, decided once: finite coordinates within ±2^40 texels and no border
         // colour: indices without Options.
         const BIG: f32 = (1u64 << 40) as f32;
@@ -383,20 +376,16 @@ impl Sampler {
             && up.abs() < BIG
             && vp.abs() < BIG
         {
-            let (fu, fv) = (up.floor(), vp.floor());
-            let (bu, bv) = (up - fu, vp - fv);
-            let (au, av) = (1.0 - bu, 1.0 - bv);
-            let (u0, u1) = self.wrap_u.pair_in_image(fu as i64, t.width());
-            let (v0, v1) = self.wrap_v.pair_in_image(fv as i64, t.height());
             // The weighted sum of the stored values, the scale ([`Texture::stored_scale`]) and
             // `lw` in the weights. In this order, each step a multiply-add (fused where
             // `math::FUSED`).
-            let k = t.stored_scale() * lw;
-            let (auk, buk) = (au * k, bu * k);
-            let s = t.texel_stored(u0, v0) * (auk * av);
-            let s = madd4(t.texel_stored(u0, v1), auk * bv, s);
-            let s = madd4(t.texel_stored(u1, v0), buk * av, s);
-            return madd4(t.texel_stored(u1, v1), buk * bv, s);
+            let ((fu, fv), wt) = filter_math::bilinear_weights(up, vp, t.stored_scale() * lw);
+            let (u0, u1) = self.wrap_u.pair_in_image(fu as i64, t.width());
+            let (v0, v1) = self.wrap_v.pair_in_image(fv as i64, t.height());
+            let s = t.texel_stored(u0, v0) * wt[0];
+            let s = madd4(t.texel_stored(u0, v1), wt[1], s);
+            let s = madd4(t.texel_stored(u1, v0), wt[2], s);
+            return madd4(t.texel_stored(u1, v1), wt[3], s);
         }
         let (iu0, iv0) = (floor_index(up), floor_index(vp));
         // b = distance past texel centre iu0 (the text's b_u = 1 − a_u).

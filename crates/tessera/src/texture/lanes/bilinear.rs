@@ -132,15 +132,11 @@ impl<'a> LaneSampler<'a> {
         k: f32x8,
     ) -> Fetched {
         let LevelParams { wf, hf, w, h, off } = *lvl;
-        let half = f32x8::splat(0.5);
-        let one = f32x8::splat(1.0);
-        let up = madd8(u, wf, -half);
-        let vp = madd8(v, hf, -half);
+        let up = filter_math::texel_centre(u, wf);
+        let vp = filter_math::texel_centre(v, hf);
         let lim = f32x8::splat(LIMIT);
         let ok = up.abs().simd_lt(lim) & vp.abs().simd_lt(lim);
-        let (fu, fv) = (up.floor(), vp.floor());
-        let (bu, bv) = (up - fu, vp - fv);
-        let (au, av) = (one - bu, one - bv);
+        let ((fu, fv), wt) = filter_math::bilinear_weights(up, vp, k);
         let (u0, u1) = self.wrap_pair::<RP>(self.s.wrap_u, Self::to_index(fu), w);
         let (v0, v1) = self.wrap_pair::<RP>(self.s.wrap_v, Self::to_index(fv), h);
         let (r0, r1) = (off + v0 * w, off + v1 * w);
@@ -153,14 +149,7 @@ impl<'a> LaneSampler<'a> {
                 self.gather(r1 + u1),
             ],
         };
-        Fetched {
-            t,
-            wt: {
-                let (auk, buk) = (au * k, bu * k);
-                [auk * av, auk * bv, buk * av, buk * bv]
-            },
-            ok,
-        }
+        Fetched { t, wt, ok }
     }
 
     /// The second half of a bilinear lookup: each channel's weighted sum of the stored

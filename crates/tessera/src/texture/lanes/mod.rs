@@ -13,9 +13,9 @@ mod bilinear;
 mod simd;
 mod trilinear;
 
-use super::sampler::{Filter, Footprint, LodMetric, Sampler, TexelCounter, Wrap};
-use super::{MipMap, Texture};
-use crate::math::{fast_log2, log2_poly_with, Vec2, Vec4, FUSED, SQRT2_MANTISSA};
+use super::sampler::{Filter, Footprint, Sampler, TexelCounter, Wrap};
+use super::{filter_math, MipMap, Texture};
+use crate::math::{Vec2, Vec4, FUSED};
 use bilinear::*;
 pub use simd::hardware_gather;
 use simd::*;
@@ -414,6 +414,7 @@ pub fn lane(out: &[F8; 4], l: usize) -> Vec4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::texture::LodMetric;
     use crate::texture::{DownsampleFilter, Layout};
 
     /// A deterministic pseudo-random 8-bit texture.

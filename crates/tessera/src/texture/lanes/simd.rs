@@ -74,33 +74,7 @@ pub(super) fn each_channel<const CH: usize>(f: impl Fn(u32) -> f32x8) -> Rgba8 {
     [f(0), f(1), f(2), alpha]
 }
 
-/// [`fast_log2`] of each lane, the same arithmetic side by side; lanes that are zero,
-/// subnormal, negative or not finite take `fast_log2` itself.
-#[inline(always)]
-pub(super) fn log2_lanes(input: f32x8) -> f32x8 {
-    let bits = input.to_bits().cast_signed();
-    let e: i32x8 = (bits >> 23u32) & i32x8::splat(0xff);
-    let special =
-        e.simd_eq(i32x8::splat(0)) | e.simd_eq(i32x8::splat(0xff)) | bits.simd_lt(i32x8::splat(0));
-    let mant = bits & i32x8::splat(0x007f_ffff);
-    let big = mant.simd_ge(i32x8::splat(SQRT2_MANTISSA as i32));
-    let m = f32x8::from_bits(
-        (mant | big.select(i32x8::splat(0x3f00_0000), i32x8::splat(0x3f80_0000))).cast_unsigned(),
-    );
-    let e = e - big.select(i32x8::splat(126), i32x8::splat(127));
-    let x = m - f32x8::splat(1.0);
-    let p = log2_poly_with(x, f32x8::splat);
-    let mut out = (f32x8::from_i32x8(e) + x * p).to_array();
-    if special.any() {
-        let (xs, sp) = (input.to_array(), special.to_array());
-        for l in 0..LANES {
-            if sp[l] != 0 {
-                out[l] = fast_log2(xs[l]);
-            }
-        }
-    }
-    f32x8::from_array(out)
-}
+pub(super) use crate::lanes::log2_lanes;
 
 /// a·b + c in each lane, fused where [`FUSED`] (as [`crate::math::madd4`] in the scalar filters).
 #[inline(always)]

@@ -43,11 +43,7 @@ impl<'a> LaneSampler<'a> {
     /// [`Sampler::clamp_lod`] lane by lane.
     #[inline(always)]
     pub(super) fn clamp_lod(&self, k: f32x8) -> f32x8 {
-        let s = &self.s;
-        k.is_nan().select(
-            f32x8::splat(s.min_lod.max(0.0)),
-            k.clamp(f32x8::splat(s.min_lod), f32x8::splat(s.max_lod)),
-        )
+        filter_math::clamp_lod(k, self.s.min_lod, self.s.max_lod)
     }
 
     /// The footprint's derivatives in texels of level 0: (∂u/∂x·W, ∂v/∂x·H, ∂u/∂y·W, ∂v/∂y·H),
@@ -64,16 +60,7 @@ impl<'a> LaneSampler<'a> {
     pub(super) fn lod(&self, pts: &Points8) -> (f32x8, f32x8) {
         let d = footprint_lanes(pts);
         let finite = d[0].is_finite() & d[1].is_finite() & d[2].is_finite() & d[3].is_finite();
-        let [xx, xy, yx, yy] = self.in_texels(&d);
-        let arg = match self.s.lod_metric {
-            LodMetric::ColumnNorm => (xx * xx + xy * xy).max(yx * yx + yy * yy),
-            LodMetric::ComponentMax => xx.abs().max(xy.abs()).max(yx.abs().max(yy.abs())),
-        };
-        let log2 = log2_lanes(arg);
-        let log2_d = match self.s.lod_metric {
-            LodMetric::ColumnNorm => f32x8::splat(0.5) * log2,
-            LodMetric::ComponentMax => log2,
-        };
+        let log2_d = filter_math::log2_footprint(self.s.lod_metric, self.in_texels(&d));
         (
             self.clamp_lod(log2_d + f32x8::splat(self.s.lod_bias)),
             finite,
