@@ -55,7 +55,7 @@ struct Cli {
     global: GlobalArgs,
 }
 
-/// Safety options shared by every subcommand (issue: hostile input).
+/// Safety options shared by every subcommand (limits and path rules for hostile input).
 #[derive(Args)]
 struct GlobalArgs {
     /// Let references inside model files (glTF uris, OBJ mtllib, MTL maps) be absolute paths,

@@ -1,4 +1,4 @@
-//! Soak test (issue 8, "under load"): renders the built-in demo and every model of the real-model
+//! Soak test (hostile input under load): renders the built-in demo and every model of the real-model
 //! corpus in a loop, in one process, with several threads, for a given time; checks that each
 //! image is identical to its first rendering and reports resident memory after the first round
 //! and at the end. Not part of `cargo test`; run it with `scripts/soak [SECONDS]`.

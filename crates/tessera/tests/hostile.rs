@@ -1,4 +1,4 @@
-//! Hostile input (issue 8): non-finite and degenerate geometry, crafted files that lie about
+//! Hostile input: non-finite and degenerate geometry, crafted files that lie about
 //! their sizes, text encodings and malformed lines. Each test writes its own files.
 
 use std::path::{Path, PathBuf};

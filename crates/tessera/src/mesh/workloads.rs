@@ -1,4 +1,4 @@
-//! The benchmark workloads' geometry (issue 7), made exactly as the peer's `make_assets.py`
+//! The benchmark workloads' geometry, made exactly as the peer's `make_assets.py`
 //! makes it, so tessera and llvmpipe draw the same triangles without shared files.
 
 use super::Mesh;

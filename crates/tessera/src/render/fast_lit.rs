@@ -12,13 +12,13 @@ use crate::math::{Color, Mat3};
 use crate::raster::setup::SetupTri;
 use crate::raster::vertex::{var, ClipVertex};
 use crate::scene::{DrawList, Instance, Material, ShadingModel};
-use crate::shading::lanes::{facing_normal, light_terms_lanes, LightLanes, LIVE};
+use crate::shading::lanes::{combine_lanes, facing_normal, light_terms_lanes, LightLanes, LIVE};
 
 /// Eight 3-vectors, one per lane.
 type V3 = crate::shading::lanes::V3<f32x8>;
 use crate::texture::lanes::{PointSampler, Points8, F8, LANES};
 use crate::texture::TexCoordFn;
-use std::ops::{Add, Mul, Neg, Sub};
+use std::ops::{Add, Neg, Sub};
 use wide::f32x8;
 
 /// A vertex attribute (3 components at `at`) of the triangle's three vertices, each splat.
@@ -263,7 +263,7 @@ impl<'a> FastLit<'a> {
                     },
                 )
             };
-            let c = c_r.mul(diffuse).add(c_p.mul(specular)).add(emission);
+            let c = combine_lanes(c_r, c_p, diffuse, specular) + emission;
             let (cx, cy, cz) = (c.x.as_array(), c.y.as_array(), c.z.as_array());
             for (l, o) in out.iter_mut().enumerate() {
                 *o = Color::new(cx[l], cy[l], cz[l]);

@@ -155,3 +155,9 @@ pub fn light_terms_lanes<L: LightLanes>(
     }
     (diffuse, specular)
 }
+
+/// Eq. 10.9's combination c = c_r·diffuse + c_p·specular (the unlit case aside).
+#[inline(always)]
+pub fn combine_lanes<L: Lane>(c_r: V3<L>, c_p: V3<L>, diffuse: V3<L>, specular: V3<L>) -> V3<L> {
+    c_r * diffuse + c_p * specular
+}

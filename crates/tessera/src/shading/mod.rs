@@ -120,7 +120,13 @@ pub fn toon_band(x: f32, bands: u32) -> f32 {
 pub fn combine(model: ShadingModel, c_r: Color, c_p: Color, t: &LightTerms) -> Color {
     match model {
         ShadingModel::Unlit => c_r,
-        _ => c_r * t.diffuse + c_p * t.specular,
+        _ => lanes::combine_lanes(
+            V3::splat(c_r),
+            V3::splat(c_p),
+            V3::splat(t.diffuse),
+            V3::splat(t.specular),
+        )
+        .vec3(),
     }
 }
 
