@@ -3,8 +3,21 @@
 //! with `f32x8`, so the two compute the same weights and levels of detail by the same float
 //! operations. Only how texels are found and read differs between them.
 
-use super::sampler::LodMetric;
 use crate::lanes::Lane;
+use crate::mode::modes;
+
+modes! {
+    /// How the footprint's size D for the level of detail is measured.
+    #[derive(Default)]
+    pub enum LodMetric ("LOD metric") {
+        /// D = max(‖u_x‖, ‖u_y‖): the text's choice (§11.3.4) and GL 4.6's ideal ρ (Eq. 8.7).
+        #[default]
+        ColumnNorm = "norm" | "column-norm",
+        /// D = max(|∂u/∂x|, |∂u/∂y|, |∂v/∂x|, |∂v/∂y|) in texels: the smallest approximation GL 4.6
+        /// §8.14.1 permits; sharper (lower levels) on diagonal footprints.
+        ComponentMax = "component-max",
+    }
+}
 
 /// The texel-centre coordinate u·W − ½ of texture coordinate u on a side of W texels (texel
 /// centres at half-integers, §11.3.2), one multiply-add.

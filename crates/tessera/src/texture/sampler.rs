@@ -3,6 +3,7 @@
 //! (§8.14 "Texture minification", §8.14.2 "Coordinate wrapping and texel selection").
 
 use super::filter_math;
+pub use super::filter_math::LodMetric;
 use super::{MipMap, Texture};
 use crate::math::{madd4, Vec2, Vec4};
 use crate::mode::modes;
@@ -46,19 +47,6 @@ modes! {
         /// Elliptical weighted average: a Gaussian over the elliptical footprint (the margin note of
         /// §11.3.1), the best and most expensive.
         Ewa = "ewa",
-    }
-}
-
-modes! {
-    /// How the footprint's size D for the level of detail is measured.
-    #[derive(Default)]
-    pub enum LodMetric ("LOD metric") {
-        /// D = max(‖u_x‖, ‖u_y‖): the text's choice (§11.3.4) and GL 4.6's ideal ρ (Eq. 8.7).
-        #[default]
-        ColumnNorm = "norm" | "column-norm",
-        /// D = max(|∂u/∂x|, |∂u/∂y|, |∂v/∂x|, |∂v/∂y|) in texels: the smallest approximation GL 4.6
-        /// §8.14.1 permits; sharper (lower levels) on diagonal footprints.
-        ComponentMax = "component-max",
     }
 }
 
