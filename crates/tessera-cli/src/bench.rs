@@ -23,10 +23,10 @@ pub(crate) struct BenchArgs {
     #[arg(long, default_value_t = 3)]
     warmup: usize,
     /// Worker threads [default: one per core].
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::threads)]
     threads: Option<usize>,
     /// Write the last frame here (.png or .exr).
-    #[arg(short, long)]
+    #[arg(short, long, value_parser = crate::args::image_output)]
     pub(crate) output: Option<PathBuf>,
     /// Time frames rendered to 32-bit float RGB (as for EXR output) rather than to the 8-bit
     /// image a PNG (or a GL framebuffer) holds. Implied by an `.exr` output.

@@ -11,6 +11,7 @@ pub(crate) struct FigureArgs {
     /// Which figure: `grazing-plane` (Figures 11.3 and 11.21: every texture filter on the
     /// grazing plane, against the exact per-pixel average; prints PSNR, texels read per pixel
     /// and frame times, and writes each image, the reference and a contact sheet).
+    #[arg(value_parser = ["grazing-plane"])]
     name: String,
     /// Folder for the images (created if missing).
     #[arg(short, long, default_value = "figures")]

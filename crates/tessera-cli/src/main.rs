@@ -26,6 +26,7 @@ macro_rules! mode_parser {
     };
 }
 
+mod args;
 mod bench;
 mod check;
 mod figure;

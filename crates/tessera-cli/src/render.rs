@@ -1,6 +1,6 @@
 //! `tessera render`: a scene file or a model (or the built-in demo) to an image.
 
-use crate::{display, Ctx};
+use crate::{args, display, Ctx};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -22,15 +22,15 @@ pub(crate) struct RenderArgs {
     input: Option<PathBuf>,
     /// Output image: .png (8-bit, sRGB unless the scene says linear) or .exr (32-bit float,
     /// linear). Written to a temporary file and renamed, so it is never left half-written.
-    #[arg(short, long, default_value = "out.png")]
+    #[arg(short, long, default_value = "out.png", value_parser = args::image_output)]
     pub(crate) output: PathBuf,
     /// Image width in pixels [default: the scene's, else 960; with only --height given, from
     /// the camera's aspect ratio].
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     width: Option<u32>,
     /// Image height in pixels [default: the scene's, else 540; with only --width given, from
     /// the camera's aspect ratio].
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     height: Option<u32>,
     /// Samples per pixel: a perfect square N², taken on an N×N grid and box-filtered
     /// [default: the scene's, else 1].
@@ -53,38 +53,40 @@ pub(crate) struct RenderArgs {
     #[arg(long, ignore_case = true, value_parser = mode_parser!(Filter))]
     filter: Option<Filter>,
     /// Maximum anisotropy of the aniso and EWA filters [default: each texture's own, else 16].
-    #[arg(long)]
+    #[arg(long, value_parser = args::max_aniso)]
     max_aniso: Option<f32>,
     /// Lines to draw over the surfaces (§10.3.1), comma-separated: silhouettes, creases,
     /// boundaries, wireframe; `drawing` = the first three; `none` [default: the scene's, else none].
-    #[arg(long, value_name = "LIST")]
-    lines: Option<String>,
-    /// Line width in pixels (antialiased).
-    #[arg(long)]
+    #[arg(long, value_name = "LIST", value_parser = args::lines)]
+    lines: Option<args::LineSet>,
+    /// Line width in pixels (antialiased), more than 0 and at most 64 [default: 1.5].
+    #[arg(long, value_parser = args::line_width)]
     line_width: Option<f32>,
-    /// Edges whose faces meet at more than this angle (degrees) are creases [default: 30].
-    #[arg(long)]
+    /// Edges whose faces meet at more than this angle (degrees, 0 to 180) are creases
+    /// [default: 30].
+    #[arg(long, value_parser = args::crease_angle)]
     crease_angle: Option<f32>,
     /// Shadow maps (§11.4.4) for every light that has no shadow set-up of its own in the scene.
     #[arg(long)]
     shadows: bool,
     /// Shadow map side in texels (per cube face for point lights) [default: 2048]; implies
     /// --shadows.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16384))]
     shadow_resolution: Option<u32>,
-    /// Constant shadow bias ε in world units [default: one shadow texel]; implies --shadows.
-    #[arg(long, value_name = "EPS")]
+    /// Constant shadow bias ε in world units, at least 0 [default: one shadow texel]; implies
+    /// --shadows.
+    #[arg(long, value_name = "EPS", allow_negative_numbers = true, value_parser = args::non_negative)]
     shadow_bias: Option<f32>,
-    /// Percentage-closer filtering: an odd kernel size K (K×K taps) or `poisson` (16 taps)
-    /// [default: 3]; implies --shadows.
-    #[arg(long, value_name = "K")]
-    pcf: Option<String>,
+    /// Percentage-closer filtering: an odd kernel size K from 1 to 33 (K×K taps), `poisson`
+    /// (16 taps) or `none` [default: 3]; implies --shadows.
+    #[arg(long, value_name = "K", value_parser = args::pcf)]
+    pcf: Option<tessera::render::shadow::Pcf>,
     /// An environment map (§11.4.5): a latitude–longitude image (.hdr, .exr, .png, .jpg) or
     /// `sky` (built in). It fills the background and lights the surfaces; replaces the scene's.
     #[arg(long, value_name = "IMAGE")]
     environment: Option<String>,
-    /// Scales the environment's radiance [default: 1].
-    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    /// Scales the environment's radiance, at least 0 [default: 1].
+    #[arg(long, value_name = "X", default_value_t = 1.0, allow_negative_numbers = true, value_parser = args::non_negative)]
     env_intensity: f32,
     /// Face culling [default: none].
     #[arg(long, ignore_case = true, value_parser = mode_parser!(Cull))]
@@ -96,7 +98,7 @@ pub(crate) struct RenderArgs {
     #[arg(long)]
     auto_camera: bool,
     /// Worker threads [default: one per core]. The image is the same for any number.
-    #[arg(long)]
+    #[arg(long, value_parser = args::threads)]
     threads: Option<usize>,
     /// No progress bar, warnings or summary on stderr.
     #[arg(short, long)]
@@ -191,34 +193,18 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     if let Some(c) = args.cull {
         s.cull = c;
     }
-    if let Some(list) = &args.lines {
+    if let Some(set) = args.lines {
         let l = &mut s.lines;
-        (l.silhouettes, l.creases, l.boundaries, l.wireframe) = (false, false, false, false);
-        for item in list.split(',').map(str::trim).filter(|x| !x.is_empty()) {
-            match item {
-                "silhouettes" => l.silhouettes = true,
-                "creases" => l.creases = true,
-                "boundaries" => l.boundaries = true,
-                "wireframe" => l.wireframe = true,
-                "drawing" => (l.silhouettes, l.creases, l.boundaries) = (true, true, true),
-                "none" => {}
-                other => bail!("unknown --lines entry '{other}' (expected silhouettes, creases, boundaries, wireframe, drawing or none)"),
-            }
-        }
+        (l.silhouettes, l.creases, l.boundaries, l.wireframe) =
+            (set.silhouettes, set.creases, set.boundaries, set.wireframe);
     }
     if let Some(w) = args.line_width {
-        if !(0.0..=64.0).contains(&w) {
-            bail!("--line-width must be between 0 and 64 pixels, got {w}");
-        }
         s.lines.width = w;
     }
     if let Some(a) = args.crease_angle {
         s.lines.crease_angle_deg = a;
     }
     if let Some(a) = args.max_aniso {
-        if a.is_nan() || a < 1.0 {
-            bail!("--max-aniso must be at least 1, got {a}");
-        }
         s.max_aniso = Some(a);
     }
     if args.shadows
@@ -233,16 +219,8 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         if let Some(b) = args.shadow_bias {
             st.bias = Some(b);
         }
-        if let Some(p) = &args.pcf {
-            st.pcf = match p.as_str() {
-                "poisson" => tessera::render::shadow::Pcf::Poisson {
-                    taps: 16,
-                    radius: 1.5,
-                },
-                k => tessera::render::shadow::Pcf::Box(k.parse().map_err(|_| {
-                    anyhow::anyhow!("--pcf must be an odd kernel size or 'poisson', got '{k}'")
-                })?),
-            };
+        if let Some(p) = args.pcf {
+            st.pcf = p;
         }
         st.validate()?;
         s.shadows = Some(st);

@@ -11,7 +11,7 @@ pub(crate) struct UvLayoutArgs {
     /// A model file (.gltf, .glb, .obj, .ply, .off, .stl).
     mesh: PathBuf,
     /// Output image (.png or .exr).
-    #[arg(short, long, default_value = "layout.png")]
+    #[arg(short, long, default_value = "layout.png", value_parser = crate::args::image_output)]
     pub(crate) output: PathBuf,
     /// Side of the image in pixels; it shows texture space [0, 1]².
     #[arg(long, default_value_t = 1024)]

@@ -112,8 +112,9 @@ fn missing_input_and_unknown_format_are_errors() {
     let o = tessera(&["render", "/nonexistent/model.obj", "-o", "/tmp/x.png"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("/nonexistent/model.obj"));
+    // An output format tessera cannot write is a usage error.
     let o = tessera(&["render", "-o", "/tmp/x.jpg"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains(".png or .exr"), "{}", stderr(&o));
 }
 
@@ -125,6 +126,23 @@ fn usage_errors_exit_2() {
         vec!["render", "--shading", "toon-ish"],
         vec!["render", "--frobnicate"],
         vec!["paint"],
+        vec!["render", "--width", "0"],
+        vec!["render", "--height", "0"],
+        vec!["render", "--threads", "0"],
+        vec!["bench", "x.toml", "--threads", "0"],
+        vec!["render", "--pcf", "4"],
+        vec!["render", "--lines", "silhouette"],
+        vec!["render", "--crease-angle", "400"],
+        vec!["render", "--line-width", "0"],
+        vec!["render", "--max-aniso", "0.5"],
+        vec!["render", "--env-intensity", "-1"],
+        vec!["render", "--shadow-bias", "-0.5"],
+        vec!["render", "--shadow-resolution", "0"],
+        vec!["render", "--filter", "sharpest"],
+        vec!["render", "-o", "x.bmp"],
+        vec!["bench", "x.toml", "-o", "x.jpg"],
+        vec!["uv-layout", "m.obj", "-o", "x.tga"],
+        vec!["figure", "foo"],
     ] {
         let o = tessera(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
@@ -362,7 +380,7 @@ fn shadows_and_environment_from_the_command_line() {
     // Bad settings are usage errors with a message, and write nothing.
     let bad = d.join("bad.png");
     let o = tessera(&[&base[..], &["--pcf", "4", "-o", bad.to_str().unwrap()]].concat());
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("odd"), "{}", stderr(&o));
     let o = tessera(
         &[

@@ -1,0 +1,119 @@
+//! Value parsers for options whose values have a range or a grammar: a value outside it is a
+//! usage error (exit status 2, with clap's message and the option's name), found before any
+//! file is read.
+
+use std::path::PathBuf;
+use tessera::render::shadow::Pcf;
+
+/// A float in [lo, hi] (finite), with the option's unit in the message.
+fn float_in(s: &str, lo: f32, hi: f32, unit: &str) -> Result<f32, String> {
+    let x: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if x.is_finite() && (lo..=hi).contains(&x) {
+        Ok(x)
+    } else if hi == f32::MAX {
+        Err(format!("must be at least {lo}{unit}, got {s}"))
+    } else {
+        Err(format!("must be between {lo} and {hi}{unit}, got {s}"))
+    }
+}
+
+/// `--line-width`: more than 0, at most 64 pixels.
+pub(crate) fn line_width(s: &str) -> Result<f32, String> {
+    let w = float_in(s, 0.0, 64.0, " pixels")?;
+    if w > 0.0 {
+        Ok(w)
+    } else {
+        Err(format!(
+            "must be more than 0 pixels (use --lines none for no lines), got {s}"
+        ))
+    }
+}
+
+/// `--crease-angle`: degrees in [0, 180].
+pub(crate) fn crease_angle(s: &str) -> Result<f32, String> {
+    float_in(s, 0.0, 180.0, " degrees")
+}
+
+/// `--max-aniso`: at least 1.
+pub(crate) fn max_aniso(s: &str) -> Result<f32, String> {
+    float_in(s, 1.0, f32::MAX, "")
+}
+
+/// A non-negative finite number (`--shadow-bias`, `--env-intensity`).
+pub(crate) fn non_negative(s: &str) -> Result<f32, String> {
+    float_in(s, 0.0, f32::MAX, "")
+}
+
+/// `--threads`: at least 1.
+pub(crate) fn threads(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("must be a whole number of at least 1, got {s}")),
+    }
+}
+
+/// `--pcf`: an odd kernel size K ≤ 33 (K×K taps), `poisson` (16 taps of a Poisson disk) or
+/// `none` (one tap).
+pub(crate) fn pcf(s: &str) -> Result<Pcf, String> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "poisson" => Ok(Pcf::Poisson {
+            taps: 16,
+            radius: 1.5,
+        }),
+        "none" => Ok(Pcf::Box(1)),
+        k => match k.parse::<u32>() {
+            Ok(k) if k % 2 == 1 && k <= 33 => Ok(Pcf::Box(k)),
+            _ => Err(format!(
+                "must be an odd kernel size from 1 to 33, 'poisson' or 'none', got '{s}'"
+            )),
+        },
+    }
+}
+
+/// The feature lines `--lines` asks for (§10.3.1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct LineSet {
+    pub(crate) silhouettes: bool,
+    pub(crate) creases: bool,
+    pub(crate) boundaries: bool,
+    pub(crate) wireframe: bool,
+}
+
+/// `--lines`: a comma-separated list of silhouettes, creases, boundaries, wireframe;
+/// `drawing` for the first three, `none` for no lines.
+pub(crate) fn lines(s: &str) -> Result<LineSet, String> {
+    let mut l = LineSet::default();
+    for item in s.split(',').map(str::trim).filter(|x| !x.is_empty()) {
+        match item.to_ascii_lowercase().as_str() {
+            "silhouettes" => l.silhouettes = true,
+            "creases" => l.creases = true,
+            "boundaries" => l.boundaries = true,
+            "wireframe" => l.wireframe = true,
+            "drawing" => (l.silhouettes, l.creases, l.boundaries) = (true, true, true),
+            "none" => {}
+            other => {
+                return Err(format!(
+                    "unknown entry '{other}' (expected silhouettes, creases, boundaries, wireframe, drawing or none)"
+                ))
+            }
+        }
+    }
+    Ok(l)
+}
+
+/// An output image path: `.png` or `.exr`.
+pub(crate) fn image_output(s: &str) -> Result<PathBuf, String> {
+    let p = PathBuf::from(s);
+    match p
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png" | "exr") => Ok(p),
+        _ => Err(format!("'{s}' must end in .png or .exr")),
+    }
+}
