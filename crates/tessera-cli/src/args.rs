@@ -104,16 +104,10 @@ pub(crate) fn lines(s: &str) -> Result<LineSet, String> {
     Ok(l)
 }
 
-/// An output image path: `.png` or `.exr`.
+/// An output image path: `.png`, `.jpg` (or `.jpeg`) or `.exr`.
 pub(crate) fn image_output(s: &str) -> Result<PathBuf, String> {
     let p = PathBuf::from(s);
-    match p
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("png" | "exr") => Ok(p),
-        _ => Err(format!("'{s}' must end in .png or .exr")),
-    }
+    tessera::output::Format::from_path(&p)
+        .map(|_| p)
+        .map_err(|_| format!("'{s}' must end in .png, .jpg or .exr"))
 }

@@ -20,8 +20,8 @@ pub(crate) struct RenderArgs {
     /// the built-in demo scene. A model gets its own first camera, or one that frames its
     /// bounds, and its own lights, or a default key and fill light.
     input: Option<PathBuf>,
-    /// Output image: .png (8-bit, sRGB unless the scene says linear) or .exr (32-bit float,
-    /// linear). Written to a temporary file and renamed, so it is never left half-written.
+    /// Output image: .png (8-bit, sRGB unless the scene says linear), .jpg (the same, lossy)
+    /// or .exr (32-bit float, linear). Written to a temporary file and renamed, so it is never left half-written.
     #[arg(short, long, default_value = "out.png", value_parser = args::image_output)]
     pub(crate) output: PathBuf,
     /// Image width in pixels [default: the scene's, else 960; with only --height given, from
@@ -262,10 +262,8 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         bar.set_position(done as u64);
     };
     let t1 = Instant::now();
-    // A PNG gets its bytes straight from the tiles; EXR keeps the float frame.
-    let (stats, render_time) = if tessera::output::Format::from_path(&args.output)?
-        == tessera::output::Format::Png
-    {
+    // PNG and JPEG get their bytes straight from the tiles; EXR keeps the float frame.
+    let (stats, render_time) = if tessera::output::Format::from_path(&args.output)?.is_8bit() {
         let mut f8 = tessera::output::Rgb8Frame::default();
         let stats = tessera::render::render_rgb8_into(
             &scene.draw,

@@ -113,9 +113,9 @@ fn missing_input_and_unknown_format_are_errors() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("/nonexistent/model.obj"));
     // An output format tessera cannot write is a usage error.
-    let o = tessera(&["render", "-o", "/tmp/x.jpg"]);
+    let o = tessera(&["render", "-o", "/tmp/x.bmp"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains(".png or .exr"), "{}", stderr(&o));
+    assert!(stderr(&o).contains(".png, .jpg or .exr"), "{}", stderr(&o));
 }
 
 #[test]
@@ -140,7 +140,7 @@ fn usage_errors_exit_2() {
         vec!["render", "--shadow-resolution", "0"],
         vec!["render", "--filter", "sharpest"],
         vec!["render", "-o", "x.bmp"],
-        vec!["bench", "x.toml", "-o", "x.jpg"],
+        vec!["bench", "x.toml", "-o", "x.gif"],
         vec!["uv-layout", "m.obj", "-o", "x.tga"],
         vec!["figure", "foo"],
     ] {
@@ -738,4 +738,39 @@ fn a_missing_or_special_input_is_named_once() {
         assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
         assert!(!d.join("x.png").exists());
     }
+}
+
+#[test]
+fn jpeg_output_is_the_png_image_compressed() {
+    let d = scratch("jpeg-out");
+    let (png, jpg) = (d.join("a.png"), d.join("a.jpg"));
+    for out in [&png, &jpg] {
+        let o = tessera(&[
+            "render",
+            "--width",
+            "96",
+            "--height",
+            "64",
+            "-q",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let bytes = std::fs::read(&jpg).unwrap();
+    assert_eq!(&bytes[..3], &[0xff, 0xd8, 0xff], "a JPEG starts with SOI");
+    let (a, b) = (
+        image::open(&png).unwrap().to_rgb8(),
+        image::open(&jpg).unwrap().to_rgb8(),
+    );
+    assert_eq!(b.dimensions(), (96, 64));
+    // Lossy, but the same picture: mean absolute difference of a few levels.
+    let diff: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(&x, &y)| (x as i64 - y as i64).unsigned_abs())
+        .sum();
+    let mean = diff as f64 / a.as_raw().len() as f64;
+    assert!(mean < 4.0, "mean difference {mean}");
 }

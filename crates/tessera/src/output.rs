@@ -38,10 +38,20 @@ impl Frame {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
     Png,
+    /// 8-bit baseline JPEG at quality [`JPEG_QUALITY`] (lossy: for thumbnails and previews).
+    Jpeg,
     Exr,
 }
 
+/// The quality JPEG output is encoded at (1–100).
+pub const JPEG_QUALITY: u8 = 92;
+
 impl Format {
+    /// Whether the format holds 8-bit values (the frame can be rendered straight to bytes).
+    pub fn is_8bit(self) -> bool {
+        matches!(self, Format::Png | Format::Jpeg)
+    }
+
     pub fn from_path(path: &Path) -> Result<Format> {
         match path
             .extension()
@@ -50,9 +60,10 @@ impl Format {
             .as_deref()
         {
             Some("png") => Ok(Format::Png),
+            Some("jpg" | "jpeg") => Ok(Format::Jpeg),
             Some("exr") => Ok(Format::Exr),
             _ => Err(Error::Parameter(format!(
-                "output file '{}' must end in .png or .exr",
+                "output file '{}' must end in .png, .jpg or .exr",
                 path.display()
             ))),
         }
@@ -120,26 +131,51 @@ pub struct Rgb8Frame {
     pub rgb: Vec<u8>,
 }
 
-/// Writes an 8-bit image to `path` as PNG, atomically, with the given policy for an existing
-/// file (an `.exr` name is refused: it needs the float frame).
+/// Writes an 8-bit image to `path` as PNG or JPEG (by extension), atomically, with the given
+/// policy for an existing file (an `.exr` name is refused: it needs the float frame).
 pub fn write_rgb8_with(frame: &Rgb8Frame, path: &Path, clobber: Clobber) -> Result<()> {
-    if Format::from_path(path)? != Format::Png {
+    let format = Format::from_path(path)?;
+    if !format.is_8bit() {
         return Err(Error::Parameter(format!(
-            "{}: an 8-bit image is written as PNG only (render the float frame for EXR)",
+            "{}: an 8-bit image is written as PNG or JPEG (render the float frame for EXR)",
             path.display()
         )));
     }
     write_file(path, clobber, |tmp| {
-        image::save_buffer_with_format(
+        encode_8bit(&frame.rgb, frame.width, frame.height, format, tmp, path)
+    })
+}
+
+/// 8-bit RGB bytes encoded as PNG or JPEG into the file `tmp` (errors name `path`).
+fn encode_8bit(
+    rgb: &[u8],
+    width: u32,
+    height: u32,
+    format: Format,
+    tmp: &Path,
+    path: &Path,
+) -> Result<()> {
+    let err = |e: image::ImageError| Error::io(path, std::io::Error::other(e.to_string()));
+    match format {
+        Format::Jpeg => {
+            let file = std::fs::File::create(tmp).map_err(|e| Error::io(path, e))?;
+            let mut out = std::io::BufWriter::new(file);
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, JPEG_QUALITY)
+                .encode(rgb, width, height, image::ExtendedColorType::Rgb8)
+                .map_err(err)?;
+            use std::io::Write;
+            out.flush().map_err(|e| Error::io(path, e))
+        }
+        _ => image::save_buffer_with_format(
             tmp,
-            &frame.rgb,
-            frame.width,
-            frame.height,
+            rgb,
+            width,
+            height,
             image::ExtendedColorType::Rgb8,
             image::ImageFormat::Png,
         )
-        .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
-    })
+        .map_err(err),
+    }
 }
 
 /// Writes the frame to `path` (PNG or EXR by extension), atomically, replacing what was there.
@@ -157,7 +193,7 @@ pub enum Clobber {
     Refuse,
 }
 
-/// Writes the frame to `path` (PNG or EXR by extension), atomically, with the given policy
+/// Writes the frame to `path` (PNG, JPEG or EXR by extension), atomically, with the given policy
 /// for an existing file.
 pub fn write_frame_with(
     frame: &Frame,
@@ -167,17 +203,9 @@ pub fn write_frame_with(
 ) -> Result<()> {
     let format = Format::from_path(path)?;
     write_file(path, clobber, |tmp| match format {
-        Format::Png => {
+        Format::Png | Format::Jpeg => {
             let buf = to_rgb8(frame, cs);
-            image::save_buffer_with_format(
-                tmp,
-                &buf,
-                frame.width,
-                frame.height,
-                image::ExtendedColorType::Rgb8,
-                image::ImageFormat::Png,
-            )
-            .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
+            encode_8bit(&buf, frame.width, frame.height, format, tmp, path)
         }
         Format::Exr => {
             use exr::prelude::{Encoding, Image, LineOrder, SpecificChannels, Vec2, WritableImage};
