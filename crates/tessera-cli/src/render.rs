@@ -85,7 +85,7 @@ pub(crate) struct RenderArgs {
     /// `sky` (built in). It fills the background and lights the surfaces; replaces the scene's.
     #[arg(long, value_name = "IMAGE")]
     environment: Option<String>,
-    /// Scales the environment's radiance, at least 0 [default: 1].
+    /// Scales the environment's radiance, at least 0.
     #[arg(long, value_name = "X", default_value_t = 1.0, allow_negative_numbers = true, value_parser = args::non_negative)]
     env_intensity: f32,
     /// Face culling [default: none].

@@ -774,3 +774,20 @@ fn jpeg_output_is_the_png_image_compressed() {
     let mean = diff as f64 / a.as_raw().len() as f64;
     assert!(mean < 4.0, "mean difference {mean}");
 }
+
+#[test]
+fn help_states_each_default_once_and_lists_mode_values() {
+    for cmd in ["render", "bench", "figure", "uv-layout", "check", "repair"] {
+        let o = tessera(&[cmd, "--help"]);
+        assert!(o.status.success());
+        let help = String::from_utf8_lossy(&o.stdout);
+        for line in help.lines() {
+            assert!(line.matches("[default:").count() <= 1, "{cmd}: {line}");
+        }
+        if cmd == "render" {
+            for name in ["gooch", "toon", "nearest-level", "ewa", "gouraud", "srgb"] {
+                assert!(help.contains(name), "render --help lacks {name}");
+            }
+        }
+    }
+}

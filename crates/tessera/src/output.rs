@@ -420,8 +420,14 @@ mod tests {
     }
 
     #[test]
-    fn unknown_extension_is_refused() {
-        assert!(Format::from_path(Path::new("x.jpg")).is_err());
+    fn formats_by_extension() {
+        assert!(Format::from_path(Path::new("x.bmp")).is_err());
+        assert!(Format::from_path(Path::new("x")).is_err());
         assert_eq!(Format::from_path(Path::new("x.EXR")).unwrap(), Format::Exr);
+        assert_eq!(
+            Format::from_path(Path::new("x.jpeg")).unwrap(),
+            Format::Jpeg
+        );
+        assert!(Format::Jpeg.is_8bit() && Format::Png.is_8bit() && !Format::Exr.is_8bit());
     }
 }
