@@ -791,3 +791,40 @@ fn help_states_each_default_once_and_lists_mode_values() {
         }
     }
 }
+
+#[test]
+fn a_file_a_scene_names_is_reported_with_the_scene_and_the_object() {
+    let d = scratch("scene-refs");
+    let scene = d.join("s.toml");
+    std::fs::write(&scene, "[[object]]\nfile = \"missing.obj\"\n").unwrap();
+    let o = tessera(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        d.join("x.png").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("s.toml: object 0: ") && e.contains("missing.obj"),
+        "{e}"
+    );
+    assert_eq!(e.matches("No such file or directory").count(), 1, "{e}");
+    std::fs::write(
+        &scene,
+        "[[material]]\nname = \"m\"\ntexture = { file = \"nope.png\" }\n[[object]]\nshape = \"cube\"\nmaterial = \"m\"\n",
+    )
+    .unwrap();
+    let o = tessera(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        d.join("x.png").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("s.toml: material 0 ('m')") && e.contains("nope.png"),
+        "{e}"
+    );
+}

@@ -70,4 +70,29 @@ impl Error {
             limit: limit.to_string(),
         }
     }
+
+    /// The file the error is about (None for a parameter).
+    pub fn path(&self) -> Option<&std::path::Path> {
+        match self {
+            Error::Io { path, .. }
+            | Error::Invalid { path, .. }
+            | Error::Unsupported { path, .. }
+            | Error::Limit { path, .. } => Some(path),
+            Error::Parameter(_) => None,
+        }
+    }
+
+    /// The error of a file that `file`'s `element` names (a model or image a scene file
+    /// refers to), said as `file`'s: which file and which element asked for it, then the
+    /// error itself. An error already about `file` is returned as it is.
+    pub fn named_by(self, file: &std::path::Path, element: &str) -> Error {
+        if self.path() == Some(file) {
+            return self;
+        }
+        Error::Invalid {
+            path: file.to_path_buf(),
+            element: element.to_string(),
+            problem: self.to_string(),
+        }
+    }
 }

@@ -212,7 +212,8 @@ pub(super) fn texture_binding(
         return cube_binding(t, &el, name, base, srgb, limits);
     }
     let texture: Texture = match (&t.file, &t.builtin) {
-        (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)?,
+        (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)
+            .map_err(|e| e.named_by(name, &el))?,
         (None, Some(_)) => match builtin {
             Some(Builtin::TestImage) => test_image::numbered_test_image(
                 builtin_size(t, 512, limits, name, &el)?,
@@ -360,7 +361,8 @@ pub(super) fn cube_binding(
     };
     let cube = match (&t.cube, &t.cube_faces, test_cube) {
         (Some(file), None, None) => {
-            let img = io::image::read_texture(&resolve(base, file), srgb, limits)?;
+            let img = io::image::read_texture(&resolve(base, file), srgb, limits)
+                .map_err(|e| e.named_by(name, el))?;
             let layout = parse_enum::<CubeLayout>(&t.cube_layout, el, name)?
                 .unwrap_or(CubeLayout::HorizontalCross);
             crate::texture::CubeMap::from_layout(&img, layout, mip_filter)
@@ -379,7 +381,10 @@ pub(super) fn cube_binding(
             }
             let faces = files
                 .iter()
-                .map(|f| io::image::read_texture(&resolve(base, f), srgb, limits))
+                .map(|f| {
+                    io::image::read_texture(&resolve(base, f), srgb, limits)
+                        .map_err(|e| e.named_by(name, el))
+                })
                 .collect::<Result<Vec<_>>>()?;
             crate::texture::CubeMap::from_faces(faces, mip_filter)
                 .map_err(|e| Error::invalid(name, el, e))?

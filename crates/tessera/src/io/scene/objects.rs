@@ -54,7 +54,7 @@ pub(super) fn objects(
             }
             (None, Some(file)) => {
                 let p = resolve(base, file);
-                let loaded = io::load_model(&p, limits)?;
+                let loaded = io::load_model(&p, limits).map_err(|e| e.named_by(name, &el))?;
                 warnings.extend(loaded.warnings);
                 loaded.scene
             }
