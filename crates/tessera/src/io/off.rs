@@ -149,6 +149,14 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad(t.line, format!("face {i} has a malformed vertex index")))?;
         super::fan(&poly, &mut indices);
+        // The limit counts what the faces become: a face of n vertices is n − 2 triangles.
+        if indices.len() as u64 > limits.max_elements {
+            return Err(Error::limit(
+                path,
+                format!("more than {} triangles (face {i})", limits.max_elements),
+                limits.max_elements,
+            ));
+        }
     }
     if indices.is_empty() {
         return Err(Error::invalid(path, "file", "contains no faces"));
@@ -200,5 +208,16 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("fewer than its"), "{e}");
+        // Two hexagons are eight triangles: over a limit of six, though the file has six
+        // vertices and two faces.
+        let small = Limits {
+            max_elements: 6,
+            ..Limits::default()
+        };
+        let hex =
+            "OFF\n6 2 0\n0 0 0\n1 0 0\n2 1 0\n1 2 0\n0 2 0\n-1 1 0\n6 0 1 2 3 4 5\n6 5 4 3 2 1 0\n";
+        let e = parse(hex, Path::new("h.off"), &small).unwrap_err();
+        assert!(e.to_string().contains("more than 6 triangles"), "{e}");
+        assert_eq!(parse(hex, Path::new("h.off"), &l).unwrap().indices.len(), 8);
     }
 }

@@ -369,6 +369,18 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                             }
                             if Some(k) == li {
                                 super::fan(&list, &mut indices);
+                                // The limit counts what the faces become: a face of n
+                                // vertices is n − 2 triangles.
+                                if indices.len() as u64 > limits.max_elements {
+                                    return Err(Error::limit(
+                                        path,
+                                        format!(
+                                            "more than {} triangles (face {i})",
+                                            limits.max_elements
+                                        ),
+                                        limits.max_elements,
+                                    ));
+                                }
                             }
                         }
                     }
@@ -588,6 +600,25 @@ mod tests {
             let c = m.colors.as_ref().unwrap()[0];
             assert!((c.x - 1.0).abs() < 1e-6 && c.z == 0.0, "{name}: {c}");
         }
+    }
+
+    #[test]
+    fn the_limit_counts_triangles_not_faces() {
+        // Two faces of six vertices are eight triangles: over a limit of six, though the file
+        // has six vertices and two faces.
+        let h = "ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\nproperty float y\nproperty float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n";
+        let body = "0 0 0\n1 0 0\n2 1 0\n1 2 0\n0 2 0\n-1 1 0\n6 0 1 2 3 4 5\n6 5 4 3 2 1 0\n";
+        let p = write("hex.ply", format!("{h}{body}").as_bytes());
+        let small = Limits {
+            max_elements: 6,
+            ..Limits::default()
+        };
+        let e = load(&p, &small).unwrap_err().to_string();
+        assert!(e.contains("more than 6 triangles"), "{e}");
+        assert_eq!(
+            mesh(&load(&p, &Limits::default()).unwrap()).indices.len(),
+            8
+        );
     }
 
     #[test]

@@ -46,7 +46,17 @@ pub fn parse(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Mesh> {
                 }
             }
         }
-        _ if looks_ascii => positions = parse_ascii(bytes, path)?,
+        _ if looks_ascii => {
+            positions = parse_ascii(bytes, path)?;
+            let n = positions.len() as u64 / 3;
+            if n > limits.max_elements {
+                return Err(Error::limit(
+                    path,
+                    format!("{n} triangles"),
+                    limits.max_elements,
+                ));
+            }
+        }
         Some(n) => {
             return Err(Error::invalid(
                 path,
@@ -148,6 +158,13 @@ mod tests {
         let one = "solid\ta\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n   vertex 0 1 0\n  endloop\n endfacet\nendsolid a\n";
         let two = format!("{one}{}", one.replace("solid\ta", "solid b"));
         let m = parse(two.as_bytes(), Path::new("t.stl"), &Limits::default()).unwrap();
+        // The element limit holds for ASCII files too.
+        let one_triangle = Limits {
+            max_elements: 1,
+            ..Limits::default()
+        };
+        let e = parse(two.as_bytes(), Path::new("t.stl"), &one_triangle).unwrap_err();
+        assert!(e.to_string().contains("2 triangles"), "{e}");
         assert_eq!(m.triangle_count(), 2);
         assert!((m.normals.unwrap()[0] - Vec3::Z).length() < 1e-6);
     }
