@@ -521,3 +521,30 @@ fn fuzz_regressions_load_or_fail_cleanly() {
     }
     assert!(n >= 3, "{n} regression inputs");
 }
+
+#[test]
+fn obj_indices_past_any_vertex_count_are_errors_not_wrapped_reads() {
+    // 6148914691236517206 ≈ 2^64/3: multiplied by a component count it wraps past the bounds
+    // check; it must be refused, naming the line, for vertices, texture coordinates and normals.
+    let d = scratch("obj-huge-index");
+    let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
+    for face in [
+        "f 1 2 6148914691236517206",
+        "f 1/1/6148914691236517206 2/1/1 3/1/1",
+        "f 1/99999999999999999999 2 3",
+    ] {
+        let e = load_obj(&d, "huge.obj", format!("{head}{face}\n").as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 6") && e.contains("past any vertex count"),
+            "{face}: {e}"
+        );
+    }
+    assert!(load_obj(
+        &d,
+        "ok.obj",
+        format!("{head}f 1/1/1 2/1/1 -1/1/1\n").as_bytes()
+    )
+    .is_ok());
+}

@@ -30,6 +30,9 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             path.display()
         ));
     }
+    if let Err((line, problem)) = check_face_indices(&text) {
+        return Err(Error::invalid(path, format!("line {line}"), problem));
+    }
     let opts = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
@@ -221,6 +224,38 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
 /// transcoded; anything else read as Latin-1 (every byte is a character; legacy exporters
 /// write material and group names in it), with a warning naming the first line that is not
 /// UTF-8.
+/// Every index of the `f` lines as a number tobj's own checks handle: at most 2^32 in
+/// magnitude. (tobj multiplies an index by its component count before its bounds check, so
+/// an index near 2^64/3 would wrap and read another vertex's normal.) Returns the first bad
+/// line (1-based) and the problem.
+fn check_face_indices(text: &str) -> std::result::Result<(), (usize, String)> {
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("");
+        let mut tokens = line.split_whitespace();
+        if tokens.next() != Some("f") {
+            continue;
+        }
+        for corner in tokens {
+            for index in corner.split('/').filter(|s| !s.is_empty()) {
+                let digits = index.strip_prefix('-').unwrap_or(index);
+                if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+                    return Err((n + 1, format!("index '{index}' is not a whole number")));
+                }
+                let in_range = index
+                    .parse::<i64>()
+                    .is_ok_and(|i| i.unsigned_abs() <= u32::MAX as u64);
+                if !in_range {
+                    return Err((
+                        n + 1,
+                        format!("index {index} is past any vertex count (more than 2^32)"),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn decode_text(bytes: &[u8]) -> std::result::Result<(String, Option<String>), String> {
     let utf16 = |be: bool| -> std::result::Result<String, String> {
         let units: Vec<u16> = bytes[2..]
