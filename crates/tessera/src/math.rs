@@ -6,7 +6,7 @@ pub use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
 /// Linear RGB colour.
 pub type Color = Vec3;
 
-/// The sRGB electro-optical transfer function (IEC 61966-2-1): encoded value in [0,1] → linear.
+/// The sRGB electro-optical transfer function (IEC 61966-2-1): encoded value in [0, 1] → linear.
 #[inline]
 pub fn srgb_to_linear(c: f32) -> f32 {
     if c <= 0.04045 {
@@ -16,7 +16,7 @@ pub fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
-/// Inverse of [`srgb_to_linear`]: linear value (clamped to [0,1]) → encoded value in [0,1].
+/// Inverse of [`srgb_to_linear`]: linear value (clamped to [0, 1]) → encoded value in [0, 1].
 #[inline]
 pub fn linear_to_srgb(c: f32) -> f32 {
     let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
@@ -75,7 +75,7 @@ pub fn linear_to_srgb8(c: f32) -> u8 {
     code as u8
 }
 
-/// Quantise a value in [0,1] to 8 bits with rounding (NaN → 0).
+/// Quantise a value in [0, 1] to 8 bits with rounding (NaN → 0).
 #[inline]
 #[allow(clippy::manual_clamp)] // max-then-min maps NaN to 0; clamp would keep it
 pub fn to_u8(c: f32) -> u8 {
@@ -120,7 +120,7 @@ impl Aabb {
 /// log₂ x without a libm call (levels of detail, highlights): the exponent from the float's
 /// bits, the mantissa reduced to m ∈ [√½, √2) (halved, and the exponent raised by one, when it
 /// is √2 or more), and log₂ m = x·P(x), x = m − 1, with P the degree-8 polynomial
-/// [`LOG2_POLY`]; within 2·10⁻⁷ of `f32::log2` for normal positive x (plus rounding where the
+/// `LOG2_POLY`; within 2·10⁻⁷ of `f32::log2` for normal positive x (plus rounding where the
 /// result is large; a test checks it, measured worst a quarter of that), far below what
 /// changes a blend weight. Zero, subnormal, negative, infinite and NaN input fall back to
 /// `f32::log2`. A polynomial, not a table: the texture lanes evaluate the same operations

@@ -1,5 +1,5 @@
 //! Modes: the small enums the scene file and the command line name by a word (`filter =
-//! "trilinear"`, `--shading gooch`). Each is declared once with [`modes!`], which gives it
+//! "trilinear"`, `--shading gooch`). Each is declared once with `modes!`, which gives it
 //! one parser (case-insensitive, `_` and `-` alike, aliases allowed) whose error lists the valid
 //! names, its canonical name for printing, and the lists of its values and names that help
 //! texts and front ends use. The scene file and the CLI both parse through it, so a word

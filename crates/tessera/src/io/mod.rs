@@ -1,4 +1,4 @@
-//! Loaders: model files into a [`Scene`], image files into [`Texture`]s, with limits on what a
+//! Loaders: model files into a [`Scene`], image files into [`Texture`](crate::texture::Texture)s, with limits on what a
 //! file can make us allocate. Loaders produce plain scene data and know nothing of rendering.
 
 pub mod gltf;

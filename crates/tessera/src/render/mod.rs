@@ -5,7 +5,7 @@
 //! bit-identical whatever the number of threads.
 //!
 //! The rasterizer is one backend of the shading path: for each visible sample it builds a
-//! [`crate::shading::SurfacePoint`] from its fragment ([`fragment`]) and hands it to
+//! [`crate::shading::SurfacePoint`] from its fragment ([`Fragment`]) and hands it to
 //! [`crate::shading::shade`], answering shadow queries with its shadow maps ([`shadow`]).
 
 use crate::math::{Mat4, Vec3};
