@@ -150,6 +150,41 @@ impl Mesh {
     /// Fills in per-vertex normals when the file had none: the area-weighted average of the
     /// normals of the triangles around each vertex (a cross product's length is twice the area).
     /// Vertices that belong to no triangle, or only to degenerate ones, get +Z.
+    /// Gives every triangle its own three vertices, each with the triangle's plane normal
+    /// (a faceted surface; glTF's rule for a primitive without NORMAL). The other attributes
+    /// are copied with their vertices; a degenerate triangle gets +Z.
+    pub fn make_flat_normals(&mut self) {
+        let corners: Vec<u32> = self.indices.iter().flatten().copied().collect();
+        let pick = |v: &[Vec3]| corners.iter().map(|&i| v[i as usize]).collect::<Vec<_>>();
+        let positions = pick(&self.positions);
+        let normals = positions
+            .chunks_exact(3)
+            .flat_map(|t| {
+                let n = (t[1] - t[0])
+                    .cross(t[2] - t[0])
+                    .try_normalize()
+                    .unwrap_or(Vec3::Z);
+                [n, n, n]
+            })
+            .collect();
+        self.uvs = self
+            .uvs
+            .iter()
+            .map(|set| corners.iter().map(|&i| set[i as usize]).collect())
+            .collect();
+        let pick4 = |v: &Option<Vec<Vec4>>| {
+            v.as_ref()
+                .map(|v| corners.iter().map(|&i| v[i as usize]).collect::<Vec<_>>())
+        };
+        self.colors = pick4(&self.colors);
+        self.tangents = pick4(&self.tangents);
+        self.indices = (0..self.indices.len() as u32)
+            .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+            .collect();
+        self.positions = positions;
+        self.normals = Some(normals);
+    }
+
     pub fn ensure_normals(&mut self) {
         if self.normals.is_some() {
             return;

@@ -253,6 +253,46 @@ mod tests {
     }
 
     #[test]
+    fn a_primitive_without_normals_is_flat_shaded() {
+        // Two triangles folded 90° along a shared edge, four shared vertices, no NORMAL: glTF
+        // asks for flat normals, so each triangle gets its own vertices with its plane normal
+        // (smoothing would tilt both toward the fold).
+        use base64::Engine;
+        let pos: [[f32; 3]; 4] = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let idx: [u16; 6] = [0, 1, 2, 0, 3, 1];
+        let mut bytes: Vec<u8> = pos.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
+        bytes.extend(idx.iter().flat_map(|i| i.to_le_bytes()));
+        let data = base64::engine::general_purpose::STANDARD.encode(&bytes);
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+            "nodes": [{{"mesh": 0}}],
+            "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+            "accessors": [
+              {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,1]}},
+              {{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}}],
+            "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 12}}],
+            "buffers": [{{"byteLength": {}, "uri": "data:application/octet-stream;base64,{data}"}}]}}"#,
+            bytes.len()
+        );
+        let l = load_str(&json, "flat").unwrap();
+        let dl = l.scene.flatten().unwrap();
+        let m = &dl.instances[0].mesh;
+        assert_eq!(m.positions.len(), 6);
+        assert_eq!(m.indices, vec![[0, 1, 2], [3, 4, 5]]);
+        let n = m.normals.as_ref().unwrap();
+        for (k, want) in [Vec3::Z, Vec3::Y].into_iter().enumerate() {
+            for v in &n[3 * k..3 * k + 3] {
+                assert!((v.abs() - want).length() < 1e-6, "triangle {k}: {v}");
+            }
+        }
+    }
+
+    #[test]
     fn hand_made_gltf_hierarchy_camera_light_material() {
         let l = load_str(HAND_MADE, "hand").unwrap();
         let dl = l.scene.flatten().unwrap();

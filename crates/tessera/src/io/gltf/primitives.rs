@@ -193,6 +193,10 @@ impl<'a> Ctx<'a> {
         };
         m.validate()
             .map_err(|p| Error::invalid(self.path, &element, p.to_string()))?;
+        if m.normals.is_none() {
+            // The glTF 2.0 specification (meshes): without NORMAL, flat normals.
+            m.make_flat_normals();
+        }
         if let Some(nr) = &mut m.normals {
             // glTF requires unit normals; zero or NaN ones are replaced by computed ones below.
             if nr
