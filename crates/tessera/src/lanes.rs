@@ -5,7 +5,10 @@
 //! models (`shading::lanes`) and the texture filters' arithmetic (`texture::filter_math`) are
 //! written this way.
 
-use crate::math::{fast_log2, fast_powf, log2_poly_with, madd1, Vec3, FUSED, SQRT2_MANTISSA};
+use crate::math::{
+    fast_log2, fast_powf, log2_poly_with, madd1, pow_by_squaring, whole_exponent, Vec3, FUSED,
+    SQRT2_MANTISSA,
+};
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
 use wide::{f32x8, i32x8};
 
@@ -208,17 +211,8 @@ impl Lane for f32x8 {
             return f32x8::splat(1.0);
         }
         // Whole exponents by the same repeated squaring as `fast_powf`, in lanes.
-        if p > 0.0 && p <= 65536.0 && p == p.trunc() {
-            let mut n = p as u32;
-            let (mut r, mut b) = (f32x8::splat(1.0), self);
-            while n > 0 {
-                if n & 1 == 1 {
-                    r *= b;
-                }
-                b *= b;
-                n >>= 1;
-            }
-            return r;
+        if let Some(n) = whole_exponent(p) {
+            return pow_by_squaring(f32x8::splat(1.0), self, n);
         }
         self.map(|x| fast_powf(x, p))
     }

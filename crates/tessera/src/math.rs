@@ -256,19 +256,31 @@ pub fn fast_powf(x: f32, p: f32) -> f32 {
     }
     // Whole exponents (the usual Phong exponents) by repeated squaring: a handful of
     // multiplications, exact to a few ulps (the text's remark that powers of two are cheap).
-    if p > 0.0 && p <= 65536.0 && p == p.trunc() {
-        let mut n = p as u32;
-        let (mut r, mut b) = (1.0f32, x);
-        while n > 0 {
-            if n & 1 == 1 {
-                r *= b;
-            }
-            b *= b;
-            n >>= 1;
-        }
-        return r;
+    if let Some(n) = whole_exponent(p) {
+        return pow_by_squaring(1.0, x, n);
     }
     fast_exp2(p * fast_log2(x))
+}
+
+/// p as a whole exponent in 1..=65536 for [`pow_by_squaring`], if it is one.
+#[inline(always)]
+pub fn whole_exponent(p: f32) -> Option<u32> {
+    (p > 0.0 && p <= 65536.0 && p == p.trunc()).then_some(p as u32)
+}
+
+/// xⁿ by repeated squaring, `one` the multiplicative identity: the same multiplications in
+/// the same order for a float and for lanes of floats.
+#[inline(always)]
+pub fn pow_by_squaring<T: Copy + std::ops::Mul<Output = T>>(one: T, x: T, mut n: u32) -> T {
+    let (mut r, mut b) = (one, x);
+    while n > 0 {
+        if n & 1 == 1 {
+            r = r * b;
+        }
+        b = b * b;
+        n >>= 1;
+    }
+    r
 }
 
 #[cfg(test)]

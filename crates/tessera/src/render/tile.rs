@@ -155,6 +155,12 @@ fn shade_samples(
     let mut texels = 0u64;
     // Shade every visible sample once, a run of samples of one triangle along a row at a time;
     // every sample of the tile is written below.
+    let lighting = Lighting {
+        lights: &ctx.dl.lights,
+        ambient: ctx.s.ambient,
+        environment: ctx.dl.environment.as_deref(),
+        shadows: &ctx.shadows,
+    };
     let sky = match &ctx.dl.environment {
         Some(env) if env.background => Some(env),
         _ => None,
@@ -185,7 +191,7 @@ fn shade_samples(
                     Some(fast) => fast.shade_run(ctx, tri, sy, sx0, sx1, out, &mut texels),
                     None => {
                         for (o, sx) in out.iter_mut().zip(sx0..sx1) {
-                            *o = shade_sample(ctx, tri, sx, sy, &mut texels);
+                            *o = shade_sample(ctx, &lighting, tri, sx, sy, &mut texels);
                         }
                     }
                 }
@@ -236,17 +242,18 @@ fn shade_samples(
 /// Shades one sample by the general path: its fragment's surface point through
 /// [`crate::shading::shade`].
 #[inline]
-fn shade_sample(ctx: &ShadeCtx, tri: &SetupTri, sx: i32, sy: i32, texels: &mut u64) -> Color {
+fn shade_sample(
+    ctx: &ShadeCtx,
+    lighting: &Lighting<ShadowMaps>,
+    tri: &SetupTri,
+    sx: i32,
+    sy: i32,
+    texels: &mut u64,
+) -> Color {
     let k = tri.instance as usize;
     let needs = &ctx.needs[k];
     let f = Fragment::with_derivatives(tri, sx, sy, needs.derivatives);
     let v = tri.v.map(|i| &ctx.pool[i as usize]);
     let sp = f.surface_point(v, &ctx.dl.instances[k], &ctx.materials[k], needs, ctx.view);
-    let lighting = Lighting {
-        lights: &ctx.dl.lights,
-        ambient: ctx.s.ambient,
-        environment: ctx.dl.environment.as_deref(),
-        shadows: &ctx.shadows,
-    };
-    shade(&sp, &lighting, texels)
+    shade(&sp, lighting, texels)
 }
