@@ -349,19 +349,37 @@ impl Material {
             .for_each(&mut f);
     }
 
+    /// The texture bindings read directly (base colour, metallic-roughness, normal map).
+    fn direct_bindings(&self) -> [Option<&TextureBinding>; 3] {
+        [
+            self.base_color_texture.as_ref(),
+            self.metallic_roughness.as_ref().map(|m| &m.texture),
+            self.normal_map.as_ref().map(|m| &m.texture),
+        ]
+    }
+
+    /// The parameter maps (specular, shininess, occlusion, emission, bump height).
+    fn param_maps(&self) -> [Option<&ParamMap>; 5] {
+        [
+            self.specular_map.as_ref(),
+            self.shininess_map.as_ref().map(|m| &m.0),
+            self.occlusion_map.as_ref().map(|m| &m.0),
+            self.emission_map.as_ref(),
+            self.bump_map.as_ref().map(|b| &b.height),
+        ]
+    }
+
     /// Whether shading reads a texture image through a footprint, or bumps the normal: what
     /// needs the screen derivatives of the surface point (procedural textures are evaluated
     /// at the point alone).
     pub fn reads_footprints(&self) -> bool {
-        let param = |pm: &ParamMap| matches!(pm.source, MapSource::Texture(_));
-        self.base_color_texture.is_some()
-            || self.metallic_roughness.is_some()
-            || self.normal_map.is_some()
+        self.direct_bindings().iter().any(Option::is_some)
             || self.bump_map.is_some()
-            || self.specular_map.as_ref().is_some_and(param)
-            || self.shininess_map.as_ref().is_some_and(|m| param(&m.0))
-            || self.occlusion_map.as_ref().is_some_and(|m| param(&m.0))
-            || self.emission_map.as_ref().is_some_and(param)
+            || self
+                .param_maps()
+                .into_iter()
+                .flatten()
+                .any(|pm| matches!(pm.source, MapSource::Texture(_)))
     }
 
     /// Whether shading reads the vertex texture coordinates of UV set `set` (0 or 1; a
@@ -370,25 +388,16 @@ impl Material {
         let wanted = usize::from(set == 1);
         let binding = |tb: &TextureBinding| matches!(tb.coords, TexCoordFn::Uv(s) if usize::from(s == 1) == wanted);
         let procedural = |pb: &ProceduralBinding| !pb.solid && wanted == 0;
-        let param = |pm: &ParamMap| match &pm.source {
-            MapSource::Texture(tb) => binding(tb),
-            MapSource::Procedural(pb) => procedural(pb),
-        };
-        self.base_color_texture.as_ref().is_some_and(binding)
+        self.direct_bindings().into_iter().flatten().any(binding)
             || self.base_color_procedural.as_ref().is_some_and(procedural)
             || self
-                .metallic_roughness
-                .as_ref()
-                .is_some_and(|m| binding(&m.texture))
-            || self
-                .normal_map
-                .as_ref()
-                .is_some_and(|m| binding(&m.texture))
-            || self.bump_map.as_ref().is_some_and(|b| param(&b.height))
-            || self.specular_map.as_ref().is_some_and(param)
-            || self.shininess_map.as_ref().is_some_and(|m| param(&m.0))
-            || self.occlusion_map.as_ref().is_some_and(|m| param(&m.0))
-            || self.emission_map.as_ref().is_some_and(param)
+                .param_maps()
+                .into_iter()
+                .flatten()
+                .any(|pm| match &pm.source {
+                    MapSource::Texture(tb) => binding(tb),
+                    MapSource::Procedural(pb) => procedural(pb),
+                })
     }
 
     /// Whether shading needs the surface's tangent frame (normal or bump maps).
