@@ -44,6 +44,7 @@
 // the point, not a readability slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod accel;
 pub mod demo;
 pub mod error;
 pub mod figures;
