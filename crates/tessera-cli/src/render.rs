@@ -10,7 +10,7 @@ use tessera::io::scene::{load_scene_file, scene_from_model, SceneDescription};
 use tessera::io::Limits;
 use tessera::output::ColorSpace;
 use tessera::raster::{Cull, Interpolation};
-use tessera::render::NormalMode;
+use tessera::render::{Backend, NormalMode};
 use tessera::scene::ShadingModel;
 use tessera::texture::Filter;
 
@@ -100,6 +100,17 @@ pub(crate) struct RenderArgs {
     /// Worker threads [default: one per core]. The image is the same for any number.
     #[arg(long, value_parser = args::threads)]
     threads: Option<usize>,
+    /// Renderer: raster (the rasterizer, shadow maps) or raytrace (a BVH, shadow rays and
+    /// traced mirror reflections) [default: raster].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Backend))]
+    backend: Option<Backend>,
+    /// The ray tracer's deepest chain of mirror reflections, 0 to 64 [default: 4].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=64))]
+    max_depth: Option<u32>,
+    /// Seed of the ray tracer's sample jitter (the image is the same for the same seed)
+    /// [default: 0].
+    #[arg(long)]
+    seed: Option<u64>,
     /// No progress bar, warnings or summary on stderr.
     #[arg(short, long)]
     quiet: bool,
@@ -227,6 +238,15 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     }
     if args.threads.is_some() {
         s.threads = args.threads;
+    }
+    if let Some(b) = args.backend {
+        s.backend = b;
+    }
+    if let Some(d) = args.max_depth {
+        s.max_depth = d;
+    }
+    if let Some(seed) = args.seed {
+        s.seed = seed;
     }
     s.max_samples = ctx.max_samples;
     s.validate()?;

@@ -55,6 +55,7 @@ pub mod mesh;
 pub mod mode;
 pub mod output;
 pub mod raster;
+pub mod raytrace;
 pub mod render;
 pub mod scene;
 pub mod shading;

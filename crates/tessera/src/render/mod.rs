@@ -8,7 +8,6 @@
 //! [`crate::shading::SurfacePoint`] from its fragment ([`Fragment`]) and hands it to
 //! [`crate::shading::shade`], answering shadow queries with its shadow maps ([`shadow`]).
 
-use crate::math::{Mat4, Vec3};
 use crate::mesh::adjacency::EdgeFaces;
 use crate::raster::clip::ClipVolume;
 use crate::raster::lines;
@@ -24,21 +23,21 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 mod fast;
 mod fast_lit;
-mod fragment;
-mod rows;
+pub(crate) mod fragment;
+pub(crate) mod rows;
 mod settings;
 mod setup;
 pub mod shadow;
 mod shadow_lanes;
 mod tile;
-mod vertex;
-mod view;
+pub(crate) mod vertex;
+pub(crate) mod view;
 
 pub use crate::output::Frame;
 pub use crate::shading::maps::surface_derivatives;
 pub use crate::shading::NormalMode;
 pub use fragment::Fragment;
-pub use settings::{RenderSettings, RenderStats, MAX_SAMPLES, MAX_SIDE, TILE};
+pub use settings::{Backend, RenderSettings, RenderStats, MAX_DEPTH, MAX_SAMPLES, MAX_SIDE, TILE};
 
 pub(crate) use rows::split_into_tiles;
 use rows::{FramePixels, TileRows};
@@ -51,7 +50,7 @@ use view::View;
 
 /// Each instance's material as this frame shades it: the frame's overrides (shading model,
 /// filter, maximum anisotropy, normal mode) applied once, here, rather than per sample.
-fn resolve_materials(dl: &DrawList, s: &RenderSettings) -> Vec<Material> {
+pub(crate) fn resolve_materials(dl: &DrawList, s: &RenderSettings) -> Vec<Material> {
     dl.instances
         .iter()
         .map(|inst| {
@@ -157,24 +156,13 @@ fn render_inner(
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
     pixels: FramePixels,
 ) -> Result<RenderStats> {
+    if s.backend == Backend::Raytrace {
+        return crate::raytrace::render_frame(dl, camera, s, progress, pixels);
+    }
     let n = s.grid()?;
     let (sw, sh) = (s.width * n, s.height * n);
     let aspect = s.width as f32 / s.height as f32;
-    let proj = camera.camera.projection_matrix(aspect);
-    let view_m = camera.world_from_camera.inverse();
-    let view_proj = proj * view_m;
-    let sample_to_ndc = Mat4::from_translation(Vec3::new(-1.0, 1.0, 0.5))
-        * Mat4::from_scale(Vec3::new(2.0 / sw as f32, -2.0 / sh as f32, 1.0));
-    let view = View {
-        world_from_sample: view_proj.inverse() * sample_to_ndc,
-        eye: camera.world_from_camera.transform_point3(Vec3::ZERO),
-        forward: camera
-            .world_from_camera
-            .transform_vector3(-Vec3::Z)
-            .normalize_or(-Vec3::Z),
-        orthographic: camera.camera.is_orthographic(),
-        projection: camera.camera.projection.clone(),
-    };
+    let (view, view_proj) = View::of_frame(camera, s, n);
     let mut stats = RenderStats::default();
 
     // Shadow pass: one depth image per shadowed light, from the light.
@@ -185,7 +173,7 @@ fn render_inner(
     let materials = resolve_materials(dl, s);
     let needs: Vec<SurfaceNeeds> = materials
         .iter()
-        .map(|m| SurfaceNeeds::of(m, dl.environment.as_deref()))
+        .map(|m| SurfaceNeeds::of(m, dl.environment.as_deref(), false))
         .collect();
     let mut pool: Vec<ClipVertex> = take_scratch(&VERTEX_SCRATCH);
     let mut offsets = Vec::with_capacity(dl.instances.len());

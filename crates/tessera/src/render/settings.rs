@@ -2,12 +2,26 @@
 //! while making it.
 
 use crate::math::{Color, Vec3};
+use crate::mode::modes;
 use crate::raster::lines::LineSettings;
 use crate::raster::{Cull, Interpolation};
 use crate::scene::light::ShadowSettings;
 use crate::shading::{NormalMode, ShadingModel};
 use crate::texture::Filter;
 use crate::{Error, Result};
+
+modes! {
+    /// Which backend finds the surfaces a frame sees.
+    #[derive(Default)]
+    pub enum Backend ("backend") {
+        /// The rasterizer: triangles projected and scanned in tiles, a z-buffer, shadow maps.
+        #[default]
+        Raster = "raster" | "rasterizer",
+        /// The ray tracer: a ray per sample through a BVH, shadow rays, traced mirror
+        /// reflections.
+        Raytrace = "raytrace" | "ray-trace" | "raytracer",
+    }
+}
 
 /// Everything about how a frame is made, with documented defaults.
 #[derive(Clone, Debug)]
@@ -41,6 +55,14 @@ pub struct RenderSettings {
     /// The most samples (width × height × spp) this frame may have ([`MAX_SAMPLES`] unless
     /// the caller's limits say otherwise: `--max-samples`).
     pub max_samples: u64,
+    /// Which backend renders the frame (default the rasterizer).
+    pub backend: Backend,
+    /// The ray tracer's deepest chain of mirror reflections (default 4: a primary ray and four
+    /// bounces); past it a reflection looks up the environment, as the rasterizer's do.
+    pub max_depth: u32,
+    /// Seeds the ray tracer's random choices (the jitter of its stratified samples), so that
+    /// an image is the same on every run and for any number of threads (default 0).
+    pub seed: u64,
     /// Shade the commonest simple materials with the specialised run shaders (default true).
     /// False takes the general per-sample path everywhere: the same image (the lit run
     /// shader's bit for bit, the unlit one's to float rounding), slower; for tests and
@@ -66,6 +88,9 @@ impl Default for RenderSettings {
             lines: LineSettings::default(),
             shadows: None,
             max_samples: MAX_SAMPLES,
+            backend: Backend::Raster,
+            max_depth: 4,
+            seed: 0,
             run_shaders: true,
         }
     }
@@ -76,6 +101,8 @@ impl Default for RenderSettings {
 pub const MAX_SAMPLES: u64 = 1 << 28;
 /// The most samples on one side of the sample grid (keeps fixed-point coordinates in range).
 pub const MAX_SIDE: u64 = 32768;
+/// The deepest chain of traced reflections a frame may ask for.
+pub const MAX_DEPTH: u32 = 64;
 /// Tile side in pixels.
 pub const TILE: u32 = 32;
 
@@ -115,6 +142,12 @@ impl RenderSettings {
         }
         if let Some(st) = &self.shadows {
             st.validate()?;
+        }
+        if self.max_depth > MAX_DEPTH {
+            return Err(Error::Parameter(format!(
+                "the reflection depth is at most {MAX_DEPTH}, got {}",
+                self.max_depth
+            )));
         }
         if self.threads == Some(0) {
             return Err(Error::Parameter("threads must be at least 1".into()));

@@ -160,6 +160,7 @@ fn shade_samples(
         ambient: ctx.s.ambient,
         environment: ctx.dl.environment.as_deref(),
         shadows: &ctx.shadows,
+        reflections: &crate::shading::EnvironmentReflections,
     };
     let sky = match &ctx.dl.environment {
         Some(env) if env.background => Some(env),

@@ -15,6 +15,40 @@ pub(crate) struct View {
 }
 
 impl View {
+    /// The view of `camera` for a frame of `s`'s size with an n×n sample grid per pixel, and
+    /// the camera's view-projection matrix (world → clip).
+    pub(crate) fn of_frame(
+        camera: &crate::scene::PlacedCamera,
+        s: &super::RenderSettings,
+        n: u32,
+    ) -> (View, Mat4) {
+        let (sw, sh) = (s.width * n, s.height * n);
+        let aspect = s.width as f32 / s.height as f32;
+        let proj = camera.camera.projection_matrix(aspect);
+        let view_proj = proj * camera.world_from_camera.inverse();
+        let sample_to_ndc = Mat4::from_translation(Vec3::new(-1.0, 1.0, 0.5))
+            * Mat4::from_scale(Vec3::new(2.0 / sw as f32, -2.0 / sh as f32, 1.0));
+        let view = View {
+            world_from_sample: view_proj.inverse() * sample_to_ndc,
+            eye: camera.world_from_camera.transform_point3(Vec3::ZERO),
+            forward: camera
+                .world_from_camera
+                .transform_vector3(-Vec3::Z)
+                .normalize_or(-Vec3::Z),
+            orthographic: camera.camera.is_orthographic(),
+            projection: camera.camera.projection.clone(),
+        };
+        (view, view_proj)
+    }
+
+    /// The world point at sample-space (x, y) and clip depth z/w (0 the near plane, 1 the
+    /// far one).
+    #[inline]
+    pub(crate) fn unproject(&self, x: f32, y: f32, depth: f32) -> Vec3 {
+        let w = self.world_from_sample * Vec4::new(x, y, depth - 0.5, 1.0);
+        w.truncate() / w.w
+    }
+
     /// View distance of a point with clip-space depth z/w (inverting the projection's depth
     /// mapping: perspective z/w = r(n/d − 1) with r = f/(n − f), or 1 − n/d for an infinite far
     /// plane; orthographic z/w = (d − n)/(f − n)).

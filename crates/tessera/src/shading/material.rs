@@ -8,8 +8,8 @@ use super::maps::{
     apply_bump, apply_normal_map, eval_param, procedural_point, sample_binding, scalar,
 };
 use super::{
-    combine, gooch, light_terms_shadowed, reflect, LightTerms, Lighting, NormalMode, ShadingModel,
-    ShadowQuery, SurfacePoint,
+    combine, gooch, light_terms_shadowed, reflect, LightTerms, Lighting, NormalMode,
+    ReflectionQuery, ShadingModel, ShadowQuery, SurfacePoint,
 };
 use crate::math::{Color, Vec3};
 use crate::scene::material::{
@@ -18,7 +18,11 @@ use crate::scene::material::{
 
 /// The colour of surface point `sp` under `lighting`; `texels` counts the texels read.
 #[inline(always)]
-pub fn shade<S: ShadowQuery>(sp: &SurfacePoint, lighting: &Lighting<S>, texels: &mut u64) -> Color {
+pub fn shade<S: ShadowQuery, R: ReflectionQuery>(
+    sp: &SurfacePoint,
+    lighting: &Lighting<S, R>,
+    texels: &mut u64,
+) -> Color {
     let mat = sp.material;
     let model = mat.model;
 
@@ -138,23 +142,28 @@ pub fn shade<S: ShadowQuery>(sp: &SurfacePoint, lighting: &Lighting<S>, texels: 
         },
     );
     let mut c = emission;
-    if let Some(env) = lighting.environment {
-        // Diffuse light from the whole environment: Lambert's E(n)/π (a uniform environment of
-        // radiance L adds L, like an ambient term of L).
-        if env.diffuse {
-            t.diffuse += env.irradiance(n) * std::f32::consts::FRAC_1_PI;
-        }
-        // Reflection mapping (§11.4.5): c += k_m · env(r), r the view direction mirrored
-        // about n, filtered over the screen footprint of r (or blurred to the lobe of p).
-        if mat.reflectivity != Vec3::ZERO {
-            let r = reflect(e, n);
-            let env_c = if mat.glossy_reflection {
-                env.glossy(r, shininess, texels)
-            } else {
-                let (drx, dry) = reflection_derivatives(sp, n, flip);
-                env.lookup(r, drx, dry, texels)
-            };
-            c += mat.reflectivity * env_c;
+    let env = lighting.environment;
+    // Diffuse light from the whole environment: Lambert's E(n)/π (a uniform environment of
+    // radiance L adds L, like an ambient term of L).
+    if let Some(env) = env.filter(|e| e.diffuse) {
+        t.diffuse += env.irradiance(n) * std::f32::consts::FRAC_1_PI;
+    }
+    // Mirror reflection (§11.4.5): c += k_m · L(r), r the view direction mirrored about n.
+    // L is the reflected ray's light where the backend traces it, else the environment's
+    // (reflection mapping), filtered over the footprint of r (or blurred to the lobe of p).
+    if mat.reflectivity != Vec3::ZERO && (env.is_some() || lighting.reflections.traces()) {
+        let r = reflect(e, n);
+        let light = if mat.glossy_reflection {
+            env.map(|env| env.glossy(r, shininess, texels))
+        } else {
+            let (drx, dry) = reflection_derivatives(sp, n, flip);
+            lighting
+                .reflections
+                .reflected(sp, r, drx, dry, texels)
+                .or_else(|| env.map(|env| env.lookup(r, drx, dry, texels)))
+        };
+        if let Some(light) = light {
+            c += mat.reflectivity * light;
         }
     }
     combine(model, c_r, c_p, &t) + c

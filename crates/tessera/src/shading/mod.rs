@@ -15,7 +15,10 @@ mod surface;
 
 pub use material::{shade, vertex_light};
 pub use model::{NormalMode, ShadingModel};
-pub use surface::{Lighting, ShadowQuery, SurfaceNeeds, SurfacePoint, Unshadowed, UvSet};
+pub use surface::{
+    EnvironmentReflections, Lighting, ReflectionQuery, ShadowQuery, SurfaceNeeds, SurfacePoint,
+    Unshadowed, UvSet,
+};
 
 use lanes::V3;
 

@@ -103,8 +103,14 @@ pub struct SurfaceNeeds {
 }
 
 impl SurfaceNeeds {
-    /// What `material` needs with `environment` around it.
-    pub fn of(material: &Material, environment: Option<&Environment>) -> SurfaceNeeds {
+    /// What `material` needs with `environment` around it; `traced_reflections`: the backend
+    /// traces mirror reflections (a ray tracer), so they need the view derivatives even
+    /// without an environment.
+    pub fn of(
+        material: &Material,
+        environment: Option<&Environment>,
+        traced_reflections: bool,
+    ) -> SurfaceNeeds {
         let gouraud = material.normals == Some(super::NormalMode::Gouraud)
             && !matches!(
                 material.model,
@@ -113,11 +119,11 @@ impl SurfaceNeeds {
         let lit = material.model != super::ShadingModel::Unlit;
         let eye = lit && !gouraud;
         let view_derivatives = eye
-            && environment.is_some()
+            && (environment.is_some() || traced_reflections)
             && material.reflectivity != Color::ZERO
             && !material.glossy_reflection;
         SurfaceNeeds {
-            derivatives: material.reads_footprints() || environment.is_some(),
+            derivatives: material.reads_footprints() || environment.is_some() || view_derivatives,
             view_derivatives,
             vertex_light: gouraud,
             uv: [material.reads_uv_set(0), material.reads_uv_set(1)],
@@ -153,11 +159,45 @@ impl ShadowQuery for Unshadowed {
     }
 }
 
+/// Where the light of a mirror reflection comes from: the rasterizer looks it up in the
+/// environment (reflection mapping, §11.4.5); a ray tracer traces the reflected ray into the
+/// scene (the text's `trace_ray`).
+pub trait ReflectionQuery {
+    /// The light reaching `sp` from direction r (unit, away from the surface), with drx, dry
+    /// its derivatives per sample step; None: the environment's, if there is one.
+    fn reflected(
+        &self,
+        sp: &SurfacePoint,
+        r: Vec3,
+        drx: Vec3,
+        dry: Vec3,
+        texels: &mut u64,
+    ) -> Option<Color>;
+    /// Whether this reflects the scene itself (then reflective materials reflect even with
+    /// no environment around).
+    fn traces(&self) -> bool;
+}
+
+/// Reflection mapping only: reflected light is the environment's.
+pub struct EnvironmentReflections;
+
+impl ReflectionQuery for EnvironmentReflections {
+    #[inline]
+    fn reflected(&self, _: &SurfacePoint, _: Vec3, _: Vec3, _: Vec3, _: &mut u64) -> Option<Color> {
+        None
+    }
+    #[inline]
+    fn traces(&self) -> bool {
+        false
+    }
+}
+
 /// The light a surface point is shaded with.
-pub struct Lighting<'a, S: ShadowQuery> {
+pub struct Lighting<'a, S: ShadowQuery, R: ReflectionQuery = EnvironmentReflections> {
     pub lights: &'a [Light],
     /// The ambient light c_a of Eq. 10.9.
     pub ambient: Color,
     pub environment: Option<&'a Environment>,
     pub shadows: &'a S,
+    pub reflections: &'a R,
 }
