@@ -1,11 +1,12 @@
 //! `tessera bench`: times a scene's frames.
 
 use crate::Ctx;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
 use tessera::io::scene::{load_scene_file, scene_from_model};
+use tessera::render::Backend;
 use tessera::texture::Filter;
 
 #[derive(Args)]
@@ -32,9 +33,22 @@ pub(crate) struct BenchArgs {
     /// image a PNG (or a GL framebuffer) holds. Implied by an `.exr` output.
     #[arg(long)]
     float: bool,
-    /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, target, …).
+    /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, target, …;
+    /// with --rays, build_ms, rays, hits and rays_per_s).
     #[arg(long)]
     json: bool,
+    /// Renderer, as `render --backend` [default: raster].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Backend))]
+    backend: Option<Backend>,
+    /// With `--backend raytrace`: time only `primary` rays (one through each pixel centre,
+    /// closest hit, no shading) and report the BVH's build time and rays per second.
+    #[arg(long, value_parser = ["primary"])]
+    rays: Option<String>,
+    /// With --rays: also write the rays and the scene's triangles to this folder as NumPy
+    /// files (rays.npy: N×8 float32 origin, direction, tmin, tmax; triangles.npy: M×3×3
+    /// float32 world-space corners), to trace the same rays with another ray tracer.
+    #[arg(long, value_name = "DIR", requires = "rays")]
+    rays_out: Option<PathBuf>,
 }
 
 pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
@@ -74,6 +88,15 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     }
     s.threads = None;
     s.max_samples = ctx.max_samples;
+    if let Some(b) = args.backend {
+        s.backend = b;
+    }
+    if args.rays.is_some() {
+        if s.backend != Backend::Raytrace {
+            bail!("--rays needs --backend raytrace");
+        }
+        return bench_rays(&args, &scene, setup_ms);
+    }
     let settings = scene.settings.clone();
     let cs = scene.color_space;
     let (times, last, last8) = tessera::render::with_threads(args.threads, || {
@@ -164,4 +187,126 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// `--rays primary`: the BVH's build time and the closest-hit throughput of one camera ray
+/// per pixel, both on the chosen number of threads.
+fn bench_rays(
+    args: &BenchArgs,
+    scene: &tessera::io::scene::SceneDescription,
+    setup_ms: f64,
+) -> Result<()> {
+    use tessera::accel::{Bvh, RayQuery};
+    use tessera::raytrace::primary;
+    let s = &scene.settings;
+    let (build_ms, bvh, rays, hits, times) = tessera::render::with_threads(args.threads, || {
+        let tris = primary::world_triangles(&scene.draw);
+        let t = Instant::now();
+        let bvh = Bvh::build(&tris)?;
+        let build_ms = t.elapsed().as_secs_f64() * 1e3;
+        let rays = primary::camera_rays(&scene.camera, s);
+        let mut hits = 0;
+        let mut times = Vec::with_capacity(args.frames);
+        for k in 0..args.warmup + args.frames {
+            let t = Instant::now();
+            hits = primary::trace_closest(&bvh, &rays);
+            if k >= args.warmup {
+                times.push(t.elapsed().as_secs_f64());
+            }
+        }
+        if let Some(dir) = &args.rays_out {
+            write_rays(dir, &rays, &tris)?;
+        }
+        Ok::<_, anyhow::Error>((build_ms, bvh, rays, hits, times))
+    })??;
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let rays_per_s = rays.len() as f64 / median;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let ms = |t: f64| (t * 1e3).round() / 1e3;
+    if args.json {
+        let j = serde_json::json!({
+            "path": args.scene.display().to_string(),
+            "backend": "raytrace",
+            "rays_kind": "primary",
+            "width": s.width,
+            "height": s.height,
+            "threads": threads,
+            "triangles": scene.draw.triangle_count(),
+            "setup_ms": ms(setup_ms),
+            "build_ms": ms(build_ms),
+            "bvh_nodes": bvh.node_count(),
+            "bvh_depth": bvh.depth(),
+            "bvh_bytes": bvh.memory_bytes(),
+            "rays": rays.len(),
+            "hits": hits,
+            "frames": times.len(),
+            "median_ms": ms(median * 1e3),
+            "rays_per_s": rays_per_s.round(),
+        });
+        println!("{j}");
+    } else {
+        println!(
+            "{}: {} triangles, BVH built in {build_ms:.1} ms ({} nodes, depth {}, {:.1} MB); {} primary rays ({}×{}), {hits} hits, {threads} threads: median {:.2} ms, {:.2} M rays/s",
+            args.scene.display(),
+            scene.draw.triangle_count(),
+            bvh.node_count(),
+            bvh.depth(),
+            bvh.memory_bytes() as f64 / 1e6,
+            rays.len(),
+            s.width,
+            s.height,
+            median * 1e3,
+            rays_per_s / 1e6
+        );
+    }
+    Ok(())
+}
+
+/// Writes `rays.npy` (N×8 float32) and `triangles.npy` (M×3×3 float32) into `dir`.
+fn write_rays(
+    dir: &std::path::Path,
+    rays: &[tessera::accel::Ray],
+    tris: &[[tessera::math::Vec3; 3]],
+) -> Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let r: Vec<f32> = rays
+        .iter()
+        .flat_map(|r| {
+            [
+                r.origin.x, r.origin.y, r.origin.z, r.dir.x, r.dir.y, r.dir.z, r.tmin, r.tmax,
+            ]
+        })
+        .collect();
+    write_npy(&dir.join("rays.npy"), &[rays.len(), 8], &r)?;
+    let t: Vec<f32> = tris
+        .iter()
+        .flat_map(|t| t.iter().flat_map(|p| p.to_array()))
+        .collect();
+    write_npy(&dir.join("triangles.npy"), &[tris.len(), 3, 3], &t)
+}
+
+/// A little-endian float32 array in NumPy's .npy format (version 1.0).
+fn write_npy(path: &std::path::Path, shape: &[usize], data: &[f32]) -> Result<()> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let mut header = format!(
+        "{{'descr': '<f4', 'fortran_order': False, 'shape': ({},), }}",
+        dims.join(", ")
+    );
+    // Magic, version and length take 10 bytes; the header pads to a multiple of 64 with a newline.
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut bytes = Vec::with_capacity(10 + header.len() + data.len() * 4);
+    bytes.extend_from_slice(b"\x93NUMPY\x01\x00");
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(header.as_bytes());
+    for v in data {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }

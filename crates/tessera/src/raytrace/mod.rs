@@ -14,6 +14,7 @@
 //! culling and screen-space (affine) interpolation, which are the rasterizer's own.
 
 pub mod camera;
+pub mod primary;
 pub(crate) mod scene;
 mod trace;
 

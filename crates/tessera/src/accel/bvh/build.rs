@@ -172,19 +172,27 @@ fn build_child(refs: &mut [PrimRef], part: Part, nodes: &mut Vec<Node>, depth: u
         }
     }
     // The parts are contiguous and in order: carve the references into their slices.
-    let mut slices: Vec<(&mut [PrimRef], Part)> = Vec::with_capacity(WIDTH);
+    let mut slices: Vec<(&mut [PrimRef], Part, bool)> = Vec::with_capacity(WIDTH);
     let mut rest = refs;
-    for (p, _) in &parts {
+    for &(p, open) in &parts {
         let (a, b) = rest.split_at_mut(p.len);
-        slices.push((a, *p));
+        slices.push((a, p, open));
         rest = b;
     }
+    // A part found not worth splitting is a leaf already.
+    let child = |s: &mut [PrimRef], p: Part, open: bool, nodes: &mut Vec<Node>| {
+        if open {
+            build_child(s, p, nodes, depth + 1)
+        } else {
+            Child::leaf(p.start, p.len)
+        }
+    };
     let children: Vec<u32> = if part.len > PARALLEL_BUILD {
         let subtrees: Vec<(u32, Vec<Node>)> = slices
             .into_par_iter()
-            .map(|(s, p)| {
+            .map(|(s, p, open)| {
                 let mut sub = Vec::new();
-                let c = build_child(s, p, &mut sub, depth + 1);
+                let c = child(s, p, open, &mut sub);
                 (c, sub)
             })
             .collect();
@@ -195,7 +203,7 @@ fn build_child(refs: &mut [PrimRef], part: Part, nodes: &mut Vec<Node>, depth: u
     } else {
         slices
             .into_iter()
-            .map(|(s, p)| build_child(s, p, nodes, depth + 1))
+            .map(|(s, p, open)| child(s, p, open, nodes))
             .collect()
     };
     let n = &mut nodes[node_index];
@@ -262,37 +270,45 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
         bounds: Aabb::EMPTY,
         count: 0,
     };
+    // As many bins as references, up to BINS: small parts (most of them) bin and sweep
+    // fewer planes.
+    let nb = n.clamp(2, BINS);
     let scale = Vec3::new(
-        bin_scale(extent.x),
-        bin_scale(extent.y),
-        bin_scale(extent.z),
+        bin_scale(extent.x, nb),
+        bin_scale(extent.y, nb),
+        bin_scale(extent.z, nb),
     );
     let bin_of = |c: Vec3, a: usize| (((c[a] - cb.min[a]) * scale[a]) as usize).min(BINS - 1);
-    let fill = |mut bins: Bins, r: &PrimRef| {
-        let c = r.centroid2();
-        for (a, axis) in bins.iter_mut().enumerate() {
-            let b = &mut axis[bin_of(c, a)];
-            b.bounds.min = b.bounds.min.min(r.lo);
-            b.bounds.max = b.bounds.max.max(r.hi);
-            b.count += 1;
+    // One pass over a chunk of references into its own bins (a loop, not a fold: the bins are
+    // a kilobyte, and moving them per reference would cost more than the binning).
+    let fill = |chunk: &[PrimRef]| {
+        let mut bins: Bins = [[empty; BINS]; 3];
+        for r in chunk {
+            let c = r.centroid2();
+            for (a, axis) in bins.iter_mut().enumerate() {
+                let b = &mut axis[bin_of(c, a)];
+                b.bounds.min = b.bounds.min.min(r.lo);
+                b.bounds.max = b.bounds.max.max(r.hi);
+                b.count += 1;
+            }
         }
         bins
     };
-    let merge = |mut a: Bins, b: Bins| {
-        for (x, y) in a.iter_mut().zip(&b) {
-            for (p, q) in x.iter_mut().zip(y) {
-                p.bounds = union(&p.bounds, &q.bounds);
-                p.count += q.count;
-            }
-        }
-        a
-    };
     let bins: Bins = if n > PARALLEL_BINNING {
-        refs.par_chunks(8192)
-            .map(|ch| ch.iter().fold([[empty; BINS]; 3], fill))
-            .reduce(|| [[empty; BINS]; 3], merge)
+        refs.par_chunks(8192).map(fill).reduce(
+            || [[empty; BINS]; 3],
+            |mut a, b| {
+                for (x, y) in a.iter_mut().zip(&b) {
+                    for (p, q) in x.iter_mut().zip(y) {
+                        p.bounds = union(&p.bounds, &q.bounds);
+                        p.count += q.count;
+                    }
+                }
+                a
+            },
+        )
     } else {
-        refs.iter().fold([[empty; BINS]; 3], fill)
+        fill(refs)
     };
     // Sweep each axis's planes for the least A_L·N_L + A_R·N_R.
     let mut best: Option<(f32, usize, usize)> = None;
@@ -303,13 +319,13 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
         let axis = &bins[a];
         let mut right_cost = [0.0f32; BINS];
         let (mut rb, mut rn) = (Aabb::EMPTY, 0u32);
-        for i in (1..BINS).rev() {
+        for i in (1..nb).rev() {
             rb = union(&rb, &axis[i].bounds);
             rn += axis[i].count;
             right_cost[i] = area(&rb) * rn as f32;
         }
         let (mut lb, mut ln) = (Aabb::EMPTY, 0u32);
-        for i in 1..BINS {
+        for i in 1..nb {
             lb = union(&lb, &axis[i - 1].bounds);
             ln += axis[i - 1].count;
             if ln == 0 || ln as usize == n {
@@ -359,11 +375,11 @@ fn sides(refs: &[PrimRef], part: Part, mid: usize) -> Split {
     }
 }
 
-/// Bins per unit of a centroid extent (a little under BINS / extent, so the far end falls in
+/// Bins per unit of a centroid extent (a little under bins / extent, so the far end falls in
 /// the last bin).
-fn bin_scale(extent: f32) -> f32 {
+fn bin_scale(extent: f32, bins: usize) -> f32 {
     if extent > 0.0 {
-        BINS as f32 * (1.0 - 1e-6) / extent
+        bins as f32 * (1.0 - 1e-6) / extent
     } else {
         0.0
     }
