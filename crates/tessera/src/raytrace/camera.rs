@@ -38,15 +38,17 @@ impl View {
     /// the sample grid), with its differentials.
     #[inline]
     pub(crate) fn camera_ray(&self, x: f32, y: f32) -> RayDiff {
+        // Made in camera space (the eye at the origin) and turned into the world.
+        let m = &self.world_from_camera;
         let near = self.unproject(x, y, 0.0);
-        let step_x = self.unproject(x + 1.0, y, 0.0) - near;
-        let step_y = self.unproject(x, y + 1.0, 0.0) - near;
+        let step_x = m.transform_vector3(self.unproject(x + 1.0, y, 0.0) - near);
+        let step_y = m.transform_vector3(self.unproject(x, y + 1.0, 0.0) - near);
         if self.orthographic {
             let far = self.unproject(x, y, 1.0);
             return RayDiff {
                 ray: Ray {
-                    origin: near,
-                    dir: far - near,
+                    origin: m.transform_point3(near),
+                    dir: m.transform_vector3(far - near),
                     tmin: 0.0,
                     tmax: 1.0,
                 },
@@ -56,7 +58,7 @@ impl View {
                 dddy: Vec3::ZERO,
             };
         }
-        let dir = near - self.eye;
+        let dir = m.transform_vector3(near);
         let tmax = match self.projection {
             Projection::Perspective {
                 znear,

@@ -7,6 +7,11 @@ use crate::scene::Projection;
 pub(crate) struct View {
     /// Sample space → world at depth ½ (for view rays).
     pub(crate) world_from_sample: Mat4,
+    /// Sample space → camera space (the eye at the origin), and camera → world: camera rays
+    /// are made in camera space, where a ray's direction is not the small difference of two
+    /// large world positions.
+    pub(crate) camera_from_sample: Mat4,
+    pub(crate) world_from_camera: Mat4,
     pub(crate) eye: Vec3,
     pub(crate) forward: Vec3,
     pub(crate) orthographic: bool,
@@ -30,6 +35,8 @@ impl View {
             * Mat4::from_scale(Vec3::new(2.0 / sw as f32, -2.0 / sh as f32, 1.0));
         let view = View {
             world_from_sample: view_proj.inverse() * sample_to_ndc,
+            camera_from_sample: proj.inverse() * sample_to_ndc,
+            world_from_camera: camera.world_from_camera,
             eye: camera.world_from_camera.transform_point3(Vec3::ZERO),
             forward: camera
                 .world_from_camera
@@ -41,11 +48,11 @@ impl View {
         (view, view_proj)
     }
 
-    /// The world point at sample-space (x, y) and clip depth z/w (0 the near plane, 1 the
-    /// far one).
+    /// The camera-space point at sample-space (x, y) and clip depth z/w (0 the near plane,
+    /// 1 the far one).
     #[inline]
     pub(crate) fn unproject(&self, x: f32, y: f32, depth: f32) -> Vec3 {
-        let w = self.world_from_sample * Vec4::new(x, y, depth - 0.5, 1.0);
+        let w = self.camera_from_sample * Vec4::new(x, y, depth - 0.5, 1.0);
         w.truncate() / w.w
     }
 
