@@ -327,3 +327,103 @@ fn spot_light_shadow_matches_the_exact_region() {
     eprintln!("spot light (1024²): {:.3} % misclassified", frac * 100.0);
     assert!(frac < 0.01, "{frac}");
 }
+
+/// The scene rendered by the ray tracer (shadow rays for every light with a shadow set-up).
+fn raytraced(text: &str) -> String {
+    text.replacen("[render]\n", "[render]\nbackend = \"raytrace\"\n", 1)
+}
+
+/// Share of lit-able ground pixels (outside `skip`) that `f` and `reference` classify
+/// differently (dark: below half the unshadowed value).
+fn disagreement(
+    f: &Frame,
+    reference: &Frame,
+    unshadowed: &Frame,
+    m: f32,
+    skip: impl Fn(f32, f32) -> bool,
+) -> f64 {
+    let (mut wrong, mut total) = (0usize, 0usize);
+    for py in 0..W {
+        for px in 0..W {
+            let (x, z) = ground(px, py, m);
+            let u = unshadowed.pixel(px, py).x;
+            if skip(x, z) || u < 1e-3 {
+                continue;
+            }
+            total += 1;
+            let dark = |g: &Frame| g.pixel(px, py).x < 0.5 * u;
+            wrong += usize::from(dark(f) != dark(reference));
+        }
+    }
+    wrong as f64 / total as f64
+}
+
+#[test]
+fn shadow_rays_give_the_exact_region_and_measure_the_shadow_maps() {
+    // The ray tracer's shadows are the exact region (to the pixels whose centres lie on its
+    // edge); as the reference they restate the shadow maps' error by resolution and PCF.
+    let (m, theta) = (2.0f32, 30f32);
+    let t = theta.to_radians().tan();
+    let plate = "[[object]]\nshape = \"cube\"\nsize = 1.0\nscale = [1, 0.02, 1]\ntranslate = [0, 1, 0]\nmaterial = \"white\"\n";
+    let unshadowed = render_toml(&scene(m, &sun(theta, "false"), plate));
+    let skip = |x: f32, z: f32| x.abs() <= 0.51 && z.abs() <= 0.51;
+    let exact = |x: f32, z: f32| z.abs() < 0.5 && x > -0.5 + 0.99 * t && x < 0.5 + 1.01 * t;
+    let rt = render_toml(&raytraced(&scene(m, &sun(theta, "true"), plate)));
+    let rt_wrong = misclassified(&rt, &unshadowed, m, skip, exact);
+    eprintln!("ray-traced shadow: {:.4} % misclassified", rt_wrong * 100.0);
+    assert!(rt_wrong < 0.0005, "{rt_wrong}");
+    let mut table = Vec::new();
+    for pcf in [1, 3] {
+        for res in [64, 256, 1024] {
+            let shadow = format!(
+                "{{ resolution = {res}, pcf = {pcf}, fit = \"explicit\", center = [0, 0, 0], half_extent = 3, distance = 10, near = 1, far = 20 }}"
+            );
+            let f = render_toml(&scene(m, &sun(theta, &shadow), plate));
+            table.push((pcf, res, disagreement(&f, &rt, &unshadowed, m, skip)));
+        }
+    }
+    eprintln!("shadow maps against shadow rays, (pcf, resolution, share of pixels classified otherwise): {table:?}");
+    // Finer maps agree better, and at 1024² nearly every pixel agrees.
+    assert!(
+        table[0].2 > table[2].2 && table[3].2 > table[5].2,
+        "{table:?}"
+    );
+    assert!(table[2].2 < 0.003, "{table:?}");
+
+    // A point light's cube shadow and a spot light's, against their shadow rays.
+    let light_pos = [0.0, 2.0, 0.0];
+    let casters = [
+        ([0.0, 1.0, 0.2], 0.3),
+        ([1.5, 1.2, 0.0], 0.3),
+        ([0.3, 0.9, -1.1], 0.25),
+    ];
+    let objs = spheres(&casters);
+    let light = |shadow: &str| {
+        format!(
+            "[[light]]\ntype = \"point\"\nposition = [0, 2, 0]\nintensity = 4\nshadow = {shadow}\n"
+        )
+    };
+    let unshadowed = render_toml(&scene(m, &light("false"), &objs));
+    let rt = render_toml(&raytraced(&scene(m, &light("true"), &objs)));
+    let on_caster = |x: f32, z: f32| {
+        casters
+            .iter()
+            .any(|(c, r)| (x - c[0]).hypot(z - c[2]) <= r + 0.02)
+    };
+    let rt_wrong = misclassified(&rt, &unshadowed, m, on_caster, |x, z| {
+        casters
+            .iter()
+            .any(|(c, r)| segment_hits_sphere([x, 0.0, z], light_pos, *c, *r))
+    });
+    let map = render_toml(&scene(m, &light("{ resolution = 1024, pcf = 1 }"), &objs));
+    let map_wrong = disagreement(&map, &rt, &unshadowed, m, on_caster);
+    eprintln!(
+        "point light: shadow rays {:.4} % misclassified (the spheres are 96×48 facets, the exact region round); cube map 1024² {:.4} % classified otherwise than the rays",
+        rt_wrong * 100.0,
+        map_wrong * 100.0
+    );
+    assert!(
+        rt_wrong < 0.005 && map_wrong < 0.01,
+        "{rt_wrong} {map_wrong}"
+    );
+}

@@ -55,6 +55,12 @@ pub(super) struct RenderSection {
     pub(super) lines: Option<LinesSection>,
     /// Shadow maps for every light without its own `shadow` set-up.
     pub(super) shadows: Option<ShadowSpec>,
+    /// "raster" or "raytrace".
+    pub(super) backend: Option<String>,
+    /// The ray tracer's deepest chain of mirror reflections.
+    pub(super) max_depth: Option<u32>,
+    /// The ray tracer's jitter seed.
+    pub(super) seed: Option<u64>,
 }
 
 /// `shadow = true` (defaults) or a table of settings.

@@ -5,7 +5,7 @@ use super::schema::*;
 use crate::math::Vec3;
 use crate::output::ColorSpace;
 use crate::raster::{Cull, Interpolation};
-use crate::render::RenderSettings;
+use crate::render::{Backend, RenderSettings};
 use crate::scene::light::{Pcf, ShadowFit, ShadowSettings};
 use crate::shading::{NormalMode, ShadingModel};
 use crate::texture::Filter;
@@ -45,6 +45,22 @@ pub(super) fn render_settings(
         s.ambient = Vec3::from_array(a);
     }
     s.shadows = shadow_settings(r.shadows.as_ref(), "render", name)?;
+    if let Some(b) = parse_enum::<Backend>(&r.backend, "render.backend", name)? {
+        s.backend = b;
+    }
+    if let Some(d) = r.max_depth {
+        if d > crate::render::MAX_DEPTH {
+            return Err(Error::Invalid {
+                path: name.to_path_buf(),
+                element: "render.max_depth".into(),
+                problem: format!("is {d}; it is at most {}", crate::render::MAX_DEPTH),
+            });
+        }
+        s.max_depth = d;
+    }
+    if let Some(seed) = r.seed {
+        s.seed = seed;
+    }
     if let Some(l) = &r.lines {
         let d = crate::raster::lines::LineSettings::default();
         s.lines = crate::raster::lines::LineSettings {
