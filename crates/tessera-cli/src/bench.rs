@@ -40,6 +40,9 @@ pub(crate) struct BenchArgs {
     /// Renderer, as `render --backend` [default: raster].
     #[arg(long, ignore_case = true, value_parser = mode_parser!(Backend))]
     backend: Option<Backend>,
+    /// The ray tracer's spatial structure, as `render --accel` [default: bvh].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(tessera::accel::AccelKind))]
+    accel: Option<tessera::accel::AccelKind>,
     /// With `--backend raytrace`: time only `primary` rays (one through each pixel centre,
     /// closest hit, no shading) and report the BVH's build time and rays per second.
     #[arg(long, value_parser = ["primary"])]
@@ -90,6 +93,9 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     s.max_samples = ctx.max_samples;
     if let Some(b) = args.backend {
         s.backend = b;
+    }
+    if let Some(a) = args.accel {
+        s.accel = a;
     }
     if args.rays.is_some() {
         if s.backend != Backend::Raytrace {
@@ -189,36 +195,36 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     Ok(())
 }
 
-/// `--rays primary`: the BVH's build time and the closest-hit throughput of one camera ray
-/// per pixel, both on the chosen number of threads.
+/// `--rays primary`: the spatial structure's build time and the closest-hit throughput of one
+/// camera ray per pixel, both on the chosen number of threads.
 fn bench_rays(
     args: &BenchArgs,
     scene: &tessera::io::scene::SceneDescription,
     setup_ms: f64,
 ) -> Result<()> {
-    use tessera::accel::{Bvh, RayQuery};
     use tessera::raytrace::primary;
     let s = &scene.settings;
-    let (build_ms, bvh, rays, hits, times) = tessera::render::with_threads(args.threads, || {
-        let tris = primary::world_triangles(&scene.draw);
-        let t = Instant::now();
-        let bvh = Bvh::build(&tris)?;
-        let build_ms = t.elapsed().as_secs_f64() * 1e3;
-        let rays = primary::camera_rays(&scene.camera, s);
-        let mut hits = 0;
-        let mut times = Vec::with_capacity(args.frames);
-        for k in 0..args.warmup + args.frames {
+    let (build_ms, accel, rays, hits, times) =
+        tessera::render::with_threads(args.threads, || {
+            let tris = primary::world_triangles(&scene.draw);
             let t = Instant::now();
-            hits = primary::trace_closest(&bvh, &rays);
-            if k >= args.warmup {
-                times.push(t.elapsed().as_secs_f64());
+            let accel = tessera::accel::build(s.accel, &tris)?;
+            let build_ms = t.elapsed().as_secs_f64() * 1e3;
+            let rays = primary::camera_rays(&scene.camera, s);
+            let mut hits = 0;
+            let mut times = Vec::with_capacity(args.frames);
+            for k in 0..args.warmup + args.frames {
+                let t = Instant::now();
+                hits = primary::trace_closest(accel.as_ref(), &rays);
+                if k >= args.warmup {
+                    times.push(t.elapsed().as_secs_f64());
+                }
             }
-        }
-        if let Some(dir) = &args.rays_out {
-            write_rays(dir, &rays, &tris)?;
-        }
-        Ok::<_, anyhow::Error>((build_ms, bvh, rays, hits, times))
-    })??;
+            if let Some(dir) = &args.rays_out {
+                write_rays(dir, &rays, &tris)?;
+            }
+            Ok::<_, anyhow::Error>((build_ms, accel, rays, hits, times))
+        })??;
     let mut sorted = times.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
@@ -237,10 +243,9 @@ fn bench_rays(
             "threads": threads,
             "triangles": scene.draw.triangle_count(),
             "setup_ms": ms(setup_ms),
+            "accel": s.accel.name(),
             "build_ms": ms(build_ms),
-            "bvh_nodes": bvh.node_count(),
-            "bvh_depth": bvh.depth(),
-            "bvh_bytes": bvh.memory_bytes(),
+            "accel_bytes": accel.memory_bytes(),
             "rays": rays.len(),
             "hits": hits,
             "frames": times.len(),
@@ -250,12 +255,11 @@ fn bench_rays(
         println!("{j}");
     } else {
         println!(
-            "{}: {} triangles, BVH built in {build_ms:.1} ms ({} nodes, depth {}, {:.1} MB); {} primary rays ({}×{}), {hits} hits, {threads} threads: median {:.2} ms, {:.2} M rays/s",
+            "{}: {} triangles, {} built in {build_ms:.1} ms ({:.1} MB); {} primary rays ({}×{}), {hits} hits, {threads} threads: median {:.2} ms, {:.2} M rays/s",
             args.scene.display(),
             scene.draw.triangle_count(),
-            bvh.node_count(),
-            bvh.depth(),
-            bvh.memory_bytes() as f64 / 1e6,
+            s.accel,
+            accel.memory_bytes() as f64 / 1e6,
             rays.len(),
             s.width,
             s.height,

@@ -6,6 +6,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
+use tessera::accel::AccelKind;
 use tessera::io::scene::{load_scene_file, scene_from_model, SceneDescription};
 use tessera::io::Limits;
 use tessera::output::ColorSpace;
@@ -104,6 +105,10 @@ pub(crate) struct RenderArgs {
     /// traced mirror reflections) [default: raster].
     #[arg(long, ignore_case = true, value_parser = mode_parser!(Backend))]
     backend: Option<Backend>,
+    /// The ray tracer's spatial structure: bvh, grid or kdtree; each gives the same image
+    /// [default: bvh].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(AccelKind))]
+    accel: Option<AccelKind>,
     /// The ray tracer's deepest chain of mirror reflections, 0 to 64 [default: 4].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=64))]
     max_depth: Option<u32>,
@@ -241,6 +246,9 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     }
     if let Some(b) = args.backend {
         s.backend = b;
+    }
+    if let Some(a) = args.accel {
+        s.accel = a;
     }
     if let Some(d) = args.max_depth {
         s.max_depth = d;

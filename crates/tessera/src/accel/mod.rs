@@ -5,11 +5,42 @@
 //! The ray tracer ([`crate::raytrace`]) renders with them.
 
 pub mod bvh;
+pub mod grid;
+pub mod kdtree;
 pub mod triangle;
 
 pub use bvh::Bvh;
+pub use grid::Grid;
+pub use kdtree::KdTree;
 
-use crate::math::Vec3;
+#[cfg(test)]
+mod tests;
+
+use crate::math::{Aabb, Vec3};
+use crate::mode::modes;
+
+modes! {
+    /// Which spatial structure answers the ray tracer's queries.
+    #[derive(Default)]
+    pub enum AccelKind ("acceleration structure") {
+        /// A four-wide bounding volume hierarchy by the surface-area heuristic.
+        #[default]
+        Bvh = "bvh",
+        /// A uniform grid of about two cells per triangle.
+        Grid = "grid" | "uniform-grid",
+        /// A k-d tree by the surface-area heuristic.
+        Kdtree = "kdtree" | "kd-tree",
+    }
+}
+
+/// Builds the structure `kind` over `triangles` (their corners).
+pub fn build(kind: AccelKind, triangles: &[[Vec3; 3]]) -> crate::Result<Box<dyn RayQuery>> {
+    Ok(match kind {
+        AccelKind::Bvh => Box::new(Bvh::build(triangles)?),
+        AccelKind::Grid => Box::new(Grid::build(triangles)?),
+        AccelKind::Kdtree => Box::new(KdTree::build(triangles)?),
+    })
+}
 
 /// A ray p(t) = origin + t·dir, for t in (tmin, tmax). `dir` need not be unit length: t is
 /// measured in units of it.
@@ -49,11 +80,13 @@ pub struct Hit {
 }
 
 /// What every spatial structure answers.
-pub trait RayQuery: Sync {
+pub trait RayQuery: Send + Sync {
     /// The nearest hit along the ray in (tmin, tmax).
     fn closest(&self, ray: &Ray) -> Option<Hit>;
     /// Whether any triangle lies on the ray in (tmin, tmax) (stops at the first found).
     fn occluded(&self, ray: &Ray) -> bool;
     /// Bytes the structure holds (nodes and its copy of the triangles).
     fn memory_bytes(&self) -> usize;
+    /// The box around every triangle it holds (empty if none).
+    fn bounds(&self) -> Aabb;
 }

@@ -157,10 +157,10 @@ mod tests {
             .map(|k| [centre, ring[k], ring[(k + 1) % n]])
             .collect();
         let mut targets = vec![centre];
-        for k in 0..n {
+        for &corner in &ring {
             // Points on each spoke (edge shared by two triangles).
             for s in [0.1f32, 0.37, 0.5, 0.77, 0.93] {
-                targets.push(centre + (ring[k] - centre) * s);
+                targets.push(centre + (corner - centre) * s);
             }
         }
         let mut misses = 0;

@@ -1,9 +1,9 @@
 //! The scene as the ray tracer sees it: every instance's vertices through the same vertex
 //! stage as the rasterizer's (world positions, normals, UVs, tangents, colours, Gouraud's
-//! vertex light), its triangles in one BVH, and each instance's material as the frame
+//! vertex light), its triangles in one spatial structure, and each instance's material as the frame
 //! resolves it.
 
-use crate::accel::Bvh;
+use crate::accel::RayQuery;
 use crate::math::Vec3;
 use crate::raster::vertex::{var, ClipVertex};
 use crate::render::view::View;
@@ -28,7 +28,8 @@ pub(crate) struct TraceScene<'a> {
     pub(crate) pool: Vec<ClipVertex>,
     /// Every instance's triangles, in the order the BVH numbers them.
     pub(crate) tris: Vec<TriRef>,
-    pub(crate) bvh: Bvh,
+    /// The spatial structure over `tris` (the frame's choice of BVH, grid or k-d tree).
+    pub(crate) accel: Box<dyn RayQuery>,
     /// Per instance, its material with the frame's overrides applied, and what its surface
     /// points need.
     pub(crate) materials: Vec<Material>,
@@ -67,13 +68,14 @@ impl<'a> TraceScene<'a> {
             .par_iter()
             .map(|t| t.v.map(|i| pool[i as usize].get3(var::POS)))
             .collect();
-        let bvh = Bvh::build(&corners)?;
+        let accel = crate::accel::build(s.accel, &corners)?;
+        drop(corners);
         let shadowed = dl
             .lights
             .iter()
             .map(|l| l.shadow.is_some() || s.shadows.is_some())
             .collect();
-        let b = bvh.bounds();
+        let b = accel.bounds();
         let scale = if b.is_empty() {
             1.0
         } else {
@@ -85,7 +87,7 @@ impl<'a> TraceScene<'a> {
             view,
             pool,
             tris,
-            bvh,
+            accel,
             materials,
             needs,
             shadowed,

@@ -233,3 +233,24 @@ fn lines_are_refused_clearly() {
     .unwrap_err();
     assert!(err.to_string().contains("rasterizer only"), "{err}");
 }
+
+#[test]
+fn every_spatial_structure_gives_the_same_image() {
+    let mut scene = crate::demo::demo_scene().unwrap();
+    let s = &mut scene.settings;
+    (s.width, s.height, s.spp) = (160, 90, 1);
+    s.shadows = Some(ShadowSettings::default());
+    let base = raytraced(&scene.settings);
+    let (want, _) = render(&scene.draw, &scene.camera, &base, None).unwrap();
+    for accel in [
+        crate::accel::AccelKind::Grid,
+        crate::accel::AccelKind::Kdtree,
+    ] {
+        let s = RenderSettings {
+            accel,
+            ..base.clone()
+        };
+        let (got, _) = render(&scene.draw, &scene.camera, &s, None).unwrap();
+        assert!(got.pixels == want.pixels, "{accel} gives another image");
+    }
+}

@@ -5,7 +5,7 @@
 
 use super::camera::RayDiff;
 use super::scene::TraceScene;
-use crate::accel::{Hit, Ray, RayQuery};
+use crate::accel::{Hit, Ray};
 use crate::math::{Color, Vec3};
 use crate::raster::vertex::var;
 use crate::render::fragment::Fragment;
@@ -15,7 +15,7 @@ use crate::shading::{shade, Lighting, ReflectionQuery, ShadowQuery, SurfacePoint
 impl TraceScene<'_> {
     /// The light arriving along `rd` (a camera ray if `depth` is 0, else a reflected one).
     pub(crate) fn radiance(&self, rd: &RayDiff, depth: u32, texels: &mut u64) -> Color {
-        match self.bvh.closest(&rd.ray) {
+        match self.accel.closest(&rd.ray) {
             Some(hit) => {
                 let sp = self.surface_point(rd, &hit);
                 let lighting = Lighting {
@@ -124,7 +124,7 @@ impl ShadowQuery for ShadowRays<'_> {
             tmin: 0.0,
             tmax,
         };
-        if scene.bvh.occluded(&ray) {
+        if scene.accel.occluded(&ray) {
             0.0
         } else {
             1.0

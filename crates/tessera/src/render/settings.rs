@@ -57,6 +57,8 @@ pub struct RenderSettings {
     pub max_samples: u64,
     /// Which backend renders the frame (default the rasterizer).
     pub backend: Backend,
+    /// The ray tracer's spatial structure (default the BVH); every kind gives the same image.
+    pub accel: crate::accel::AccelKind,
     /// The ray tracer's deepest chain of mirror reflections (default 4: a primary ray and four
     /// bounces); past it a reflection looks up the environment, as the rasterizer's do.
     pub max_depth: u32,
@@ -89,6 +91,7 @@ impl Default for RenderSettings {
             shadows: None,
             max_samples: MAX_SAMPLES,
             backend: Backend::Raster,
+            accel: crate::accel::AccelKind::Bvh,
             max_depth: 4,
             seed: 0,
             run_shaders: true,

@@ -46,7 +46,7 @@ impl Child {
 
     #[inline]
     pub(crate) fn leaf(first: usize, count: usize) -> u32 {
-        debug_assert!(count >= 1 && count <= MAX_LEAF && first < MAX_TRIANGLES);
+        debug_assert!((1..=MAX_LEAF).contains(&count) && first < MAX_TRIANGLES);
         Self::LEAF | (((count - 1) as u32) << 28) | first as u32
     }
 
@@ -87,11 +87,6 @@ impl Bvh {
         Ok(build::build(triangles))
     }
 
-    /// The box around every triangle.
-    pub fn bounds(&self) -> Aabb {
-        self.bounds
-    }
-
     /// Inner nodes.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
@@ -129,6 +124,10 @@ impl RayQuery for Bvh {
         self.nodes.len() * std::mem::size_of::<Node>()
             + self.tris.len() * std::mem::size_of::<[Vec3; 3]>()
             + self.ids.len() * 4
+    }
+
+    fn bounds(&self) -> Aabb {
+        self.bounds
     }
 }
 

@@ -48,6 +48,9 @@ pub(super) fn render_settings(
     if let Some(b) = parse_enum::<Backend>(&r.backend, "render.backend", name)? {
         s.backend = b;
     }
+    if let Some(a) = parse_enum::<crate::accel::AccelKind>(&r.accel, "render.accel", name)? {
+        s.accel = a;
+    }
     if let Some(d) = r.max_depth {
         if d > crate::render::MAX_DEPTH {
             return Err(Error::Invalid {

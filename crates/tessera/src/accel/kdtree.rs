@@ -1,0 +1,320 @@
+//! A k-d tree (§12.3's hierarchical space subdivision): space cut in two by axis-aligned
+//! planes, recursively, each triangle listed in every leaf its box reaches, and a ray walked
+//! through the leaves front to back (as pbrt-v3's `KdTreeAccel`), stopping at the first leaf
+//! whose stretch of the ray holds a hit.
+//!
+//! Planes are chosen by the surface-area heuristic among 32 candidates per axis (binned
+//! counts of the triangles' boxes, clipped to the node), with a bonus for cutting off empty
+//! space; splitting stops at 8 + 1.3·log₂ N levels, at a few triangles, or when three splits
+//! in a row do not pay. References are capped at [`MAX_REFS_PER_TRIANGLE`]·N + 2²⁰: past
+//! that, nodes become leaves, so memory stays proportional to the scene.
+
+use super::triangle::ShearedRay;
+use super::{Hit, Ray, RayQuery};
+use crate::math::{Aabb, Vec3};
+
+const CANDIDATES: usize = 32;
+const TRAVERSAL_COST: f32 = 1.0;
+const EMPTY_BONUS: f32 = 0.5;
+const LEAF_SIZE: usize = 2;
+/// References per triangle (beyond a fixed 2²⁰) past which no node is split further.
+pub const MAX_REFS_PER_TRIANGLE: usize = 16;
+
+/// A node: an inner node's split plane and axis, its far child (the near one follows it);
+/// a leaf's range of `items`.
+#[derive(Clone, Copy, Debug)]
+struct KdNode {
+    split: f32,
+    /// 0, 1, 2: the axis of an inner node; 3: a leaf.
+    axis: u32,
+    /// Inner: the index of the child above the plane. Leaf: the first item.
+    a: u32,
+    /// Leaf: the number of items.
+    b: u32,
+}
+
+pub struct KdTree {
+    nodes: Vec<KdNode>,
+    items: Vec<u32>,
+    tris: Vec<[Vec3; 3]>,
+    bounds: Aabb,
+}
+
+struct Builder<'a> {
+    boxes: &'a [Aabb],
+    nodes: Vec<KdNode>,
+    items: Vec<u32>,
+    budget: usize,
+}
+
+fn area(b: &Aabb) -> f32 {
+    let d = (b.max - b.min).max(Vec3::ZERO);
+    2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+}
+
+impl KdTree {
+    /// Builds the tree over `triangles` (those with a non-finite corner are left out).
+    pub fn build(triangles: &[[Vec3; 3]]) -> crate::Result<KdTree> {
+        if triangles.len() >= u32::MAX as usize / 2 {
+            return Err(crate::Error::Parameter(format!(
+                "{} triangles are more than a k-d tree indexes",
+                triangles.len()
+            )));
+        }
+        let boxes: Vec<Aabb> = triangles
+            .iter()
+            .map(|t| {
+                if t.iter().all(|p| p.is_finite()) {
+                    Aabb {
+                        min: t[0].min(t[1]).min(t[2]),
+                        max: t[0].max(t[1]).max(t[2]),
+                    }
+                } else {
+                    Aabb::EMPTY
+                }
+            })
+            .collect();
+        let prims: Vec<u32> = (0..triangles.len() as u32)
+            .filter(|&i| !boxes[i as usize].is_empty())
+            .collect();
+        let mut bounds = Aabb::EMPTY;
+        for &i in &prims {
+            let b = &boxes[i as usize];
+            bounds.grow(b.min);
+            bounds.grow(b.max);
+        }
+        let n = prims.len();
+        let max_depth = (8.0 + 1.3 * (n.max(1) as f32).log2()).round() as usize;
+        let mut b = Builder {
+            boxes: &boxes,
+            nodes: Vec::new(),
+            items: Vec::new(),
+            budget: MAX_REFS_PER_TRIANGLE * n + (1 << 20),
+        };
+        if n > 0 {
+            b.node(prims, bounds, max_depth, 0);
+        }
+        Ok(KdTree {
+            nodes: b.nodes,
+            items: b.items,
+            tris: triangles.to_vec(),
+            bounds,
+        })
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+}
+
+impl Builder<'_> {
+    fn leaf(&mut self, prims: &[u32]) {
+        self.nodes.push(KdNode {
+            split: 0.0,
+            axis: 3,
+            a: self.items.len() as u32,
+            b: prims.len() as u32,
+        });
+        self.items.extend_from_slice(prims);
+    }
+
+    fn node(&mut self, prims: Vec<u32>, bounds: Aabb, depth: usize, bad: u32) {
+        let n = prims.len();
+        if n <= LEAF_SIZE || depth == 0 || self.items.len() + 2 * n > self.budget {
+            self.leaf(&prims);
+            return;
+        }
+        let total = area(&bounds).max(f32::MIN_POSITIVE);
+        let extent = bounds.max - bounds.min;
+        // Best plane: (cost, axis, position).
+        let mut best: Option<(f32, usize, f32)> = None;
+        for a in 0..3 {
+            if !(extent[a] > 0.0) {
+                continue;
+            }
+            // starts[i]: boxes whose low end falls in bin i; ends[i]: whose high end does.
+            let mut starts = [0u32; CANDIDATES + 1];
+            let mut ends = [0u32; CANDIDATES + 1];
+            let scale = (CANDIDATES + 1) as f32 / extent[a];
+            let bin = |x: f32| (((x - bounds.min[a]) * scale).max(0.0) as usize).min(CANDIDATES);
+            for &i in &prims {
+                let b = &self.boxes[i as usize];
+                starts[bin(b.min[a])] += 1;
+                ends[bin(b.max[a])] += 1;
+            }
+            // Plane k (1..=CANDIDATES) lies at the low edge of bin k: boxes starting below it
+            // are on the left, boxes ending at or above it on the right.
+            let (mut below, mut ended) = (0u32, 0u32);
+            for k in 1..=CANDIDATES {
+                below += starts[k - 1];
+                ended += ends[k - 1];
+                let (nl, nr) = (below, n as u32 - ended);
+                let pos = bounds.min[a] + k as f32 / scale;
+                let (mut l, mut r) = (bounds, bounds);
+                l.max[a] = pos;
+                r.min[a] = pos;
+                let bonus = if nl == 0 || nr == 0 {
+                    1.0 - EMPTY_BONUS
+                } else {
+                    1.0
+                };
+                let cost =
+                    TRAVERSAL_COST + bonus * (area(&l) * nl as f32 + area(&r) * nr as f32) / total;
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, a, pos));
+                }
+            }
+        }
+        let Some((cost, axis, pos)) = best else {
+            self.leaf(&prims);
+            return;
+        };
+        let mut bad = bad;
+        if cost > n as f32 {
+            bad += 1;
+        }
+        if (cost > 4.0 * n as f32 && n < 16) || bad >= 3 {
+            self.leaf(&prims);
+            return;
+        }
+        let (mut below, mut above) = (Vec::new(), Vec::new());
+        for &i in &prims {
+            let b = &self.boxes[i as usize];
+            if b.min[axis] < pos {
+                below.push(i);
+            }
+            if b.max[axis] >= pos {
+                above.push(i);
+            }
+        }
+        drop(prims);
+        let me = self.nodes.len();
+        self.nodes.push(KdNode {
+            split: pos,
+            axis: axis as u32,
+            a: 0,
+            b: 0,
+        });
+        let (mut lb, mut rb) = (bounds, bounds);
+        lb.max[axis] = pos;
+        rb.min[axis] = pos;
+        self.node(below, lb, depth - 1, bad);
+        self.nodes[me].a = self.nodes.len() as u32;
+        self.node(above, rb, depth - 1, bad);
+    }
+}
+
+impl KdTree {
+    /// Walks the leaves the ray crosses within (tmin, tmax) front to back; `visit(items,
+    /// t_exit)` returns the hit distance that ends the walk once the walk has passed it.
+    #[inline]
+    fn walk(&self, ray: &Ray, mut visit: impl FnMut(&[u32], f32) -> Option<f32>) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let (mut t0, mut t1) = (ray.tmin, ray.tmax);
+        let inv = Vec3::ONE / ray.dir;
+        for a in 0..3 {
+            let mut tn = (self.bounds.min[a] - ray.origin[a]) * inv[a];
+            let mut tf = (self.bounds.max[a] - ray.origin[a]) * inv[a];
+            if tn > tf {
+                std::mem::swap(&mut tn, &mut tf);
+            }
+            if tn.is_nan() || tf.is_nan() {
+                continue;
+            }
+            t0 = t0.max(tn);
+            t1 = t1.min(tf * (1.0 + 4.0 * f32::EPSILON));
+        }
+        if !(t0 <= t1) {
+            return;
+        }
+        let mut stack: Vec<(usize, f32, f32)> = Vec::with_capacity(64);
+        let (mut node, mut tmin, mut tmax) = (0usize, t0, t1);
+        let mut found = f32::INFINITY;
+        loop {
+            if found < tmin {
+                return;
+            }
+            let nd = &self.nodes[node];
+            if nd.axis == 3 {
+                let items = &self.items[nd.a as usize..(nd.a + nd.b) as usize];
+                if let Some(t) = visit(items, tmax) {
+                    found = found.min(t);
+                    if found <= tmax {
+                        return;
+                    }
+                }
+                match stack.pop() {
+                    Some((n, a, b)) => (node, tmin, tmax) = (n, a, b),
+                    None => return,
+                }
+                continue;
+            }
+            let a = nd.axis as usize;
+            let t_plane = (nd.split - ray.origin[a]) * inv[a];
+            let below_first =
+                ray.origin[a] < nd.split || (ray.origin[a] == nd.split && ray.dir[a] <= 0.0);
+            let (first, second) = if below_first {
+                (node + 1, nd.a as usize)
+            } else {
+                (nd.a as usize, node + 1)
+            };
+            if t_plane > tmax || t_plane <= 0.0 || t_plane.is_nan() {
+                node = first;
+            } else if t_plane < tmin {
+                node = second;
+            } else {
+                stack.push((second, t_plane, tmax));
+                node = first;
+                tmax = t_plane;
+            }
+        }
+    }
+}
+
+impl RayQuery for KdTree {
+    fn closest(&self, ray: &Ray) -> Option<Hit> {
+        let s = ShearedRay::new(ray.origin, ray.dir);
+        let mut best: Option<Hit> = None;
+        self.walk(ray, |items, _| {
+            let mut t_best = best.map_or(ray.tmax, |h| h.t);
+            for &i in items {
+                let t = &self.tris[i as usize];
+                if let Some((th, w)) = s.intersect(t[0], t[1], t[2], ray.tmin, t_best) {
+                    t_best = th;
+                    best = Some(Hit {
+                        t: th,
+                        triangle: i,
+                        weights: w,
+                    });
+                }
+            }
+            best.map(|h| h.t)
+        });
+        best
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        let s = ShearedRay::new(ray.origin, ray.dir);
+        let mut hit = false;
+        self.walk(ray, |items, _| {
+            hit = items.iter().any(|&i| {
+                let t = &self.tris[i as usize];
+                s.intersect(t[0], t[1], t[2], ray.tmin, ray.tmax).is_some()
+            });
+            hit.then_some(f32::NEG_INFINITY)
+        });
+        hit
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<KdNode>()
+            + self.items.len() * 4
+            + self.tris.len() * 36
+    }
+
+    fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+}
