@@ -4,8 +4,9 @@
 //! whose stretch of the ray holds a hit.
 //!
 //! Planes are chosen by the surface-area heuristic among 32 candidates per axis (binned
-//! counts of the triangles' boxes, clipped to the node), with a bonus for cutting off empty
-//! space; splitting stops at 8 + 1.3·log₂ N levels, at a few triangles, or when three splits
+//! counts of the triangles' boxes, clipped to the node), then among 32 around the best (a
+//! plane close to a small object in a large node is found in two steps, not a dozen), with a
+//! bonus for cutting off empty space; splitting stops at 8 + 1.3·log₂ N levels, at a few triangles, or when three splits
 //! in a row do not pay. References are capped at [`MAX_REFS_PER_TRIANGLE`]·N + 2²⁰: past
 //! that, nodes become leaves, so memory stays proportional to the scene.
 
@@ -44,8 +45,10 @@ struct Builder<'a> {
     boxes: &'a [Aabb],
     nodes: Vec<KdNode>,
     items: Vec<u32>,
-    budget: usize,
 }
+
+/// Nodes of more than this many references build their two sides in parallel.
+const PARALLEL_BUILD: usize = 16384;
 
 fn area(b: &Aabb) -> f32 {
     let d = (b.max - b.min).max(Vec3::ZERO);
@@ -89,10 +92,15 @@ impl KdTree {
             boxes: &boxes,
             nodes: Vec::new(),
             items: Vec::new(),
-            budget: MAX_REFS_PER_TRIANGLE * n + (1 << 20),
         };
         if n > 0 {
-            b.node(prims, bounds, max_depth, 0);
+            b.node(
+                prims,
+                bounds,
+                max_depth,
+                0,
+                MAX_REFS_PER_TRIANGLE * n + (1 << 20),
+            );
         }
         Ok(KdTree {
             nodes: b.nodes,
@@ -108,6 +116,57 @@ impl KdTree {
 }
 
 impl Builder<'_> {
+    /// The cheapest of 32 planes evenly inside (lo, hi) on axis `a` of the node `bounds`
+    /// (surface area `total`): (cost, position). Boxes starting below a plane count on its
+    /// left, boxes ending at or above it on its right.
+    fn sweep(
+        &self,
+        prims: &[u32],
+        bounds: &Aabb,
+        total: f32,
+        a: usize,
+        lo: f32,
+        hi: f32,
+    ) -> Option<(f32, f32)> {
+        if !(hi > lo) {
+            return None;
+        }
+        let n = prims.len() as u32;
+        // starts[i]: boxes whose low end falls in bin i of (lo, hi), ends[i]: whose high end
+        // does; bin 0 also takes what lies below lo, the last bin what lies above hi.
+        let mut starts = [0u32; CANDIDATES + 1];
+        let mut ends = [0u32; CANDIDATES + 1];
+        let scale = (CANDIDATES + 1) as f32 / (hi - lo);
+        let bin = |x: f32| (((x - lo) * scale).max(0.0) as usize).min(CANDIDATES);
+        for &i in prims {
+            let b = &self.boxes[i as usize];
+            starts[bin(b.min[a])] += 1;
+            ends[bin(b.max[a])] += 1;
+        }
+        let mut best: Option<(f32, f32)> = None;
+        let (mut below, mut ended) = (0u32, 0u32);
+        for k in 1..=CANDIDATES {
+            below += starts[k - 1];
+            ended += ends[k - 1];
+            let (nl, nr) = (below, n - ended);
+            let pos = lo + k as f32 / scale;
+            let (mut l, mut r) = (*bounds, *bounds);
+            l.max[a] = pos;
+            r.min[a] = pos;
+            let bonus = if nl == 0 || nr == 0 {
+                1.0 - EMPTY_BONUS
+            } else {
+                1.0
+            };
+            let cost =
+                TRAVERSAL_COST + bonus * (area(&l) * nl as f32 + area(&r) * nr as f32) / total;
+            if best.is_none_or(|(c, _)| cost < c) {
+                best = Some((cost, pos));
+            }
+        }
+        best
+    }
+
     fn leaf(&mut self, prims: &[u32]) {
         self.nodes.push(KdNode {
             split: 0.0,
@@ -118,57 +177,46 @@ impl Builder<'_> {
         self.items.extend_from_slice(prims);
     }
 
-    fn node(&mut self, prims: Vec<u32>, bounds: Aabb, depth: usize, bad: u32) {
+    /// Builds the subtree of `prims` in `bounds` into this builder, with at most `budget`
+    /// references in its leaves.
+    fn node(&mut self, prims: Vec<u32>, bounds: Aabb, depth: usize, bad: u32, budget: usize) {
         let n = prims.len();
-        if n <= LEAF_SIZE || depth == 0 || self.items.len() + 2 * n > self.budget {
+        if n <= LEAF_SIZE || depth == 0 {
             self.leaf(&prims);
             return;
         }
         let total = area(&bounds).max(f32::MIN_POSITIVE);
         let extent = bounds.max - bounds.min;
-        // Best plane: (cost, axis, position).
+        // Best plane: (cost, axis, position): on each axis the best of 32 planes across the
+        // node, then of 32 planes around the best of those (so that empty space is cut off
+        // close to what it surrounds, however small that is beside the node).
         let mut best: Option<(f32, usize, f32)> = None;
         for a in 0..3 {
             if !(extent[a] > 0.0) {
                 continue;
             }
-            // starts[i]: boxes whose low end falls in bin i; ends[i]: whose high end does.
-            let mut starts = [0u32; CANDIDATES + 1];
-            let mut ends = [0u32; CANDIDATES + 1];
-            let scale = (CANDIDATES + 1) as f32 / extent[a];
-            let bin = |x: f32| (((x - bounds.min[a]) * scale).max(0.0) as usize).min(CANDIDATES);
-            for &i in &prims {
-                let b = &self.boxes[i as usize];
-                starts[bin(b.min[a])] += 1;
-                ends[bin(b.max[a])] += 1;
-            }
-            // Plane k (1..=CANDIDATES) lies at the low edge of bin k: boxes starting below it
-            // are on the left, boxes ending at or above it on the right.
-            let (mut below, mut ended) = (0u32, 0u32);
-            for k in 1..=CANDIDATES {
-                below += starts[k - 1];
-                ended += ends[k - 1];
-                let (nl, nr) = (below, n as u32 - ended);
-                let pos = bounds.min[a] + k as f32 / scale;
-                let (mut l, mut r) = (bounds, bounds);
-                l.max[a] = pos;
-                r.min[a] = pos;
-                let bonus = if nl == 0 || nr == 0 {
-                    1.0 - EMPTY_BONUS
-                } else {
-                    1.0
-                };
-                let cost =
-                    TRAVERSAL_COST + bonus * (area(&l) * nl as f32 + area(&r) * nr as f32) / total;
-                if best.is_none_or(|(c, _, _)| cost < c) {
-                    best = Some((cost, a, pos));
+            if let Some((c, pos)) =
+                self.sweep(&prims, &bounds, total, a, bounds.min[a], bounds.max[a])
+            {
+                if best.is_none_or(|(b, _, _)| c < b) {
+                    best = Some((c, a, pos));
                 }
             }
         }
-        let Some((cost, axis, pos)) = best else {
+        let Some((mut cost, axis, mut pos)) = best else {
             self.leaf(&prims);
             return;
         };
+        let w = extent[axis] / (CANDIDATES + 1) as f32;
+        let (lo, hi) = (
+            (pos - w).max(bounds.min[axis]),
+            (pos + w).min(bounds.max[axis]),
+        );
+        if let Some((f, p)) = self.sweep(&prims, &bounds, total, axis, lo, hi) {
+            if f < cost {
+                (cost, pos) = (f, p);
+            }
+        }
         let mut bad = bad;
         if cost > n as f32 {
             bad += 1;
@@ -187,7 +235,16 @@ impl Builder<'_> {
                 above.push(i);
             }
         }
+        let (nl, nr) = (below.len(), above.len());
+        if nl + nr > budget {
+            // The split's references would not fit this subtree's share.
+            self.leaf(&prims);
+            return;
+        }
         drop(prims);
+        // Each side's share of the budget, in proportion to its references.
+        let budget_l = (budget as u128 * nl as u128 / (nl + nr) as u128) as usize;
+        let budget_r = budget - budget_l;
         let me = self.nodes.len();
         self.nodes.push(KdNode {
             split: pos,
@@ -198,9 +255,35 @@ impl Builder<'_> {
         let (mut lb, mut rb) = (bounds, bounds);
         lb.max[axis] = pos;
         rb.min[axis] = pos;
-        self.node(below, lb, depth - 1, bad);
-        self.nodes[me].a = self.nodes.len() as u32;
-        self.node(above, rb, depth - 1, bad);
+        if n > PARALLEL_BUILD {
+            let sub = |prims: Vec<u32>, b: Aabb, budget: usize| {
+                let mut s = Builder {
+                    boxes: self.boxes,
+                    nodes: Vec::new(),
+                    items: Vec::new(),
+                };
+                s.node(prims, b, depth - 1, bad, budget);
+                s
+            };
+            let (l, r) = rayon::join(|| sub(below, lb, budget_l), || sub(above, rb, budget_r));
+            self.append(l);
+            self.nodes[me].a = self.nodes.len() as u32;
+            self.append(r);
+        } else {
+            self.node(below, lb, depth - 1, bad, budget_l);
+            self.nodes[me].a = self.nodes.len() as u32;
+            self.node(above, rb, depth - 1, bad, budget_r);
+        }
+    }
+
+    /// Appends a subtree built on its own (node and item indices from 0).
+    fn append(&mut self, sub: Builder) {
+        let (nb, ib) = (self.nodes.len() as u32, self.items.len() as u32);
+        self.nodes.extend(sub.nodes.into_iter().map(|mut n| {
+            n.a += if n.axis == 3 { ib } else { nb };
+            n
+        }));
+        self.items.extend(sub.items);
     }
 }
 
