@@ -18,8 +18,9 @@ pub(crate) struct CheckArgs {
     #[arg(long)]
     json: bool,
     /// Also draw the mesh with its problems highlighted: boundary edges red, non-manifold
-    /// edges magenta, non-manifold vertices yellow, inconsistently oriented faces orange; a
-    /// legend of colour swatches with their counts at the top left (in that order).
+    /// edges magenta, non-manifold vertices yellow, inconsistently oriented faces orange,
+    /// faces of self-intersecting pairs cyan; a legend of colour swatches with their counts
+    /// (self-intersections as pairs) at the top left (in that order).
     #[arg(long, value_name = "PNG")]
     pub(crate) render: Option<PathBuf>,
 }
@@ -77,12 +78,14 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
     use tessera::mesh::topology;
     let (all, indexed, separate) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
     let r = topology::report(&all, args.weld);
+    let crossing = tessera::mesh::intersect::self_intersections(&all)?;
     if let Some(out) = &args.render {
-        render_problems(&all, args.weld, out, ctx.clobber)?;
+        render_problems(&all, args.weld, &crossing, out, ctx.clobber)?;
     }
     if args.json {
         let mut j = serde_json::to_value(&r)?;
         j["path"] = args.mesh.display().to_string().into();
+        j["self_intersections"] = crossing.len().into();
         j["memory_indexed_bytes"] = indexed.into();
         j["memory_separate_bytes"] = separate.into();
         println!("{}", serde_json::to_string_pretty(&j)?);
@@ -118,6 +121,10 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         opt(r.genus)
     );
     println!(
+        "  self-intersections {} (pairs of triangles that meet without sharing a corner)",
+        crossing.len()
+    );
+    println!(
         "  watertight {}, manifold {}, manifold with boundary {}, consistently oriented {}, orientable {}",
         yn(r.is_watertight), yn(r.is_manifold), yn(r.is_manifold_with_boundary), yn(r.is_consistently_oriented), yn(r.is_orientable)
     );
@@ -142,6 +149,7 @@ pub(crate) fn repair(args: RepairArgs, ctx: &Ctx) -> Result<()> {
 fn render_problems(
     mesh: &tessera::mesh::Mesh,
     weld: bool,
+    crossing: &[[u32; 2]],
     out: &Path,
     clobber: Clobber,
 ) -> Result<()> {
@@ -151,13 +159,26 @@ fn render_problems(
     tessera::output::Format::from_path(out)?;
     let p = tessera::mesh::topology::problems(mesh, weld);
     let bad: std::collections::HashSet<usize> = p.inconsistent_faces.iter().copied().collect();
-    let part = |keep: bool| tessera::mesh::Mesh {
+    let meeting: std::collections::HashSet<usize> =
+        crossing.iter().flatten().map(|&k| k as usize).collect();
+    // Faces of each kind: 0 plain, 1 inconsistently oriented, 2 self-intersecting (which
+    // wins over orientation).
+    let kind = |k: usize| {
+        if meeting.contains(&k) {
+            2
+        } else if bad.contains(&k) {
+            1
+        } else {
+            0
+        }
+    };
+    let part = |want: u8| tessera::mesh::Mesh {
         positions: mesh.positions.clone(),
         indices: mesh
             .indices
             .iter()
             .enumerate()
-            .filter(|(k, _)| bad.contains(k) == keep)
+            .filter(|(k, _)| kind(*k) == want)
             .map(|(_, t)| *t)
             .collect(),
         ..Default::default()
@@ -170,14 +191,19 @@ fn render_problems(
             ..Default::default()
         })
     };
-    let (red, magenta, yellow, orange) = (
+    let (red, magenta, yellow, orange, cyan) = (
         Vec3::new(0.9, 0.05, 0.05),
         Vec3::new(0.8, 0.0, 0.8),
         Vec3::new(1.0, 0.85, 0.0),
         Vec3::new(1.0, 0.45, 0.05),
+        Vec3::new(0.0, 0.7, 0.85),
     );
     let mut dl = DrawList::default();
-    for (m, c) in [(part(false), Vec3::splat(0.7)), (part(true), orange)] {
+    for (m, c) in [
+        (part(0), Vec3::splat(0.7)),
+        (part(1), orange),
+        (part(2), cyan),
+    ] {
         if !m.indices.is_empty() {
             let mut m = m;
             m.ensure_normals();
@@ -215,8 +241,9 @@ fn render_problems(
         p.nonmanifold_edges.len(),
         p.nonmanifold_vertices.len(),
         p.inconsistent_faces.len(),
+        crossing.len(),
     ];
-    for (k, (&c, n)) in [red, magenta, yellow, orange]
+    for (k, (&c, n)) in [red, magenta, yellow, orange, cyan]
         .iter()
         .zip(counts)
         .enumerate()
@@ -228,8 +255,8 @@ fn render_problems(
     tessera::output::write_frame_with(&frame, out, ColorSpace::Srgb, clobber)
         .with_context(|| format!("cannot write {}", out.display()))?;
     eprintln!(
-        "wrote {}: boundary edges (red) {}, non-manifold edges (magenta) {}, non-manifold vertices (yellow) {}, inconsistently oriented faces (orange) {}",
-        out.display(), counts[0], counts[1], counts[2], counts[3]
+        "wrote {}: boundary edges (red) {}, non-manifold edges (magenta) {}, non-manifold vertices (yellow) {}, inconsistently oriented faces (orange) {}, self-intersecting pairs (cyan faces) {}",
+        out.display(), counts[0], counts[1], counts[2], counts[3], counts[4]
     );
     let _ = Vec4::ZERO;
     Ok(())

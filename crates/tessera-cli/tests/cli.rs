@@ -280,6 +280,66 @@ fn example_scenes_render() {
 }
 
 #[test]
+fn check_counts_self_intersections() {
+    // Two unit cubes (OFF), the second moved by half its size: they cross along a square
+    // ring; each face pair that meets is one self-intersection.
+    let d = scratch("selfx");
+    let cube = |s: f32| -> Vec<String> {
+        (0..8)
+            .map(|k| {
+                let c = |b: usize| if k & b != 0 { 1.0 + s } else { s };
+                format!("{} {} {}", c(1), c(2), c(4))
+            })
+            .collect()
+    };
+    let faces = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut off = String::from("OFF\n16 12 0\n");
+    for v in cube(0.0).into_iter().chain(cube(0.5)) {
+        off += &v;
+        off += "\n";
+    }
+    for base in [0, 8] {
+        for f in faces {
+            off += &format!(
+                "4 {} {} {} {}\n",
+                f[0] + base,
+                f[1] + base,
+                f[2] + base,
+                f[3] + base
+            );
+        }
+    }
+    let path = d.join("two_cubes.off");
+    std::fs::write(&path, off).unwrap();
+    let o = tessera(&["check", path.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let n = j["self_intersections"].as_u64().unwrap();
+    // Three faces of each cube pass through the other, each a quad of two triangles, and
+    // each meets two or more triangles of the other cube.
+    assert!(n >= 12, "{j}");
+    let png = d.join("selfx.png");
+    let o = tessera(&[
+        "check",
+        path.to_str().unwrap(),
+        "--render",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&o).contains(&format!("self-intersecting pairs (cyan faces) {n}")),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn check_reports_topology_as_json() {
     let cube = models().join("OFF/Cube.off");
     let o = tessera(&["check", cube.to_str().unwrap(), "--weld", "--json"]);
@@ -294,6 +354,7 @@ fn check_reports_topology_as_json() {
         ("is_manifold", true.into()),
         ("is_watertight", true.into()),
         ("boundary_loops", 0.into()),
+        ("self_intersections", 0.into()),
         ("path", cube.to_str().unwrap().into()),
     ] {
         assert_eq!(j[field], value, "{field} in {j}");

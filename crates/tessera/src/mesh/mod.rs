@@ -5,6 +5,7 @@ pub mod adjacency;
 pub mod displace;
 pub mod generate;
 pub mod halfedge;
+pub mod intersect;
 pub mod repair;
 pub mod separate;
 pub mod tangents;

@@ -87,6 +87,12 @@ impl Bvh {
         Ok(build::build(triangles))
     }
 
+    /// Calls `visit(i)` for every triangle i (its index in the list the hierarchy was built
+    /// from) whose bounding box meets `query`.
+    pub fn overlapping(&self, query: &Aabb, mut visit: impl FnMut(u32)) {
+        traverse::overlapping(self, query, |k| visit(self.ids[k]))
+    }
+
     /// Inner nodes.
     pub fn node_count(&self) -> usize {
         self.nodes.len()

@@ -181,3 +181,51 @@ pub(super) fn occluded(bvh: &Bvh, ray: &Ray) -> bool {
     }
     false
 }
+
+/// Calls `visit` with the index of every triangle whose box meets `query` (boxes touching
+/// count), in no particular order.
+pub(super) fn overlapping(bvh: &Bvh, query: &crate::math::Aabb, mut visit: impl FnMut(usize)) {
+    if bvh.root == Child::EMPTY {
+        return;
+    }
+    let lo = [
+        f32x4::splat(query.min.x),
+        f32x4::splat(query.min.y),
+        f32x4::splat(query.min.z),
+    ];
+    let hi = [
+        f32x4::splat(query.max.x),
+        f32x4::splat(query.max.y),
+        f32x4::splat(query.max.z),
+    ];
+    let mut stack = [0u32; STACK];
+    stack[0] = bvh.root;
+    let mut sp = 1;
+    while sp > 0 {
+        sp -= 1;
+        let c = stack[sp];
+        if Child::is_leaf(c) {
+            let (first, count) = Child::range(c);
+            for i in first..first + count {
+                let t = &bvh.tris[i];
+                let (tl, th) = (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]));
+                if tl.cmple(query.max).all() && th.cmpge(query.min).all() {
+                    visit(i);
+                }
+            }
+            continue;
+        }
+        let b = &bvh.nodes[c as usize].bounds;
+        let mut m = 0xF;
+        for a in 0..3 {
+            m &= b[a].simd_le(hi[a]).to_bitmask() & b[a + 3].simd_ge(lo[a]).to_bitmask();
+        }
+        let child = &bvh.nodes[c as usize].child;
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            stack[sp] = child[k];
+            sp += 1;
+        }
+    }
+}
