@@ -112,6 +112,11 @@ pub(crate) struct RenderArgs {
     /// The ray tracer's deepest chain of mirror reflections, 0 to 64 [default: 4].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=64))]
     max_depth: Option<u32>,
+    /// The ray tracer's environment lighting: 0 uses the environment's SH irradiance (as the
+    /// rasterizer does); N > 0 integrates it by Monte Carlo with N shadow rays a shading point,
+    /// so the scene's own occlusion of the sky is seen [default: 0].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=65536))]
+    env_samples: Option<u32>,
     /// Seed of the ray tracer's sample jitter (the image is the same for the same seed)
     /// [default: 0].
     #[arg(long)]
@@ -252,6 +257,9 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     }
     if let Some(d) = args.max_depth {
         s.max_depth = d;
+    }
+    if let Some(n) = args.env_samples {
+        s.env_samples = n;
     }
     if let Some(seed) = args.seed {
         s.seed = seed;

@@ -10,10 +10,15 @@
 //! Tiles are traced in parallel and each sample depends only on its position, so the image is
 //! the same for any number of threads.
 //!
+//! Environment light: by default the SH irradiance the rasterizer uses; with
+//! [`RenderSettings::env_samples`] above 0, Monte Carlo integration with shadow rays
+//! ([`environment`]), so the scene's own shadowing of the sky is seen.
+//!
 //! Not yet in this backend: lines (silhouettes, creases; the rasterizer draws them), face
 //! culling and screen-space (affine) interpolation, which are the rasterizer's own.
 
 pub mod camera;
+mod environment;
 pub mod primary;
 pub(crate) mod scene;
 mod trace;
@@ -108,7 +113,8 @@ fn trace_tile(scene: &TraceScene, ti: usize, tiles_x: usize, n: u32, out: &mut T
                     let (sx, sy) = (px * n + i, py * n + j);
                     let (jx, jy) = jitter(s.seed, sx, sy, n);
                     let rd = scene.view.camera_ray(sx as f32 + jx, sy as f32 + jy);
-                    let c = scene.radiance(&rd, 0, &mut texels);
+                    let key = s.seed ^ ((sx as u64) << 32 | sy as u64);
+                    let c = scene.radiance(&rd, 0, key, &mut texels);
                     if n == 1 {
                         sum = c;
                     } else {

@@ -38,6 +38,8 @@ pub(crate) struct TraceScene<'a> {
     pub(crate) shadowed: Vec<bool>,
     /// The scene's size (the radius of its bounds), for offsetting rays off surfaces.
     pub(crate) scale: f32,
+    /// The environment's luminance distribution, when its light is integrated by sampling.
+    pub(crate) env_sampler: Option<super::environment::EnvSampler>,
 }
 
 impl<'a> TraceScene<'a> {
@@ -81,7 +83,14 @@ impl<'a> TraceScene<'a> {
         } else {
             b.radius().max(1e-20)
         };
+        let env_sampler = match dl.environment.as_deref() {
+            Some(env) if env.diffuse && s.env_samples > 0 => {
+                Some(super::environment::EnvSampler::new(env))
+            }
+            _ => None,
+        };
         Ok(TraceScene {
+            env_sampler,
             dl,
             s,
             view,

@@ -254,3 +254,102 @@ fn every_spatial_structure_gives_the_same_image() {
         assert!(got.pixels == want.pixels, "{accel} gives another image");
     }
 }
+
+/// A uniform white environment of radiance 1, lighting diffusely, not drawn behind.
+fn white_environment() -> crate::texture::Environment {
+    use crate::texture::{DownsampleFilter, EnvImage, Environment, MipMap, Sampler, Texture, Wrap};
+    let tex = Texture::new(16, 8, vec![Vec4::ONE; 16 * 8]);
+    let mip = MipMap::new(
+        tex,
+        DownsampleFilter::Box,
+        (Wrap::Repeat, Wrap::ClampToEdge),
+    );
+    let mut env = Environment::new(
+        EnvImage::LatLong(Arc::new(mip)),
+        Sampler::default(),
+        crate::math::Mat3::IDENTITY,
+        1.0,
+    );
+    env.background = false;
+    env
+}
+
+#[test]
+fn monte_carlo_environment_light_sees_what_hides_the_sky() {
+    // A white Lambert floor under a uniform sky of radiance 1 has E = π, so its colour is 1;
+    // a sphere of radius r floating with its centre at height h straight above a floor point
+    // hides a cap of the sky whose cosine-weighted share is (r/h)² (the form factor of a
+    // sphere over a facing patch), leaving 1 − (r/h)² there. The SH irradiance knows no
+    // occlusion: 1 everywhere.
+    let (r, h) = (0.5f32, 1.0f32);
+    let white = Arc::new(Material {
+        model: ShadingModel::Lambert,
+        base_color: Vec4::ONE,
+        ..Default::default()
+    });
+    let floor = Instance::new(
+        Arc::new(generate::plane(200.0, 1, 1.0)),
+        white.clone(),
+        Mat4::IDENTITY,
+    );
+    let ball = Instance::new(
+        Arc::new(generate::uv_sphere(r, 192, 96)),
+        white,
+        Mat4::from_translation(Vec3::new(0.0, h, 0.0)),
+    );
+    let dl = DrawList {
+        instances: vec![floor, ball],
+        environment: Some(Arc::new(white_environment())),
+        ..Default::default()
+    };
+    // Looking straight up at the floor point under the ball would need a camera under the
+    // floor; look down from beside, at the floor point below the ball's centre, through the
+    // gap below the ball (a narrow view, so the centre pixel is that point).
+    let eye = Vec3::new(3.0, 0.05, 0.0);
+    let camera = PlacedCamera {
+        camera: Camera::perspective(0.01, 0.01, None),
+        world_from_camera: look_at(eye, Vec3::ZERO, Vec3::Y),
+    };
+    let s = RenderSettings {
+        width: 9,
+        height: 9,
+        ambient: Vec3::ZERO,
+        background: Vec3::ZERO,
+        backend: Backend::Raytrace,
+        env_samples: 4096,
+        ..Default::default()
+    };
+    let (frame, _) = render(&dl, &camera, &s, None).unwrap();
+    let under = frame.pixel(4, 4).x;
+    let want = 1.0 - (r / h).powi(2);
+    assert!(
+        (under - want).abs() < 0.02,
+        "under the ball {under}, expected {want}"
+    );
+    // Far from the ball the whole sky is seen.
+    let far = PlacedCamera {
+        camera: Camera::perspective(0.01, 0.01, None),
+        world_from_camera: look_at(
+            Vec3::new(40.0, 2.0, 30.0),
+            Vec3::new(40.0, 0.0, 31.0),
+            Vec3::Y,
+        ),
+    };
+    let (frame, _) = render(&dl, &far, &s, None).unwrap();
+    assert!(
+        (frame.pixel(4, 4).x - 1.0).abs() < 0.02,
+        "open floor {}",
+        frame.pixel(4, 4)
+    );
+    // Without samples, the SH irradiance: 1 under the ball too.
+    let sh = RenderSettings {
+        env_samples: 0,
+        ..s
+    };
+    let (frame, _) = render(&dl, &camera, &sh, None).unwrap();
+    assert!(
+        (frame.pixel(4, 4).x - 1.0).abs() < 0.01,
+        "SH under the ball {}",
+        frame.pixel(4, 4)
+    );
+}

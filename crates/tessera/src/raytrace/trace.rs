@@ -10,11 +10,12 @@ use crate::math::{Color, Vec3};
 use crate::raster::vertex::var;
 use crate::render::fragment::Fragment;
 use crate::scene::light::LightKind;
-use crate::shading::{shade, Lighting, ReflectionQuery, ShadowQuery, SurfacePoint};
+use crate::shading::{shade, EnvironmentQuery, Lighting, ShadowQuery, SurfacePoint};
 
 impl TraceScene<'_> {
-    /// The light arriving along `rd` (a camera ray if `depth` is 0, else a reflected one).
-    pub(crate) fn radiance(&self, rd: &RayDiff, depth: u32, texels: &mut u64) -> Color {
+    /// The light arriving along `rd` (a camera ray if `depth` is 0, else a reflected one);
+    /// `key` identifies the sample, for the random choices made along the way.
+    pub(crate) fn radiance(&self, rd: &RayDiff, depth: u32, key: u64, texels: &mut u64) -> Color {
         match self.accel.closest(&rd.ray) {
             Some(hit) => {
                 let sp = self.surface_point(rd, &hit);
@@ -23,7 +24,11 @@ impl TraceScene<'_> {
                     ambient: self.s.ambient,
                     environment: self.dl.environment.as_deref(),
                     shadows: &ShadowRays(self),
-                    reflections: &Reflections { scene: self, depth },
+                    environment_query: &Traced {
+                        scene: self,
+                        depth,
+                        key,
+                    },
                 };
                 shade(&sp, &lighting, texels)
             }
@@ -137,14 +142,16 @@ impl ShadowQuery for ShadowRays<'_> {
     }
 }
 
-/// Mirror reflections by recursive rays, up to the frame's depth; past it the reflection
-/// falls back on the environment, as in the rasterizer.
-struct Reflections<'a> {
+/// Mirror reflections by recursive rays, up to the frame's depth (past it the reflection
+/// falls back on the environment, as in the rasterizer), and the environment's irradiance by
+/// Monte Carlo integration with shadow rays when the frame asks for samples.
+struct Traced<'a> {
     scene: &'a TraceScene<'a>,
     depth: u32,
+    key: u64,
 }
 
-impl ReflectionQuery for Reflections<'_> {
+impl EnvironmentQuery for Traced<'_> {
     fn reflected(
         &self,
         sp: &SurfacePoint,
@@ -171,7 +178,36 @@ impl ReflectionQuery for Reflections<'_> {
             dddx: drx,
             dddy: dry,
         };
-        Some(scene.radiance(&rd, self.depth + 1, texels))
+        let key = self.key.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ (self.depth as u64 + 1);
+        Some(scene.radiance(&rd, self.depth + 1, key, texels))
+    }
+
+    fn irradiance(&self, sp: &SurfacePoint, n: Vec3) -> Option<Color> {
+        let scene = self.scene;
+        let (env, sampler) = (
+            scene.dl.environment.as_deref()?,
+            scene.env_sampler.as_ref()?,
+        );
+        let g = sp.geometric_normal;
+        let offset = scene.offset(sp.p);
+        let key = self.key ^ (0xE7A1_u64 << 48) ^ self.depth as u64;
+        Some(super::environment::irradiance(
+            env,
+            sampler,
+            n,
+            scene.s.env_samples,
+            key,
+            |d| {
+                let side = if g.dot(d) >= 0.0 { g } else { -g };
+                let ray = Ray {
+                    origin: sp.p + side * offset,
+                    dir: d,
+                    tmin: 0.0,
+                    tmax: f32::INFINITY,
+                };
+                !scene.accel.occluded(&ray)
+            },
+        ))
     }
 
     #[inline]

@@ -37,7 +37,9 @@ pub use crate::output::Frame;
 pub use crate::shading::maps::surface_derivatives;
 pub use crate::shading::NormalMode;
 pub use fragment::Fragment;
-pub use settings::{Backend, RenderSettings, RenderStats, MAX_DEPTH, MAX_SAMPLES, MAX_SIDE, TILE};
+pub use settings::{
+    Backend, RenderSettings, RenderStats, MAX_DEPTH, MAX_ENV_SAMPLES, MAX_SAMPLES, MAX_SIDE, TILE,
+};
 
 pub(crate) use rows::split_into_tiles;
 use rows::{FramePixels, TileRows};

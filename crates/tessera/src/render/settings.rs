@@ -62,6 +62,11 @@ pub struct RenderSettings {
     /// The ray tracer's deepest chain of mirror reflections (default 4: a primary ray and four
     /// bounces); past it a reflection looks up the environment, as the rasterizer's do.
     pub max_depth: u32,
+    /// The ray tracer's environment lighting: 0 (the default) uses the environment's SH
+    /// irradiance, as the rasterizer does; N > 0 integrates it by Monte Carlo with N shadow
+    /// rays a shading point (importance-sampled, stratified), so the scene's own occlusion
+    /// of the environment is seen.
+    pub env_samples: u32,
     /// Seeds the ray tracer's random choices (the jitter of its stratified samples), so that
     /// an image is the same on every run and for any number of threads (default 0).
     pub seed: u64,
@@ -93,6 +98,7 @@ impl Default for RenderSettings {
             backend: Backend::Raster,
             accel: crate::accel::AccelKind::Bvh,
             max_depth: 4,
+            env_samples: 0,
             seed: 0,
             run_shaders: true,
         }
@@ -104,6 +110,8 @@ impl Default for RenderSettings {
 pub const MAX_SAMPLES: u64 = 1 << 28;
 /// The most samples on one side of the sample grid (keeps fixed-point coordinates in range).
 pub const MAX_SIDE: u64 = 32768;
+/// The most environment samples a shading point may take.
+pub const MAX_ENV_SAMPLES: u32 = 1 << 16;
 /// The deepest chain of traced reflections a frame may ask for.
 pub const MAX_DEPTH: u32 = 64;
 /// Tile side in pixels.
@@ -150,6 +158,12 @@ impl RenderSettings {
             return Err(Error::Parameter(format!(
                 "the reflection depth is at most {MAX_DEPTH}, got {}",
                 self.max_depth
+            )));
+        }
+        if self.env_samples > MAX_ENV_SAMPLES {
+            return Err(Error::Parameter(format!(
+                "environment samples are at most {MAX_ENV_SAMPLES}, got {}",
+                self.env_samples
             )));
         }
         if self.threads == Some(0) {

@@ -160,7 +160,7 @@ fn shade_samples(
         ambient: ctx.s.ambient,
         environment: ctx.dl.environment.as_deref(),
         shadows: &ctx.shadows,
-        reflections: &crate::shading::EnvironmentReflections,
+        environment_query: &crate::shading::EnvironmentOnly,
     };
     let sky = match &ctx.dl.environment {
         Some(env) if env.background => Some(env),

@@ -8,8 +8,8 @@ use super::maps::{
     apply_bump, apply_normal_map, eval_param, procedural_point, sample_binding, scalar,
 };
 use super::{
-    combine, gooch, light_terms_shadowed, reflect, LightTerms, Lighting, NormalMode,
-    ReflectionQuery, ShadingModel, ShadowQuery, SurfacePoint,
+    combine, gooch, light_terms_shadowed, reflect, EnvironmentQuery, LightTerms, Lighting,
+    NormalMode, ShadingModel, ShadowQuery, SurfacePoint,
 };
 use crate::math::{Color, Vec3};
 use crate::scene::material::{
@@ -18,7 +18,7 @@ use crate::scene::material::{
 
 /// The colour of surface point `sp` under `lighting`; `texels` counts the texels read.
 #[inline(always)]
-pub fn shade<S: ShadowQuery, R: ReflectionQuery>(
+pub fn shade<S: ShadowQuery, R: EnvironmentQuery>(
     sp: &SurfacePoint,
     lighting: &Lighting<S, R>,
     texels: &mut u64,
@@ -146,19 +146,23 @@ pub fn shade<S: ShadowQuery, R: ReflectionQuery>(
     // Diffuse light from the whole environment: Lambert's E(n)/π (a uniform environment of
     // radiance L adds L, like an ambient term of L).
     if let Some(env) = env.filter(|e| e.diffuse) {
-        t.diffuse += env.irradiance(n) * std::f32::consts::FRAC_1_PI;
+        let e_n = lighting
+            .environment_query
+            .irradiance(sp, n)
+            .unwrap_or_else(|| env.irradiance(n));
+        t.diffuse += e_n * std::f32::consts::FRAC_1_PI;
     }
     // Mirror reflection (§11.4.5): c += k_m · L(r), r the view direction mirrored about n.
     // L is the reflected ray's light where the backend traces it, else the environment's
     // (reflection mapping), filtered over the footprint of r (or blurred to the lobe of p).
-    if mat.reflectivity != Vec3::ZERO && (env.is_some() || lighting.reflections.traces()) {
+    if mat.reflectivity != Vec3::ZERO && (env.is_some() || lighting.environment_query.traces()) {
         let r = reflect(e, n);
         let light = if mat.glossy_reflection {
             env.map(|env| env.glossy(r, shininess, texels))
         } else {
             let (drx, dry) = reflection_derivatives(sp, n, flip);
             lighting
-                .reflections
+                .environment_query
                 .reflected(sp, r, drx, dry, texels)
                 .or_else(|| env.map(|env| env.lookup(r, drx, dry, texels)))
         };

@@ -16,7 +16,7 @@ mod surface;
 pub use material::{shade, vertex_light};
 pub use model::{NormalMode, ShadingModel};
 pub use surface::{
-    EnvironmentReflections, Lighting, ReflectionQuery, ShadowQuery, SurfaceNeeds, SurfacePoint,
+    EnvironmentOnly, EnvironmentQuery, Lighting, ShadowQuery, SurfaceNeeds, SurfacePoint,
     Unshadowed, UvSet,
 };
 

@@ -159,10 +159,12 @@ impl ShadowQuery for Unshadowed {
     }
 }
 
-/// Where the light of a mirror reflection comes from: the rasterizer looks it up in the
-/// environment (reflection mapping, §11.4.5); a ray tracer traces the reflected ray into the
-/// scene (the text's `trace_ray`).
-pub trait ReflectionQuery {
+/// How the light that reaches a point along directions (rather than from the lights) is
+/// found: what a mirror sees, and the environment's diffuse light. The rasterizer looks both
+/// up in the environment (reflection mapping and SH irradiance, §11.4.5); a ray tracer traces
+/// the reflected ray into the scene (the text's `trace_ray`) and may integrate the
+/// environment's light with shadow rays (Monte Carlo environment lighting).
+pub trait EnvironmentQuery {
     /// The light reaching `sp` from direction r (unit, away from the surface), with drx, dry
     /// its derivatives per sample step; None: the environment's, if there is one.
     fn reflected(
@@ -173,17 +175,24 @@ pub trait ReflectionQuery {
         dry: Vec3,
         texels: &mut u64,
     ) -> Option<Color>;
+    /// The environment's irradiance E(n) at `sp` for the facing normal n, with what hides
+    /// the environment taken into account; None: the environment's own (unoccluded) E(n).
+    fn irradiance(&self, sp: &SurfacePoint, n: Vec3) -> Option<Color>;
     /// Whether this reflects the scene itself (then reflective materials reflect even with
     /// no environment around).
     fn traces(&self) -> bool;
 }
 
-/// Reflection mapping only: reflected light is the environment's.
-pub struct EnvironmentReflections;
+/// The environment only: reflected light is looked up in it, irradiance is its own.
+pub struct EnvironmentOnly;
 
-impl ReflectionQuery for EnvironmentReflections {
+impl EnvironmentQuery for EnvironmentOnly {
     #[inline]
     fn reflected(&self, _: &SurfacePoint, _: Vec3, _: Vec3, _: Vec3, _: &mut u64) -> Option<Color> {
+        None
+    }
+    #[inline]
+    fn irradiance(&self, _: &SurfacePoint, _: Vec3) -> Option<Color> {
         None
     }
     #[inline]
@@ -193,11 +202,11 @@ impl ReflectionQuery for EnvironmentReflections {
 }
 
 /// The light a surface point is shaded with.
-pub struct Lighting<'a, S: ShadowQuery, R: ReflectionQuery = EnvironmentReflections> {
+pub struct Lighting<'a, S: ShadowQuery, R: EnvironmentQuery = EnvironmentOnly> {
     pub lights: &'a [Light],
     /// The ambient light c_a of Eq. 10.9.
     pub ambient: Color,
     pub environment: Option<&'a Environment>,
     pub shadows: &'a S,
-    pub reflections: &'a R,
+    pub environment_query: &'a R,
 }

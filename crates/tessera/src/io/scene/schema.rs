@@ -61,6 +61,8 @@ pub(super) struct RenderSection {
     pub(super) max_depth: Option<u32>,
     /// "bvh", "grid" or "kdtree".
     pub(super) accel: Option<String>,
+    /// The ray tracer's environment samples a shading point (0: SH irradiance).
+    pub(super) env_samples: Option<u32>,
     /// The ray tracer's jitter seed.
     pub(super) seed: Option<u64>,
 }

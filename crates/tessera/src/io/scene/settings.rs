@@ -61,6 +61,16 @@ pub(super) fn render_settings(
         }
         s.max_depth = d;
     }
+    if let Some(n) = r.env_samples {
+        if n > crate::render::MAX_ENV_SAMPLES {
+            return Err(Error::Invalid {
+                path: name.to_path_buf(),
+                element: "render.env_samples".into(),
+                problem: format!("is {n}; it is at most {}", crate::render::MAX_ENV_SAMPLES),
+            });
+        }
+        s.env_samples = n;
+    }
     if let Some(seed) = r.seed {
         s.seed = seed;
     }
