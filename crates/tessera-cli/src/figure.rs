@@ -22,6 +22,9 @@ pub(crate) struct FigureArgs {
     /// Maximum anisotropy of the aniso and EWA filters.
     #[arg(long, default_value_t = 16.0)]
     max_aniso: f32,
+    /// Renderer: raster or raytrace (footprints from ray differentials) [default: raster].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(tessera::render::Backend))]
+    backend: Option<tessera::render::Backend>,
     /// Also time trilinear and aniso with tiled texel storage against the row-major default.
     #[arg(long)]
     layouts: bool,
@@ -53,11 +56,12 @@ pub(crate) fn figure(args: FigureArgs, ctx: &Ctx) -> Result<()> {
         filters.len(),
         args.frames + 1
     );
-    let results = grazing::evaluate(
+    let results = grazing::evaluate_with(
         &filters,
         args.frames,
         args.max_aniso,
         Layout::RowMajor, // the scene file's (and the library's) default
+        args.backend.unwrap_or_default(),
         &reference,
     )?;
     let (w, h) = (grazing::WIDTH, grazing::HEIGHT);

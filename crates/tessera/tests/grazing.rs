@@ -54,3 +54,40 @@ fn filters_against_the_exact_average() {
         "layouts differ"
     );
 }
+
+#[test]
+fn the_ray_tracer_filters_score_as_the_rasterizer_does() {
+    // The footprints from ray differentials are the rasterizer's Jacobian: each filter scores
+    // within 0.05 dB of the rasterizer's against the exact average.
+    let reference = grazing::exact_reference(grazing::WIDTH, grazing::HEIGHT);
+    let filters = [
+        Filter::Nearest,
+        Filter::Bilinear,
+        Filter::Trilinear,
+        Filter::Anisotropic,
+        Filter::Ewa,
+    ];
+    let raster = grazing::evaluate(&filters, 0, 16.0, Layout::RowMajor, &reference).unwrap();
+    let rays = grazing::evaluate_with(
+        &filters,
+        0,
+        16.0,
+        Layout::RowMajor,
+        tessera::render::Backend::Raytrace,
+        &reference,
+    )
+    .unwrap();
+    let mut report = Vec::new();
+    for (a, b) in raster.iter().zip(&rays) {
+        report.push(format!(
+            "{}: raster {:.2} dB, ray tracer {:.2} dB",
+            a.filter, a.psnr_whole, b.psnr_whole
+        ));
+    }
+    let report = report.join("; ");
+    eprintln!("{report}");
+    for (a, b) in raster.iter().zip(&rays) {
+        assert!((a.psnr_whole - b.psnr_whole).abs() < 0.05, "{report}");
+        assert!((a.psnr_far - b.psnr_far).abs() < 0.05, "{report}");
+    }
+}

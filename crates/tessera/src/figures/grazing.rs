@@ -331,10 +331,31 @@ pub fn evaluate(
     layout: crate::texture::Layout,
     reference: &[f64],
 ) -> crate::Result<Vec<FilterResult>> {
+    evaluate_with(
+        filters,
+        frames,
+        max_aniso,
+        layout,
+        crate::render::Backend::Raster,
+        reference,
+    )
+}
+
+/// [`evaluate`] with the given backend (the ray tracer's footprints come from its ray
+/// differentials).
+pub fn evaluate_with(
+    filters: &[crate::texture::Filter],
+    frames: usize,
+    max_aniso: f32,
+    layout: crate::texture::Layout,
+    backend: crate::render::Backend,
+    reference: &[f64],
+) -> crate::Result<Vec<FilterResult>> {
     use std::time::Instant;
     let sc = scene(layout)?;
     let settings = |f| {
         let mut s = sc.settings.clone();
+        s.backend = backend;
         s.filter_override = Some(f);
         s.max_aniso = Some(max_aniso);
         s
