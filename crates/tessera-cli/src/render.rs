@@ -11,7 +11,7 @@ use tessera::io::scene::{load_scene_file, scene_from_model, SceneDescription};
 use tessera::io::Limits;
 use tessera::output::ColorSpace;
 use tessera::raster::{Cull, Interpolation};
-use tessera::render::{Backend, NormalMode};
+use tessera::render::{Backend, NormalMode, Visibility};
 use tessera::scene::ShadingModel;
 use tessera::texture::Filter;
 
@@ -105,6 +105,10 @@ pub(crate) struct RenderArgs {
     /// traced mirror reflections) [default: raster].
     #[arg(long, ignore_case = true, value_parser = mode_parser!(Backend))]
     backend: Option<Backend>,
+    /// The rasterizer's hidden-surface removal: zbuffer, or bsp (a BSP tree drawn back to
+    /// front without a depth test: the painter's algorithm) [default: zbuffer].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(Visibility))]
+    visibility: Option<Visibility>,
     /// The ray tracer's spatial structure: bvh, grid or kdtree; each gives the same image
     /// [default: bvh].
     #[arg(long, ignore_case = true, value_parser = mode_parser!(AccelKind))]
@@ -254,6 +258,9 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     }
     if let Some(a) = args.accel {
         s.accel = a;
+    }
+    if let Some(v) = args.visibility {
+        s.visibility = v;
     }
     if let Some(d) = args.max_depth {
         s.max_depth = d;

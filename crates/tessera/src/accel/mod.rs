@@ -4,6 +4,7 @@
 //!
 //! The ray tracer ([`crate::raytrace`]) renders with them.
 
+pub mod bsp;
 pub mod bvh;
 pub mod grid;
 pub mod kdtree;

@@ -118,8 +118,11 @@ fn depth_test(d: &mut f32, id: &mut u32, z: f32, t: u32) {
 /// that of one sample of the row's tail. Eight samples at a time with blends and whole stores
 /// (the compiler's own vectorisation of [`depth_test`] uses masked stores, slow on AMD's Zen);
 /// the same values.
+///
+/// Without `DEPTH_TEST` (painter's order) every covered sample takes the triangle: the last
+/// drawn wins, and the depth is written for what is drawn over the surfaces afterwards.
 #[inline(always)]
-fn depth_row(
+fn depth_row<const DEPTH_TEST: bool>(
     d: &mut [f32],
     id: &mut [u32],
     (z0, dzdx): (f64, f64),
@@ -139,7 +142,11 @@ fn depth_row(
         let old = f32x8::from(old);
         // Opaque to the optimiser, which would otherwise turn the blends and stores below back
         // into masked stores.
-        let closer = std::hint::black_box(z.simd_lt(old) & cov);
+        let closer = if DEPTH_TEST {
+            std::hint::black_box(z.simd_lt(old) & cov)
+        } else {
+            std::hint::black_box(cov)
+        };
         dk.copy_from_slice(&closer.select(z, old).to_array());
         let ids: [i32; LANES] = std::array::from_fn(|k| ik[k] as i32);
         let closer_i = closer.to_bits().cast_signed();
@@ -153,7 +160,12 @@ fn depth_row(
     }
     for k in i..n {
         if cover1(k) {
-            depth_test(&mut d[k], &mut id[k], (z0 + dzdx * k as f64) as f32, t);
+            let z = (z0 + dzdx * k as f64) as f32;
+            if DEPTH_TEST {
+                depth_test(&mut d[k], &mut id[k], z, t);
+            } else {
+                (d[k], id[k]) = (z, t);
+            }
         }
     }
 }
@@ -162,7 +174,7 @@ fn depth_row(
 /// triangle `t`, each sample's coverage tested only when `test_edges`.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn fill(
+fn fill<const DEPTH_TEST: bool>(
     r: Rect,
     tri: &SetupTri,
     t: u32,
@@ -205,10 +217,10 @@ fn fill(
                 let at = [0, 1, 2].map(|k| e[k] + i as i64 * dex[k]);
                 tri.covers(&at)
             };
-            depth_row(d, id, (z0, plane.dzdx), t, cover8, cover1);
+            depth_row::<DEPTH_TEST>(d, id, (z0, plane.dzdx), t, cover8, cover1);
         } else {
             let all = f32x8::from_bits(i32x8::splat(-1).cast_unsigned());
-            depth_row(d, id, (z0, plane.dzdx), t, |_| all, |_| true);
+            depth_row::<DEPTH_TEST>(d, id, (z0, plane.dzdx), t, |_| all, |_| true);
         }
         row_e[0] += dey[0];
         row_e[1] += dey[1];
@@ -242,6 +254,19 @@ pub fn rasterize_tile<T: TriangleSource + ?Sized>(
     depth: &mut [f32],
     ids: &mut [u32],
 ) {
+    rasterize_tile_with::<T, true>(r, tris, bin, depth, ids)
+}
+
+/// [`rasterize_tile`] with the depth test LESS (`DEPTH_TEST`) or without it, for triangles
+/// given in painter's order (back to front: [`crate::accel::bsp`]), where the last triangle
+/// drawn over a sample is the one seen.
+pub fn rasterize_tile_with<T: TriangleSource + ?Sized, const DEPTH_TEST: bool>(
+    r: Rect,
+    tris: &T,
+    bin: &[u32],
+    depth: &mut [f32],
+    ids: &mut [u32],
+) {
     for &t in bin {
         let tri = tris.triangle(t);
         let x0 = tri.bbox[0].max(r.x0);
@@ -255,12 +280,14 @@ pub fn rasterize_tile<T: TriangleSource + ?Sized>(
         if x1 - x0 < BLOCK && y1 - y0 < BLOCK {
             // A box no bigger than a block (most triangles of a dense mesh): classifying it
             // costs about what testing its samples does.
-            fill(r, tri, t, &plane, (x0, y0, x1, y1), true, depth, ids);
+            fill::<DEPTH_TEST>(r, tri, t, &plane, (x0, y0, x1, y1), true, depth, ids);
             continue;
         }
         match classify(tri, x0, y0, x1, y1) {
             Cover::None => {}
-            Cover::All => fill(r, tri, t, &plane, (x0, y0, x1, y1), false, depth, ids),
+            Cover::All => {
+                fill::<DEPTH_TEST>(r, tri, t, &plane, (x0, y0, x1, y1), false, depth, ids)
+            }
             Cover::Some => {
                 // Blocks of the tile's 8×8 grid that meet the box.
                 let gx = |x: i32| r.x0 + (x - r.x0).div_euclid(BLOCK) * BLOCK;
@@ -274,8 +301,12 @@ pub fn rasterize_tile<T: TriangleSource + ?Sized>(
                         let rect = (rx0, ry0, rx1, ry1);
                         match classify(tri, rx0, ry0, rx1, ry1) {
                             Cover::None => {}
-                            Cover::All => fill(r, tri, t, &plane, rect, false, depth, ids),
-                            Cover::Some => fill(r, tri, t, &plane, rect, true, depth, ids),
+                            Cover::All => {
+                                fill::<DEPTH_TEST>(r, tri, t, &plane, rect, false, depth, ids)
+                            }
+                            Cover::Some => {
+                                fill::<DEPTH_TEST>(r, tri, t, &plane, rect, true, depth, ids)
+                            }
                         }
                         bx += BLOCK;
                     }

@@ -38,14 +38,15 @@ pub use crate::shading::maps::surface_derivatives;
 pub use crate::shading::NormalMode;
 pub use fragment::Fragment;
 pub use settings::{
-    Backend, RenderSettings, RenderStats, MAX_DEPTH, MAX_ENV_SAMPLES, MAX_SAMPLES, MAX_SIDE, TILE,
+    Backend, RenderSettings, RenderStats, Visibility, MAX_DEPTH, MAX_ENV_SAMPLES, MAX_SAMPLES,
+    MAX_SIDE, TILE,
 };
 
 pub(crate) use rows::split_into_tiles;
 use rows::{FramePixels, TileRows};
 pub(crate) use setup::{
-    bin_triangles, put_scratch, setup_triangles, take_scratch, tile_rect, SHADOW_SCRATCH,
-    VERTEX_SCRATCH,
+    bin_triangles, put_scratch, setup_listed, setup_triangles, take_scratch, tile_rect,
+    SHADOW_SCRATCH, VERTEX_SCRATCH,
 };
 use tile::{shade_tile, ShadeCtx};
 use view::View;
@@ -72,6 +73,41 @@ pub(crate) fn resolve_materials(dl: &DrawList, s: &RenderSettings) -> Vec<Materi
             m
         })
         .collect()
+}
+
+/// Every instance's triangles (corners in `pool`, from `offsets`) in painter's order for the
+/// view: a BSP tree over them (its cuts' new vertices appended to `pool`, their attributes
+/// interpolated along the cut edges, exact for attributes that vary linearly over a
+/// triangle), read back to front from the eye.
+fn painter_order(
+    dl: &DrawList,
+    pool: &mut Vec<ClipVertex>,
+    offsets: &[u32],
+    view: &View,
+) -> Result<Vec<([u32; 3], u32)>> {
+    use crate::accel::bsp::{BspTree, Piece};
+    use crate::raster::vertex::var;
+    let mut pieces = Vec::with_capacity(dl.triangle_count());
+    for (k, inst) in dl.instances.iter().enumerate() {
+        let base = offsets[k];
+        pieces.extend(inst.mesh.indices.iter().map(|t| Piece {
+            v: t.map(|i| base + i),
+            tag: k as u32,
+        }));
+    }
+    let mut positions: Vec<crate::math::Vec3> = pool.iter().map(|v| v.get3(var::POS)).collect();
+    let mut cuts = Vec::new();
+    let bsp = BspTree::build(&pieces, &mut positions, &mut cuts)?;
+    for c in &cuts {
+        let v = ClipVertex::lerp(&pool[c.a as usize], &pool[c.b as usize], c.t);
+        pool.push(v);
+    }
+    let eye = (!view.orthographic).then_some(view.eye);
+    Ok(bsp
+        .back_to_front(eye, view.forward)
+        .into_iter()
+        .map(|p| (p.v, p.tag))
+        .collect())
 }
 
 /// Renders the draw list seen from `camera`. `progress(done, total)` is called as tiles finish.
@@ -201,16 +237,31 @@ fn render_inner(
     };
     let perspective = s.interpolation == Interpolation::Perspective;
     let cull_back = s.cull == Cull::Back;
-    let tris = setup_triangles(
-        &dl.instances,
-        &mut pool,
-        &offsets,
-        &vp,
-        &vol,
-        perspective,
-        cull_back,
-        &mut stats,
-    )?;
+    let tris = match s.visibility {
+        Visibility::Zbuffer => setup_triangles(
+            &dl.instances,
+            &mut pool,
+            &offsets,
+            &vp,
+            &vol,
+            perspective,
+            cull_back,
+            &mut stats,
+        )?,
+        Visibility::Bsp => {
+            let list = painter_order(dl, &mut pool, &offsets, &view)?;
+            stats.triangles += dl.triangle_count();
+            setup_listed(
+                &list,
+                &mut pool,
+                &vp,
+                &vol,
+                perspective,
+                cull_back,
+                &mut stats,
+            )?
+        }
+    };
 
     // Binning into tiles of TILE×TILE pixels.
     let ts = (TILE * n) as i32;

@@ -11,6 +11,20 @@ use crate::texture::Filter;
 use crate::{Error, Result};
 
 modes! {
+    /// How the rasterizer decides which surface a sample sees.
+    #[derive(Default)]
+    pub enum Visibility ("visibility") {
+        /// The z-buffer: the nearest surface at each sample, in any drawing order.
+        #[default]
+        Zbuffer = "zbuffer" | "z-buffer" | "depth",
+        /// A BSP tree: triangles drawn back to front (cut where they straddle a plane), the
+        /// last drawn seen, no depth test (the painter's algorithm, exact where triangles do
+        /// not intersect).
+        Bsp = "bsp",
+    }
+}
+
+modes! {
     /// Which backend finds the surfaces a frame sees.
     #[derive(Default)]
     pub enum Backend ("backend") {
@@ -57,6 +71,8 @@ pub struct RenderSettings {
     pub max_samples: u64,
     /// Which backend renders the frame (default the rasterizer).
     pub backend: Backend,
+    /// The rasterizer's hidden-surface removal (default the z-buffer).
+    pub visibility: Visibility,
     /// The ray tracer's spatial structure (default the BVH); every kind gives the same image.
     pub accel: crate::accel::AccelKind,
     /// The ray tracer's deepest chain of mirror reflections (default 4: a primary ray and four
@@ -96,6 +112,7 @@ impl Default for RenderSettings {
             shadows: None,
             max_samples: MAX_SAMPLES,
             backend: Backend::Raster,
+            visibility: Visibility::Zbuffer,
             accel: crate::accel::AccelKind::Bvh,
             max_depth: 4,
             env_samples: 0,

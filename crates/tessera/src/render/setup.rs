@@ -48,83 +48,158 @@ pub(crate) fn setup_triangles(
     cull_back: bool,
     stats: &mut RenderStats,
 ) -> Result<Triangles> {
-    // The per-chunk buffers of the previous frame, reused for their capacity (fresh pages for
-    // a million triangles' setup cost as much as the setup).
     let free = std::sync::Mutex::new(CHUNK_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut())));
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
     for (ii, inst) in instances.iter().enumerate() {
         let base = offsets[ii];
         stats.triangles += inst.mesh.indices.len();
-        let chunks: Vec<(Vec<SetupTri>, Vec<ClipVertex>, usize, usize)> = inst
+        let chunks: Vec<ChunkOut> = inst
             .mesh
             .indices
             .par_chunks(SETUP_CHUNK)
             .map(|chunk| {
-                let mut out = free
-                    .lock()
-                    .map(|mut f| f.pop())
-                    .ok()
-                    .flatten()
-                    .unwrap_or_default();
-                out.clear();
-                out.reserve(chunk.len());
-                let mut extra: Vec<ClipVertex> = Vec::new();
-                let (mut clipped, mut non_finite) = (0, 0);
-                let mut poly = Vec::with_capacity(9);
-                for idx in chunk {
-                    let gi = idx.map(|i| base + i);
-                    let v = gi.map(|i| &pool[i as usize]);
-                    if !(v[0].clip.is_finite() && v[1].clip.is_finite() && v[2].clip.is_finite()) {
-                        non_finite += 1;
-                        continue;
-                    }
-                    let codes = [vol.outcode(v[0]), vol.outcode(v[1]), vol.outcode(v[2])];
-                    if codes[0] & codes[1] & codes[2] != 0 {
-                        continue; // entirely outside one plane
-                    }
-                    if codes[0] | codes[1] | codes[2] == 0 {
-                        out.extend(setup_triangle(vp, gi, v, perspective, cull_back, ii as u32));
-                        continue;
-                    }
-                    clipped += 1;
-                    vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
-                    if poly.len() < 3 {
-                        continue;
-                    }
-                    // New vertices are numbered locally with the top bit set; fixed up below.
-                    let first = extra.len() as u32 | LOCAL;
-                    extra.extend_from_slice(&poly);
-                    for k in 1..poly.len() - 1 {
-                        let ids = [first, first + k as u32, first + k as u32 + 1];
-                        let vs = [&poly[0], &poly[k], &poly[k + 1]];
-                        out.extend(setup_triangle(
-                            vp,
-                            ids,
-                            vs,
-                            perspective,
-                            cull_back,
-                            ii as u32,
-                        ));
-                    }
-                }
-                (out, extra, clipped, non_finite)
+                let items = chunk.iter().map(|idx| (idx.map(|i| base + i), ii as u32));
+                setup_chunk(
+                    items,
+                    chunk.len(),
+                    pool,
+                    vp,
+                    vol,
+                    perspective,
+                    cull_back,
+                    &free,
+                )
             })
             .collect();
-        for (mut t, extra, clipped, non_finite) in chunks {
-            let shift = pool.len() as u32;
-            for tri in &mut t {
-                for v in &mut tri.v {
-                    if *v & LOCAL != 0 {
-                        *v = (*v & !LOCAL) + shift;
-                    }
-                }
-            }
-            pool.extend(extra);
-            used.push(t);
-            stats.clipped += clipped;
-            stats.non_finite += non_finite;
+        append_chunks(chunks, pool, &mut used, stats);
+    }
+    finish(used, free, stats)
+}
+
+/// [`setup_triangles`] for a list of triangles (their corners in `pool`, and their instance)
+/// drawn in the list's order, as painter's order needs.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn setup_listed(
+    list: &[([u32; 3], u32)],
+    pool: &mut Vec<ClipVertex>,
+    vp: &Viewport,
+    vol: &ClipVolume,
+    perspective: bool,
+    cull_back: bool,
+    stats: &mut RenderStats,
+) -> Result<Triangles> {
+    let free = std::sync::Mutex::new(CHUNK_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut())));
+    let mut used: Vec<Vec<SetupTri>> = Vec::new();
+    let chunks: Vec<ChunkOut> = list
+        .par_chunks(SETUP_CHUNK)
+        .map(|chunk| {
+            let items = chunk.iter().copied();
+            setup_chunk(
+                items,
+                chunk.len(),
+                pool,
+                vp,
+                vol,
+                perspective,
+                cull_back,
+                &free,
+            )
+        })
+        .collect();
+    append_chunks(chunks, pool, &mut used, stats);
+    finish(used, free, stats)
+}
+
+/// A setup chunk's triangles, its new (clipped) vertices, and its counts of clipped and
+/// non-finite triangles.
+type ChunkOut = (Vec<SetupTri>, Vec<ClipVertex>, usize, usize);
+
+/// Clips and sets up one chunk of triangles (corner indices into `pool`, instance), in order.
+#[allow(clippy::too_many_arguments)]
+fn setup_chunk(
+    items: impl Iterator<Item = ([u32; 3], u32)>,
+    len: usize,
+    pool: &[ClipVertex],
+    vp: &Viewport,
+    vol: &ClipVolume,
+    perspective: bool,
+    cull_back: bool,
+    free: &std::sync::Mutex<Vec<Vec<SetupTri>>>,
+) -> ChunkOut {
+    // The per-chunk buffers of the previous frame, reused for their capacity (fresh pages for
+    // a million triangles' setup cost as much as the setup).
+    let mut out = free
+        .lock()
+        .map(|mut f| f.pop())
+        .ok()
+        .flatten()
+        .unwrap_or_default();
+    out.clear();
+    out.reserve(len);
+    let mut extra: Vec<ClipVertex> = Vec::new();
+    let (mut clipped, mut non_finite) = (0, 0);
+    let mut poly = Vec::with_capacity(9);
+    for (gi, ii) in items {
+        let v = gi.map(|i| &pool[i as usize]);
+        if !(v[0].clip.is_finite() && v[1].clip.is_finite() && v[2].clip.is_finite()) {
+            non_finite += 1;
+            continue;
+        }
+        let codes = [vol.outcode(v[0]), vol.outcode(v[1]), vol.outcode(v[2])];
+        if codes[0] & codes[1] & codes[2] != 0 {
+            continue; // entirely outside one plane
+        }
+        if codes[0] | codes[1] | codes[2] == 0 {
+            out.extend(setup_triangle(vp, gi, v, perspective, cull_back, ii));
+            continue;
+        }
+        clipped += 1;
+        vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
+        if poly.len() < 3 {
+            continue;
+        }
+        // New vertices are numbered locally with the top bit set; fixed up below.
+        let first = extra.len() as u32 | LOCAL;
+        extra.extend_from_slice(&poly);
+        for k in 1..poly.len() - 1 {
+            let ids = [first, first + k as u32, first + k as u32 + 1];
+            let vs = [&poly[0], &poly[k], &poly[k + 1]];
+            out.extend(setup_triangle(vp, ids, vs, perspective, cull_back, ii));
         }
     }
+    (out, extra, clipped, non_finite)
+}
+
+/// Appends the chunks' new vertices to `pool` (renumbering their triangles' references to
+/// them) and their triangles to `used`, in order.
+fn append_chunks(
+    chunks: Vec<ChunkOut>,
+    pool: &mut Vec<ClipVertex>,
+    used: &mut Vec<Vec<SetupTri>>,
+    stats: &mut RenderStats,
+) {
+    for (mut t, extra, clipped, non_finite) in chunks {
+        let shift = pool.len() as u32;
+        for tri in &mut t {
+            for v in &mut tri.v {
+                if *v & LOCAL != 0 {
+                    *v = (*v & !LOCAL) + shift;
+                }
+            }
+        }
+        pool.extend(extra);
+        used.push(t);
+        stats.clipped += clipped;
+        stats.non_finite += non_finite;
+    }
+}
+
+/// The frame's triangles from the chunks, or an error if their ids would not fit.
+fn finish(
+    used: Vec<Vec<SetupTri>>,
+    free: std::sync::Mutex<Vec<Vec<SetupTri>>>,
+    stats: &mut RenderStats,
+) -> Result<Triangles> {
     let total: usize = used.iter().map(Vec::len).sum();
     stats.rasterized += total;
     if used.len() > 1 << (32 - TRI_CHUNK_BITS) {

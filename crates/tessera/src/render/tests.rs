@@ -628,3 +628,48 @@ fn empty_tiles_are_the_background_as_the_shaded_tiles_resolve_it() {
         assert_eq!(bytes.rgb, crate::output::to_rgb8(&frame, cs), "spp {spp}");
     }
 }
+
+#[test]
+fn bsp_painters_order_gives_the_zbuffer_image() {
+    // The demo (sphere, torus and floor: no triangles intersect), drawn back to front from a
+    // BSP tree without a depth test, is the z-buffer's image; so is an orthographic view.
+    let mut scene = crate::demo::demo_scene().unwrap();
+    let s = &mut scene.settings;
+    (s.width, s.height, s.spp) = (240, 135, 1);
+    let z = scene.settings.clone();
+    let bsp = RenderSettings {
+        visibility: Visibility::Bsp,
+        ..z.clone()
+    };
+    let (a, _) = render(&scene.draw, &scene.camera, &z, None).unwrap();
+    let (b, stats) = render(&scene.draw, &scene.camera, &bsp, None).unwrap();
+    assert_eq!(stats.triangles, scene.draw.triangle_count());
+    let differ = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| (**p - **q).abs().max_element() > 1.0 / 255.0)
+        .count();
+    assert!(differ <= 2, "{differ} pixels differ");
+    let ortho = PlacedCamera {
+        camera: Camera {
+            name: String::new(),
+            projection: crate::scene::Projection::Orthographic {
+                xmag: 3.0,
+                ymag: 1.7,
+                znear: 0.1,
+                zfar: 50.0,
+            },
+        },
+        world_from_camera: look_at(Vec3::new(4.0, 3.0, 6.0), Vec3::ZERO, Vec3::Y),
+    };
+    let (a, _) = render(&scene.draw, &ortho, &z, None).unwrap();
+    let (b, _) = render(&scene.draw, &ortho, &bsp, None).unwrap();
+    let differ = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| (**p - **q).abs().max_element() > 1.0 / 255.0)
+        .count();
+    assert!(differ <= 2, "orthographic: {differ} pixels differ");
+}

@@ -13,7 +13,7 @@ use super::RenderSettings;
 use crate::math::{Color, Vec2, Vec3};
 use crate::raster::lines;
 use crate::raster::setup::SetupTri;
-use crate::raster::tile::{rasterize_tile, Rect, NO_TRIANGLE};
+use crate::raster::tile::{rasterize_tile, rasterize_tile_with, Rect, NO_TRIANGLE};
 use crate::raster::vertex::ClipVertex;
 use crate::scene::{DrawList, Material};
 use crate::shading::{shade, Lighting, SurfaceNeeds};
@@ -101,7 +101,11 @@ pub(crate) fn shade_tile(
         depth.resize(w * h, f32::INFINITY);
         ids.clear();
         ids.resize(w * h, NO_TRIANGLE);
-        rasterize_tile(r, ctx.tris, bin, depth, ids);
+        match ctx.s.visibility {
+            super::Visibility::Zbuffer => rasterize_tile(r, ctx.tris, bin, depth, ids),
+            // Painter's order: the bins hold the triangles back to front.
+            super::Visibility::Bsp => rasterize_tile_with::<_, false>(r, ctx.tris, bin, depth, ids),
+        }
         if n == 1 {
             if let Some(rows) = out.colors() {
                 return shade_samples(ctx, r, line_bin, n, depth, ids, rows);

@@ -59,6 +59,8 @@ pub(super) struct RenderSection {
     pub(super) backend: Option<String>,
     /// The ray tracer's deepest chain of mirror reflections.
     pub(super) max_depth: Option<u32>,
+    /// "zbuffer" or "bsp".
+    pub(super) visibility: Option<String>,
     /// "bvh", "grid" or "kdtree".
     pub(super) accel: Option<String>,
     /// The ray tracer's environment samples a shading point (0: SH irradiance).

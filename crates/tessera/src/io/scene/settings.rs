@@ -51,6 +51,11 @@ pub(super) fn render_settings(
     if let Some(a) = parse_enum::<crate::accel::AccelKind>(&r.accel, "render.accel", name)? {
         s.accel = a;
     }
+    if let Some(v) =
+        parse_enum::<crate::render::Visibility>(&r.visibility, "render.visibility", name)?
+    {
+        s.visibility = v;
+    }
     if let Some(d) = r.max_depth {
         if d > crate::render::MAX_DEPTH {
             return Err(Error::Invalid {
