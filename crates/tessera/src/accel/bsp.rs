@@ -32,6 +32,9 @@ pub struct Piece {
     pub tag: u32,
 }
 
+/// A parent node and whether the subtree is its front (true) or back one.
+type Link = (u32, bool);
+
 struct Node {
     n: DVec3,
     d: f64,
@@ -78,8 +81,8 @@ impl BspTree {
             let p = positions[i as usize];
             DVec3::new(p.x as f64, p.y as f64, p.z as f64)
         };
-        // Work: (the pieces of a subtree, the parent's link to fill: (node, front?)).
-        let mut work: Vec<(Vec<Piece>, Option<(u32, bool)>)> = vec![(triangles.to_vec(), None)];
+        // Work: the pieces of a subtree, and the parent's link to fill.
+        let mut work: Vec<(Vec<Piece>, Option<Link>)> = vec![(triangles.to_vec(), None)];
         while let Some((list, link)) = work.pop() {
             if list.is_empty() {
                 continue;
