@@ -81,6 +81,7 @@ pub(crate) fn resolve_materials(dl: &DrawList, s: &RenderSettings) -> Vec<Materi
 /// triangle), read back to front from the eye.
 fn painter_order(
     dl: &DrawList,
+    visible: &[bool],
     pool: &mut Vec<ClipVertex>,
     offsets: &[u32],
     view: &View,
@@ -88,7 +89,7 @@ fn painter_order(
     use crate::accel::bsp::{BspTree, Piece};
     use crate::raster::vertex::var;
     let mut pieces = Vec::with_capacity(dl.triangle_count());
-    for (k, inst) in dl.instances.iter().enumerate() {
+    for (k, inst) in dl.instances.iter().enumerate().filter(|(k, _)| visible[*k]) {
         let base = offsets[k];
         pieces.extend(inst.mesh.indices.iter().map(|t| Piece {
             v: t.map(|i| base + i),
@@ -108,6 +109,39 @@ fn painter_order(
         .into_iter()
         .map(|p| (p.v, p.tag))
         .collect())
+}
+
+/// Whether the box `b` (object space) lies wholly outside the view frustum of the object →
+/// clip matrix `m`: all eight corners beyond one of its six planes (−w ≤ x, y ≤ w, 0 ≤ z ≤ w).
+/// An empty box is outside; a box with a non-finite corner is not (its triangles are
+/// counted and skipped where they are set up).
+fn outside_frustum(b: &crate::math::Aabb, m: &crate::math::Mat4) -> bool {
+    if b.is_empty() {
+        return true;
+    }
+    let mut all = 0b11_1111u8;
+    for k in 0..8 {
+        let p = crate::math::Vec3::new(
+            if k & 1 == 0 { b.min.x } else { b.max.x },
+            if k & 2 == 0 { b.min.y } else { b.max.y },
+            if k & 4 == 0 { b.min.z } else { b.max.z },
+        );
+        let c = *m * p.extend(1.0);
+        if !c.is_finite() {
+            return false;
+        }
+        let code = (c.x < -c.w) as u8
+            | ((c.x > c.w) as u8) << 1
+            | ((c.y < -c.w) as u8) << 2
+            | ((c.y > c.w) as u8) << 3
+            | ((c.z < 0.0) as u8) << 4
+            | ((c.z > c.w) as u8) << 5;
+        all &= code;
+        if all == 0 {
+            return false;
+        }
+    }
+    true
 }
 
 /// Renders the draw list seen from `camera`. `progress(done, total)` is called as tiles finish.
@@ -215,8 +249,19 @@ fn render_inner(
         .collect();
     let mut pool: Vec<ClipVertex> = take_scratch(&VERTEX_SCRATCH);
     let mut offsets = Vec::with_capacity(dl.instances.len());
+    // View-frustum culling of whole instances: one whose box lies outside the frustum has no
+    // sample to give, so it skips the vertex stage and setup.
+    let visible: Vec<bool> = dl
+        .instances
+        .iter()
+        .map(|inst| !outside_frustum(&inst.mesh.bounds(), &(view_proj * inst.model)))
+        .collect();
+    stats.culled_instances = visible.iter().filter(|v| !**v).count();
     for (k, inst) in dl.instances.iter().enumerate() {
         offsets.push(pool.len() as u32);
+        if !visible[k] {
+            continue;
+        }
         let (mat, gouraud) = (&materials[k], needs[k].vertex_light);
         pool.par_extend((0..inst.mesh.positions.len()).into_par_iter().map(|i| {
             vertex::vertex_stage(
@@ -240,6 +285,7 @@ fn render_inner(
     let tris = match s.visibility {
         Visibility::Zbuffer => setup_triangles(
             &dl.instances,
+            &visible,
             &mut pool,
             &offsets,
             &vp,
@@ -249,7 +295,7 @@ fn render_inner(
             &mut stats,
         )?,
         Visibility::Bsp => {
-            let list = painter_order(dl, &mut pool, &offsets, &view)?;
+            let list = painter_order(dl, &visible, &mut pool, &offsets, &view)?;
             stats.triangles += dl.triangle_count();
             setup_listed(
                 &list,

@@ -201,6 +201,8 @@ pub struct RenderStats {
     /// Triangles that reached the rasterizer.
     pub rasterized: usize,
     pub samples_shaded: usize,
+    /// Instances outside the view frustum, skipped whole.
+    pub culled_instances: usize,
     /// Texels the texture filters read (for comparing their cost).
     pub texels_read: u64,
 }

@@ -35,11 +35,13 @@ pub(crate) fn put_scratch(
     key.with(|s| *s.borrow_mut() = v);
 }
 
-/// Clipping and setup of every instance's triangles, in parallel chunks (clipped triangles
-/// bring new vertices, appended to `pool`); `offsets[i]` is where instance i's vertices start.
+/// Clipping and setup of every visible instance's triangles, in parallel chunks (clipped
+/// triangles bring new vertices, appended to `pool`); `offsets[i]` is where instance i's
+/// vertices start.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn setup_triangles(
     instances: &[Instance],
+    visible: &[bool],
     pool: &mut Vec<ClipVertex>,
     offsets: &[u32],
     vp: &Viewport,
@@ -53,6 +55,9 @@ pub(crate) fn setup_triangles(
     for (ii, inst) in instances.iter().enumerate() {
         let base = offsets[ii];
         stats.triangles += inst.mesh.indices.len();
+        if !visible[ii] {
+            continue;
+        }
         let chunks: Vec<ChunkOut> = inst
             .mesh
             .indices

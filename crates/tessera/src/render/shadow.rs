@@ -287,8 +287,11 @@ fn depth_pass(
         gy: (res as f32 + 8192.0) / res as f32,
     };
     let mut stats = RenderStats::default();
+    // Every caster counts, in the light's view or not (its frustum is fitted to the scene).
+    let all = vec![true; dl.instances.len()];
     let tris = setup_triangles(
         &dl.instances,
+        &all,
         &mut pool,
         &offsets,
         &vp,

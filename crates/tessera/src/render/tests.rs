@@ -673,3 +673,31 @@ fn bsp_painters_order_gives_the_zbuffer_image() {
         .count();
     assert!(differ <= 2, "orthographic: {differ} pixels differ");
 }
+
+#[test]
+fn instances_outside_the_view_are_culled_and_change_nothing() {
+    let mut scene = crate::demo::demo_scene().unwrap();
+    let s = &mut scene.settings;
+    (s.width, s.height, s.spp) = (160, 90, 1);
+    let (want, stats) = render(&scene.draw, &scene.camera, &scene.settings, None).unwrap();
+    assert_eq!(stats.culled_instances, 0);
+    // Fifty copies of the first instance behind the camera, beyond its far plane, and off
+    // to the sides.
+    let eye = scene.camera.world_from_camera.transform_point3(Vec3::ZERO);
+    let back = scene.camera.world_from_camera.transform_vector3(Vec3::Z);
+    let side = scene.camera.world_from_camera.transform_vector3(Vec3::X);
+    let first = scene.draw.instances[0].clone();
+    for k in 0..50 {
+        let mut copy = first.clone();
+        let at = match k % 3 {
+            0 => eye + back * (5.0 + k as f32),
+            1 => eye - back * 1e6,
+            _ => eye + side * (500.0 + 10.0 * k as f32),
+        };
+        copy.set_model(Mat4::from_translation(at));
+        scene.draw.instances.push(copy);
+    }
+    let (got, stats) = render(&scene.draw, &scene.camera, &scene.settings, None).unwrap();
+    assert_eq!(stats.culled_instances, 50);
+    assert!(got.pixels == want.pixels, "culling changed the image");
+}
