@@ -136,7 +136,9 @@ fn degenerate_input_builds_and_is_bounded() {
         .collect();
     let bvh = Bvh::build(&nested).unwrap();
     assert!(bvh.depth() <= MAX_DEPTH, "depth {}", bvh.depth());
+    // A stack too small for the tree makes a traversal start again with the full one.
     let ray = Ray::new(Vec3::splat(-1.0), Vec3::ONE);
+    assert!(super::traverse::closest_with::<2>(&bvh, &ray).is_err());
     assert_eq!(
         bvh.closest(&ray).map(|h| h.triangle),
         brute_closest(&nested, &ray).map(|b| b.1)

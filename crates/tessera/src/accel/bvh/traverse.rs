@@ -82,16 +82,26 @@ impl SlabRay {
     }
 }
 
+/// Entries of the stack a traversal starts with: enough for any tree of depth 21, far deeper
+/// than the heuristic builds for real scenes; a traversal that needs more starts again with
+/// the full [`STACK`]. (Every entry of a stack is written before it is read, but a Rust array
+/// is zeroed when made: a small one costs a few nanoseconds a ray, the full one a tenth of
+/// the traversal.)
+const SMALL_STACK: usize = 64;
+
+/// The stack ran out of room.
+pub(super) struct Overflow;
+
 /// Pushes the entered children of a node (mask bits of `entered`) so that the nearest is
 /// popped first.
 #[inline(always)]
-fn push_children(
-    stack: &mut [(u32, f32); STACK],
+fn push_children<const N: usize>(
+    stack: &mut [(u32, f32); N],
     sp: &mut usize,
     child: &[u32; 4],
     tnear: f32x4,
     entered: u32,
-) {
+) -> Result<(), Overflow> {
     let t = tnear.to_array();
     let mut order = [(0u32, 0.0f32); 4];
     let mut n = 0;
@@ -108,21 +118,39 @@ fn push_children(
         order[i] = (child[k], t[k]);
         n += 1;
     }
+    if *sp + n > N {
+        return Err(Overflow);
+    }
     for &e in &order[..n] {
         stack[*sp] = e;
         *sp += 1;
     }
+    Ok(())
 }
 
 pub(super) fn closest(bvh: &Bvh, ray: &Ray) -> Option<Hit> {
+    match closest_with::<SMALL_STACK>(bvh, ray) {
+        Ok(hit) => hit,
+        Err(Overflow) => closest_with::<STACK>(bvh, ray).unwrap_or(None),
+    }
+}
+
+pub(super) fn occluded(bvh: &Bvh, ray: &Ray) -> bool {
+    match occluded_with::<SMALL_STACK>(bvh, ray) {
+        Ok(hit) => hit,
+        Err(Overflow) => occluded_with::<STACK>(bvh, ray).unwrap_or(false),
+    }
+}
+
+pub(super) fn closest_with<const N: usize>(bvh: &Bvh, ray: &Ray) -> Result<Option<Hit>, Overflow> {
     if bvh.root == Child::EMPTY {
-        return None;
+        return Ok(None);
     }
     let slab = SlabRay::new(ray);
     let sheared = ShearedRay::new(ray.origin, ray.dir);
     let mut t_best = ray.tmax;
     let mut best: Option<(usize, [f32; 3])> = None;
-    let mut stack = [(0u32, 0.0f32); STACK];
+    let mut stack = [(0u32, 0.0f32); N];
     stack[0] = (bvh.root, ray.tmin);
     let mut sp = 1;
     while sp > 0 {
@@ -143,22 +171,22 @@ pub(super) fn closest(bvh: &Bvh, ray: &Ray) -> Option<Hit> {
         }
         let node = &bvh.nodes[c as usize];
         let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, t_best);
-        push_children(&mut stack, &mut sp, &node.child, tnear, entered);
+        push_children(&mut stack, &mut sp, &node.child, tnear, entered)?;
     }
-    best.map(|(i, weights)| Hit {
+    Ok(best.map(|(i, weights)| Hit {
         t: t_best,
         triangle: bvh.ids[i],
         weights,
-    })
+    }))
 }
 
-pub(super) fn occluded(bvh: &Bvh, ray: &Ray) -> bool {
+fn occluded_with<const N: usize>(bvh: &Bvh, ray: &Ray) -> Result<bool, Overflow> {
     if bvh.root == Child::EMPTY {
-        return false;
+        return Ok(false);
     }
     let slab = SlabRay::new(ray);
     let sheared = ShearedRay::new(ray.origin, ray.dir);
-    let mut stack = [(0u32, 0.0f32); STACK];
+    let mut stack = [(0u32, 0.0f32); N];
     stack[0] = (bvh.root, ray.tmin);
     let mut sp = 1;
     while sp > 0 {
@@ -171,15 +199,15 @@ pub(super) fn occluded(bvh: &Bvh, ray: &Ray) -> bool {
                     .intersect(t[0], t[1], t[2], ray.tmin, ray.tmax)
                     .is_some()
             }) {
-                return true;
+                return Ok(true);
             }
             continue;
         }
         let node = &bvh.nodes[c as usize];
         let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, ray.tmax);
-        push_children(&mut stack, &mut sp, &node.child, tnear, entered);
+        push_children(&mut stack, &mut sp, &node.child, tnear, entered)?;
     }
-    false
+    Ok(false)
 }
 
 /// Calls `visit` with the index of every triangle whose box meets `query` (boxes touching
