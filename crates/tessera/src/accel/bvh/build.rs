@@ -7,7 +7,7 @@
 //! a few thousand triangles are built in parallel, and large ranges are binned in parallel.
 
 use super::{Bvh, Child, Node, MAX_LEAF, WIDTH};
-use crate::math::{Aabb, Vec3};
+use crate::math::{Aabb, Vec3, Vec4};
 use rayon::prelude::*;
 use wide::f32x4;
 
@@ -24,19 +24,56 @@ const PARALLEL_BINNING: usize = 65536;
 /// [`super::MAX_DEPTH`]: each such level at least halves every part.
 const MEDIAN_BELOW: usize = 48;
 
-/// A triangle as the build sees it: its box and its index.
+/// A triangle as the build sees it: its box, in four-lane vectors (so that growing a box is
+/// one SIMD min and max), with its index in the fourth lane of `lo` (as bits; the lane is
+/// never read as a number, and an index below 2²⁸ is no NaN's bit pattern).
 #[derive(Clone, Copy)]
 struct PrimRef {
-    lo: Vec3,
-    hi: Vec3,
-    id: u32,
+    lo: Vec4,
+    hi: Vec4,
 }
 
 impl PrimRef {
-    /// Twice the centroid (the halving cancels in every comparison).
     #[inline]
-    fn centroid2(&self) -> Vec3 {
+    fn new(lo: Vec3, hi: Vec3, id: u32) -> PrimRef {
+        PrimRef {
+            lo: lo.extend(f32::from_bits(id)),
+            hi: hi.extend(0.0),
+        }
+    }
+
+    #[inline]
+    fn id(&self) -> u32 {
+        self.lo.w.to_bits()
+    }
+
+    /// Twice the centroid (the halving cancels in every comparison); the fourth lane is
+    /// meaningless.
+    #[inline]
+    fn centroid2(&self) -> Vec4 {
         self.lo + self.hi
+    }
+}
+
+/// A box in four-lane vectors (the fourth lane unused).
+#[derive(Clone, Copy)]
+struct Box4 {
+    min: Vec4,
+    max: Vec4,
+}
+
+impl Box4 {
+    const EMPTY: Box4 = Box4 {
+        min: Vec4::splat(f32::INFINITY),
+        max: Vec4::splat(f32::NEG_INFINITY),
+    };
+
+    #[inline]
+    fn aabb(&self) -> Aabb {
+        Aabb {
+            min: self.min.truncate(),
+            max: self.max.truncate(),
+        }
     }
 }
 
@@ -65,21 +102,26 @@ fn union(a: &Aabb, b: &Aabb) -> Aabb {
     }
 }
 
-/// The boxes of a slice of references.
+/// The boxes of a slice of references: of their boxes, and of their (doubled) centroids.
 fn boxes(refs: &[PrimRef]) -> (Aabb, Aabb) {
-    let fold = |(mut b, mut c): (Aabb, Aabb), r: &PrimRef| {
-        b.min = b.min.min(r.lo);
-        b.max = b.max.max(r.hi);
-        c.grow(r.centroid2());
-        (b, c)
+    let chunk = |ch: &[PrimRef]| {
+        let (mut b, mut c) = (Box4::EMPTY, Box4::EMPTY);
+        for r in ch {
+            b.min = b.min.min(r.lo);
+            b.max = b.max.max(r.hi);
+            let m = r.centroid2();
+            c.min = c.min.min(m);
+            c.max = c.max.max(m);
+        }
+        (b.aabb(), c.aabb())
     };
-    let pair = |a: (Aabb, Aabb), b: (Aabb, Aabb)| (union(&a.0, &b.0), union(&a.1, &b.1));
     if refs.len() > PARALLEL_BINNING {
-        refs.par_chunks(8192)
-            .map(|ch| ch.iter().fold((Aabb::EMPTY, Aabb::EMPTY), fold))
-            .reduce(|| (Aabb::EMPTY, Aabb::EMPTY), pair)
+        refs.par_chunks(8192).map(chunk).reduce(
+            || (Aabb::EMPTY, Aabb::EMPTY),
+            |a, b| (union(&a.0, &b.0), union(&a.1, &b.1)),
+        )
     } else {
-        refs.iter().fold((Aabb::EMPTY, Aabb::EMPTY), fold)
+        chunk(refs)
     }
 }
 
@@ -89,11 +131,8 @@ pub(super) fn build(triangles: &[[Vec3; 3]]) -> Bvh {
         .enumerate()
         .filter_map(|(i, t)| {
             let finite = t.iter().all(|p| p.is_finite());
-            finite.then(|| PrimRef {
-                lo: t[0].min(t[1]).min(t[2]),
-                hi: t[0].max(t[1]).max(t[2]),
-                id: i as u32,
-            })
+            finite
+                .then(|| PrimRef::new(t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]), i as u32))
         })
         .collect();
     let (bounds, centroids) = boxes(&refs);
@@ -109,8 +148,11 @@ pub(super) fn build(triangles: &[[Vec3; 3]]) -> Bvh {
         };
         build_child(&mut refs, whole, &mut nodes, 1)
     };
-    let tris = refs.par_iter().map(|r| triangles[r.id as usize]).collect();
-    let ids = refs.par_iter().map(|r| r.id).collect();
+    let tris = refs
+        .par_iter()
+        .map(|r| triangles[r.id() as usize])
+        .collect();
+    let ids = refs.par_iter().map(|r| r.id()).collect();
     Bvh {
         nodes,
         tris,
@@ -262,12 +304,12 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
     // Bin on every axis with extent.
     #[derive(Clone, Copy)]
     struct Bin {
-        bounds: Aabb,
+        bounds: Box4,
         count: u32,
     }
     type Bins = [[Bin; BINS]; 3];
     let empty = Bin {
-        bounds: Aabb::EMPTY,
+        bounds: Box4::EMPTY,
         count: 0,
     };
     // As many bins as references, up to BINS: small parts (most of them) bin and sweep
@@ -278,7 +320,7 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
         bin_scale(extent.y, nb),
         bin_scale(extent.z, nb),
     );
-    let bin_of = |c: Vec3, a: usize| (((c[a] - cb.min[a]) * scale[a]) as usize).min(BINS - 1);
+    let bin_of = |c: Vec4, a: usize| (((c[a] - cb.min[a]) * scale[a]) as usize).min(nb - 1);
     // One pass over a chunk of references into its own bins (a loop, not a fold: the bins are
     // a kilobyte, and moving them per reference would cost more than the binning).
     let fill = |chunk: &[PrimRef]| {
@@ -300,7 +342,8 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
             |mut a, b| {
                 for (x, y) in a.iter_mut().zip(&b) {
                     for (p, q) in x.iter_mut().zip(y) {
-                        p.bounds = union(&p.bounds, &q.bounds);
+                        p.bounds.min = p.bounds.min.min(q.bounds.min);
+                        p.bounds.max = p.bounds.max.max(q.bounds.max);
                         p.count += q.count;
                     }
                 }
@@ -320,13 +363,13 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
         let mut right_cost = [0.0f32; BINS];
         let (mut rb, mut rn) = (Aabb::EMPTY, 0u32);
         for i in (1..nb).rev() {
-            rb = union(&rb, &axis[i].bounds);
+            rb = union(&rb, &axis[i].bounds.aabb());
             rn += axis[i].count;
             right_cost[i] = area(&rb) * rn as f32;
         }
         let (mut lb, mut ln) = (Aabb::EMPTY, 0u32);
         for i in 1..nb {
-            lb = union(&lb, &axis[i - 1].bounds);
+            lb = union(&lb, &axis[i - 1].bounds.aabb());
             ln += axis[i - 1].count;
             if ln == 0 || ln as usize == n {
                 continue;
