@@ -4,21 +4,22 @@ use super::triangle::ShearedRay;
 use super::*;
 use crate::mesh::generate;
 
-/// A small deterministic generator (xorshift).
-struct Rng(u64);
+/// A small deterministic generator (xorshift), so the tests need no seed crate.
+pub(super) struct Rng(pub(super) u64);
 impl Rng {
-    fn next(&mut self) -> f32 {
+    pub(super) fn next(&mut self) -> f32 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 7;
         self.0 ^= self.0 << 17;
         (self.0 >> 40) as f32 / (1u64 << 24) as f32
     }
-    fn vec(&mut self, s: f32) -> Vec3 {
+    pub(super) fn vec(&mut self, s: f32) -> Vec3 {
         Vec3::new(self.next() - 0.5, self.next() - 0.5, self.next() - 0.5) * s
     }
 }
 
-fn brute_closest(tris: &[[Vec3; 3]], ray: &Ray) -> Option<(f32, u32)> {
+/// The closest hit by testing every triangle: (t, triangle).
+pub(super) fn brute_closest(tris: &[[Vec3; 3]], ray: &Ray) -> Option<(f32, u32)> {
     let s = ShearedRay::new(ray.origin, ray.dir);
     let mut best: Option<(f32, u32)> = None;
     for (i, t) in tris.iter().enumerate() {

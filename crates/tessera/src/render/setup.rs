@@ -50,7 +50,7 @@ pub(crate) fn setup_triangles(
     cull_back: bool,
     stats: &mut RenderStats,
 ) -> Result<Triangles> {
-    let free = std::sync::Mutex::new(CHUNK_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut())));
+    let free = chunk_buffers();
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
     for (ii, inst) in instances.iter().enumerate() {
         let base = offsets[ii];
@@ -93,7 +93,7 @@ pub(crate) fn setup_listed(
     cull_back: bool,
     stats: &mut RenderStats,
 ) -> Result<Triangles> {
-    let free = std::sync::Mutex::new(CHUNK_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut())));
+    let free = chunk_buffers();
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
     let chunks: Vec<ChunkOut> = list
         .par_chunks(SETUP_CHUNK)
@@ -113,6 +113,11 @@ pub(crate) fn setup_listed(
         .collect();
     append_chunks(chunks, pool, &mut used, stats);
     finish(used, free, stats)
+}
+
+/// The per-chunk setup buffers of the previous frame, for the chunks to take from.
+fn chunk_buffers() -> std::sync::Mutex<Vec<Vec<SetupTri>>> {
+    std::sync::Mutex::new(CHUNK_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut())))
 }
 
 /// A setup chunk's triangles, its new (clipped) vertices, and its counts of clipped and

@@ -1,32 +1,6 @@
 use super::*;
-use crate::accel::triangle::ShearedRay;
+use crate::accel::tests::{brute_closest, Rng};
 use crate::mesh::generate;
-
-/// A small deterministic generator (xorshift), so the tests need no seed crate.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn vec(&mut self, s: f32) -> Vec3 {
-        Vec3::new(self.next() - 0.5, self.next() - 0.5, self.next() - 0.5) * s
-    }
-}
-
-fn brute_closest(tris: &[[Vec3; 3]], ray: &Ray) -> Option<(f32, u32)> {
-    let s = ShearedRay::new(ray.origin, ray.dir);
-    let mut best: Option<(f32, u32)> = None;
-    for (i, t) in tris.iter().enumerate() {
-        let tmax = best.map_or(ray.tmax, |b| b.0);
-        if let Some((th, _)) = s.intersect(t[0], t[1], t[2], ray.tmin, tmax) {
-            best = Some((th, i as u32));
-        }
-    }
-    best
-}
 
 fn soup(n: usize, seed: u64) -> Vec<[Vec3; 3]> {
     let mut r = Rng(seed);
