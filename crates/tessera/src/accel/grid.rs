@@ -166,24 +166,9 @@ impl Grid {
     #[inline]
     fn walk(&self, ray: &Ray, mut visit: impl FnMut(usize, f32) -> bool) {
         // The ray's stretch inside the grid's box.
-        let (mut t0, mut t1) = (ray.tmin, ray.tmax);
-        for a in 0..3 {
-            let inv = 1.0 / ray.dir[a];
-            let mut tn = (self.bounds.min[a] - ray.origin[a]) * inv;
-            let mut tf = (self.bounds.max[a] - ray.origin[a]) * inv;
-            if tn > tf {
-                std::mem::swap(&mut tn, &mut tf);
-            }
-            if tn.is_nan() || tf.is_nan() {
-                // The ray lies in a face plane: keep what the other axes say.
-                continue;
-            }
-            t0 = t0.max(tn);
-            t1 = t1.min(tf);
-        }
-        if !(t0 <= t1) {
+        let Some((t0, t1)) = super::span_in(ray, &self.bounds, 1.0) else {
             return;
-        }
+        };
         let start = ray.at(t0);
         let mut c = self.cell_of(start);
         let mut step = [0i32; 3];
@@ -241,19 +226,7 @@ impl RayQuery for Grid {
         // A cell's exit is widened by a few ulps so that a hit on the face between two cells
         // ends the walk in the first.
         self.walk(ray, |k, exit| {
-            let tmax = best.map_or(ray.tmax, |h| h.t);
-            let mut t_best = tmax;
-            for &i in self.cell_items(k) {
-                let t = &self.tris[i as usize];
-                if let Some((th, w)) = s.intersect(t[0], t[1], t[2], ray.tmin, t_best) {
-                    t_best = th;
-                    best = Some(Hit {
-                        t: th,
-                        triangle: i,
-                        weights: w,
-                    });
-                }
-            }
+            super::closest_among(&s, &self.tris, self.cell_items(k), ray, &mut best);
             best.is_some_and(|h| h.t <= exit * (1.0 + 4.0 * f32::EPSILON) + 1e-30)
         });
         best
@@ -263,10 +236,7 @@ impl RayQuery for Grid {
         let s = ShearedRay::new(ray.origin, ray.dir);
         let mut hit = false;
         self.walk(ray, |k, _| {
-            hit = self.cell_items(k).iter().any(|&i| {
-                let t = &self.tris[i as usize];
-                s.intersect(t[0], t[1], t[2], ray.tmin, ray.tmax).is_some()
-            });
+            hit = super::any_among(&s, &self.tris, self.cell_items(k), ray);
             hit
         });
         hit

@@ -295,23 +295,10 @@ impl KdTree {
         if self.nodes.is_empty() {
             return;
         }
-        let (mut t0, mut t1) = (ray.tmin, ray.tmax);
-        let inv = Vec3::ONE / ray.dir;
-        for a in 0..3 {
-            let mut tn = (self.bounds.min[a] - ray.origin[a]) * inv[a];
-            let mut tf = (self.bounds.max[a] - ray.origin[a]) * inv[a];
-            if tn > tf {
-                std::mem::swap(&mut tn, &mut tf);
-            }
-            if tn.is_nan() || tf.is_nan() {
-                continue;
-            }
-            t0 = t0.max(tn);
-            t1 = t1.min(tf * (1.0 + 4.0 * f32::EPSILON));
-        }
-        if !(t0 <= t1) {
+        let Some((t0, t1)) = super::span_in(ray, &self.bounds, 1.0 + 4.0 * f32::EPSILON) else {
             return;
-        }
+        };
+        let inv = Vec3::ONE / ray.dir;
         let mut stack: Vec<(usize, f32, f32)> = Vec::with_capacity(64);
         let (mut node, mut tmin, mut tmax) = (0usize, t0, t1);
         let mut found = f32::INFINITY;
@@ -361,18 +348,7 @@ impl RayQuery for KdTree {
         let s = ShearedRay::new(ray.origin, ray.dir);
         let mut best: Option<Hit> = None;
         self.walk(ray, |items, _| {
-            let mut t_best = best.map_or(ray.tmax, |h| h.t);
-            for &i in items {
-                let t = &self.tris[i as usize];
-                if let Some((th, w)) = s.intersect(t[0], t[1], t[2], ray.tmin, t_best) {
-                    t_best = th;
-                    best = Some(Hit {
-                        t: th,
-                        triangle: i,
-                        weights: w,
-                    });
-                }
-            }
+            super::closest_among(&s, &self.tris, items, ray, &mut best);
             best.map(|h| h.t)
         });
         best
@@ -382,10 +358,7 @@ impl RayQuery for KdTree {
         let s = ShearedRay::new(ray.origin, ray.dir);
         let mut hit = false;
         self.walk(ray, |items, _| {
-            hit = items.iter().any(|&i| {
-                let t = &self.tris[i as usize];
-                s.intersect(t[0], t[1], t[2], ray.tmin, ray.tmax).is_some()
-            });
+            hit = super::any_among(&s, &self.tris, items, ray);
             hit.then_some(f32::NEG_INFINITY)
         });
         hit

@@ -91,3 +91,62 @@ pub trait RayQuery: Send + Sync {
     /// The box around every triangle it holds (empty if none).
     fn bounds(&self) -> Aabb;
 }
+
+/// The stretch (t0, t1) of `ray` inside `bounds`, within its own (tmin, tmax), with the far
+/// end scaled by `far_scale`; None if the ray misses the box. An axis on whose face plane the
+/// ray lies (0·∞) leaves the span to the other axes.
+pub(crate) fn span_in(ray: &Ray, bounds: &Aabb, far_scale: f32) -> Option<(f32, f32)> {
+    let (mut t0, mut t1) = (ray.tmin, ray.tmax);
+    for a in 0..3 {
+        let inv = 1.0 / ray.dir[a];
+        let mut tn = (bounds.min[a] - ray.origin[a]) * inv;
+        let mut tf = (bounds.max[a] - ray.origin[a]) * inv;
+        if tn > tf {
+            std::mem::swap(&mut tn, &mut tf);
+        }
+        if tn.is_nan() || tf.is_nan() {
+            continue;
+        }
+        t0 = t0.max(tn);
+        t1 = t1.min(tf * far_scale);
+    }
+    (t0 <= t1).then_some((t0, t1))
+}
+
+/// Tests the triangles `items` of `tris` for a hit nearer than `best` (or than the ray's
+/// tmax), keeping the nearest in `best`.
+#[inline]
+pub(crate) fn closest_among(
+    s: &triangle::ShearedRay,
+    tris: &[[Vec3; 3]],
+    items: &[u32],
+    ray: &Ray,
+    best: &mut Option<Hit>,
+) {
+    let mut t_best = best.map_or(ray.tmax, |h| h.t);
+    for &i in items {
+        let t = &tris[i as usize];
+        if let Some((th, w)) = s.intersect(t[0], t[1], t[2], ray.tmin, t_best) {
+            t_best = th;
+            *best = Some(Hit {
+                t: th,
+                triangle: i,
+                weights: w,
+            });
+        }
+    }
+}
+
+/// Whether any of the triangles `items` of `tris` lies on the ray.
+#[inline]
+pub(crate) fn any_among(
+    s: &triangle::ShearedRay,
+    tris: &[[Vec3; 3]],
+    items: &[u32],
+    ray: &Ray,
+) -> bool {
+    items.iter().any(|&i| {
+        let t = &tris[i as usize];
+        s.intersect(t[0], t[1], t[2], ray.tmin, ray.tmax).is_some()
+    })
+}

@@ -629,6 +629,15 @@ fn empty_tiles_are_the_background_as_the_shaded_tiles_resolve_it() {
     }
 }
 
+/// Pixels of two frames that differ by more than 1/255 in some channel.
+fn pixels_apart(a: &Frame, b: &Frame) -> usize {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| (**p - **q).abs().max_element() > 1.0 / 255.0)
+        .count()
+}
+
 #[test]
 fn bsp_painters_order_gives_the_zbuffer_image() {
     // The demo (sphere, torus and floor: no triangles intersect), drawn back to front from a
@@ -644,12 +653,7 @@ fn bsp_painters_order_gives_the_zbuffer_image() {
     let (a, _) = render(&scene.draw, &scene.camera, &z, None).unwrap();
     let (b, stats) = render(&scene.draw, &scene.camera, &bsp, None).unwrap();
     assert_eq!(stats.triangles, scene.draw.triangle_count());
-    let differ = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .filter(|(p, q)| (**p - **q).abs().max_element() > 1.0 / 255.0)
-        .count();
+    let differ = pixels_apart(&a, &b);
     assert!(differ <= 2, "{differ} pixels differ");
     let ortho = PlacedCamera {
         camera: Camera {
@@ -665,12 +669,7 @@ fn bsp_painters_order_gives_the_zbuffer_image() {
     };
     let (a, _) = render(&scene.draw, &ortho, &z, None).unwrap();
     let (b, _) = render(&scene.draw, &ortho, &bsp, None).unwrap();
-    let differ = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .filter(|(p, q)| (**p - **q).abs().max_element() > 1.0 / 255.0)
-        .count();
+    let differ = pixels_apart(&a, &b);
     assert!(differ <= 2, "orthographic: {differ} pixels differ");
 }
 
