@@ -13,12 +13,12 @@ use crate::math::Vec3;
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
     pub origin: Vec3,
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    sx: f32,
-    sy: f32,
-    sz: f32,
+    pub(crate) kx: usize,
+    pub(crate) ky: usize,
+    pub(crate) kz: usize,
+    pub(crate) sx: f32,
+    pub(crate) sy: f32,
+    pub(crate) sz: f32,
 }
 
 impl ShearedRay {

@@ -6,6 +6,7 @@
 //! becomes a leaf when no split costs less than testing its triangles. Subtrees of more than
 //! a few thousand triangles are built in parallel, and large ranges are binned in parallel.
 
+use super::leaf::{Tri8, LANES};
 use super::{Bvh, Child, Node, MAX_LEAF, WIDTH};
 use crate::math::{Aabb, Vec3, Vec4};
 use rayon::prelude::*;
@@ -13,8 +14,14 @@ use wide::f32x4;
 
 /// Candidate planes per axis (bins of the centroids' box).
 const BINS: usize = 16;
-/// Cost of visiting a node, in units of one triangle test.
+/// Cost of visiting a node (four box tests), in units of one leaf's packet test.
 const TRAVERSAL_COST: f32 = 1.0;
+
+/// Packet tests a range of `n` triangles costs as leaves: one per eight.
+#[inline]
+fn packets(n: u32) -> f32 {
+    n.div_ceil(LANES as u32) as f32
+}
 /// Ranges larger than this build their children in parallel.
 const PARALLEL_BUILD: usize = 4096;
 /// Ranges larger than this are binned in parallel.
@@ -148,18 +155,61 @@ pub(super) fn build(triangles: &[[Vec3; 3]]) -> Bvh {
         };
         build_child(&mut refs, whole, &mut nodes, 1)
     };
-    let tris = refs
-        .par_iter()
-        .map(|r| triangles[r.id() as usize])
-        .collect();
-    let ids = refs.par_iter().map(|r| r.id()).collect();
+    let mut root = root;
+    let (leaves, ids) = pack(&mut nodes, &mut root, &refs, triangles);
     Bvh {
         nodes,
-        tris,
+        leaves,
         ids,
         root,
         bounds,
     }
+}
+
+/// Puts each leaf's triangles (a range of `refs`) into a packet of lanes, in the order the
+/// nodes hold them, and re-points the leaf at its packet. Returns the packets and, for each
+/// lane of each, its triangle's index (u32::MAX where unused).
+fn pack(
+    nodes: &mut [Node],
+    root: &mut u32,
+    refs: &[PrimRef],
+    triangles: &[[Vec3; 3]],
+) -> (Vec<Tri8>, Vec<u32>) {
+    let mut ranges = Vec::new();
+    let mut repoint = |c: &mut u32| {
+        if *c != Child::EMPTY && Child::is_leaf(*c) {
+            let (first, count) = Child::range(*c);
+            *c = Child::leaf(ranges.len(), count);
+            ranges.push((first, count));
+        }
+    };
+    repoint(root);
+    for n in nodes.iter_mut() {
+        n.child.iter_mut().for_each(&mut repoint);
+    }
+    let leaves = ranges
+        .par_iter()
+        .map(|&(first, count)| {
+            let tris: Vec<[Vec3; 3]> = refs[first..first + count]
+                .iter()
+                .map(|r| triangles[r.id() as usize])
+                .collect();
+            Tri8::new(&tris)
+        })
+        .collect();
+    let ids = ranges
+        .par_iter()
+        .flat_map_iter(|&(first, count)| {
+            (0..LANES).map(move |k| {
+                if k < count {
+                    refs[first + k].id()
+                } else {
+                    u32::MAX
+                }
+            })
+        })
+        .collect();
+    (leaves, ids)
 }
 
 /// A split of a part: where its references divide (after partitioning) and the two sides.
@@ -300,7 +350,7 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
     }
     let cb = part.centroids;
     let extent = cb.max - cb.min;
-    let leaf_cost = n as f32;
+    let leaf_cost = packets(n as u32);
     // Bin on every axis with extent.
     #[derive(Clone, Copy)]
     struct Bin {
@@ -365,7 +415,7 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
         for i in (1..nb).rev() {
             rb = union(&rb, &axis[i].bounds.aabb());
             rn += axis[i].count;
-            right_cost[i] = area(&rb) * rn as f32;
+            right_cost[i] = area(&rb) * packets(rn);
         }
         let (mut lb, mut ln) = (Aabb::EMPTY, 0u32);
         for i in 1..nb {
@@ -374,7 +424,7 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
             if ln == 0 || ln as usize == n {
                 continue;
             }
-            let cost = area(&lb) * ln as f32 + right_cost[i];
+            let cost = area(&lb) * packets(ln) + right_cost[i];
             if best.is_none_or(|(c, _, _)| cost < c) {
                 best = Some((cost, a, i));
             }

@@ -6,11 +6,12 @@
 //! ray tracer's rays are single (primary rays and their shadow and reflection rays go
 //! different ways after the first bounce), a four-wide box test fills a 128-bit lane set that
 //! every x86-64 CPU has, and a four-way node roughly halves the tree's depth and the number of
-//! stack operations of a binary one. Leaf triangles are tested by the watertight test of
-//! [`super::triangle`], and box tests widen their far distance by a few ulps (Ize's
+//! stack operations of a binary one. A leaf's triangles (up to eight) are tested at once in
+//! eight lanes by the watertight test of [`super::triangle`] (see [`leaf`]), and box tests widen their far distance by a few ulps (Ize's
 //! conservative traversal) so that a hit on a box's face is never lost to rounding.
 
 mod build;
+mod leaf;
 mod traverse;
 
 use super::{Hit, Ray, RayQuery};
@@ -55,7 +56,7 @@ impl Child {
         c & Self::LEAF != 0
     }
 
-    /// A leaf's first triangle and count.
+    /// A leaf's packet and its number of triangles.
     #[inline]
     pub(crate) fn range(c: u32) -> (usize, usize) {
         ((c & ((1 << 28) - 1)) as usize, ((c >> 28) & 7) as usize + 1)
@@ -65,9 +66,10 @@ impl Child {
 /// A four-wide BVH over a list of triangles.
 pub struct Bvh {
     pub(crate) nodes: Vec<Node>,
-    /// The triangles' corners in leaf order.
-    pub(crate) tris: Vec<[Vec3; 3]>,
-    /// Each of those triangles' index in the list the hierarchy was built from.
+    /// The leaves' triangles, a packet of lanes each.
+    pub(crate) leaves: Vec<leaf::Tri8>,
+    /// For each lane of each packet, its triangle's index in the list the hierarchy was built
+    /// from (u32::MAX for an unused lane).
     pub(crate) ids: Vec<u32>,
     /// The root's child: a node (0) or, for a scene of a few triangles, a leaf; EMPTY if none.
     pub(crate) root: u32,
@@ -128,7 +130,7 @@ impl RayQuery for Bvh {
 
     fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<Node>()
-            + self.tris.len() * std::mem::size_of::<[Vec3; 3]>()
+            + self.leaves.len() * std::mem::size_of::<leaf::Tri8>()
             + self.ids.len() * 4
     }
 

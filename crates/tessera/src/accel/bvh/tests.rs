@@ -129,8 +129,9 @@ fn the_heuristic_gives_shallow_small_trees() {
     // triangles is about 7 levels deep; the heuristic may go deeper, but not by far.
     assert!(bvh.depth() <= 16, "depth {}", bvh.depth());
     assert!(bvh.node_count() < 20_000 / 2, "{} nodes", bvh.node_count());
-    assert_eq!(bvh.tris.len(), 20_000);
-    let mut ids = bvh.ids.clone();
+    // Every triangle in exactly one lane of one leaf.
+    let mut ids: Vec<u32> = bvh.ids.iter().copied().filter(|&i| i != u32::MAX).collect();
     ids.sort();
+    assert_eq!(ids.len(), 20_000);
     assert!(ids.iter().enumerate().all(|(i, &id)| id == i as u32));
 }

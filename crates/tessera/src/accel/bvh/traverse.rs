@@ -2,6 +2,7 @@
 //! by the signs of the ray's direction), the children it enters visited nearest first, and
 //! subtrees skipped once they begin beyond the nearest hit found.
 
+use super::leaf::{ShearedRay8, LANES};
 use super::{Bvh, Child};
 use crate::accel::triangle::ShearedRay;
 use crate::accel::{Hit, Ray};
@@ -92,24 +93,40 @@ const SMALL_STACK: usize = 64;
 /// The stack ran out of room.
 pub(super) struct Overflow;
 
-/// Pushes the entered children of a node (mask bits of `entered`) so that the nearest is
-/// popped first.
+/// The entered children of a node (mask bits of `entered`, at least one): returns the
+/// nearest, to be visited next, and pushes the others so that the nearer are popped first.
 #[inline(always)]
-fn push_children<const N: usize>(
+fn descend<const N: usize>(
     stack: &mut [(u32, f32); N],
     sp: &mut usize,
     child: &[u32; 4],
     tnear: f32x4,
     entered: u32,
-) -> Result<(), Overflow> {
+) -> Result<(u32, f32), Overflow> {
     let t = tnear.to_array();
+    let k0 = entered.trailing_zeros() as usize;
+    let rest = entered & (entered - 1);
+    if rest == 0 {
+        // One child entered, the most common case below the top levels: no stack at all.
+        return Ok((child[k0], t[k0]));
+    }
+    let k1 = rest.trailing_zeros() as usize;
+    if rest & (rest - 1) == 0 {
+        if *sp >= N {
+            return Err(Overflow);
+        }
+        let (near, far) = if t[k1] < t[k0] { (k1, k0) } else { (k0, k1) };
+        stack[*sp] = (child[far], t[far]);
+        *sp += 1;
+        return Ok((child[near], t[near]));
+    }
+    // Three or four: sorted by decreasing distance, the farthest pushed first.
     let mut order = [(0u32, 0.0f32); 4];
     let mut n = 0;
     let mut m = entered;
     while m != 0 {
         let k = m.trailing_zeros() as usize;
         m &= m - 1;
-        // Insertion by decreasing distance: the farthest goes on the stack first.
         let mut i = n;
         while i > 0 && order[i - 1].1 < t[k] {
             order[i] = order[i - 1];
@@ -118,14 +135,27 @@ fn push_children<const N: usize>(
         order[i] = (child[k], t[k]);
         n += 1;
     }
-    if *sp + n > N {
+    if *sp + n - 1 > N {
         return Err(Overflow);
     }
-    for &e in &order[..n] {
+    for &e in &order[..n - 1] {
         stack[*sp] = e;
         *sp += 1;
     }
-    Ok(())
+    Ok(order[n - 1])
+}
+
+/// Pops the nearest entry of the stack that begins before `t_best`, if any.
+#[inline(always)]
+fn pop<const N: usize>(stack: &[(u32, f32); N], sp: &mut usize, t_best: f32) -> Option<u32> {
+    while *sp > 0 {
+        *sp -= 1;
+        let (c, t_enter) = stack[*sp];
+        if t_enter <= t_best {
+            return Some(c);
+        }
+    }
+    None
 }
 
 pub(super) fn closest(bvh: &Bvh, ray: &Ray) -> Option<Hit> {
@@ -147,31 +177,42 @@ pub(super) fn closest_with<const N: usize>(bvh: &Bvh, ray: &Ray) -> Result<Optio
         return Ok(None);
     }
     let slab = SlabRay::new(ray);
-    let sheared = ShearedRay::new(ray.origin, ray.dir);
+    let sheared = ShearedRay8::new(&ShearedRay::new(ray.origin, ray.dir));
     let mut t_best = ray.tmax;
     let mut best: Option<(usize, [f32; 3])> = None;
     let mut stack = [(0u32, 0.0f32); N];
-    stack[0] = (bvh.root, ray.tmin);
-    let mut sp = 1;
-    while sp > 0 {
-        sp -= 1;
-        let (c, t_enter) = stack[sp];
-        if t_enter > t_best {
-            continue;
-        }
-        if Child::is_leaf(c) {
-            let (first, count) = Child::range(c);
-            for (i, t) in bvh.tris[first..first + count].iter().enumerate() {
-                if let Some((th, w)) = sheared.intersect(t[0], t[1], t[2], ray.tmin, t_best) {
+    let mut sp = 0;
+    let mut c = bvh.root;
+    loop {
+        if !Child::is_leaf(c) {
+            let node = &bvh.nodes[c as usize];
+            let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, t_best);
+            if entered != 0 {
+                c = descend(&mut stack, &mut sp, &node.child, tnear, entered)?.0;
+                continue;
+            }
+        } else {
+            let k = Child::range(c).0;
+            let hits = sheared.intersect(&bvh.leaves[k], ray.tmin, t_best);
+            // Every lane hit is nearer than the best before this leaf; the nearest of them
+            // wins (the first of equals).
+            let mut m = hits.mask;
+            let mut first = true;
+            while m != 0 {
+                let lane = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let (th, w) = hits.get(lane);
+                if first || th < t_best {
                     t_best = th;
-                    best = Some((first + i, w));
+                    best = Some((k * LANES + lane, w));
+                    first = false;
                 }
             }
-            continue;
         }
-        let node = &bvh.nodes[c as usize];
-        let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, t_best);
-        push_children(&mut stack, &mut sp, &node.child, tnear, entered)?;
+        match pop(&stack, &mut sp, t_best) {
+            Some(next) => c = next,
+            None => break,
+        }
     }
     Ok(best.map(|(i, weights)| Hit {
         t: t_best,
@@ -185,29 +226,30 @@ fn occluded_with<const N: usize>(bvh: &Bvh, ray: &Ray) -> Result<bool, Overflow>
         return Ok(false);
     }
     let slab = SlabRay::new(ray);
-    let sheared = ShearedRay::new(ray.origin, ray.dir);
+    let sheared = ShearedRay8::new(&ShearedRay::new(ray.origin, ray.dir));
     let mut stack = [(0u32, 0.0f32); N];
-    stack[0] = (bvh.root, ray.tmin);
-    let mut sp = 1;
-    while sp > 0 {
-        sp -= 1;
-        let c = stack[sp].0;
-        if Child::is_leaf(c) {
-            let (first, count) = Child::range(c);
-            if bvh.tris[first..first + count].iter().any(|t| {
-                sheared
-                    .intersect(t[0], t[1], t[2], ray.tmin, ray.tmax)
-                    .is_some()
-            }) {
-                return Ok(true);
+    let mut sp = 0;
+    let mut c = bvh.root;
+    loop {
+        if !Child::is_leaf(c) {
+            let node = &bvh.nodes[c as usize];
+            let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, ray.tmax);
+            if entered != 0 {
+                c = descend(&mut stack, &mut sp, &node.child, tnear, entered)?.0;
+                continue;
             }
-            continue;
+        } else if sheared
+            .intersect(&bvh.leaves[Child::range(c).0], ray.tmin, ray.tmax)
+            .mask
+            != 0
+        {
+            return Ok(true);
         }
-        let node = &bvh.nodes[c as usize];
-        let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, ray.tmax);
-        push_children(&mut stack, &mut sp, &node.child, tnear, entered)?;
+        match pop(&stack, &mut sp, ray.tmax) {
+            Some(next) => c = next,
+            None => return Ok(false),
+        }
     }
-    Ok(false)
 }
 
 /// Calls `visit` with the index of every triangle whose box meets `query` (boxes touching
@@ -233,12 +275,12 @@ pub(super) fn overlapping(bvh: &Bvh, query: &crate::math::Aabb, mut visit: impl 
         sp -= 1;
         let c = stack[sp];
         if Child::is_leaf(c) {
-            let (first, count) = Child::range(c);
-            for i in first..first + count {
-                let t = &bvh.tris[i];
+            let (k, count) = Child::range(c);
+            for lane in 0..count {
+                let t = bvh.leaves[k].triangle(lane);
                 let (tl, th) = (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]));
                 if tl.cmple(query.max).all() && th.cmpge(query.min).all() {
-                    visit(i);
+                    visit(k * LANES + lane);
                 }
             }
             continue;
