@@ -33,8 +33,9 @@ pub(crate) struct BenchArgs {
     /// image a PNG (or a GL framebuffer) holds. Implied by an `.exr` output.
     #[arg(long)]
     float: bool,
-    /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, target, …;
-    /// with --rays, build_ms, rays, hits and rays_per_s).
+    /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, target,
+    /// triangles, rasterized, culled_instances, culled_clusters, …; with --rays, build_ms,
+    /// rays, hits and rays_per_s).
     #[arg(long)]
     json: bool,
     /// Renderer, as `render --backend` [default: raster].
@@ -52,6 +53,10 @@ pub(crate) struct BenchArgs {
     /// float32 world-space corners), to trace the same rays with another ray tracer.
     #[arg(long, value_name = "DIR", requires = "rays")]
     rays_out: Option<PathBuf>,
+    /// Draw every instance and triangle, without view-frustum culling (the same image), to
+    /// measure what the culling saves.
+    #[arg(long)]
+    no_culling: bool,
 }
 
 pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
@@ -97,6 +102,7 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     if let Some(a) = args.accel {
         s.accel = a;
     }
+    s.frustum_culling = !args.no_culling;
     if args.rays.is_some() {
         if s.backend != Backend::Raytrace {
             bail!("--rays needs --backend raytrace");
@@ -105,21 +111,22 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     }
     let settings = scene.settings.clone();
     let cs = scene.color_space;
-    let (times, last, last8) = tessera::render::with_threads(args.threads, || {
+    let (times, last, last8, stats) = tessera::render::with_threads(args.threads, || {
         let mut times = Vec::with_capacity(args.frames);
         // One framebuffer redrawn every frame, as a viewer (and the peer's GL framebuffer) is.
         let mut frame = tessera::render::Frame::default();
         let mut frame8 = tessera::output::Rgb8Frame::default();
+        let mut stats = tessera::render::RenderStats::default();
         for k in 0..args.warmup + args.frames {
             let t = Instant::now();
-            if float {
+            stats = if float {
                 tessera::render::render_into(
                     &scene.draw,
                     &scene.camera,
                     &settings,
                     None,
                     &mut frame,
-                )?;
+                )?
             } else {
                 tessera::render::render_rgb8_into(
                     &scene.draw,
@@ -128,14 +135,14 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
                     cs,
                     None,
                     &mut frame8,
-                )?;
-            }
+                )?
+            };
             let ms = t.elapsed().as_secs_f64() * 1e3;
             if k >= args.warmup {
                 times.push(ms);
             }
         }
-        Ok::<_, tessera::Error>((times, frame, frame8))
+        Ok::<_, tessera::Error>((times, frame, frame8, stats))
     })??;
     let target = if float { "float" } else { "rgb8" };
     let mut sorted = times.clone();
@@ -171,6 +178,10 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
             "mean_ms": ms(mean),
             "max_ms": ms(sorted[n - 1]),
             "frame_ms": times.iter().map(|&t| ms(t)).collect::<Vec<_>>(),
+            "triangles": stats.triangles,
+            "rasterized": stats.rasterized,
+            "culled_instances": stats.culled_instances,
+            "culled_clusters": stats.culled_clusters,
         });
         println!("{j}");
     } else {

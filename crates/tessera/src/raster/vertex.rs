@@ -35,6 +35,13 @@ pub struct ClipVertex {
 }
 
 impl ClipVertex {
+    /// A placeholder for a vertex no drawn triangle uses (not finite, so a triangle that did
+    /// read it would be skipped as non-finite).
+    pub const UNUSED: ClipVertex = ClipVertex {
+        clip: Vec4::splat(f32::NAN),
+        var: [0.0; NV],
+    };
+
     /// Linear interpolation a + t (b − a) of everything: exact for clip-space quantities, which
     /// are all affine in the object's space.
     #[inline]

@@ -21,6 +21,7 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+mod cull;
 mod fast;
 mod fast_lit;
 pub(crate) mod fragment;
@@ -82,6 +83,7 @@ pub(crate) fn resolve_materials(dl: &DrawList, s: &RenderSettings) -> Vec<Materi
 fn painter_order(
     dl: &DrawList,
     visible: &[bool],
+    kept: &[Option<cull::KeptClusters>],
     pool: &mut Vec<ClipVertex>,
     offsets: &[u32],
     view: &View,
@@ -91,10 +93,18 @@ fn painter_order(
     let mut pieces = Vec::with_capacity(dl.triangle_count());
     for (k, inst) in dl.instances.iter().enumerate().filter(|(k, _)| visible[*k]) {
         let base = offsets[k];
-        pieces.extend(inst.mesh.indices.iter().map(|t| Piece {
-            v: t.map(|i| base + i),
-            tag: k as u32,
-        }));
+        let keeps = |t: usize| kept[k].as_ref().is_none_or(|c| c.keeps(t));
+        pieces.extend(
+            inst.mesh
+                .indices
+                .iter()
+                .enumerate()
+                .filter(|(t, _)| keeps(*t))
+                .map(|(_, t)| Piece {
+                    v: t.map(|i| base + i),
+                    tag: k as u32,
+                }),
+        );
     }
     let mut positions: Vec<crate::math::Vec3> = pool.iter().map(|v| v.get3(var::POS)).collect();
     let mut cuts = Vec::new();
@@ -109,39 +119,6 @@ fn painter_order(
         .into_iter()
         .map(|p| (p.v, p.tag))
         .collect())
-}
-
-/// Whether the box `b` (object space) lies wholly outside the view frustum of the object →
-/// clip matrix `m`: all eight corners beyond one of its six planes (−w ≤ x, y ≤ w, 0 ≤ z ≤ w).
-/// An empty box is outside; a box with a non-finite corner is not (its triangles are
-/// counted and skipped where they are set up).
-fn outside_frustum(b: &crate::math::Aabb, m: &crate::math::Mat4) -> bool {
-    if b.is_empty() {
-        return true;
-    }
-    let mut all = 0b11_1111u8;
-    for k in 0..8 {
-        let p = crate::math::Vec3::new(
-            if k & 1 == 0 { b.min.x } else { b.max.x },
-            if k & 2 == 0 { b.min.y } else { b.max.y },
-            if k & 4 == 0 { b.min.z } else { b.max.z },
-        );
-        let c = *m * p.extend(1.0);
-        if !c.is_finite() {
-            return false;
-        }
-        let code = (c.x < -c.w) as u8
-            | ((c.x > c.w) as u8) << 1
-            | ((c.y < -c.w) as u8) << 2
-            | ((c.y > c.w) as u8) << 3
-            | ((c.z < 0.0) as u8) << 4
-            | ((c.z > c.w) as u8) << 5;
-        all &= code;
-        if all == 0 {
-            return false;
-        }
-    }
-    true
 }
 
 /// Renders the draw list seen from `camera`. `progress(done, total)` is called as tiles finish.
@@ -249,25 +226,53 @@ fn render_inner(
         .collect();
     let mut pool: Vec<ClipVertex> = take_scratch(&VERTEX_SCRATCH);
     let mut offsets = Vec::with_capacity(dl.instances.len());
-    // View-frustum culling of whole instances: one whose box lies outside the frustum has no
-    // sample to give, so it skips the vertex stage and setup.
+    // View-frustum culling (see `cull`): an instance whose box lies outside the frustum, or a
+    // cluster of a visible instance's triangles whose box does, has no sample to give, so it
+    // skips setup, and the vertices only it uses skip the vertex stage.
     let visible: Vec<bool> = dl
         .instances
         .iter()
-        .map(|inst| !outside_frustum(&inst.mesh.bounds(), &(view_proj * inst.model)))
+        .map(|inst| {
+            !s.frustum_culling
+                || !cull::outside_frustum(&inst.mesh.bounds(), &(view_proj * inst.model))
+        })
         .collect();
     stats.culled_instances = visible.iter().filter(|v| !**v).count();
+    let kept: Vec<Option<cull::KeptClusters>> = dl
+        .instances
+        .iter()
+        .zip(&visible)
+        .map(|(inst, &v)| {
+            (v && s.frustum_culling)
+                .then(|| cull::cull_clusters(&inst.mesh, &(view_proj * inst.model)))
+                .flatten()
+        })
+        .collect();
+    stats.culled_clusters = kept.iter().flatten().map(|k| k.culled()).sum();
     for (k, inst) in dl.instances.iter().enumerate() {
         offsets.push(pool.len() as u32);
         if !visible[k] {
             continue;
         }
         let (mat, gouraud) = (&materials[k], needs[k].vertex_light);
-        pool.par_extend((0..inst.mesh.positions.len()).into_par_iter().map(|i| {
+        let stage = |i: usize| {
             vertex::vertex_stage(
                 inst, mat, i, &view_proj, &view, gouraud, &dl.lights, s.ambient,
             )
-        }));
+        };
+        let n = inst.mesh.positions.len();
+        match &kept[k] {
+            None => pool.par_extend((0..n).into_par_iter().map(stage)),
+            Some(kc) => {
+                // Vertices no kept triangle uses get a placeholder no triangle reads.
+                let base = pool.len();
+                for &(a, b) in &kc.vertices {
+                    pool.resize(base + a as usize, ClipVertex::UNUSED);
+                    pool.par_extend((a as usize..(b as usize).min(n)).into_par_iter().map(stage));
+                }
+                pool.resize(base + n, ClipVertex::UNUSED);
+            }
+        }
     }
 
     // Clipping and setup, in parallel chunks; clipped triangles bring new vertices.
@@ -286,6 +291,7 @@ fn render_inner(
         Visibility::Zbuffer => setup_triangles(
             &dl.instances,
             &visible,
+            &kept,
             &mut pool,
             &offsets,
             &vp,
@@ -295,7 +301,7 @@ fn render_inner(
             &mut stats,
         )?,
         Visibility::Bsp => {
-            let list = painter_order(dl, &visible, &mut pool, &offsets, &view)?;
+            let list = painter_order(dl, &visible, &kept, &mut pool, &offsets, &view)?;
             stats.triangles += dl.triangle_count();
             setup_listed(
                 &list,

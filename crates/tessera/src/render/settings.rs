@@ -91,6 +91,10 @@ pub struct RenderSettings {
     /// shader's bit for bit, the unlit one's to float rounding), slower; for tests and
     /// comparisons.
     pub run_shaders: bool,
+    /// Skip the instances and the clusters of triangles whose boxes lie outside the view
+    /// frustum (default true). False draws everything (the same image, slower), for
+    /// measuring the culling's gain.
+    pub frustum_culling: bool,
 }
 
 impl Default for RenderSettings {
@@ -118,6 +122,7 @@ impl Default for RenderSettings {
             env_samples: 0,
             seed: 0,
             run_shaders: true,
+            frustum_culling: true,
         }
     }
 }
@@ -203,6 +208,9 @@ pub struct RenderStats {
     pub samples_shaded: usize,
     /// Instances outside the view frustum, skipped whole.
     pub culled_instances: usize,
+    /// Clusters of triangles (runs of a large mesh's index buffer) outside the view frustum
+    /// within visible instances, skipped.
+    pub culled_clusters: usize,
     /// Texels the texture filters read (for comparing their cost).
     pub texels_read: u64,
 }

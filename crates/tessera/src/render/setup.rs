@@ -42,6 +42,7 @@ pub(crate) fn put_scratch(
 pub(crate) fn setup_triangles(
     instances: &[Instance],
     visible: &[bool],
+    kept: &[Option<super::cull::KeptClusters>],
     pool: &mut Vec<ClipVertex>,
     offsets: &[u32],
     vp: &Viewport,
@@ -62,8 +63,15 @@ pub(crate) fn setup_triangles(
             .mesh
             .indices
             .par_chunks(SETUP_CHUNK)
-            .map(|chunk| {
-                let items = chunk.iter().map(|idx| (idx.map(|i| base + i), ii as u32));
+            .enumerate()
+            .map(|(c, chunk)| {
+                let first = c * SETUP_CHUNK;
+                let keeps = |t: usize| kept[ii].as_ref().is_none_or(|k| k.keeps(first + t));
+                let items = chunk
+                    .iter()
+                    .enumerate()
+                    .filter(move |(t, _)| keeps(*t))
+                    .map(|(_, idx)| (idx.map(|i| base + i), ii as u32));
                 setup_chunk(
                     items,
                     chunk.len(),

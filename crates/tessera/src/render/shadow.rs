@@ -289,9 +289,11 @@ fn depth_pass(
     let mut stats = RenderStats::default();
     // Every caster counts, in the light's view or not (its frustum is fitted to the scene).
     let all = vec![true; dl.instances.len()];
+    let none: Vec<Option<super::cull::KeptClusters>> = dl.instances.iter().map(|_| None).collect();
     let tris = setup_triangles(
         &dl.instances,
         &all,
+        &none,
         &mut pool,
         &offsets,
         &vp,

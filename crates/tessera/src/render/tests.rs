@@ -700,3 +700,79 @@ fn instances_outside_the_view_are_culled_and_change_nothing() {
     assert_eq!(stats.culled_instances, 50);
     assert!(got.pixels == want.pixels, "culling changed the image");
 }
+
+/// A large mesh seen close up, most of its triangles outside the view.
+const CLOSE_UP_SCENE: &str = r#"
+[render]
+width = 192
+height = 108
+normals = "phong"
+[camera]
+eye = [0.25, 0.35, 1.35]
+target = [0.45, 0.05, 0.75]
+yfov_deg = 40
+znear = 0.01
+zfar = 100
+[[light]]
+type = "directional"
+direction = [0.5, -0.8, -0.6]
+[[material]]
+name = "tiles"
+model = "blinn-phong"
+texture = { builtin = "tiles", size = 256, squares = 16, sub = 8, filter = "trilinear" }
+[[object]]
+shape = "bumpy_sphere"
+slices = 300
+stacks = 151
+material = "tiles"
+"#;
+
+#[test]
+fn clusters_outside_the_view_are_culled_and_change_nothing() {
+    let d = crate::io::scene::parse_scene(
+        CLOSE_UP_SCENE,
+        std::path::Path::new("close-up.toml"),
+        std::path::Path::new("."),
+        &Default::default(),
+    )
+    .unwrap();
+    let clusters = d.draw.instances[0]
+        .mesh
+        .indices
+        .len()
+        .div_ceil(cull::CLUSTER);
+    for visibility in [Visibility::Zbuffer, Visibility::Bsp] {
+        let s = RenderSettings {
+            visibility,
+            ..d.settings.clone()
+        };
+        let (got, stats) = render(&d.draw, &d.camera, &s, None).unwrap();
+        // Much of the sphere is outside the view, but not all of it.
+        assert!(
+            stats.culled_clusters > clusters / 3 && stats.culled_clusters < clusters,
+            "{visibility:?}: {} of {clusters} clusters culled",
+            stats.culled_clusters
+        );
+        let all = RenderSettings {
+            frustum_culling: false,
+            ..s.clone()
+        };
+        let (want, unculled) = render(&d.draw, &d.camera, &all, None).unwrap();
+        assert_eq!(unculled.culled_clusters, 0);
+        // Off-screen triangles inside the guard band reach the rasterizer (and give no
+        // samples) when not culled.
+        assert!(stats.rasterized <= unculled.rasterized);
+        assert!(
+            got.pixels.iter().any(|p| *p != got.pixels[0]),
+            "an empty image"
+        );
+        if visibility == Visibility::Zbuffer {
+            assert!(got.pixels == want.pixels, "culling changed the image");
+        } else {
+            // A BSP tree over fewer triangles cuts them at other places, so the pieces'
+            // edges round differently.
+            let differ = pixels_apart(&got, &want);
+            assert!(differ <= 20, "bsp: culling changed {differ} pixels");
+        }
+    }
+}
