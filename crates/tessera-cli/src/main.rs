@@ -99,6 +99,7 @@ impl GlobalArgs {
                 max_image_bytes: self.max_image_bytes.unwrap_or(d.max_image_bytes),
                 max_elements: self.max_elements.unwrap_or(d.max_elements),
                 allow_outside_paths: self.allow_outside_paths,
+                crease_angle_deg: d.crease_angle_deg,
             },
             clobber: if self.no_clobber {
                 Clobber::Refuse

@@ -63,8 +63,9 @@ pub(crate) struct RenderArgs {
     /// Line width in pixels (antialiased), more than 0 and at most 64 [default: 1.5].
     #[arg(long, value_parser = args::line_width)]
     line_width: Option<f32>,
-    /// Edges whose faces meet at more than this angle (degrees, 0 to 180) are creases
-    /// [default: 30].
+    /// Edges whose faces meet at more than this angle (degrees, 0 to 180) are creases: drawn
+    /// by `--lines creases`, and kept hard when normals are made for an OBJ, PLY, STL or OFF
+    /// file that has none (smooth across gentler edges) [default: 30].
     #[arg(long, value_parser = args::crease_angle)]
     crease_angle: Option<f32>,
     /// Shadow maps (§11.4.4) for every light that has no shadow set-up of its own in the scene.
@@ -193,7 +194,10 @@ fn apply_size(
 }
 
 pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
-    let limits = ctx.limits;
+    let mut limits = ctx.limits;
+    if let Some(a) = args.crease_angle {
+        limits.crease_angle_deg = a;
+    }
     // Check the output name before doing any work.
     tessera::output::Format::from_path(&args.output)?;
     let t0 = Instant::now();

@@ -23,7 +23,8 @@ pub struct Loaded {
     pub warnings: Vec<String>,
 }
 
-/// Limits on what one file may make us allocate.
+/// How model files are read: limits on what one file may make us allocate, the rules for
+/// the paths it names, and how what it leaves out is made up.
 #[derive(Clone, Copy, Debug)]
 pub struct Limits {
     /// Largest image side in pixels (default 16384).
@@ -36,6 +37,11 @@ pub struct Limits {
     /// Whether references inside model files (glTF `uri`s, OBJ `mtllib`, MTL maps) may be
     /// absolute or climb out of the model's folder (default false: see [`refs`]).
     pub allow_outside_paths: bool,
+    /// Meshes of OBJ, PLY, STL and OFF files without normals get normals smoothed across
+    /// edges whose faces meet at no more than this angle, in degrees, and hard across the
+    /// others (default 30; see [`crate::mesh::normals`]). glTF primitives without normals are
+    /// flat, as glTF requires.
+    pub crease_angle_deg: f32,
 }
 
 impl Default for Limits {
@@ -45,6 +51,7 @@ impl Default for Limits {
             max_image_bytes: 1 << 30,
             max_elements: 1 << 28,
             allow_outside_paths: false,
+            crease_angle_deg: crate::mesh::normals::DEFAULT_CREASE_ANGLE_DEG,
         }
     }
 }

@@ -1,7 +1,8 @@
 //! STL, binary and ASCII. Binary when the size is exactly 84 + 50·n for the count n in the
 //! header; otherwise ASCII if it starts with `solid`. ASCII files with several solids are read
-//! whole. Each facet becomes its own three vertices (STL shares none); normals are recomputed
-//! from the vertices, since files' stored normals are often wrong.
+//! whole. Each facet becomes its own three vertices (STL shares none); normals are made from
+//! the vertices, since files' stored normals are often wrong: smooth across edges gentler than
+//! the crease angle, hard across the others ([`crate::mesh::normals`]).
 
 use super::{named, Limits, Loaded};
 use crate::math::Vec3;
@@ -90,7 +91,7 @@ pub fn parse(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Mesh> {
     };
     m.validate()
         .map_err(|p| Error::invalid(path, "facets", p.to_string()))?;
-    m.ensure_normals();
+    m.ensure_creased_normals(limits.crease_angle_deg);
     Ok(m)
 }
 
@@ -167,6 +168,51 @@ mod tests {
         assert!(e.to_string().contains("2 triangles"), "{e}");
         assert_eq!(m.triangle_count(), 2);
         assert!((m.normals.unwrap()[0] - Vec3::Z).length() < 1e-6);
+    }
+
+    /// An STL cube keeps its hard edges (each face's corners have the face's normal), and a
+    /// fine STL sphere shades smoothly although no two facets share a vertex; a crease angle
+    /// of 180° smooths the cube too.
+    #[test]
+    fn normals_are_smooth_within_the_crease_angle_and_hard_beyond() {
+        let ascii = |m: &Mesh| {
+            let mut s = String::from("solid t\n");
+            for t in &m.indices {
+                s += " facet normal 0 0 0\n  outer loop\n";
+                for &i in t {
+                    let p = m.positions[i as usize];
+                    s += &format!("   vertex {} {} {}\n", p.x, p.y, p.z);
+                }
+                s += "  endloop\n endfacet\n";
+            }
+            s + "endsolid t\n"
+        };
+        let cube = ascii(&crate::mesh::generate::cube(2.0));
+        let m = parse(cube.as_bytes(), Path::new("cube.stl"), &Limits::default()).unwrap();
+        let n = m.normals.as_ref().unwrap();
+        for t in &m.indices {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            let face = (b - a).cross(c - a).normalize();
+            assert!(t.iter().all(|&i| (n[i as usize] - face).length() < 1e-6));
+        }
+        let smooth = Limits {
+            crease_angle_deg: 180.0,
+            ..Limits::default()
+        };
+        let m = parse(cube.as_bytes(), Path::new("cube.stl"), &smooth).unwrap();
+        for (p, n) in m.positions.iter().zip(m.normals.as_ref().unwrap()) {
+            assert!((*n - p.normalize()).length() < 1e-5, "{p}: {n}");
+        }
+        let sphere = ascii(&crate::mesh::generate::uv_sphere(1.0, 64, 32));
+        let m = parse(
+            sphere.as_bytes(),
+            Path::new("sphere.stl"),
+            &Limits::default(),
+        )
+        .unwrap();
+        for (p, n) in m.positions.iter().zip(m.normals.as_ref().unwrap()) {
+            assert!(n.dot(p.normalize()) > 1f32.to_radians().cos(), "{p}: {n}");
+        }
     }
 
     #[test]

@@ -6,6 +6,7 @@ pub mod displace;
 pub mod generate;
 pub mod halfedge;
 pub mod intersect;
+pub mod normals;
 pub mod repair;
 pub mod separate;
 pub mod tangents;
@@ -148,9 +149,6 @@ impl Mesh {
         b
     }
 
-    /// Fills in per-vertex normals when the file had none: the area-weighted average of the
-    /// normals of the triangles around each vertex (a cross product's length is twice the area).
-    /// Vertices that belong to no triangle, or only to degenerate ones, get +Z.
     /// Gives every triangle its own three vertices, each with the triangle's plane normal
     /// (a faceted surface; glTF's rule for a primitive without NORMAL). The other attributes
     /// are copied with their vertices; a degenerate triangle gets +Z.
@@ -186,6 +184,11 @@ impl Mesh {
         self.normals = Some(normals);
     }
 
+    /// Fills in per-vertex normals when the mesh has none: the area-weighted average of the
+    /// normals of the triangles around each vertex (a cross product's length is twice the
+    /// area), smooth everywhere (for generated surfaces; files without normals get
+    /// [`Mesh::ensure_creased_normals`]). Vertices that belong to no triangle, or only to
+    /// degenerate ones, get +Z.
     pub fn ensure_normals(&mut self) {
         if self.normals.is_some() {
             return;
