@@ -182,9 +182,9 @@ pub fn project(
     b: Vec3,
     view_proj: &Mat4,
     vol: &ClipVolume,
-    w: u32,
-    h: u32,
+    vp: &super::setup::Viewport,
 ) -> Option<Segment> {
+    let (w, h) = (vp.width, vp.height);
     let ca = *view_proj * a.extend(1.0);
     let cb = *view_proj * b.extend(1.0);
     if !(ca.is_finite() && cb.is_finite()) {
@@ -207,7 +207,7 @@ pub fn project(
                 (c.x / c.w + 1.0) * 0.5 * w as f32,
                 (1.0 - c.y / c.w) * 0.5 * h as f32,
             ),
-            c.z / c.w,
+            vp.depth.of(c),
         )
     };
     let ((sa, za), (sb, zb)) = (to_screen(p0), to_screen(p1));

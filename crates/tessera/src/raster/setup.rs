@@ -30,7 +30,8 @@ pub struct SetupTri {
     pub bias: [i64; 3],
     /// Inclusive sample bounding box, clipped to the screen: x0, y0, x1, y1.
     pub bbox: [i32; 4],
-    /// Depth z/w at each vertex (linear in screen space).
+    /// The depth test's key at each vertex (affine in screen space, smaller nearer; see
+    /// [`DepthKey`]).
     pub z: [f32; 3],
     /// 1/w at each vertex (1 for screen-space interpolation).
     pub inv_w: [f32; 3],
@@ -45,11 +46,47 @@ pub struct SetupTri {
     pub dl_dy: [f32; 3],
 }
 
-/// Clip space → sample space for a target of `width`×`height` samples.
+/// What the depth test compares, per sample: a quantity affine in screen space (so it can
+/// be interpolated by the screen-space barycentrics) that grows with the distance from the
+/// eye.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthKey {
+    /// z/w, for orthographic views (w = 1): affine in the distance itself.
+    ZOverW,
+    /// −1/w, for perspective views (w is the distance along the view axis). z/w crowds toward
+    /// 1 as 1 − znear/d, so an f32 resolves a distance d only to about d²·2⁻²⁴/znear: a few
+    /// units at a thousand for a file's camera with znear = 0.05, and nearby surfaces fight.
+    /// 1/w keeps the float's relative precision, d·2⁻²⁴, at any distance (the precision a
+    /// reversed depth buffer gets on a GPU).
+    Reciprocal,
+}
+
+impl DepthKey {
+    /// The key of clip-space position `c`.
+    #[inline]
+    pub fn of(self, c: Vec4) -> f32 {
+        match self {
+            DepthKey::ZOverW => c.z / c.w,
+            DepthKey::Reciprocal => -1.0 / c.w,
+        }
+    }
+
+    /// The depth key for a view: reciprocal for perspective, z/w for orthographic.
+    pub fn for_view(orthographic: bool) -> DepthKey {
+        if orthographic {
+            DepthKey::ZOverW
+        } else {
+            DepthKey::Reciprocal
+        }
+    }
+}
+
+/// Clip space → sample space for a target of `width`×`height` samples, and the depth key.
 #[derive(Clone, Copy, Debug)]
 pub struct Viewport {
     pub width: u32,
     pub height: u32,
+    pub depth: DepthKey,
 }
 
 impl Viewport {
@@ -104,7 +141,7 @@ pub fn setup_triangle(
     for k in 0..3 {
         let c = verts[k].clip;
         (x[k], y[k]) = vp.to_fixed(c);
-        z[k] = c.z / c.w;
+        z[k] = vp.depth.of(c);
         if perspective {
             inv_w[k] = 1.0 / c.w;
         }

@@ -337,6 +337,7 @@ mod tests {
         let vp = Viewport {
             width: w,
             height: h,
+            depth: crate::raster::setup::DepthKey::ZOverW,
         };
         let mut count = vec![0u32; (w * h) as usize];
         for t in tris_xy {
@@ -375,6 +376,7 @@ mod tests {
         let vp = Viewport {
             width: 8,
             height: 8,
+            depth: crate::raster::setup::DepthKey::ZOverW,
         };
         let setup = |t: [(f32, f32); 3]| {
             let v = t.map(|(x, y)| at(x, y, 0.5, 8, 8));
@@ -471,6 +473,7 @@ mod tests {
         let vp = Viewport {
             width: w,
             height: h,
+            depth: crate::raster::setup::DepthKey::ZOverW,
         };
         let r = Rect {
             x0: 13,
@@ -524,6 +527,7 @@ mod tests {
         let vp = Viewport {
             width: w,
             height: h,
+            depth: crate::raster::setup::DepthKey::ZOverW,
         };
         let near = [(0.0, 0.0), (8.0, 0.0), (0.0, 8.0)].map(|(x, y)| at(x, y, 0.2, w, h));
         let far = [(0.0, 0.0), (8.0, 0.0), (0.0, 8.0)].map(|(x, y)| at(x, y, 0.7, w, h));
@@ -551,6 +555,7 @@ mod tests {
         let vp = Viewport {
             width: 8,
             height: 8,
+            depth: crate::raster::setup::DepthKey::ZOverW,
         };
         // Counter-clockwise on screen with y up = clockwise in y-down sample space order below.
         let ccw = [(1.0, 7.0), (7.0, 7.0), (1.0, 1.0)].map(|(x, y)| at(x, y, 0.5, 8, 8));

@@ -11,7 +11,7 @@
 use crate::mesh::adjacency::EdgeFaces;
 use crate::raster::clip::ClipVolume;
 use crate::raster::lines;
-use crate::raster::setup::Viewport;
+use crate::raster::setup::{DepthKey, Viewport};
 use crate::raster::vertex::ClipVertex;
 use crate::raster::Cull;
 use crate::raster::Interpolation;
@@ -279,6 +279,7 @@ fn render_inner(
     let vp = Viewport {
         width: sw,
         height: sh,
+        depth: DepthKey::for_view(view.orthographic),
     };
     // Guard band: 4096 samples beyond each side of the screen.
     let vol = ClipVolume {
@@ -325,7 +326,7 @@ fn render_inner(
     let mut segments: Vec<lines::Segment> = Vec::new();
     let mut line_bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
     for &(a, b, color) in &dl.lines {
-        if let Some(mut seg) = lines::project(a, b, &view_proj, &vol, sw, sh) {
+        if let Some(mut seg) = lines::project(a, b, &view_proj, &vol, &vp) {
             seg.color = color;
             segments.push(seg);
         }
@@ -336,7 +337,7 @@ fn render_inner(
             let adjacency = EdgeFaces::new(&inst.mesh);
             for (a, b, _) in lines::feature_edges(inst, &adjacency, view.eye, toward_eye, &s.lines)
             {
-                if let Some(mut seg) = lines::project(a, b, &view_proj, &vol, sw, sh) {
+                if let Some(mut seg) = lines::project(a, b, &view_proj, &vol, &vp) {
                     seg.color = s.lines.color;
                     segments.push(seg);
                 }

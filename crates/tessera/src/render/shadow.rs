@@ -19,7 +19,7 @@
 use super::{bin_triangles, setup_triangles, RenderStats};
 use crate::math::{Aabb, Mat4, Vec2, Vec3, Vec4};
 use crate::raster::clip::ClipVolume;
-use crate::raster::setup::Viewport;
+use crate::raster::setup::{DepthKey, Viewport};
 use crate::raster::tile::{rasterize_tile, NO_TRIANGLE};
 use crate::raster::vertex::{ClipVertex, NV};
 use crate::scene::{DrawList, Light, LightKind, PlacedCamera};
@@ -281,6 +281,7 @@ fn depth_pass(
     let vp = Viewport {
         width: res,
         height: res,
+        depth: DepthKey::for_view(!perspective),
     };
     let vol = ClipVolume {
         gx: (res as f32 + 8192.0) / res as f32,
@@ -304,13 +305,13 @@ fn depth_pass(
     )?;
     let tiles = res.div_ceil(SHADOW_TILE as u32) as usize;
     let bins = bin_triangles(&tris, SHADOW_TILE, tiles, tiles);
-    // Clip-space depth z/w back to distance along the view axis.
+    // The depth key back to distance along the view axis.
     let m = proj.to_cols_array_2d();
     let (a, b) = (m[2][2], m[3][2]);
     let to_distance = move |z: f32| {
         if perspective {
-            // z/w = (a·z_v + b)/(−z_v) with d = −z_v: d = b/(z + a).
-            b / (z + a)
+            // The key is −1/w, with w = −z_v = d.
+            -1.0 / z
         } else {
             // z/w = a·z_v + b: d = (b − z)/a.
             (b - z) / a

@@ -149,6 +149,7 @@ fn uv_derivatives_match_finite_differences_of_the_exact_mapping() {
         &Viewport {
             width: w,
             height: h,
+            depth: crate::raster::setup::DepthKey::ZOverW,
         },
         [0, 1, 2],
         [&verts[0], &verts[1], &verts[2]],
@@ -263,6 +264,56 @@ fn nearer_surface_hides_farther_one_in_either_order() {
             "near_first={near_first}: {c} vs {exact}"
         );
     }
+}
+
+/// With a file's camera of znear = 0.05 and zfar = 10⁶, two surfaces 0.2 apart at a distance
+/// of 1500 are told apart everywhere (z/w would resolve only about 2.7 units there, and the
+/// farther surface would show through in stripes).
+#[test]
+fn distant_surfaces_close_together_are_told_apart_with_a_tiny_near_plane() {
+    // Two large slanted quads at distance ~1500, the near one 0.2 in front of the far one;
+    // the farther drawn first, so that where their depths tie it would stay.
+    let quad = |dz: f32| {
+        [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+            .map(|(x, y): (f32, f32)| {
+                Vec3::new(x * 4000.0, y * 4000.0, -1500.0 + dz + 0.3 * x * 4000.0)
+            })
+            .to_vec()
+    };
+    let mut positions = quad(-0.2);
+    positions.extend(quad(0.0));
+    let dl = colour_mesh(positions, vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]]);
+    let camera = PlacedCamera {
+        camera: Camera::perspective(FOV, 0.05, Some(1e6)),
+        world_from_camera: Mat4::IDENTITY,
+    };
+    let (frame, _) = render(
+        &dl,
+        &camera,
+        &settings(64, 64, Interpolation::Perspective),
+        None,
+    )
+    .unwrap();
+    // Every pixel has the near quad's exact colour at the point its centre's ray meets it
+    // (the far quad's differs by 0.02 in red).
+    let mut wrong = 0;
+    for y in 0..64 {
+        for x in 0..64 {
+            let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+            // The near quad's plane: z = −1500 + 0.3 x, i.e. n = (−0.3, 0, 1), d = −1500.
+            let n = Vec3::new(-0.3, 0.0, 1.0);
+            let want = f(ray_hit(px, py, 64, 64, n, -1500.0));
+            let c = frame.pixel(x, y);
+            if (c - want).abs().max_element() > 2e-3 {
+                if wrong < 3 {
+                    let far = f(ray_hit(px, py, 64, 64, n, -1500.2));
+                    eprintln!("{x},{y}: {c} want {want} far {far}");
+                }
+                wrong += 1;
+            }
+        }
+    }
+    assert_eq!(wrong, 0, "{wrong} of 4096 pixels show the farther surface");
 }
 
 #[test]

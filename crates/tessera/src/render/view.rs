@@ -56,23 +56,13 @@ impl View {
         w.truncate() / w.w
     }
 
-    /// View distance of a point with clip-space depth z/w (inverting the projection's depth
-    /// mapping: perspective z/w = r(n/d − 1) with r = f/(n − f), or 1 − n/d for an infinite far
-    /// plane; orthographic z/w = (d − n)/(f − n)).
+    /// View distance of a point from its depth key ([`crate::raster::setup::DepthKey`]):
+    /// perspective −1/w with w = d; orthographic z/w = (d − n)/(f − n).
     #[inline]
     pub(crate) fn distance(&self, z: f32) -> f32 {
         match self.projection {
-            Projection::Perspective {
-                znear,
-                zfar: Some(f),
-                ..
-            } => {
-                let r = f / (znear - f);
-                znear * r / (z + r)
-            }
-            Projection::Perspective {
-                znear, zfar: None, ..
-            } => znear / (1.0 - z).max(1e-12),
+            // The key is −1/w, and w the distance along the view axis.
+            Projection::Perspective { .. } => -1.0 / z,
             Projection::Orthographic { znear, zfar, .. } => znear + z * (zfar - znear),
         }
     }
