@@ -48,9 +48,9 @@ fn both_backends_render_the_demo_alike() {
     .unwrap();
     assert_eq!(stats.samples_shaded, 240 * 135);
     let (psnr, over) = agreement(&a, &b);
-    assert!(psnr > 45.0, "PSNR {psnr:.2} dB");
+    assert!(psnr > 70.0, "PSNR {psnr:.2} dB");
     assert!(
-        over < 0.002,
+        over < 0.0002,
         "{:.3}% of pixels differ by more than 2/255",
         over * 100.0
     );
