@@ -29,7 +29,7 @@ pub(crate) struct TraceScene<'a> {
     /// Every instance's triangles, in the order the BVH numbers them.
     pub(crate) tris: Vec<TriRef>,
     /// The spatial structure over `tris` (the frame's choice of BVH, grid or k-d tree).
-    pub(crate) accel: Box<dyn RayQuery>,
+    pub(crate) accel: std::sync::Arc<dyn RayQuery>,
     /// Per instance, its material with the frame's overrides applied, and what its surface
     /// points need.
     pub(crate) materials: Vec<Material>,
@@ -66,12 +66,15 @@ impl<'a> TraceScene<'a> {
                 instance: k as u32,
             }));
         }
-        let corners: Vec<[Vec3; 3]> = tris
-            .par_iter()
-            .map(|t| t.v.map(|i| pool[i as usize].get3(var::POS)))
-            .collect();
-        let accel = crate::accel::build(s.accel, &corners)?;
-        drop(corners);
+        // The structure over the world-space triangles, or the last frame's when it was built
+        // over the same ones.
+        let accel = super::cache::structure(s.accel, dl, || {
+            let corners: Vec<[Vec3; 3]> = tris
+                .par_iter()
+                .map(|t| t.v.map(|i| pool[i as usize].get3(var::POS)))
+                .collect();
+            crate::accel::build(s.accel, &corners)
+        })?;
         let shadowed = dl
             .lights
             .iter()
