@@ -45,13 +45,23 @@ fn whole_mesh(path: &Path, limits: &Limits) -> Result<tessera::mesh::Mesh> {
     Ok(whole_mesh_and_memory(path, limits)?.0)
 }
 
+/// What a model holds besides its triangles: polylines and points (OBJ `l` and `p`).
+struct NotFaces {
+    lines: usize,
+    points: usize,
+}
+
 /// [`whole_mesh`], and the bytes the model's meshes (with their attributes) take as indexed
 /// meshes and as separate triangles (§12.1.2).
 fn whole_mesh_and_memory(
     path: &Path,
     limits: &Limits,
-) -> Result<(tessera::mesh::Mesh, usize, usize)> {
+) -> Result<(tessera::mesh::Mesh, usize, usize, NotFaces)> {
     let loaded = tessera::io::load_model(path, limits)?;
+    let other = NotFaces {
+        lines: loaded.scene.polylines.len(),
+        points: loaded.scene.points.len(),
+    };
     let dl = loaded.scene.flatten()?;
     let indexed: usize = dl.instances.iter().map(|i| i.mesh.memory_bytes()).sum();
     let separate: usize = dl
@@ -71,12 +81,12 @@ fn whole_mesh_and_memory(
         all.indices
             .extend(inst.mesh.indices.iter().map(|t| t.map(|i| i + base)));
     }
-    Ok((all, indexed, separate))
+    Ok((all, indexed, separate, other))
 }
 
 pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
     use tessera::mesh::topology;
-    let (all, indexed, separate) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
+    let (all, indexed, separate, other) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
     let r = topology::report(&all, args.weld);
     let crossing = tessera::mesh::intersect::self_intersections(&all)?;
     if let Some(out) = &args.render {
@@ -88,6 +98,8 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         j["self_intersections"] = crossing.len().into();
         j["memory_indexed_bytes"] = indexed.into();
         j["memory_separate_bytes"] = separate.into();
+        j["lines"] = other.lines.into();
+        j["points"] = other.points.into();
         println!("{}", serde_json::to_string_pretty(&j)?);
         return Ok(());
     }
@@ -105,6 +117,12 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         "  vertices {}, faces {}, edges {}",
         r.vertices, r.faces, r.edges
     );
+    if other.lines + other.points > 0 {
+        println!(
+            "  lines {}, points {} (not faces: left out of the report below)",
+            other.lines, other.points
+        );
+    }
     println!(
         "  boundary edges {}, non-manifold edges {}, non-manifold vertices {}",
         r.boundary_edges, r.nonmanifold_edges, r.nonmanifold_vertices

@@ -273,6 +273,8 @@ fn recursive_nodes_are_refused_not_followed() {
 fn listed_oddities_render_or_fail_cleanly() {
     enum Want {
         Renders,
+        /// Renders, and covers at least this share of the frame.
+        Covers(f32),
         Fails(&'static str),
     }
     use Want::*;
@@ -297,14 +299,9 @@ fn listed_oddities_render_or_fail_cleanly() {
             "OBJ/number_formats.obj",
             Fails("line 11: a position needs three numbers"),
         ),
-        (
-            "OBJ/point_cloud.obj",
-            Fails("contains no faces (only points"),
-        ),
-        (
-            "OBJ/testpoints.obj",
-            Fails("contains no faces (only points"),
-        ),
+        // Points: a few dots.
+        ("OBJ/point_cloud.obj", Covers(1e-4)),
+        ("OBJ/testpoints.obj", Covers(1e-4)),
     ];
     for (rel, want) in cases {
         let path = model(rel);
@@ -315,6 +312,14 @@ fn listed_oddities_render_or_fail_cleanly() {
                 assert!(frame.pixels.iter().all(|c| c.is_finite()), "{rel}");
                 assert!(coverage(&frame) > 0.01, "{rel}: nothing in view");
             }
+            (Covers(share), Ok(frame)) => {
+                assert!(frame.pixels.iter().all(|c| c.is_finite()), "{rel}");
+                assert!(
+                    coverage(&frame) > share,
+                    "{rel}: {} covered",
+                    coverage(&frame)
+                );
+            }
             (Fails(what), Err(e)) => {
                 let e = e.to_string();
                 assert!(
@@ -322,10 +327,47 @@ fn listed_oddities_render_or_fail_cleanly() {
                     "{rel}: {e}"
                 );
             }
-            (Renders, Err(e)) => panic!("{rel} should render: {e}"),
+            (Renders | Covers(_), Err(e)) => panic!("{rel} should render: {e}"),
             (Fails(what), Ok(_)) => panic!("{rel} should fail with '{what}'"),
         }
     }
+}
+
+/// OBJ `l` and `p` elements are polylines and points, not faces: `testline.obj` (only `l`)
+/// has no triangles, `testmixed.obj` its six quads (12 triangles, closed once welded) besides
+/// its 6 polylines and 24 points, and `point_cloud.obj` (vertices alone) 3 points.
+#[test]
+fn obj_lines_and_points_are_not_faces() {
+    for (rel, triangles, polylines, points) in [
+        ("OBJ/testline.obj", 0, 6, 0),
+        ("OBJ/testmixed.obj", 12, 6, 24),
+        ("OBJ/testpoints.obj", 0, 0, 24),
+        ("OBJ/point_cloud.obj", 0, 0, 3),
+    ] {
+        let loaded = tessera::io::load_model(&model(rel), &Limits::default()).unwrap();
+        assert_eq!(loaded.scene.polylines.len(), polylines, "{rel}");
+        assert_eq!(loaded.scene.points.len(), points, "{rel}");
+        let dl = loaded.scene.flatten().unwrap();
+        assert_eq!(dl.triangle_count(), triangles, "{rel}");
+        // Each polyline of testline and testmixed is a closed square of 4 vertices: 3
+        // segments; a point is a segment of length 0.
+        assert_eq!(dl.lines.len(), 3 * polylines + points, "{rel}");
+    }
+    let mut mixed = tessera::mesh::Mesh::default();
+    let dl = tessera::io::load_model(&model("OBJ/testmixed.obj"), &Limits::default())
+        .unwrap()
+        .scene
+        .flatten()
+        .unwrap();
+    for inst in &dl.instances {
+        let base = mixed.positions.len() as u32;
+        mixed.positions.extend(&inst.mesh.positions);
+        mixed
+            .indices
+            .extend(inst.mesh.indices.iter().map(|t| t.map(|i| i + base)));
+    }
+    let r = tessera::mesh::topology::report(&mixed, true);
+    assert!(r.is_watertight && r.duplicate_faces == 0, "{r:?}");
 }
 
 /// Every model file of a supported kind in the whole corpus: it loads and renders to finite
@@ -365,8 +407,8 @@ fn every_corpus_model_renders_or_fails_cleanly() {
             }
         }
     }
-    // assimp-testmodels 5.2.5: 55 of its 100 files render. The rest are glTF 1.0 (7), files
-    // requiring Draco or KHR_technique_webgl (2), point or line sets (12), and files malformed
-    // on purpose. A loader that refused more would fail here.
-    assert!(ok >= 55, "{ok} rendered, {refused} refused");
+    // assimp-testmodels 5.2.5: 57 of its 100 files render. The rest are glTF 1.0, files
+    // requiring Draco or KHR_technique_webgl, point sets of other formats, and files
+    // malformed on purpose. A loader that refused more would fail here.
+    assert!(ok >= 57, "{ok} rendered, {refused} refused");
 }

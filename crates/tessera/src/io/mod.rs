@@ -4,6 +4,7 @@
 pub mod gltf;
 pub mod image;
 pub mod obj;
+mod obj_lines;
 pub mod off;
 pub mod ply;
 pub mod refs;

@@ -33,6 +33,8 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     if let Err((line, problem)) = check_face_indices(&text) {
         return Err(Error::invalid(path, format!("line {line}"), problem));
     }
+    let lines_and_points = super::obj_lines::take_lines_and_points(&mut text)
+        .map_err(|(line, problem)| Error::invalid(path, format!("line {line}"), problem))?;
     let opts = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
@@ -205,18 +207,39 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             material,
         });
     }
-    if prims.is_empty() {
-        return Err(Error::invalid(
-            path,
-            "file",
-            "contains no faces (only points or lines, if anything: tessera draws triangles)",
-        ));
+    let (polylines, mut points) = (lines_and_points.polylines, lines_and_points.points);
+    if prims.is_empty() && polylines.is_empty() && points.is_empty() {
+        // Vertices and no elements (as point-cloud exporters write them): the vertices are
+        // the points.
+        points = lines_and_points
+            .vertices
+            .into_iter()
+            .filter(|p| p.is_finite())
+            .map(|p| (p, None))
+            .collect();
+        if points.is_empty() {
+            return Err(Error::invalid(
+                path,
+                "file",
+                "contains no vertices, faces, lines or points",
+            ));
+        }
     }
+    // A line or point takes the diffuse colour of its `usemtl` material, else light grey.
+    let colour = |name: &Option<String>| {
+        name.as_ref()
+            .and_then(|n| mats.iter().find(|m| &m.name == n))
+            .and_then(|m| m.diffuse)
+            .map_or(Vec3::splat(0.8), Vec3::from_array)
+    };
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("obj");
-    Ok(Loaded {
-        scene: super::single_node_scene(name, prims),
-        warnings,
-    })
+    let mut scene = super::single_node_scene(name, prims);
+    scene.polylines = polylines
+        .into_iter()
+        .map(|(v, m)| (v, colour(&m)))
+        .collect();
+    scene.points = points.into_iter().map(|(p, m)| (p, colour(&m))).collect();
+    Ok(Loaded { scene, warnings })
 }
 
 /// The file as text, and a warning if it needed a fallback: UTF-8 (with or without a

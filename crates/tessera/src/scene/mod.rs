@@ -38,6 +38,11 @@ pub struct Node {
 pub struct Scene {
     pub nodes: Vec<Node>,
     pub roots: Vec<usize>,
+    /// Polylines and points a file holds besides its triangles (OBJ `l` and `p`), in the
+    /// roots' space, each with its colour: drawn by the line renderer (a point as a dot at
+    /// the line width), never triangulated.
+    pub polylines: Vec<(Vec<Vec3>, crate::math::Color)>,
+    pub points: Vec<(Vec3, crate::math::Color)>,
 }
 
 /// A primitive placed in the world.
@@ -158,6 +163,11 @@ impl Scene {
     /// (a cycle), an index out of range or a hierarchy deeper than [`MAX_NODE_DEPTH`] is an error.
     pub fn flatten(&self) -> Result<DrawList> {
         let mut out = DrawList::default();
+        for (verts, c) in &self.polylines {
+            out.lines.extend(verts.windows(2).map(|w| (w[0], w[1], *c)));
+        }
+        out.lines
+            .extend(self.points.iter().map(|&(p, c)| (p, p, c)));
         let mut on_path = vec![false; self.nodes.len()];
         // Explicit stack: (node, parent world transform, depth, entering?).
         let mut stack: Vec<(usize, Mat4, usize, bool)> = self
@@ -223,6 +233,12 @@ impl DrawList {
     /// World-space bounds of everything drawn.
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
+        for &(p, q, _) in &self.lines {
+            if p.is_finite() && q.is_finite() {
+                b.grow(p);
+                b.grow(q);
+            }
+        }
         for inst in &self.instances {
             let ib = inst.mesh.bounds_transformed(&inst.model);
             if !ib.is_empty() {
@@ -255,6 +271,9 @@ impl DrawList {
         }
         for c in &mut self.cameras {
             c.world_from_camera = *m * c.world_from_camera;
+        }
+        for (p, q, _) in &mut self.lines {
+            (*p, *q) = (m.transform_point3(*p), m.transform_point3(*q));
         }
     }
 }

@@ -115,9 +115,16 @@ pub fn auto_camera(draw: &DrawList, aspect: f32) -> PlacedCamera {
     let mut dist = 0.0f32;
     // The extent of the vertices along `back`, for the near and far planes.
     let (mut zmin, mut zmax) = (f32::INFINITY, f32::NEG_INFINITY);
-    for inst in &draw.instances {
-        for &p in &inst.mesh.positions {
-            let q = inst.model.transform_point3(p) - center;
+    let line_ends = draw.lines.iter().flat_map(|&(a, b, _)| [a, b]);
+    let vertices = draw.instances.iter().flat_map(|inst| {
+        inst.mesh
+            .positions
+            .iter()
+            .map(|&p| inst.model.transform_point3(p))
+    });
+    {
+        for p in vertices.chain(line_ends) {
+            let q = p - center;
             if !q.is_finite() {
                 continue;
             }

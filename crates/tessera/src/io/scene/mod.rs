@@ -115,7 +115,7 @@ pub fn scene_from_model(
         .scene
         .flatten()
         .map_err(|e| Error::invalid(path, "node hierarchy", e.to_string()))?;
-    if draw.instances.is_empty() {
+    if draw.instances.is_empty() && draw.lines.is_empty() {
         return Err(Error::invalid(path, "scene", "has nothing to draw"));
     }
     let aspect = settings.width as f32 / settings.height as f32;
