@@ -84,6 +84,17 @@ fn whole_mesh_and_memory(
     Ok((all, indexed, separate, other))
 }
 
+/// The summed area of the triangles (world units squared), in double precision.
+fn surface_area(m: &tessera::mesh::Mesh) -> f64 {
+    m.indices
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| m.positions[i as usize].as_dvec3());
+            (b - a).cross(c - a).length() / 2.0
+        })
+        .sum()
+}
+
 pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
     use tessera::mesh::topology;
     let (all, indexed, separate, other) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
@@ -98,6 +109,7 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         j["self_intersections"] = crossing.len().into();
         j["memory_indexed_bytes"] = indexed.into();
         j["memory_separate_bytes"] = separate.into();
+        j["surface_area"] = surface_area(&all).into();
         j["lines"] = other.lines.into();
         j["points"] = other.points.into();
         println!("{}", serde_json::to_string_pretty(&j)?);
@@ -114,8 +126,11 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         if args.weld { " (welded)" } else { "" }
     );
     println!(
-        "  vertices {}, faces {}, edges {}",
-        r.vertices, r.faces, r.edges
+        "  vertices {}, faces {}, edges {}, surface area {}",
+        r.vertices,
+        r.faces,
+        r.edges,
+        surface_area(&all)
     );
     if other.lines + other.points > 0 {
         println!(

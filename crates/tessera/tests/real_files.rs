@@ -370,6 +370,59 @@ fn obj_lines_and_points_are_not_faces() {
     assert!(r.is_watertight && r.duplicate_faces == 0, "{r:?}");
 }
 
+/// `concave_polygon.obj` is one 66-corner face: a ring closed through a bridge to its hole.
+/// Ear clipping covers exactly the polygon's area (the shoelace formula over the face's
+/// corners, read here from the file), where a fan covered the hole too.
+#[test]
+fn a_concave_obj_face_covers_its_own_area() {
+    let path = model("OBJ/concave_polygon.obj");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut v: Vec<[f64; 3]> = Vec::new();
+    let mut face: Vec<usize> = Vec::new();
+    for line in text.lines() {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.first() {
+            Some(&"v") => v.push([1, 2, 3].map(|k| t[k].parse().unwrap())),
+            Some(&"f") => {
+                face = t[1..]
+                    .iter()
+                    .map(|c| c.split('/').next().unwrap().parse::<usize>().unwrap() - 1)
+                    .collect()
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(face.len(), 66);
+    // The face lies in a plane x = const: its area is the shoelace formula in (y, z).
+    let p: Vec<[f64; 3]> = face.iter().map(|&i| v[i]).collect();
+    assert!(p.iter().all(|q| q[0] == p[0][0]));
+    let n = p.len();
+    let shoelace: f64 = (0..n)
+        .map(|i| p[i][1] * p[(i + 1) % n][2] - p[(i + 1) % n][1] * p[i][2])
+        .sum::<f64>()
+        .abs()
+        / 2.0;
+    let dl = tessera::io::load_model(&path, &Limits::default())
+        .unwrap()
+        .scene
+        .flatten()
+        .unwrap();
+    let mut area = 0.0f64;
+    let mut triangles = 0;
+    for inst in &dl.instances {
+        for t in &inst.mesh.indices {
+            let [a, b, c] = t.map(|i| inst.mesh.positions[i as usize].as_dvec3());
+            area += (b - a).cross(c - a).length() / 2.0;
+            triangles += 1;
+        }
+    }
+    assert_eq!(triangles, 64);
+    assert!(
+        (area - shoelace).abs() < 1e-6 * shoelace.max(1.0),
+        "triangles cover {area}, the polygon {shoelace}"
+    );
+}
+
 /// Every model file of a supported kind in the whole corpus: it loads and renders to finite
 /// pixels, or it is refused with a message that names it — and never through the panic guard
 /// of `load_model` (that guard is a last resort, not a way of handling input).

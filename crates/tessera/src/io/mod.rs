@@ -7,6 +7,7 @@ pub mod obj;
 mod obj_lines;
 pub mod off;
 pub mod ply;
+pub(crate) mod polygon;
 pub mod refs;
 pub mod scene;
 pub mod stl;

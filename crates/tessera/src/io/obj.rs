@@ -37,7 +37,8 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         .map_err(|(line, problem)| Error::invalid(path, format!("line {line}"), problem))?;
     let opts = tobj::LoadOptions {
         single_index: true,
-        triangulate: true,
+        // Polygons are triangulated here (ear clipping where concave), not fanned by tobj.
+        triangulate: false,
         ignore_points: true,
         ignore_lines: true,
     };
@@ -178,11 +179,24 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                 .map(|c| Vec4::new(c[0], c[1], c[2], 1.0))
                 .collect()
         });
-        let indices: Vec<[u32; 3]> = mesh
-            .indices
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect();
+        let indices: Vec<[u32; 3]> = if mesh.face_arities.is_empty() {
+            mesh.indices
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect()
+        } else {
+            let mut out = Vec::with_capacity(mesh.indices.len() / 3);
+            let mut at = 0;
+            for &k in &mesh.face_arities {
+                let k = k as usize;
+                let Some(poly) = mesh.indices.get(at..at + k) else {
+                    break;
+                };
+                super::polygon::triangulate(poly, &positions, &mut out);
+                at += k;
+            }
+            out
+        };
         if indices.is_empty() {
             continue;
         }
@@ -242,21 +256,23 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     Ok(Loaded { scene, warnings })
 }
 
-/// The file as text, and a warning if it needed a fallback: UTF-8 (with or without a
-/// byte-order mark); UTF-16 with a byte-order mark (some Windows exporters write it),
-/// transcoded; anything else read as Latin-1 (every byte is a character; legacy exporters
-/// write material and group names in it), with a warning naming the first line that is not
-/// UTF-8.
-/// Every index of the `f` lines as a number tobj's own checks handle: at most 2^32 in
-/// magnitude. (tobj multiplies an index by its component count before its bounds check, so
-/// an index near 2^64/3 would wrap and read another vertex's normal.) Returns the first bad
-/// line (1-based) and the problem.
+/// Every `f` line has three or more corners, and every index is a number tobj's own checks
+/// handle: at most 2^32 in magnitude. (tobj multiplies an index by its component count before
+/// its bounds check, so an index near 2^64/3 would wrap and read another vertex's normal.)
+/// Returns the first bad line (1-based) and the problem.
 fn check_face_indices(text: &str) -> std::result::Result<(), (usize, String)> {
     for (n, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("");
         let mut tokens = line.split_whitespace();
         if tokens.next() != Some("f") {
             continue;
+        }
+        let corners = tokens.clone().count();
+        if corners < 3 {
+            return Err((
+                n + 1,
+                format!("a face needs three or more vertices, this one has {corners}"),
+            ));
         }
         for corner in tokens {
             for index in corner.split('/').filter(|s| !s.is_empty()) {
@@ -279,6 +295,11 @@ fn check_face_indices(text: &str) -> std::result::Result<(), (usize, String)> {
     Ok(())
 }
 
+/// The file as text, and a warning if it needed a fallback: UTF-8 (with or without a
+/// byte-order mark); UTF-16 with a byte-order mark (some Windows exporters write it),
+/// transcoded; anything else read as Latin-1 (every byte is a character; legacy exporters
+/// write material and group names in it), with a warning naming the first line that is not
+/// UTF-8.
 fn decode_text(bytes: &[u8]) -> std::result::Result<(String, Option<String>), String> {
     let utf16 = |be: bool| -> std::result::Result<String, String> {
         let units: Vec<u16> = bytes[2..]

@@ -131,6 +131,7 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
         }
     }
     let mut indices = Vec::new();
+    let mut fanned = super::polygon::Fanned::default();
     for i in 0..nf {
         let l = t
             .next_line()
@@ -148,7 +149,7 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
             .map(|s| s.parse::<u32>())
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad(t.line, format!("face {i} has a malformed vertex index")))?;
-        super::fan(&poly, &mut indices);
+        fanned.fan(&poly, &mut indices);
         // The limit counts what the faces become: a face of n vertices is n − 2 triangles.
         if indices.len() as u64 > limits.max_elements {
             return Err(Error::limit(
@@ -161,6 +162,8 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
     if indices.is_empty() {
         return Err(Error::invalid(path, "file", "contains no faces"));
     }
+    // Concave faces (fanned as they were read) ear-clipped in their planes.
+    fanned.reclip(&positions, &mut indices);
     let mut m = Mesh {
         name: String::new(),
         positions,
@@ -179,6 +182,24 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A concave L-shaped face (area 3) is ear-clipped: its triangles cover 3, where the fan
+    /// from its first corner (the reflex one's neighbour) would have covered more.
+    #[test]
+    fn a_concave_face_is_ear_clipped() {
+        let off = "OFF\n6 1 0\n1 2 0\n0 2 0\n0 0 0\n2 0 0\n2 1 0\n1 1 0\n6 0 1 2 3 4 5\n";
+        let m = parse(off, Path::new("l.off"), &Limits::default()).unwrap();
+        let area: f32 = m
+            .indices
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                (b - a).cross(c - a).length() / 2.0
+            })
+            .sum();
+        assert_eq!(m.indices.len(), 4);
+        assert!((area - 3.0).abs() < 1e-6, "{area}");
+    }
 
     #[test]
     fn parses_a_square_and_rejects_bad_counts() {

@@ -226,6 +226,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     let (mut positions, mut normals, mut uvs, mut colors) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut indices: Vec<[u32; 3]> = Vec::new();
+    let mut fanned = super::polygon::Fanned::default();
     let mut saw_vertex = false;
     let mut list: Vec<u32> = Vec::new();
     for el in &elements {
@@ -368,7 +369,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                                 }
                             }
                             if Some(k) == li {
-                                super::fan(&list, &mut indices);
+                                fanned.fan(&list, &mut indices);
                                 // The limit counts what the faces become: a face of n
                                 // vertices is n − 2 triangles.
                                 if indices.len() as u64 > limits.max_elements {
@@ -416,6 +417,8 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         ));
     }
     let n = positions.len();
+    // Concave faces (fanned as they were read) ear-clipped in their planes.
+    fanned.reclip(&positions, &mut indices);
     let mut m = Mesh {
         name: String::new(),
         positions,
