@@ -11,9 +11,14 @@ use tessera::output::{Clobber, ColorSpace};
 pub(crate) struct CheckArgs {
     /// A model file (.gltf, .glb, .obj, .ply, .off, .stl); all its meshes are checked as one.
     mesh: PathBuf,
-    /// Treat vertices with exactly equal positions (−0 = +0) as one vertex.
-    #[arg(long)]
+    /// Treat vertices with exactly equal positions (−0 = +0) as one vertex [default for STL,
+    /// which stores no shared vertices: every facet has its own three, so without welding
+    /// no two facets would share an edge].
+    #[arg(long, conflicts_with = "no_weld")]
     weld: bool,
+    /// Check the file's own vertices, also for STL.
+    #[arg(long)]
+    no_weld: bool,
     /// Print one JSON object instead of words.
     #[arg(long)]
     json: bool,
@@ -98,14 +103,21 @@ fn surface_area(m: &tessera::mesh::Mesh) -> f64 {
 pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
     use tessera::mesh::topology;
     let (all, indexed, separate, other) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
-    let r = topology::report(&all, args.weld);
+    // STL shares no vertices: its topology means something only welded.
+    let unindexed = args
+        .mesh
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("stl"));
+    let weld = args.weld || (unindexed && !args.no_weld);
+    let r = topology::report(&all, weld);
     let crossing = tessera::mesh::intersect::self_intersections(&all)?;
     if let Some(out) = &args.render {
-        render_problems(&all, args.weld, &crossing, out, ctx.clobber)?;
+        render_problems(&all, weld, &crossing, out, ctx.clobber)?;
     }
     if args.json {
         let mut j = serde_json::to_value(&r)?;
         j["path"] = args.mesh.display().to_string().into();
+        j["welded"] = weld.into();
         j["self_intersections"] = crossing.len().into();
         j["memory_indexed_bytes"] = indexed.into();
         j["memory_separate_bytes"] = separate.into();
@@ -120,11 +132,17 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         x.map(|v| v.to_string())
             .unwrap_or_else(|| "not defined".into())
     };
-    println!(
-        "{}{}",
-        args.mesh.display(),
-        if args.weld { " (welded)" } else { "" }
-    );
+    let how = match (weld, args.weld) {
+        (true, true) => " (welded)",
+        (true, false) => {
+            " (welded: STL stores no shared vertices; --no-weld checks the file's own)"
+        }
+        (false, _) if unindexed => {
+            " (not welded: no two facets share a vertex, so every edge is a boundary)"
+        }
+        (false, _) => "",
+    };
+    println!("{}{how}", args.mesh.display());
     println!(
         "  vertices {}, faces {}, edges {}, surface area {}",
         r.vertices,

@@ -164,6 +164,16 @@ fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     std::panic::set_hook(Box::new(|info| {
+        // A reader that stops reading (`tessera check … | head`) makes printing fail: that is
+        // no bug, and the shell's convention is to end quietly as SIGPIPE would (128 + 13).
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .unwrap_or_default();
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
         eprintln!("tessera: internal error (a bug; please report it): {info}");
     }));
     let g = &cli.global;

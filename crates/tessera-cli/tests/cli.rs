@@ -889,3 +889,44 @@ fn a_file_a_scene_names_is_reported_with_the_scene_and_the_object() {
         "{e}"
     );
 }
+
+/// STL stores no shared vertices, so `check` welds it unless told not to, and says which;
+/// a reader that stops reading ends tessera quietly (status 141, as SIGPIPE would).
+#[test]
+fn check_welds_stl_by_default_and_says_so() {
+    let stl = models().join("STL/Wuson.stl");
+    let json = |extra: &[&str]| {
+        let mut args = vec!["check", stl.to_str().unwrap(), "--json"];
+        args.extend_from_slice(extra);
+        let o = tessera(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let welded = json(&[]);
+    assert_eq!(welded["welded"], true);
+    // Wuson as the PLY gives it welded: 412 boundary edges of a mesh otherwise closed.
+    assert_eq!(welded["boundary_edges"], 412, "{welded}");
+    let own = json(&["--no-weld"]);
+    assert_eq!(own["welded"], false);
+    assert_eq!(own["boundary_edges"], own["edges"], "{own}");
+    let o = tessera(&["check", stl.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("welded: STL stores no shared vertices"));
+    let o = tessera(&["check", stl.to_str().unwrap(), "--weld", "--no-weld"]);
+    assert_eq!(o.status.code(), Some(2));
+    // Output into a pipe closed at once.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["check", stl.to_str().unwrap(), "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        matches!(out.status.code(), Some(141) | Some(0)),
+        "{:?}: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("internal error"));
+}
