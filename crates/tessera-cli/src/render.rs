@@ -126,6 +126,10 @@ pub(crate) struct RenderArgs {
     /// [default: 0].
     #[arg(long)]
     seed: Option<u64>,
+    /// Refuse an input that gives warnings (a texture cut short, a material not found, …):
+    /// exit 1 with them, before rendering.
+    #[arg(long)]
+    strict: bool,
     /// No progress bar, warnings or summary on stderr.
     #[arg(short, long)]
     quiet: bool,
@@ -278,8 +282,19 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     s.max_samples = ctx.max_samples;
     s.validate()?;
     if let Some(spec) = &args.environment {
-        let env = tessera::io::scene::environment_from_image(spec, args.env_intensity, &limits)?;
+        let env = tessera::io::scene::environment_from_image(
+            spec,
+            args.env_intensity,
+            &limits,
+            &mut scene.warnings,
+        )?;
         scene.draw.environment = Some(std::sync::Arc::new(env));
+    }
+    if args.strict && !scene.warnings.is_empty() {
+        bail!(
+            "{} (--strict: warnings are errors)",
+            scene.warnings.join("; ")
+        );
     }
     if let Some(cs) = args.color_space {
         scene.color_space = cs;

@@ -930,3 +930,30 @@ fn check_welds_stl_by_default_and_says_so() {
     );
     assert!(!String::from_utf8_lossy(&out.stderr).contains("internal error"));
 }
+
+/// A texture cut short is a warning naming it; with --strict an error (exit 1, no image).
+#[test]
+fn a_texture_cut_short_warns_and_strict_refuses() {
+    let d = scratch("cut-short");
+    let jpeg = std::fs::read(models().join("LWO/LWO2/MappingModes/earthSpherical.jpg")).unwrap();
+    std::fs::write(d.join("half.jpg"), &jpeg[..jpeg.len() / 2]).unwrap();
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[render]\nwidth = 32\nheight = 24\n[[material]]\nname = \"m\"\ntexture = { file = \"half.jpg\" }\n[[object]]\nshape = \"sphere\"\nmaterial = \"m\"\n",
+    )
+    .unwrap();
+    let out = d.join("out.png");
+    let o = render_to(&scene, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("half.jpg") && stderr(&o).contains("cut short"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_file(&out).unwrap();
+    let o = render_to(&scene, &out, &["--strict"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cut short"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

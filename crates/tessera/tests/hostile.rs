@@ -249,7 +249,8 @@ fn png_claiming_100000_squared_is_refused_before_allocating() {
     let d = scratch("png");
     let p = d.join("huge.png");
     std::fs::write(&p, png_header(100_000, 100_000)).unwrap();
-    let e = tessera::io::image::read_texture(&p, true, &Limits::default()).unwrap_err();
+    let e = tessera::io::image::read_texture(&p, true, &Limits::default(), &mut Vec::new())
+        .unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("huge.png") && msg.contains("limit"), "{msg}");
     // The same header within the side limit but over the byte limit.
@@ -259,14 +260,14 @@ fn png_claiming_100000_squared_is_refused_before_allocating() {
         max_image_bytes: 64 << 20,
         ..Limits::default()
     };
-    let msg = tessera::io::image::read_texture(&p, true, &small)
+    let msg = tessera::io::image::read_texture(&p, true, &small, &mut Vec::new())
         .unwrap_err()
         .to_string();
     assert!(msg.contains("limit"), "{msg}");
     // A correct tiny header is accepted as far as the header goes (the data is garbage).
     let p = d.join("tiny.png");
     std::fs::write(&p, png_header(1, 1)).unwrap();
-    let r = tessera::io::image::read_texture(&p, true, &Limits::default());
+    let r = tessera::io::image::read_texture(&p, true, &Limits::default(), &mut Vec::new());
     if let Err(e) = r {
         assert!(!e.to_string().contains("limit"), "{e}");
     }
@@ -502,7 +503,8 @@ fn fuzz_regressions_load_or_fail_cleanly() {
                 "image" => {
                     let p = d.join(format!("{name}.png"));
                     std::fs::write(&p, &bytes).unwrap();
-                    tessera::io::image::read_texture(&p, true, &Limits::default()).map(|_| ())
+                    tessera::io::image::read_texture(&p, true, &Limits::default(), &mut Vec::new())
+                        .map(|_| ())
                 }
                 "scene" => {
                     let p = d.join(format!("{name}.toml"));

@@ -423,6 +423,29 @@ fn a_concave_obj_face_covers_its_own_area() {
     );
 }
 
+/// A JPEG cut short decodes (the decoder fills the rest with grey) but is reported: a
+/// warning naming the file; the whole file gives none.
+#[test]
+fn a_jpeg_cut_short_is_reported() {
+    let path = model("LWO/LWO2/MappingModes/earthSpherical.jpg");
+    let bytes = std::fs::read(&path).unwrap();
+    let mut warnings = Vec::new();
+    tessera::io::image::decode_texture(&bytes, &path, true, &Limits::default(), &mut warnings)
+        .unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let half = std::path::Path::new("half.jpg");
+    tessera::io::image::decode_texture(
+        &bytes[..bytes.len() / 2],
+        half,
+        true,
+        &Limits::default(),
+        &mut warnings,
+    )
+    .unwrap();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].contains("half.jpg") && warnings[0].contains("cut short"));
+}
+
 /// Every model file of a supported kind in the whole corpus: it loads and renders to finite
 /// pixels, or it is refused with a message that names it — and never through the panic guard
 /// of `load_model` (that guard is a last resort, not a way of handling input).

@@ -10,9 +10,14 @@ use std::path::Path;
 
 /// Reads an image file as a texture. With `srgb`, 8- and 16-bit colour channels are decoded
 /// from sRGB to linear (colour textures); float images (HDR) are linear already.
-pub fn read_texture(path: &Path, srgb: bool, limits: &Limits) -> Result<Texture> {
+pub fn read_texture(
+    path: &Path,
+    srgb: bool,
+    limits: &Limits,
+    warnings: &mut Vec<String>,
+) -> Result<Texture> {
     let bytes = super::read_file(path, limits.max_image_bytes)?;
-    decode_texture(&bytes, path, srgb, limits)
+    decode_texture(&bytes, path, srgb, limits, warnings)
 }
 
 /// Decodes an OpenEXR image (its first RGBA layer, largest resolution level; linear float),
@@ -64,8 +69,26 @@ fn decode_exr(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Texture> {
     Ok(Texture::new(w as u32, h as u32, texels))
 }
 
-/// Decodes an image held in memory (`path` only names it in errors).
-pub fn decode_texture(bytes: &[u8], path: &Path, srgb: bool, limits: &Limits) -> Result<Texture> {
+/// Whether JPEG data ends before its image does: no end-of-image marker (FF D9) after the
+/// last start-of-scan marker (FF DA; inside a scan's entropy-coded data FF is always followed
+/// by 00 or a restart marker, so neither can appear there). Decoders fill what is missing
+/// with grey and report nothing.
+fn jpeg_cut_short(bytes: &[u8]) -> bool {
+    let Some(sos) = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]) else {
+        return true;
+    };
+    !bytes[sos..].windows(2).any(|w| w == [0xFF, 0xD9])
+}
+
+/// Decodes an image held in memory (`path` only names it in errors and warnings). An image
+/// that decodes but is incomplete (a JPEG cut short) adds a warning to `warnings`.
+pub fn decode_texture(
+    bytes: &[u8],
+    path: &Path,
+    srgb: bool,
+    limits: &Limits,
+    warnings: &mut Vec<String>,
+) -> Result<Texture> {
     if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
         return decode_exr(bytes, path, limits);
     }
@@ -117,6 +140,7 @@ pub fn decode_texture(bytes: &[u8], path: &Path, srgb: bool, limits: &Limits) ->
     l.max_image_height = Some(limits.max_image_side);
     l.max_alloc = Some(limits.max_image_bytes);
     reader.limits(l);
+    let jpeg = reader.format() == Some(image::ImageFormat::Jpeg);
     let img = reader.decode().map_err(|e| match e {
         image::ImageError::Limits(l) => Error::limit(
             path,
@@ -129,6 +153,13 @@ pub fn decode_texture(bytes: &[u8], path: &Path, srgb: bool, limits: &Limits) ->
         image::ImageError::Unsupported(u) => Error::unsupported(path, u.to_string()),
         other => Error::invalid(path, "image data", other.to_string()),
     })?;
+    if jpeg && jpeg_cut_short(bytes) {
+        warnings.push(format!(
+            "{}: JPEG data ends before the image does (the file is cut short): the missing \
+             part is grey",
+            path.display()
+        ));
+    }
     Ok(texture_from_dynamic(img, srgb))
 }
 

@@ -116,7 +116,9 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                     map,
                     limits,
                 );
-                match file.and_then(|file| super::image::read_texture(&file, true, limits)) {
+                match file
+                    .and_then(|file| super::image::read_texture(&file, true, limits, &mut warnings))
+                {
                     Ok(t) => Some(Arc::new(MipMap::new(
                         t,
                         DownsampleFilter::Box,

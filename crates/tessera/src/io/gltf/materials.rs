@@ -183,7 +183,8 @@ impl<'a> Ctx<'a> {
                 }
             }
         };
-        let t = crate::io::image::decode_texture(&bytes, &name, srgb, self.limits)?;
+        let t =
+            crate::io::image::decode_texture(&bytes, &name, srgb, self.limits, &mut self.warnings)?;
         let t = Arc::new(
             MipMap::new(t, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat)).compact8_if_exact(),
         );

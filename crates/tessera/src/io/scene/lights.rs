@@ -61,6 +61,7 @@ pub fn environment_from_image(
     spec: &str,
     intensity: f32,
     limits: &Limits,
+    warnings: &mut Vec<String>,
 ) -> Result<crate::texture::Environment> {
     let image = if spec == "sky" {
         TextureSection {
@@ -83,7 +84,14 @@ pub fn environment_from_image(
         diffuse: None,
         mirror_x: None,
     };
-    environment(&e, Path::new("--environment"), Path::new("."), true, limits)
+    environment(
+        &e,
+        Path::new("--environment"),
+        Path::new("."),
+        true,
+        limits,
+        warnings,
+    )
 }
 
 /// An environment from its section (§11.4.5).
@@ -93,11 +101,12 @@ pub(super) fn environment(
     base: &Path,
     srgb: bool,
     limits: &Limits,
+    warnings: &mut Vec<String>,
 ) -> Result<crate::texture::Environment> {
     use crate::scene::material::TextureImage;
     use crate::texture::{EnvImage, Environment};
     let el = "environment";
-    let b = texture_binding(&e.image, el, name, base, srgb, limits)?;
+    let b = texture_binding(&e.image, el, name, base, srgb, limits, warnings)?;
     let mut sampler = b.sampler;
     let image = match b.texture {
         TextureImage::Flat(mip) => {

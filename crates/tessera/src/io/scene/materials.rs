@@ -28,6 +28,7 @@ pub(super) fn materials(
     base: &Path,
     srgb: bool,
     limits: &Limits,
+    warnings: &mut Vec<String>,
 ) -> Result<HashMap<String, Arc<Material>>> {
     let mut materials: HashMap<String, Arc<Material>> = HashMap::new();
     for (i, m) in sections.iter().enumerate() {
@@ -65,7 +66,8 @@ pub(super) fn materials(
         mat.gooch_beta = m.gooch_beta.unwrap_or(0.0);
         mat.bands = m.bands.unwrap_or(3).clamp(2, 64);
         if let Some(t) = &m.texture {
-            mat.base_color_texture = Some(texture_binding(t, &el, name, base, srgb, limits)?);
+            mat.base_color_texture =
+                Some(texture_binding(t, &el, name, base, srgb, limits, warnings)?);
             if m.base_color.is_none() {
                 mat.base_color = Vec4::ONE;
             }
@@ -76,7 +78,7 @@ pub(super) fn materials(
                 mat.base_color = Vec4::ONE;
             }
         }
-        let map = |t: &TextureSection, what: &str, srgb_map: bool| {
+        let map = |t: &TextureSection, what: &str, srgb_map: bool, warnings: &mut Vec<String>| {
             param_map(
                 t,
                 &format!("{el} {what}"),
@@ -84,13 +86,14 @@ pub(super) fn materials(
                 base,
                 srgb_map && srgb,
                 limits,
+                warnings,
             )
         };
         if let Some(t) = &m.specular_map {
-            mat.specular_map = Some(map(t, "specular_map", true)?);
+            mat.specular_map = Some(map(t, "specular_map", true, warnings)?);
         }
         if let Some(t) = &m.shininess_map {
-            let pm = map(t, "shininess_map", false)?;
+            let pm = map(t, "shininess_map", false, warnings)?;
             let mapping = match (t.range, t.roughness) {
                 (Some(_), Some(_)) => {
                     return Err(Error::invalid(
@@ -115,13 +118,16 @@ pub(super) fn materials(
             mat.shininess_map = Some((pm, mapping));
         }
         if let Some(t) = &m.occlusion_map {
-            mat.occlusion_map = Some((map(t, "occlusion_map", false)?, t.strength.unwrap_or(1.0)));
+            mat.occlusion_map = Some((
+                map(t, "occlusion_map", false, warnings)?,
+                t.strength.unwrap_or(1.0),
+            ));
         }
         if let Some(e) = m.emission {
             mat.emission = Vec3::from_array(e);
         }
         if let Some(t) = &m.emission_map {
-            mat.emission_map = Some(map(t, "emission_map", true)?);
+            mat.emission_map = Some(map(t, "emission_map", true, warnings)?);
             if m.emission.is_none() {
                 mat.emission = Vec3::ONE;
             }
@@ -138,13 +144,13 @@ pub(super) fn materials(
             let space: NormalSpace =
                 parse_mode(t.normal_space.as_deref().unwrap_or("tangent"), &el, name)?;
             mat.normal_map = Some(NormalMap {
-                texture: texture_binding(t, &el, name, base, false, limits)?,
+                texture: texture_binding(t, &el, name, base, false, limits, warnings)?,
                 space,
                 scale: t.strength.unwrap_or(1.0),
             });
         }
         if let Some(t) = &m.bump_map {
-            let height = map(t, "bump_map", false)?;
+            let height = map(t, "bump_map", false, warnings)?;
             mat.bump_map = Some(BumpMap {
                 height,
                 strength: t.strength.unwrap_or(0.05),
@@ -202,6 +208,7 @@ pub(super) fn texture_binding(
     base: &Path,
     srgb: bool,
     limits: &Limits,
+    warnings: &mut Vec<String>,
 ) -> Result<TextureBinding> {
     let el = format!("{el} texture");
     let builtin: Option<Builtin> = match &t.builtin {
@@ -209,10 +216,10 @@ pub(super) fn texture_binding(
         None => None,
     };
     if t.cube.is_some() || t.cube_faces.is_some() || builtin == Some(Builtin::TestCube) {
-        return cube_binding(t, &el, name, base, srgb, limits);
+        return cube_binding(t, &el, name, base, srgb, limits, warnings);
     }
     let texture: Texture = match (&t.file, &t.builtin) {
-        (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits)
+        (Some(file), None) => io::image::read_texture(&resolve(base, file), srgb, limits, warnings)
             .map_err(|e| e.named_by(name, &el))?,
         (None, Some(_)) => match builtin {
             Some(Builtin::TestImage) => test_image::numbered_test_image(
@@ -305,6 +312,7 @@ pub(super) fn param_map(
     base: &Path,
     srgb: bool,
     limits: &Limits,
+    warnings: &mut Vec<String>,
 ) -> Result<ParamMap> {
     let source = match &t.procedural {
         Some(p) => {
@@ -317,7 +325,7 @@ pub(super) fn param_map(
             }
             MapSource::Procedural(procedural_binding(p, el, name)?)
         }
-        None => MapSource::Texture(texture_binding(t, el, name, base, srgb, limits)?),
+        None => MapSource::Texture(texture_binding(t, el, name, base, srgb, limits, warnings)?),
     };
     Ok(ParamMap {
         source,
@@ -352,6 +360,7 @@ pub(super) fn cube_binding(
     base: &Path,
     srgb: bool,
     limits: &Limits,
+    warnings: &mut Vec<String>,
 ) -> Result<TextureBinding> {
     use crate::texture::CubeLayout;
     let mip_filter = parse_enum::<DownsampleFilter>(&t.mip_filter, el, name)?.unwrap_or_default();
@@ -361,7 +370,7 @@ pub(super) fn cube_binding(
     };
     let cube = match (&t.cube, &t.cube_faces, test_cube) {
         (Some(file), None, None) => {
-            let img = io::image::read_texture(&resolve(base, file), srgb, limits)
+            let img = io::image::read_texture(&resolve(base, file), srgb, limits, warnings)
                 .map_err(|e| e.named_by(name, el))?;
             let layout = parse_enum::<CubeLayout>(&t.cube_layout, el, name)?
                 .unwrap_or(CubeLayout::HorizontalCross);
@@ -382,7 +391,7 @@ pub(super) fn cube_binding(
             let faces = files
                 .iter()
                 .map(|f| {
-                    io::image::read_texture(&resolve(base, f), srgb, limits)
+                    io::image::read_texture(&resolve(base, f), srgb, limits, warnings)
                         .map_err(|e| e.named_by(name, el))
                 })
                 .collect::<Result<Vec<_>>>()?;

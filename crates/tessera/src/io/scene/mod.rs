@@ -70,7 +70,7 @@ pub fn parse_scene(
     let (s, color_space) = render_settings(&f.render, name)?;
     let r = &f.render;
     let srgb = color_space == ColorSpace::Srgb;
-    let materials = materials::materials(&f.materials, name, base, srgb, limits)?;
+    let materials = materials::materials(&f.materials, name, base, srgb, limits, &mut warnings)?;
     let mut draw = objects::objects(&f.objects, &materials, name, base, limits, &mut warnings)?;
 
     // Lights from the file come after those the models bring.
@@ -89,7 +89,14 @@ pub fn parse_scene(
         draw.lights = default_lights(&camera);
     }
     if let Some(e) = &f.environment {
-        draw.environment = Some(Arc::new(environment(e, name, base, srgb, limits)?));
+        draw.environment = Some(Arc::new(environment(
+            e,
+            name,
+            base,
+            srgb,
+            limits,
+            &mut warnings,
+        )?));
     }
     draw.prepare_tangents();
     Ok(SceneDescription {

@@ -115,7 +115,7 @@ pub(super) fn objects(
         }
         if let Some(t) = &o.displacement {
             let el = format!("{el} displacement");
-            let height = param_map(t, &el, name, base, false, limits)?;
+            let height = param_map(t, &el, name, base, false, limits, warnings)?;
             let strength = t.strength.unwrap_or(0.1);
             for n in &mut scene.nodes {
                 for p in &mut n.primitives {
