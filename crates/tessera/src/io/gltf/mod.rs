@@ -43,6 +43,8 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         warnings: Vec::new(),
     };
 
+    ctx.warnings.extend(ignored_features(&doc, path));
+
     // Materials (index None = glTF's default material).
     let mut materials = Vec::new();
     for m in doc.materials() {
@@ -195,6 +197,48 @@ fn light(l: &gltf::khr_lights_punctual::Light) -> Light {
     }
 }
 
+/// One warning for each feature of the file that tessera does not read: animations (the
+/// rest pose is drawn), skins (meshes drawn as they are, unskinned), morph targets (the base
+/// shapes), and extensions the file uses (but does not require: those are refused) that are
+/// not implemented.
+fn ignored_features(doc: &gltf::Document, path: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut say = |n: usize, what: &str| {
+        if n > 0 {
+            out.push(format!("{}: {n} {what}", path.display()));
+        }
+    };
+    say(
+        doc.animations().count(),
+        "animation(s) not played: the rest pose is drawn",
+    );
+    say(
+        doc.skins().count(),
+        "skin(s) not applied: the meshes are drawn unskinned",
+    );
+    let morphed = doc
+        .meshes()
+        .flat_map(|m| m.primitives())
+        .filter(|p| p.morph_targets().next().is_some())
+        .count();
+    say(
+        morphed,
+        "primitive(s) with morph targets: the base shapes are drawn, weights ignored",
+    );
+    let unread: Vec<&str> = doc
+        .extensions_used()
+        .filter(|e| !preflight::SUPPORTED_EXTENSIONS.contains(e))
+        .collect();
+    if !unread.is_empty() {
+        out.push(format!(
+            "{}: extension(s) not read: {}",
+            path.display(),
+            unread.join(", ")
+        ));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::buffers::{decode_data_uri, percent_decode};
@@ -250,6 +294,46 @@ mod tests {
         let r = load(&f, &Limits::default());
         std::fs::remove_dir_all(&dir).unwrap();
         r
+    }
+
+    /// Animations, skins, morph targets and extensions not read are each named once.
+    #[test]
+    fn ignored_features_are_named() {
+        let json = HAND_MADE
+            .replace(
+                r#""extensionsUsed": ["KHR_lights_punctual", "KHR_materials_unlit"],"#,
+                r#""extensionsUsed": ["KHR_lights_punctual", "KHR_materials_unlit", "KHR_materials_clearcoat"],
+                   "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+                                   "samplers": [{"input": 2, "output": 3}]}],"#,
+            )
+            .replace(
+                r#""accessors": ["#,
+                r#""accessors": [
+        {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},"#,
+            )
+            .replace(
+                r#"{"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}"#,
+                r#"{"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"},
+        {"bufferView": 0, "componentType": 5126, "count": 1, "type": "SCALAR", "min": [0], "max": [0]},
+        {"bufferView": 0, "componentType": 5126, "count": 1, "type": "VEC3"}"#,
+            )
+            .replace(
+                r#""attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0"#,
+                r#""attributes": {"POSITION": 1, "TEXCOORD_0": 2}, "material": 0, "targets": [{"POSITION": 1}]"#,
+            );
+        let l = load_str(&json, "ignored").unwrap();
+        let all = l.warnings.join("\n");
+        for what in [
+            "1 animation(s) not played",
+            "1 primitive(s) with morph targets",
+            "extension(s) not read: KHR_materials_clearcoat",
+        ] {
+            assert!(all.contains(what), "{what} in {all}");
+        }
+        assert!(!all.contains("skin"), "{all}");
+        // The file as it was names nothing.
+        let plain = load_str(HAND_MADE, "plain").unwrap();
+        assert!(plain.warnings.is_empty(), "{:?}", plain.warnings);
     }
 
     #[test]

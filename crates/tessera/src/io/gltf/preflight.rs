@@ -5,7 +5,7 @@ use crate::{Error, Result};
 use std::path::Path;
 
 /// The extensions tessera implements; a file that requires any other is refused by name.
-const SUPPORTED_EXTENSIONS: &[&str] = &[
+pub(super) const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_unlit",
     "KHR_lights_punctual",
     "KHR_texture_transform",
