@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use super::materials::param_map;
 use super::resolve;
-use super::shapes::{Seams, Shape, UvMap};
+use super::shapes::{shape_keys, Seams, Shape, UvMap};
 
 /// The `[[object]]` sections: shapes and model files, placed, with their materials.
 pub(super) fn objects(
@@ -50,9 +50,33 @@ pub(super) fn objects(
                     ));
                 }
                 let mesh = shape.build(o).map_err(|e| Error::invalid(name, &el, e))?;
+                let unused: Vec<&str> = shape_keys(o)
+                    .into_iter()
+                    .filter(|&(k, set)| set && !shape.reads().contains(&k))
+                    .map(|(k, _)| k)
+                    .collect();
+                if !unused.is_empty() {
+                    warnings.push(format!(
+                        "{}: {el}: shape '{shape}' does not use {}",
+                        name.display(),
+                        unused.join(", ")
+                    ));
+                }
                 io::single_scene(mesh)
             }
             (None, Some(file)) => {
+                let unused: Vec<&str> = shape_keys(o)
+                    .into_iter()
+                    .filter(|&(_, set)| set)
+                    .map(|(k, _)| k)
+                    .collect();
+                if !unused.is_empty() {
+                    warnings.push(format!(
+                        "{}: {el}: {} apply to generated shapes, not to a model file: ignored",
+                        name.display(),
+                        unused.join(", ")
+                    ));
+                }
                 let p = resolve(base, file);
                 let loaded = io::load_model(&p, limits).map_err(|e| e.named_by(name, &el))?;
                 warnings.extend(loaded.warnings);
@@ -198,4 +222,33 @@ pub(super) fn object_transform(o: &ObjectSection) -> Mat4 {
         * Mat4::from_rotation_y(ry)
         * Mat4::from_rotation_x(rx)
         * Mat4::from_scale(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    fn warnings(toml: &str) -> Vec<String> {
+        super::super::parse_scene(
+            toml,
+            Path::new("t.toml"),
+            Path::new("."),
+            &Default::default(),
+        )
+        .unwrap()
+        .warnings
+    }
+
+    /// A key that sizes a shape other than the object's is named, once per object; keys the
+    /// shape reads are not.
+    #[test]
+    fn keys_a_shape_does_not_use_are_named() {
+        let w = warnings("[[object]]\nshape = \"cube\"\nradius = 2\nsegments = 8\nsize = 3\n");
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("object 0") && w[0].contains("'cube' does not use radius, segments"),
+            "{w:?}"
+        );
+        assert!(warnings("[[object]]\nshape = \"sphere\"\nradius = 2\nsegments = 8\n").is_empty());
+    }
 }

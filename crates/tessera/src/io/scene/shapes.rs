@@ -58,7 +58,44 @@ modes! {
 /// The most slices × stacks a bumpy sphere may have.
 const MAX_BUMPY: u64 = 16_000_000;
 
+/// The keys that size and tessellate a generated shape, each with whether object `o` sets it.
+pub(super) fn shape_keys(o: &ObjectSection) -> [(&'static str, bool); 16] {
+    [
+        ("radius", o.radius.is_some()),
+        ("segments", o.segments.is_some()),
+        ("rings", o.rings.is_some()),
+        ("major", o.major.is_some()),
+        ("minor", o.minor.is_some()),
+        ("size", o.size.is_some()),
+        ("divisions", o.divisions.is_some()),
+        ("uv_scale", o.uv_scale.is_some()),
+        ("slices", o.slices.is_some()),
+        ("stacks", o.stacks.is_some()),
+        ("repeat", o.repeat.is_some()),
+        ("half", o.half.is_some()),
+        ("count", o.count.is_some()),
+        ("aspect", o.aspect.is_some()),
+        ("fov_deg", o.fov_deg.is_some()),
+        ("eye_z", o.eye_z.is_some()),
+    ]
+}
+
 impl Shape {
+    /// The keys of [`shape_keys`] this shape's generator reads.
+    pub(super) fn reads(self) -> &'static [&'static str] {
+        match self {
+            Shape::Sphere => &["radius", "segments", "rings"],
+            Shape::Torus => &["major", "minor", "segments", "rings"],
+            Shape::Plane => &["size", "divisions", "uv_scale"],
+            Shape::Cube => &["size"],
+            Shape::Icosphere => &["radius", "divisions"],
+            Shape::Cylinder | Shape::Tube | Shape::Mobius => &["radius", "size", "segments"],
+            Shape::BumpySphere => &["slices", "stacks", "repeat"],
+            Shape::Quad => &["half", "uv_scale"],
+            Shape::ScreenStack => &["count", "aspect", "fov_deg", "eye_z"],
+        }
+    }
+
     /// The triangles the generator will make for object `o` (an upper bound where the
     /// generator caps its parameters itself).
     pub(super) fn triangles(self, o: &ObjectSection) -> u64 {
