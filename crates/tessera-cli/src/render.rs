@@ -197,6 +197,9 @@ fn apply_size(
     }
 }
 
+/// Set once the output is in place (an interrupt after that has nothing to undo).
+static WRITTEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     let mut limits = ctx.limits;
     if let Some(a) = args.crease_angle {
@@ -319,6 +322,21 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         );
         b
     };
+    // Ctrl-C (or SIGTERM) during the render or the write: clear the bar, remove the temporary
+    // file, and say once that the output was not written.
+    {
+        let (bar, out) = (bar.clone(), args.output.clone());
+        let handler = move || {
+            bar.finish_and_clear();
+            if !WRITTEN.load(std::sync::atomic::Ordering::SeqCst) {
+                let _ = std::fs::remove_file(tessera::output::temp_path(&out));
+                eprintln!("interrupted; {} not written", out.display());
+            }
+            std::process::exit(130);
+        };
+        // Only the first render of a process can install it (the CLI renders once).
+        let _ = ctrlc::set_handler(handler);
+    }
     let progress = |done: usize, total: usize| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
@@ -339,6 +357,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         let render_time = t1.elapsed();
         tessera::output::write_rgb8_with(&f8, &args.output, ctx.clobber)
             .with_context(|| format!("cannot write {}", args.output.display()))?;
+        WRITTEN.store(true, std::sync::atomic::Ordering::SeqCst);
         (stats, render_time)
     } else {
         let (frame, stats) =
@@ -347,6 +366,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         let render_time = t1.elapsed();
         tessera::output::write_frame_with(&frame, &args.output, scene.color_space, ctx.clobber)
             .with_context(|| format!("cannot write {}", args.output.display()))?;
+        WRITTEN.store(true, std::sync::atomic::Ordering::SeqCst);
         (stats, render_time)
     };
     if !args.quiet {

@@ -957,3 +957,32 @@ fn a_texture_cut_short_warns_and_strict_refuses() {
     assert!(stderr(&o).contains("cut short"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+/// Ctrl-C during a render: one line saying the output was not written, exit 130, and
+/// neither the output nor its temporary file left behind.
+#[test]
+fn an_interrupted_render_says_so_and_leaves_nothing() {
+    let d = scratch("interrupt");
+    let out = d.join("big.png");
+    let child = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args([
+            "render", "--width", "3840", "--height", "2160", "--spp", "16", "-o",
+        ])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    // The shell's own kill: no kill binary needed.
+    let killed = Command::new("sh")
+        .args(["-c", &format!("kill -INT {}", child.id())])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let msg = stderr(&o);
+    assert_eq!(msg.matches("not written").count(), 1, "{msg}");
+    assert!(msg.contains("interrupted;"), "{msg}");
+    assert!(files_in(&d).is_empty(), "{:?}", files_in(&d));
+}

@@ -286,7 +286,9 @@ pub fn write_file(
     result
 }
 
-fn temp_path(path: &Path) -> PathBuf {
+/// The temporary file an output to `path` is written to before it is renamed into place
+/// (hidden, beside it, named after it and the process).
+pub fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
