@@ -188,10 +188,27 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
 pub(crate) fn repair(args: RepairArgs, ctx: &Ctx) -> Result<()> {
     let all = whole_mesh(&args.mesh, &ctx.limits)?;
     let (fixed, r) = tessera::mesh::repair::repair_with(&all, args.weld, args.split_nonmanifold);
+    // Nothing is written that `check` would refuse to read.
+    if fixed.indices.is_empty() {
+        bail!(
+            "{}: nothing to write: no triangle is left after repair ({} degenerate, {} duplicate removed); {} not written",
+            args.mesh.display(),
+            r.degenerate_removed,
+            r.duplicates_removed,
+            args.output.display()
+        );
+    }
+    if let Err(p) = fixed.validate() {
+        bail!(
+            "{}: the repaired mesh is not valid ({p}; a transform that overflows makes non-finite positions); {} not written",
+            args.mesh.display(),
+            args.output.display()
+        );
+    }
     tessera::io::write::write_mesh_with(&fixed, &args.output, ctx.clobber)?;
     println!(
-        "merged {} vertices, removed {} degenerate and {} duplicate triangles, split {} non-manifold vertex fans, flipped {} for consistency and {} outward; {} components not orientable",
-        r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.vertices_split, r.flipped_for_consistency, r.flipped_outward, r.non_orientable_components
+        "merged {} vertices, removed {} degenerate and {} duplicate triangles and {} unused vertices, split {} non-manifold vertex fans, flipped {} for consistency and {} outward; {} components not orientable",
+        r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.unused_removed, r.vertices_split, r.flipped_for_consistency, r.flipped_outward, r.non_orientable_components
     );
     eprintln!("wrote {}", args.output.display());
     Ok(())

@@ -986,3 +986,59 @@ fn an_interrupted_render_says_so_and_leaves_nothing() {
     assert!(msg.contains("interrupted;"), "{msg}");
     assert!(files_in(&d).is_empty(), "{:?}", files_in(&d));
 }
+
+/// `repair` writes nothing `check` would refuse: a mesh whose triangles are all degenerate
+/// leaves nothing, and a transform that overflows leaves non-finite positions: both are
+/// errors naming the input, with no output file.
+#[test]
+fn repair_refuses_to_write_what_check_would_refuse() {
+    let d = scratch("repair-refuses");
+    let flat = d.join("flat.obj");
+    std::fs::write(&flat, "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 1 2\nf 2 3 3\n").unwrap();
+    let out = d.join("out.obj");
+    let o = tessera(&[
+        "repair",
+        flat.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no triangle is left"), "{}", stderr(&o));
+    assert!(!out.exists());
+    // One triangle under two scales whose product overflows f32.
+    let gltf = d.join("huge.gltf");
+    std::fs::write(
+        &gltf,
+        r#"{"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+            "nodes": [{"scale": [10, 10, 10], "children": [1]}, {"scale": [1e38, 1e38, 1e38], "mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}],
+            "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}],
+            "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]}"#,
+    )
+    .unwrap();
+    let o = tessera(&[
+        "repair",
+        gltf.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not valid") && stderr(&o).contains("huge.gltf"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    // A good mesh still repairs, its unused vertices dropped.
+    let spare = d.join("spare.off");
+    std::fs::write(&spare, "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n5 5 5\n3 0 1 2\n").unwrap();
+    let o = tessera(&[
+        "repair",
+        spare.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1 unused vertices"));
+}

@@ -17,6 +17,8 @@ pub struct RepairReport {
     pub non_orientable_components: usize,
     /// Vertex copies made to give each fan of a non-manifold vertex its own vertex.
     pub vertices_split: usize,
+    /// Vertices no triangle used (any the file had, and those of removed triangles), dropped.
+    pub unused_removed: usize,
 }
 
 /// Repairs a copy of `mesh`; with `weld`, exactly coincident vertices are merged first.
@@ -198,6 +200,8 @@ pub fn repair_with(mesh: &Mesh, weld: bool, split_nonmanifold: bool) -> (Mesh, R
             }
         }
     }
+    let (m, unused) = super::weld::drop_unused_vertices(&m);
+    r.unused_removed = unused;
     (m, r)
 }
 

@@ -28,6 +28,24 @@ fn rebuild(mesh: &Mesh, kept: &[u32], remap: &[u32]) -> (Mesh, usize) {
     (out, merged)
 }
 
+/// The mesh without the vertices no triangle uses (their attributes with them), and how many
+/// went.
+pub fn drop_unused_vertices(mesh: &Mesh) -> (Mesh, usize) {
+    let n = mesh.positions.len();
+    let mut used = vec![false; n];
+    for &i in mesh.indices.iter().flatten() {
+        if let Some(u) = used.get_mut(i as usize) {
+            *u = true;
+        }
+    }
+    let kept: Vec<u32> = (0..n as u32).filter(|&i| used[i as usize]).collect();
+    let mut remap = vec![u32::MAX; n];
+    for (new, &old) in kept.iter().enumerate() {
+        remap[old as usize] = new as u32;
+    }
+    rebuild(mesh, &kept, &remap)
+}
+
 /// Merges vertices whose positions lie within `eps` of one another (all attributes of the
 /// first one kept), drops attributes' later copies, and remaps the triangles. Returns the
 /// number of vertices merged away. With `eps` = 0 only identical positions merge (−0 = +0).
