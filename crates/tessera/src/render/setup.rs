@@ -84,7 +84,7 @@ pub(crate) fn setup_triangles(
                 )
             })
             .collect();
-        append_chunks(chunks, pool, &mut used, stats);
+        append_chunks(chunks, pool, &mut used, stats, &free);
     }
     finish(used, free, stats)
 }
@@ -119,7 +119,7 @@ pub(crate) fn setup_listed(
             )
         })
         .collect();
-    append_chunks(chunks, pool, &mut used, stats);
+    append_chunks(chunks, pool, &mut used, stats, &free);
     finish(used, free, stats)
 }
 
@@ -195,6 +195,7 @@ fn append_chunks(
     pool: &mut Vec<ClipVertex>,
     used: &mut Vec<Vec<SetupTri>>,
     stats: &mut RenderStats,
+    free: &std::sync::Mutex<Vec<Vec<SetupTri>>>,
 ) {
     for (mut t, extra, clipped, non_finite) in chunks {
         let shift = pool.len() as u32;
@@ -206,9 +207,18 @@ fn append_chunks(
             }
         }
         pool.extend(extra);
-        used.push(t);
         stats.clipped += clipped;
         stats.non_finite += non_finite;
+        // A chunk's triangles join the previous chunk's while the ids fit, so that many small
+        // instances (or chunks mostly clipped away) do not use up the chunk ids.
+        match used.last_mut() {
+            Some(last) if last.len() + t.len() <= 1 << TRI_CHUNK_BITS => {
+                last.extend_from_slice(&t);
+                t.clear();
+                free.lock().unwrap_or_else(|p| p.into_inner()).push(t);
+            }
+            _ => used.push(t),
+        }
     }
 }
 

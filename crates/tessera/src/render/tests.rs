@@ -827,3 +827,50 @@ fn clusters_outside_the_view_are_culled_and_change_nothing() {
         }
     }
 }
+
+/// 70 000 instances of one triangle, most outside the view: their setup chunks (one an
+/// instance, most empty) join up, so the frame is drawn rather than refused for running out
+/// of chunk ids (65 536).
+#[test]
+fn many_small_instances_do_not_run_out_of_chunk_ids() {
+    let mesh = Arc::new(Mesh {
+        positions: vec![Vec3::ZERO, Vec3::X * 0.1, Vec3::Y * 0.1],
+        indices: vec![[0, 1, 2]],
+        ..Default::default()
+    });
+    let material = Arc::new(Material::default());
+    let instances: Vec<Instance> = (0..70_000)
+        .map(|k| {
+            // 700 rows of 100 in the plane z = −5: a few in view.
+            let (x, y) = ((k % 100) as f32 * 0.2 - 10.0, (k / 100) as f32 * 0.2 - 70.0);
+            Instance::new(
+                mesh.clone(),
+                material.clone(),
+                Mat4::from_translation(Vec3::new(x, y, -5.0)),
+            )
+        })
+        .collect();
+    let dl = DrawList {
+        instances,
+        ..Default::default()
+    };
+    let s = settings(64, 64, Interpolation::Perspective);
+    for culling in [true, false] {
+        let (frame, stats) = render(
+            &dl,
+            &origin_camera(None),
+            &RenderSettings {
+                frustum_culling: culling,
+                ..s.clone()
+            },
+            None,
+        )
+        .unwrap();
+        assert!(
+            stats.rasterized > 0 && stats.rasterized < 70_000,
+            "{}",
+            stats.rasterized
+        );
+        assert!(frame.pixels.iter().any(|p| p.x >= 0.0), "nothing drawn");
+    }
+}
