@@ -209,10 +209,11 @@ fn append_chunks(
         pool.extend(extra);
         stats.clipped += clipped;
         stats.non_finite += non_finite;
-        // A chunk's triangles join the previous chunk's while the ids fit, so that many small
-        // instances (or chunks mostly clipped away) do not use up the chunk ids.
+        // A small chunk's triangles join the previous chunk's while the ids fit, so that many
+        // small instances (or chunks mostly clipped away) do not use up the chunk ids; large
+        // chunks stay as they are (copying them would cost a frame of a big mesh dearly).
         match used.last_mut() {
-            Some(last) if last.len() + t.len() <= 1 << TRI_CHUNK_BITS => {
+            Some(last) if t.len() <= SMALL_CHUNK && last.len() + t.len() <= 1 << TRI_CHUNK_BITS => {
                 last.extend_from_slice(&t);
                 t.clear();
                 free.lock().unwrap_or_else(|p| p.into_inner()).push(t);
@@ -246,6 +247,9 @@ fn finish(
 
 /// Input triangles per setup chunk.
 const SETUP_CHUNK: usize = 8192;
+/// Chunks of at most this many triangles join the previous chunk (so at most one chunk id a
+/// 1024 triangles drawn, and 2^16 ids cover 2^26 triangles).
+const SMALL_CHUNK: usize = 1024;
 /// Bits of a triangle id that index within its chunk: a chunk's 8192 triangles give at most
 /// 7 each after clipping (a triangle clipped by six planes has at most 9 corners), 57344 < 2^16.
 const TRI_CHUNK_BITS: u32 = 16;
