@@ -205,15 +205,19 @@ pub(crate) fn irradiance(
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_luminance_distribution_is_a_density_over_the_sphere() {
-        let env = crate::io::scene::environment_from_image(
+    fn sky() -> crate::texture::Environment {
+        crate::io::scene::environment_from_image(
             "sky",
             1.0,
             &crate::io::Limits::default(),
             &mut Vec::new(),
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn the_luminance_distribution_is_a_density_over_the_sphere() {
+        let env = sky();
         let s = EnvSampler::new(&env);
         // ∫ pdf dω = 1, by the midpoint rule on a fine grid.
         let (w, h) = (512, 256);
@@ -238,13 +242,7 @@ mod tests {
     fn monte_carlo_irradiance_matches_the_brute_force_integral() {
         // Unoccluded, against a stratified integral over a fine grid (the quantity the SH
         // irradiance approximates): within 1.5 %.
-        let env = crate::io::scene::environment_from_image(
-            "sky",
-            1.0,
-            &crate::io::Limits::default(),
-            &mut Vec::new(),
-        )
-        .unwrap();
+        let env = sky();
         let s = EnvSampler::new(&env);
         for n in [
             Vec3::Y,

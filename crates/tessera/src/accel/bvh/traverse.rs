@@ -102,13 +102,13 @@ fn descend<const N: usize>(
     child: &[u32; 4],
     tnear: f32x4,
     entered: u32,
-) -> Result<(u32, f32), Overflow> {
+) -> Result<u32, Overflow> {
     let t = tnear.to_array();
     let k0 = entered.trailing_zeros() as usize;
     let rest = entered & (entered - 1);
     if rest == 0 {
         // One child entered, the most common case below the top levels: no stack at all.
-        return Ok((child[k0], t[k0]));
+        return Ok(child[k0]);
     }
     let k1 = rest.trailing_zeros() as usize;
     if rest & (rest - 1) == 0 {
@@ -118,7 +118,7 @@ fn descend<const N: usize>(
         let (near, far) = if t[k1] < t[k0] { (k1, k0) } else { (k0, k1) };
         stack[*sp] = (child[far], t[far]);
         *sp += 1;
-        return Ok((child[near], t[near]));
+        return Ok(child[near]);
     }
     // Three or four: sorted by decreasing distance, the farthest pushed first.
     let mut order = [(0u32, 0.0f32); 4];
@@ -142,7 +142,7 @@ fn descend<const N: usize>(
         stack[*sp] = e;
         *sp += 1;
     }
-    Ok(order[n - 1])
+    Ok(order[n - 1].0)
 }
 
 /// Pops the nearest entry of the stack that begins before `t_best`, if any.
@@ -172,84 +172,77 @@ pub(super) fn occluded(bvh: &Bvh, ray: &Ray) -> bool {
     }
 }
 
-pub(super) fn closest_with<const N: usize>(bvh: &Bvh, ray: &Ray) -> Result<Option<Hit>, Overflow> {
+/// The walk both queries share: from the root, the children a node's boxes let the ray
+/// enter within (tmin, t_far) are visited nearest first; `leaf(k, &mut t_far)` tests leaf
+/// packet k, may shorten t_far (a nearer hit), and returns whether to stop.
+#[inline(always)]
+fn walk<const N: usize>(
+    bvh: &Bvh,
+    ray: &Ray,
+    mut leaf: impl FnMut(usize, &mut f32) -> bool,
+) -> Result<(), Overflow> {
     if bvh.root == Child::EMPTY {
-        return Ok(None);
+        return Ok(());
     }
     let slab = SlabRay::new(ray);
-    let sheared = ShearedRay8::new(&ShearedRay::new(ray.origin, ray.dir));
-    let mut t_best = ray.tmax;
-    let mut best: Option<(usize, [f32; 3])> = None;
+    let mut t_far = ray.tmax;
     let mut stack = [(0u32, 0.0f32); N];
     let mut sp = 0;
     let mut c = bvh.root;
     loop {
         if !Child::is_leaf(c) {
             let node = &bvh.nodes[c as usize];
-            let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, t_best);
+            let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, t_far);
             if entered != 0 {
-                c = descend(&mut stack, &mut sp, &node.child, tnear, entered)?.0;
+                c = descend(&mut stack, &mut sp, &node.child, tnear, entered)?;
                 continue;
             }
-        } else {
-            let k = Child::range(c).0;
-            let hits = sheared.intersect(&bvh.leaves[k], ray.tmin, t_best);
-            // Every lane hit is nearer than the best before this leaf; the nearest of them
-            // wins (the first of equals).
-            let mut m = hits.mask;
-            let mut first = true;
-            while m != 0 {
-                let lane = m.trailing_zeros() as usize;
-                m &= m - 1;
-                let (th, w) = hits.get(lane);
-                if first || th < t_best {
-                    t_best = th;
-                    best = Some((k * LANES + lane, w));
-                    first = false;
-                }
-            }
+        } else if leaf(Child::range(c).0, &mut t_far) {
+            return Ok(());
         }
-        match pop(&stack, &mut sp, t_best) {
+        match pop(&stack, &mut sp, t_far) {
             Some(next) => c = next,
-            None => break,
+            None => return Ok(()),
         }
     }
-    Ok(best.map(|(i, weights)| Hit {
-        t: t_best,
+}
+
+pub(super) fn closest_with<const N: usize>(bvh: &Bvh, ray: &Ray) -> Result<Option<Hit>, Overflow> {
+    let sheared = ShearedRay8::new(&ShearedRay::new(ray.origin, ray.dir));
+    let mut best: Option<(usize, f32, [f32; 3])> = None;
+    walk::<N>(bvh, ray, |k, t_best| {
+        let hits = sheared.intersect(&bvh.leaves[k], ray.tmin, *t_best);
+        // Every lane hit is nearer than the best before this leaf; the nearest of them wins
+        // (the first of equals).
+        let mut m = hits.mask;
+        let mut first = true;
+        while m != 0 {
+            let lane = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let (th, w) = hits.get(lane);
+            if first || th < *t_best {
+                *t_best = th;
+                best = Some((k * LANES + lane, th, w));
+                first = false;
+            }
+        }
+        false
+    })?;
+    Ok(best.map(|(i, t, weights)| Hit {
+        t,
         triangle: bvh.ids[i],
         weights,
     }))
 }
 
 fn occluded_with<const N: usize>(bvh: &Bvh, ray: &Ray) -> Result<bool, Overflow> {
-    if bvh.root == Child::EMPTY {
-        return Ok(false);
-    }
-    let slab = SlabRay::new(ray);
     let sheared = ShearedRay8::new(&ShearedRay::new(ray.origin, ray.dir));
-    let mut stack = [(0u32, 0.0f32); N];
-    let mut sp = 0;
-    let mut c = bvh.root;
-    loop {
-        if !Child::is_leaf(c) {
-            let node = &bvh.nodes[c as usize];
-            let (tnear, entered) = slab.enter(&node.bounds, ray.tmin, ray.tmax);
-            if entered != 0 {
-                c = descend(&mut stack, &mut sp, &node.child, tnear, entered)?.0;
-                continue;
-            }
-        } else if sheared
-            .intersect(&bvh.leaves[Child::range(c).0], ray.tmin, ray.tmax)
-            .mask
-            != 0
-        {
-            return Ok(true);
-        }
-        match pop(&stack, &mut sp, ray.tmax) {
-            Some(next) => c = next,
-            None => return Ok(false),
-        }
-    }
+    let mut hit = false;
+    walk::<N>(bvh, ray, |k, _| {
+        hit = sheared.intersect(&bvh.leaves[k], ray.tmin, ray.tmax).mask != 0;
+        hit
+    })?;
+    Ok(hit)
 }
 
 /// Calls `visit` with the index of every triangle whose box meets `query` (boxes touching
