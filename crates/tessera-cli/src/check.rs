@@ -34,20 +34,29 @@ pub(crate) struct CheckArgs {
 pub(crate) struct RepairArgs {
     /// A model file; all its meshes are repaired and written as one.
     mesh: PathBuf,
-    /// Output mesh (.obj or .ply), written atomically.
+    /// Output mesh (.obj or .ply), written atomically. OBJ keeps texture coordinates,
+    /// normals, vertex colours, one group per mesh and their materials (an MTL beside it,
+    /// named after it); PLY keeps the vertex attributes but not materials.
     #[arg(short, long)]
     pub(crate) output: PathBuf,
-    /// Merge vertices with exactly equal positions first.
-    #[arg(long)]
+    /// Treat vertices with exactly equal positions as one for topology (attributes stay per
+    /// vertex, so UV seams and hard edges survive) [default for STL].
+    #[arg(long, conflicts_with = "no_weld")]
     weld: bool,
+    /// Use the file's own vertices, also for STL.
+    #[arg(long)]
+    no_weld: bool,
     /// Also split non-manifold vertices: each extra fan gets its own copy of the vertex.
     #[arg(long)]
     split_nonmanifold: bool,
-}
-
-/// All of a model's meshes in world space, as one (positions and triangles).
-fn whole_mesh(path: &Path, limits: &Limits) -> Result<tessera::mesh::Mesh> {
-    Ok(whole_mesh_and_memory(path, limits)?.0)
+    /// Close holes: each boundary loop is triangulated in its plane (ear clipping), with
+    /// flat normals on the new triangles.
+    #[arg(long)]
+    fill_holes: bool,
+    /// With --fill-holes, leave loops of more than N edges open (an open surface's outer
+    /// rim, say).
+    #[arg(long, value_name = "N", requires = "fill_holes", value_parser = clap::value_parser!(u32).range(3..))]
+    max_hole_edges: Option<u32>,
 }
 
 /// What a model holds besides its triangles: polylines and points (OBJ `l` and `p`).
@@ -87,6 +96,106 @@ fn whole_mesh_and_memory(
             .extend(inst.mesh.indices.iter().map(|t| t.map(|i| i + base)));
     }
     Ok((all, indexed, separate, other))
+}
+
+/// A model as one mesh with its groups (see [`whole_mesh_with_attributes`]).
+struct Whole {
+    mesh: tessera::mesh::Mesh,
+    face_groups: Vec<u32>,
+    groups: Vec<tessera::io::write::Group>,
+    notes: Vec<String>,
+}
+
+/// All of a model's meshes in world space as one, with their attributes (normals turned by
+/// each instance's normal matrix; texture coordinate sets that every mesh has; vertex colours,
+/// white where a mesh has none), a group per instance with its material, each triangle's
+/// group, and notes on what could not be kept.
+fn whole_mesh_with_attributes(path: &Path, limits: &Limits) -> Result<Whole> {
+    use tessera::math::Vec4;
+    let loaded = tessera::io::load_model(path, limits)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let dl = loaded.scene.flatten()?;
+    let mut notes = Vec::new();
+    let sets = dl
+        .instances
+        .iter()
+        .map(|i| i.mesh.uvs.len())
+        .min()
+        .unwrap_or(0);
+    if dl.instances.iter().any(|i| i.mesh.uvs.len() > sets) {
+        notes.push(format!(
+            "texture coordinate sets beyond the {sets} every mesh has are not kept"
+        ));
+    }
+    let colours = dl.instances.iter().any(|i| i.mesh.colors.is_some());
+    if dl.instances.iter().any(|i| i.mesh.tangents.is_some()) {
+        notes.push("tangents are not kept (they are made again from the UVs when needed)".into());
+    }
+    let mut all = tessera::mesh::Mesh {
+        name: path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        normals: Some(Vec::new()),
+        uvs: vec![Vec::new(); sets],
+        colors: colours.then(Vec::new),
+        ..Default::default()
+    };
+    let mut face_groups = Vec::new();
+    let mut groups: Vec<tessera::io::write::Group> = Vec::new();
+    for (k, inst) in dl.instances.iter().enumerate() {
+        let mut mesh = (*inst.mesh).clone();
+        mesh.ensure_normals();
+        let base = all.positions.len() as u32;
+        all.positions.extend(
+            mesh.positions
+                .iter()
+                .map(|&p| inst.model.transform_point3(p)),
+        );
+        if let (Some(out), Some(n)) = (&mut all.normals, &mesh.normals) {
+            out.extend(
+                n.iter()
+                    .map(|&v| (inst.normal_matrix * v).try_normalize().unwrap_or(v)),
+            );
+        }
+        for (out, set) in all.uvs.iter_mut().zip(&mesh.uvs) {
+            out.extend_from_slice(set);
+        }
+        if let Some(out) = &mut all.colors {
+            match &mesh.colors {
+                Some(c) => out.extend_from_slice(c),
+                None => out.extend(std::iter::repeat_n(Vec4::ONE, mesh.positions.len())),
+            }
+        }
+        // A mirroring transform turns the winding: swap it back so the fronts stay fronts.
+        let mirrored = inst.model.determinant() < 0.0;
+        all.indices.extend(mesh.indices.iter().map(|t| {
+            let t = t.map(|i| i + base);
+            if mirrored {
+                [t[0], t[2], t[1]]
+            } else {
+                t
+            }
+        }));
+        face_groups.extend(std::iter::repeat_n(k as u32, mesh.indices.len()));
+        let default = inst.material.name == "default";
+        groups.push(tessera::io::write::Group {
+            name: if mesh.name.is_empty() {
+                format!("part{k}")
+            } else {
+                mesh.name.clone()
+            },
+            material: (!default).then(|| inst.material.clone()),
+        });
+    }
+    Ok(Whole {
+        mesh: all,
+        face_groups,
+        groups,
+        notes,
+    })
 }
 
 /// The summed area of the triangles (world units squared), in double precision.
@@ -186,10 +295,26 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
 }
 
 pub(crate) fn repair(args: RepairArgs, ctx: &Ctx) -> Result<()> {
-    let all = whole_mesh(&args.mesh, &ctx.limits)?;
-    let (fixed, r) = tessera::mesh::repair::repair_with(&all, args.weld, args.split_nonmanifold);
+    let Whole {
+        mesh: all,
+        face_groups,
+        groups,
+        mut notes,
+    } = whole_mesh_with_attributes(&args.mesh, &ctx.limits)?;
+    let unindexed = args
+        .mesh
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("stl"));
+    let options = tessera::mesh::repair::RepairOptions {
+        weld: args.weld || (unindexed && !args.no_weld),
+        split_nonmanifold: args.split_nonmanifold,
+        fill_holes: args.fill_holes,
+        max_hole_edges: args.max_hole_edges.map(|n| n as usize),
+    };
+    let fixed = tessera::mesh::repair::repair_with(&all, Some(&face_groups), &options);
+    let r = fixed.report;
     // Nothing is written that `check` would refuse to read.
-    if fixed.indices.is_empty() {
+    if fixed.mesh.indices.is_empty() {
         bail!(
             "{}: nothing to write: no triangle is left after repair ({} degenerate, {} duplicate removed); {} not written",
             args.mesh.display(),
@@ -198,19 +323,46 @@ pub(crate) fn repair(args: RepairArgs, ctx: &Ctx) -> Result<()> {
             args.output.display()
         );
     }
-    if let Err(p) = fixed.validate() {
+    if let Err(p) = fixed.mesh.validate() {
         bail!(
             "{}: the repaired mesh is not valid ({p}; a transform that overflows makes non-finite positions); {} not written",
             args.mesh.display(),
             args.output.display()
         );
     }
-    tessera::io::write::write_mesh_with(&fixed, &args.output, ctx.clobber)?;
-    println!(
-        "merged {} vertices, removed {} degenerate and {} duplicate triangles and {} unused vertices, split {} non-manifold vertex fans, flipped {} for consistency and {} outward; {} components not orientable",
-        r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.unused_removed, r.vertices_split, r.flipped_for_consistency, r.flipped_outward, r.non_orientable_components
+    let ply = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    if ply && groups.iter().any(|g| g.material.is_some()) {
+        notes.push("PLY keeps no materials: write .obj to keep them".into());
+    }
+    let file = tessera::io::write::MeshFile {
+        mesh: &fixed.mesh,
+        position_of: Some(&fixed.position_of),
+        groups: &groups,
+        face_groups: &fixed.face_groups,
+    };
+    let written = tessera::io::write::write_mesh_file(&file, &args.output, ctx.clobber)?;
+    let mut said = format!(
+        "merged {} vertices, removed {} degenerate and {} duplicate triangles and {} unused positions, split {} non-manifold vertex fans, flipped {} for consistency and {} outward, turned {} normals; {} components not orientable",
+        r.vertices_merged, r.degenerate_removed, r.duplicates_removed, r.unused_removed, r.vertices_split, r.flipped_for_consistency, r.flipped_outward, r.normals_flipped, r.non_orientable_components
     );
-    eprintln!("wrote {}", args.output.display());
+    if args.fill_holes {
+        let _ = std::fmt::Write::write_fmt(
+            &mut said,
+            format_args!(
+                "; filled {} holes with {} triangles, left {} open",
+                r.holes_filled, r.hole_triangles, r.holes_left
+            ),
+        );
+    }
+    println!("{said}");
+    for n in &notes {
+        eprintln!("note: {n}");
+    }
+    let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+    eprintln!("wrote {}", names.join(", "));
     Ok(())
 }
 

@@ -213,7 +213,7 @@ fn uv_layout_draws_and_reports() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = String::from_utf8_lossy(&o.stdout);
-    assert!(table.contains("| Mesh | 12 |"), "{table}");
+    assert!(table.contains("| Mesh | Texture | 12 | 0 | 4 |"), "{table}");
     let img = image::open(&out).unwrap();
     assert_eq!((img.width(), img.height()), (128, 128));
     // Spherical UVs on a mesh without texture coordinates (the STL spider), seams fixed.
@@ -405,6 +405,171 @@ fn repair_writes_a_consistently_oriented_mesh() {
     assert!(
         j["is_consistently_oriented"] == true && j["degenerate_faces"] == 0,
         "{j}"
+    );
+}
+
+#[test]
+fn uv_layout_shows_the_whole_extent_one_image_per_material_and_json() {
+    let d = scratch("uv-layout-json");
+    // BoxTextured's six faces lie side by side on u in [0, 6]; two faces are mirrored.
+    let out = d.join("box.png");
+    let model = models().join("glTF2/BoxTextured-glTF/BoxTextured.gltf");
+    let o = tessera(&[
+        "uv-layout",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "120",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["path"], model.to_str().unwrap());
+    let m = &j["meshes"][0];
+    assert_eq!(
+        (m["uv_min"][0].as_f64(), m["uv_max"][0].as_f64()),
+        (Some(0.0), Some(6.0))
+    );
+    // Faces side by side share edges but do not overlap; four triangles are mirrored.
+    assert_eq!(
+        (m["overlapping"].as_u64(), m["flipped"].as_u64()),
+        (Some(0), Some(4))
+    );
+    // Flipped triangles are filled magenta.
+    let img = image::open(&out).unwrap().to_rgb8();
+    let magenta = img
+        .pixels()
+        .filter(|p| p[0] > 150 && p[1] < 120 && p[2] > 150)
+        .count();
+    assert!(magenta > 100, "{magenta} magenta pixels");
+    // The spider has four materials: four images, named after them.
+    let out = d.join("spider.png");
+    let o = tessera(&[
+        "uv-layout",
+        models().join("OBJ/spider.obj").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "32",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in [
+        "spider-HLeibTex.png",
+        "spider-Skin.png",
+        "spider-BeinTex.png",
+        "spider-Augentex.png",
+    ] {
+        assert!(d.join(name).exists(), "{name}: {:?}", files_in(&d));
+    }
+    assert!(!out.exists());
+    // Usage errors: a size out of range, an unknown coordinate function.
+    for bad in [&["--size", "0"][..], &["--uv", "conical"]] {
+        let mut args = vec!["uv-layout", "m.obj"];
+        args.extend_from_slice(bad);
+        assert_eq!(tessera(&args).status.code(), Some(2), "{bad:?}");
+    }
+}
+
+#[test]
+fn repair_keeps_textures_normals_groups_and_materials() {
+    let d = scratch("repair-keeps");
+    let out = d.join("fixed.obj");
+    let model = models().join("OBJ/spider.obj");
+    let o = tessera(&[
+        "repair",
+        model.to_str().unwrap(),
+        "--weld",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The MTL beside it names the four textures, copied beside it (tessera, like other
+    // readers, refuses references that leave a model's folder).
+    let mtl = std::fs::read_to_string(d.join("fixed.mtl")).unwrap();
+    assert_eq!(mtl.matches("map_Kd fixed_").count(), 4, "{mtl}");
+    let obj = std::fs::read_to_string(&out).unwrap();
+    for line in ["mtllib fixed.mtl", "\nvt ", "\nvn ", "\ng ", "\nusemtl "] {
+        assert!(obj.contains(line), "{line}");
+    }
+    // Positions, texture coordinates and normals have their own indices (f p/t/n), so a
+    // position is written once however many seams meet at it.
+    let separate = obj
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .flat_map(|l| l.split_whitespace().skip(1))
+        .any(|c| {
+            let i: Vec<&str> = c.split('/').collect();
+            i.len() == 3 && i[0] != i[1]
+        });
+    assert!(separate);
+    // It renders as the original does, pixel for pixel.
+    let (a, b) = (d.join("a.png"), d.join("b.png"));
+    for (input, png) in [(&model, &a), (&out, &b)] {
+        let o = render_to(input, png, &["--width", "160", "--height", "120", "-q"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(
+        image::open(&a).unwrap().to_rgb8(),
+        image::open(&b).unwrap().to_rgb8()
+    );
+}
+
+#[test]
+fn repair_fills_holes_with_flat_caps() {
+    let d = scratch("repair-fill");
+    // An open cylinder: 24 quads around, both ends open.
+    let mut text = String::new();
+    for j in 0..2 {
+        for i in 0..24 {
+            let a = i as f32 * std::f32::consts::TAU / 24.0;
+            text += &format!("v {} {} {}\n", a.cos(), 2 * j - 1, a.sin());
+        }
+    }
+    for i in 0..24 {
+        let (a, b) = (i + 1, (i + 1) % 24 + 1);
+        text += &format!("f {a} {} {} {b}\n", a + 24, b + 24);
+    }
+    let open = d.join("open.obj");
+    std::fs::write(&open, text).unwrap();
+    let out = d.join("closed.ply");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "repair",
+            open.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        tessera(&args)
+    };
+    let o = run(&["--fill-holes", "--max-hole-edges", "12"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("filled 0 holes with 0 triangles, left 2 open"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let o = run(&["--fill-holes"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("filled 2 holes with 44 triangles"));
+    let o = tessera(&["check", out.to_str().unwrap(), "--weld", "--json"]);
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        j["is_watertight"] == true && j["is_consistently_oriented"] == true && j["genus"] == 0,
+        "{j}"
+    );
+    // The caps are flat: their area is two unit-ish 24-gons (24·sin(2π/24)/2 each).
+    let cap = 12.0 * (std::f64::consts::TAU / 24.0).sin();
+    let side = 24.0 * 2.0 * 2.0 * (std::f64::consts::PI / 24.0).sin();
+    let area = j["surface_area"].as_f64().unwrap();
+    assert!((area - (side + 2.0 * cap)).abs() < 1e-4, "{area}");
+    // A limit below a triangle is a usage error.
+    assert_eq!(
+        run(&["--fill-holes", "--max-hole-edges", "2"])
+            .status
+            .code(),
+        Some(2)
     );
 }
 
@@ -1040,5 +1205,5 @@ fn repair_refuses_to_write_what_check_would_refuse() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("1 unused vertices"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1 unused positions"));
 }

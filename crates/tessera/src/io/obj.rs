@@ -90,7 +90,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             Vec::new()
         }
     };
-    let mut textures: HashMap<String, Option<Arc<MipMap>>> = HashMap::new();
+    let mut textures: HashMap<String, Option<(Arc<MipMap>, std::path::PathBuf)>> = HashMap::new();
     let mut materials = Vec::new();
     for m in &mats {
         let mut mat = Material {
@@ -116,27 +116,31 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                     map,
                     limits,
                 );
-                match file
-                    .and_then(|file| super::image::read_texture(&file, true, limits, &mut warnings))
-                {
-                    Ok(t) => Some(Arc::new(MipMap::new(
-                        t,
-                        DownsampleFilter::Box,
-                        (Wrap::Repeat, Wrap::Repeat),
-                    ))),
+                match file.and_then(|file| {
+                    super::image::read_texture(&file, true, limits, &mut warnings)
+                        .map(|t| (t, file))
+                }) {
+                    Ok((t, file)) => Some((
+                        Arc::new(MipMap::new(
+                            t,
+                            DownsampleFilter::Box,
+                            (Wrap::Repeat, Wrap::Repeat),
+                        )),
+                        file,
+                    )),
                     Err(e) => {
                         warnings.push(format!("material '{}': texture not loaded: {e}", m.name));
                         None
                     }
                 }
             });
-            if let Some(t) = tex {
+            if let Some((t, file)) = tex {
                 // A texture replaces Kd rather than tinting it, as most OBJ exporters intend.
                 mat.base_color = Vec4::new(1.0, 1.0, 1.0, mat.base_color.w);
-                mat.base_color_texture = Some(TextureBinding::new(
-                    t.clone(),
-                    Sampler::new(Filter::Trilinear, Wrap::Repeat),
-                ));
+                let mut b =
+                    TextureBinding::new(t.clone(), Sampler::new(Filter::Trilinear, Wrap::Repeat));
+                b.source = Some(file.clone());
+                mat.base_color_texture = Some(b);
             }
         }
         materials.push(Arc::new(mat));

@@ -5,6 +5,7 @@ pub mod adjacency;
 pub mod displace;
 pub mod generate;
 pub mod halfedge;
+pub mod holes;
 pub mod intersect;
 pub mod normals;
 pub mod repair;
@@ -130,6 +131,25 @@ impl Mesh {
             }
         }
         Ok(())
+    }
+
+    /// Appends a copy of vertex `v` (position and every attribute) and returns its index.
+    pub fn duplicate_vertex(&mut self, v: u32) -> u32 {
+        let v = v as usize;
+        self.positions.push(self.positions[v]);
+        if let Some(n) = &mut self.normals {
+            n.push(n[v]);
+        }
+        for set in &mut self.uvs {
+            set.push(set[v]);
+        }
+        if let Some(c) = &mut self.colors {
+            c.push(c[v]);
+        }
+        if let Some(t) = &mut self.tangents {
+            t.push(t[v]);
+        }
+        self.positions.len() as u32 - 1
     }
 
     pub fn bounds(&self) -> Aabb {

@@ -1,8 +1,16 @@
 //! Mesh repair: remove degenerate and duplicate triangles, orient every orientable component
-//! consistently (flipping its minority of triangles), and turn closed components outward (by
-//! the sign of their enclosed volume). Each step reports what it changed.
+//! consistently (flipping its minority of triangles), turn closed components outward (by the
+//! sign of their enclosed volume), and optionally split non-manifold vertices and close holes.
+//! Each step reports what it changed.
+//!
+//! Topology is judged on positions (welded ones with `weld`), attributes are kept per corner:
+//! a vertex's normal, texture coordinates, colour and tangent travel with it, so a UV seam or
+//! a hard edge survives a weld. Where the repaired surface's winding and a vertex's normal
+//! disagree (a flipped face whose file normals pointed the old way), the normal is turned.
 
 use super::Mesh;
+use crate::math::Vec3;
+use std::collections::HashMap;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RepairReport {
@@ -17,13 +25,57 @@ pub struct RepairReport {
     pub non_orientable_components: usize,
     /// Vertex copies made to give each fan of a non-manifold vertex its own vertex.
     pub vertices_split: usize,
-    /// Vertices no triangle used (any the file had, and those of removed triangles), dropped.
+    /// Positions no triangle used (any the file had, and those of removed triangles), dropped.
     pub unused_removed: usize,
+    /// Vertex normals turned to agree with the repaired winding.
+    pub normals_flipped: usize,
+    /// Boundary loops closed ([`RepairOptions::fill_holes`]) and the triangles that took.
+    pub holes_filled: usize,
+    pub hole_triangles: usize,
+    /// Boundary loops left open: longer than [`RepairOptions::max_hole_edges`].
+    pub holes_left: usize,
+}
+
+/// What [`repair_with`] does besides removing degenerate and duplicate triangles and orienting.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RepairOptions {
+    /// Merge vertices with exactly equal positions (−0 = +0) first.
+    pub weld: bool,
+    /// Give each extra fan of a non-manifold vertex its own copy of the vertex.
+    pub split_nonmanifold: bool,
+    /// Close boundary loops with triangles ([`super::holes`]).
+    pub fill_holes: bool,
+    /// Leave loops of more edges than this open (None: close every loop).
+    pub max_hole_edges: Option<usize>,
+}
+
+/// A repaired mesh: the triangles with their attributes, and how its vertices share positions.
+#[derive(Clone, Debug, Default)]
+pub struct Repaired {
+    /// Vertices carry the input's attributes; vertices of one position whose attributes
+    /// differ (a seam) stay apart, so `mesh` renders as the input did.
+    pub mesh: Mesh,
+    /// For each vertex of `mesh`, the index of its position in `positions` (shared by the
+    /// vertices a weld merged): OBJ writes these as separate position indices.
+    pub position_of: Vec<u32>,
+    pub positions: Vec<Vec3>,
+    /// Each triangle's group (of the caller's `face_groups`; a filled hole's triangles take
+    /// the group of a triangle on the hole's rim).
+    pub face_groups: Vec<u32>,
+    pub report: RepairReport,
 }
 
 /// Repairs a copy of `mesh`; with `weld`, exactly coincident vertices are merged first.
 pub fn repair(mesh: &Mesh, weld: bool) -> (Mesh, RepairReport) {
-    repair_with(mesh, weld, false)
+    let r = repair_with(
+        mesh,
+        None,
+        &RepairOptions {
+            weld,
+            ..Default::default()
+        },
+    );
+    (r.mesh, r.report)
 }
 
 /// Gives every fan of a vertex after the first its own copy of the vertex (all attributes), so
@@ -48,8 +100,7 @@ pub fn split_nonmanifold_vertices(m: &mut Mesh) -> usize {
         let mut buf = Vec::new();
         let (labels, _) = super::topology::fans(vert, &list, &m.indices, &mut buf);
         let first_root = labels[0];
-        let mut copy_of_root: std::collections::HashMap<u32, u32> =
-            std::collections::HashMap::new();
+        let mut copy_of_root: HashMap<u32, u32> = HashMap::new();
         for (li, &t) in list.iter().enumerate() {
             let root = labels[li];
             if root == first_root {
@@ -57,20 +108,7 @@ pub fn split_nonmanifold_vertices(m: &mut Mesh) -> usize {
             }
             let c = *copy_of_root.entry(root).or_insert_with(|| {
                 copies += 1;
-                m.positions.push(m.positions[vert as usize]);
-                if let Some(n) = &mut m.normals {
-                    n.push(n[vert as usize]);
-                }
-                for set in &mut m.uvs {
-                    set.push(set[vert as usize]);
-                }
-                if let Some(c) = &mut m.colors {
-                    c.push(c[vert as usize]);
-                }
-                if let Some(t) = &mut m.tangents {
-                    t.push(t[vert as usize]);
-                }
-                m.positions.len() as u32 - 1
+                m.duplicate_vertex(vert)
             });
             for v in &mut m.indices[t as usize] {
                 if *v == vert {
@@ -82,37 +120,119 @@ pub fn split_nonmanifold_vertices(m: &mut Mesh) -> usize {
     copies
 }
 
-/// [`repair`], optionally also splitting non-manifold vertices (one copy per extra fan).
-pub fn repair_with(mesh: &Mesh, weld: bool, split_nonmanifold: bool) -> (Mesh, RepairReport) {
+/// Repairs a copy of `mesh` as `options` say. `face_groups` (one entry per triangle: an
+/// object, a material) is carried along with the triangles; None puts every triangle in group 0.
+pub fn repair_with(mesh: &Mesh, face_groups: Option<&[u32]>, options: &RepairOptions) -> Repaired {
     let mut r = RepairReport::default();
-    let mut m = if weld {
-        let (w, merged) = super::weld::weld_positions(mesh, 0.0);
-        r.vertices_merged = merged;
-        w
+    // The working corners: `topo` indexes positions (welded or not), `corners` the vertices
+    // whose attributes each corner keeps; `work` gains the vertices that filled holes need.
+    let (class, kept) = if options.weld {
+        super::weld::position_classes(&mesh.positions, 0.0)
     } else {
-        mesh.clone()
+        let n = mesh.positions.len() as u32;
+        ((0..n).collect(), (0..n).collect())
     };
+    r.vertices_merged = mesh.positions.len() - kept.len();
+    let mut positions: Vec<Vec3> = kept.iter().map(|&i| mesh.positions[i as usize]).collect();
+    let mut work = mesh.clone();
+    let mut topo: Vec<[u32; 3]> = mesh
+        .indices
+        .iter()
+        .map(|t| t.map(|i| class[i as usize]))
+        .collect();
+    let mut corners = mesh.indices.clone();
+    let mut groups: Vec<u32> = match face_groups {
+        Some(g) if g.len() == mesh.indices.len() => g.to_vec(),
+        _ => vec![0; mesh.indices.len()],
+    };
+
     // Degenerate and duplicate triangles.
-    let before = m.indices.len();
-    m.indices
-        .retain(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
-    r.degenerate_removed = before - m.indices.len();
     let mut seen = std::collections::HashSet::new();
-    let before = m.indices.len();
-    m.indices.retain(|t| {
+    let mut keep = Vec::with_capacity(topo.len());
+    for t in &topo {
+        let degenerate = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
         let mut k = *t;
         k.sort_unstable();
-        seen.insert(k)
-    });
-    r.duplicates_removed = before - m.indices.len();
-    if split_nonmanifold {
+        if degenerate {
+            r.degenerate_removed += 1;
+            keep.push(false);
+        } else if !seen.insert(k) {
+            r.duplicates_removed += 1;
+            keep.push(false);
+        } else {
+            keep.push(true);
+        }
+    }
+    retain_by(&mut topo, &keep);
+    retain_by(&mut corners, &keep);
+    retain_by(&mut groups, &keep);
+
+    if options.split_nonmanifold {
+        let mut m = Mesh {
+            positions,
+            indices: topo,
+            ..Default::default()
+        };
         r.vertices_split = split_nonmanifold_vertices(&mut m);
+        (positions, topo) = (m.positions, m.indices);
     }
 
-    // Orientation: over valence-2 edges, neighbours must traverse their edge in opposite
-    // directions; propagate flips component by component.
-    let f = m.indices.len();
-    let (sides, runs) = super::topology::sorted_sides(&m.indices);
+    let o = orient(&mut topo, &mut corners, &positions);
+    r.flipped_for_consistency = o.0;
+    r.flipped_outward = o.1;
+    r.non_orientable_components = o.2;
+    if options.fill_holes {
+        let f = super::holes::fill(
+            &mut topo,
+            &mut corners,
+            &mut groups,
+            &positions,
+            &mut work,
+            options.max_hole_edges.unwrap_or(usize::MAX),
+        );
+        r.holes_filled = f.filled;
+        r.hole_triangles = f.triangles;
+        r.holes_left = f.left;
+        // Components the fill closed may face inward now that they have a volume.
+        let o = orient(&mut topo, &mut corners, &positions);
+        r.flipped_for_consistency += o.0;
+        r.flipped_outward += o.1;
+        r.non_orientable_components = o.2;
+    }
+    r.normals_flipped = turn_normals(&mut work, &topo, &corners, &positions);
+    let (mesh, position_of, positions, unused) = assemble(&work, &topo, &corners, &positions);
+    r.unused_removed = unused;
+    Repaired {
+        mesh,
+        position_of,
+        positions,
+        face_groups: groups,
+        report: r,
+    }
+}
+
+fn retain_by<T>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut k = keep.iter();
+    v.retain(|_| k.next().copied().unwrap_or(false));
+}
+
+/// A closed component whose volume is below this times its area^{3/2} has no inside to speak
+/// of (a sphere's ratio is 1/(6√π) ≈ 0.094).
+const FLAT_VOLUME: f64 = 1e-3;
+
+/// Orients each component consistently and turns closed ones outward, flipping a triangle
+/// in `topo` and `corners` alike. Returns the triangles flipped for consistency and outward,
+/// and the components that cannot be oriented.
+fn orient(
+    topo: &mut [[u32; 3]],
+    corners: &mut [[u32; 3]],
+    positions: &[Vec3],
+) -> (usize, usize, usize) {
+    let (mut consistency, mut outward, mut non_orientable) = (0, 0, 0);
+    // Over valence-2 edges, neighbours must traverse their edge in opposite directions;
+    // flips propagate component by component.
+    let f = topo.len();
+    let (sides, runs) = super::topology::sorted_sides(topo);
     let nbrs = super::topology::flip_constraints(f, &sides, &runs);
     // Any shared edge links triangles into components; edges of valence ≠ 2 make them open.
     let mut open = vec![false; f];
@@ -132,6 +252,10 @@ pub fn repair_with(mesh: &Mesh, weld: bool, split_nonmanifold: bool) -> (Mesh, R
     let all_nbrs = super::topology::Csr::new(f, &pairs);
     let mut flip: Vec<Option<bool>> = vec![None; f];
     let mut visited = vec![false; f];
+    let mut flip_triangle = |topo: &mut [[u32; 3]], t: usize| {
+        topo[t].swap(1, 2);
+        corners[t].swap(1, 2);
+    };
     for start in 0..f {
         if visited[start] {
             continue;
@@ -170,7 +294,7 @@ pub fn repair_with(mesh: &Mesh, weld: bool, split_nonmanifold: bool) -> (Mesh, R
             }
         }
         if !ok {
-            r.non_orientable_components += 1;
+            non_orientable += 1;
             for &t in &comp {
                 flip[t as usize] = Some(false);
             }
@@ -178,31 +302,130 @@ pub fn repair_with(mesh: &Mesh, weld: bool, split_nonmanifold: bool) -> (Mesh, R
         }
         for &t in &comp {
             if flip[t as usize] == Some(true) {
-                m.indices[t as usize].swap(1, 2);
-                r.flipped_for_consistency += 1;
+                flip_triangle(topo, t as usize);
+                consistency += 1;
             }
         }
-        // Closed component: outward by the sign of its volume Σ p0·(p1 × p2) / 6.
+        // Closed component: outward by the sign of its volume Σ p0·(p1 × p2) / 6, unless the
+        // volume is negligible for its area (a closed sheet, such as a card whose rim a hole
+        // fill closed: its inside and outside are the same).
         if comp.iter().all(|&t| !open[t as usize]) {
-            let vol: f64 = comp
-                .iter()
-                .map(|&t| {
-                    let [a, b, c] =
-                        m.indices[t as usize].map(|i| m.positions[i as usize].as_dvec3());
-                    a.dot(b.cross(c))
-                })
-                .sum();
-            if vol < 0.0 {
+            let (mut vol, mut area) = (0.0f64, 0.0f64);
+            for &t in &comp {
+                let [a, b, c] = topo[t as usize].map(|i| positions[i as usize].as_dvec3());
+                vol += a.dot(b.cross(c)) / 6.0;
+                area += (b - a).cross(c - a).length() / 2.0;
+            }
+            if vol < -FLAT_VOLUME * area.powf(1.5) {
                 for &t in &comp {
-                    m.indices[t as usize].swap(1, 2);
+                    flip_triangle(topo, t as usize);
                 }
-                r.flipped_outward += comp.len();
+                outward += comp.len();
             }
         }
     }
-    let (m, unused) = super::weld::drop_unused_vertices(&m);
-    r.unused_removed = unused;
-    (m, r)
+    (consistency, outward, non_orientable)
+}
+
+/// Turns each vertex normal that points against the triangles using it (their area-weighted
+/// normal), with its tangent's handedness so that the bitangent stays. Returns how many turned.
+fn turn_normals(
+    work: &mut Mesh,
+    topo: &[[u32; 3]],
+    corners: &[[u32; 3]],
+    positions: &[Vec3],
+) -> usize {
+    let Some(normals) = &mut work.normals else {
+        return 0;
+    };
+    let mut acc = vec![Vec3::ZERO; normals.len()];
+    for (t, c) in topo.iter().zip(corners) {
+        let [a, b, d] = t.map(|i| positions[i as usize]);
+        let n = (b - a).cross(d - a);
+        for &v in c {
+            acc[v as usize] += n;
+        }
+    }
+    let mut turned = 0;
+    for (v, (n, a)) in normals.iter_mut().zip(&acc).enumerate() {
+        if n.dot(*a) < 0.0 {
+            *n = -*n;
+            if let Some(t) = &mut work.tangents {
+                t[v].w = -t[v].w;
+            }
+            turned += 1;
+        }
+    }
+    turned
+}
+
+/// The output mesh: one vertex per position and set of attribute values the corners use
+/// (vertices that only a weld made equal merge), the used positions, each vertex's position
+/// among them, and the count of positions no triangle uses.
+fn assemble(
+    work: &Mesh,
+    topo: &[[u32; 3]],
+    corners: &[[u32; 3]],
+    positions: &[Vec3],
+) -> (Mesh, Vec<u32>, Vec<Vec3>, usize) {
+    let bits = |v: usize| -> Vec<u32> {
+        let mut k = Vec::new();
+        let mut put =
+            |x: &[f32]| k.extend(x.iter().map(|&f| if f == 0.0 { 0 } else { f.to_bits() }));
+        if let Some(n) = &work.normals {
+            put(&n[v].to_array());
+        }
+        for set in &work.uvs {
+            put(&set[v].to_array());
+        }
+        if let Some(c) = &work.colors {
+            put(&c[v].to_array());
+        }
+        if let Some(t) = &work.tangents {
+            put(&t[v].to_array());
+        }
+        k
+    };
+    let mut new_position = vec![u32::MAX; positions.len()];
+    let mut used: Vec<Vec3> = Vec::new();
+    let mut of_pair: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut of_values: HashMap<(u32, Vec<u32>), u32> = HashMap::new();
+    let mut source: Vec<u32> = Vec::new();
+    let mut position_of: Vec<u32> = Vec::new();
+    let mut indices = Vec::with_capacity(topo.len());
+    for (t, c) in topo.iter().zip(corners) {
+        let mut tri = [0u32; 3];
+        for k in 0..3 {
+            let (p, v) = (t[k], c[k]);
+            tri[k] = *of_pair.entry((p, v)).or_insert_with(|| {
+                if new_position[p as usize] == u32::MAX {
+                    new_position[p as usize] = used.len() as u32;
+                    used.push(positions[p as usize]);
+                }
+                let np = new_position[p as usize];
+                *of_values.entry((np, bits(v as usize))).or_insert_with(|| {
+                    source.push(v);
+                    position_of.push(np);
+                    source.len() as u32 - 1
+                })
+            });
+        }
+        indices.push(tri);
+    }
+    fn pick<T: Copy>(v: &[T], source: &[u32]) -> Vec<T> {
+        source.iter().map(|&i| v[i as usize]).collect()
+    }
+    let mesh = Mesh {
+        name: work.name.clone(),
+        positions: position_of.iter().map(|&p| used[p as usize]).collect(),
+        normals: work.normals.as_ref().map(|n| pick(n, &source)),
+        uvs: work.uvs.iter().map(|set| pick(set, &source)).collect(),
+        colors: work.colors.as_ref().map(|c| pick(c, &source)),
+        tangents: work.tangents.as_ref().map(|t| pick(t, &source)),
+        indices,
+    };
+    let unused = positions.len() - used.len();
+    (mesh, position_of, used, unused)
 }
 
 #[cfg(test)]
@@ -257,7 +480,15 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(topology::report(&bow, false).nonmanifold_vertices, 1);
-        let (fixed, r) = repair_with(&bow, false, true);
+        let fixed = repair_with(
+            &bow,
+            None,
+            &RepairOptions {
+                split_nonmanifold: true,
+                ..Default::default()
+            },
+        );
+        let (fixed, r) = (fixed.mesh, fixed.report);
         assert_eq!(r.vertices_split, 1);
         let t = topology::report(&fixed, false);
         assert_eq!((t.nonmanifold_vertices, t.vertices), (0, 6));
@@ -279,5 +510,51 @@ mod tests {
             (1, 1, 16)
         );
         assert_eq!(fixed.indices.len(), 12);
+    }
+
+    #[test]
+    fn attributes_survive_a_weld_and_normals_follow_the_winding() {
+        let cube = generate::cube(1.0);
+        let options = RepairOptions {
+            weld: true,
+            ..Default::default()
+        };
+        // Welded for topology, the 24 vertices stay apart (their normals differ), but share
+        // 8 positions; texture coordinates come through unchanged.
+        let r = repair_with(&cube, None, &options);
+        assert_eq!((r.mesh.positions.len(), r.positions.len()), (24, 8));
+        assert_eq!(r.report.vertices_merged, 16);
+        assert_eq!(r.mesh.uvs.len(), 1);
+        assert!(topology::report(&r.mesh, true).is_watertight);
+        for (v, &p) in r.position_of.iter().enumerate() {
+            assert_eq!(r.mesh.positions[v], r.positions[p as usize]);
+        }
+        // Normals pointing in while the winding faces out are turned; an inside-out winding
+        // with outward normals is turned itself, the normals left.
+        let mut inward = cube.clone();
+        for n in inward.normals.as_mut().unwrap() {
+            *n = -*n;
+        }
+        let r = repair_with(&inward, None, &options);
+        assert_eq!(
+            (r.report.normals_flipped, r.report.flipped_outward),
+            (24, 0)
+        );
+        let mut inside_out = cube.clone();
+        for t in &mut inside_out.indices {
+            t.swap(1, 2);
+        }
+        let groups: Vec<u32> = (0..12).map(|t| t / 2).collect();
+        let r = repair_with(&inside_out, Some(&groups), &options);
+        assert_eq!(
+            (r.report.normals_flipped, r.report.flipped_outward),
+            (0, 12)
+        );
+        assert_eq!(r.face_groups, groups);
+        for (t, g) in r.mesh.indices.iter().zip(&r.face_groups) {
+            let [a, b, c] = t.map(|i| r.mesh.positions[i as usize]);
+            let n = r.mesh.normals.as_ref().unwrap()[t[0] as usize];
+            assert!((b - a).cross(c - a).dot(n) > 0.0, "group {g}");
+        }
     }
 }

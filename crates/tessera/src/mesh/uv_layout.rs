@@ -29,9 +29,12 @@ pub struct LayoutReport {
     /// Edges shared by two triangles in 3D (by position) whose texture coordinates differ on
     /// the two sides: seams.
     pub seam_edges: usize,
-    /// The layout's extent in texture space.
+    /// The layout's extent in texture space (of its finite coordinates).
     pub uv_min: Vec2,
     pub uv_max: Vec2,
+    /// The triangles counted in `overlapping` and in `flipped`, by index.
+    pub overlapping_faces: Vec<u32>,
+    pub flipped_faces: Vec<u32>,
 }
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {
@@ -43,24 +46,25 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
 }
 
 /// Strict interior overlap of two triangles in 2D by separating axes (touching along an edge
-/// or at a vertex does not count).
+/// or at a vertex does not count). In f64 the axes and projections of f32 coordinates are
+/// exact (differences of f32 values, and sums of two products of them, fit in 53 bits), so two
+/// triangles sharing an edge never count as overlapping, wherever in texture space they lie.
 fn overlap(a: &[Vec2; 3], b: &[Vec2; 3]) -> bool {
-    let eps = 1e-9;
-    for tri in [a, b] {
+    let (a, b) = (a.map(|q| q.as_dvec2()), b.map(|q| q.as_dvec2()));
+    for tri in [&a, &b] {
         for k in 0..3 {
             let e = tri[(k + 1) % 3] - tri[k];
-            let n = Vec2::new(-e.y, e.x);
-            let proj = |t: &[Vec2; 3]| {
-                let p = t.map(|q| n.dot(q) as f64);
+            let n = glam::DVec2::new(-e.y, e.x);
+            let proj = |t: &[glam::DVec2; 3]| {
+                let p = t.map(|q| n.dot(q));
                 (
                     p.iter().cloned().fold(f64::MAX, f64::min),
                     p.iter().cloned().fold(f64::MIN, f64::max),
                 )
             };
-            let (a0, a1) = proj(a);
-            let (b0, b1) = proj(b);
-            let scale = (n.length() as f64).max(1e-30);
-            if a1 <= b0 + eps * scale || b1 <= a0 + eps * scale {
+            let (a0, a1) = proj(&a);
+            let (b0, b1) = proj(&b);
+            if a1 <= b0 || b1 <= a0 {
                 return false;
             }
         }
@@ -77,9 +81,12 @@ pub fn report(mesh: &Mesh) -> Option<LayoutReport> {
         uv_max: Vec2::splat(f32::NEG_INFINITY),
         ..Default::default()
     };
-    for &q in uv {
+    for &q in uv.iter().filter(|q| q.is_finite()) {
         r.uv_min = r.uv_min.min(q);
         r.uv_max = r.uv_max.max(q);
+    }
+    if !r.uv_min.is_finite() {
+        (r.uv_min, r.uv_max) = (Vec2::ZERO, Vec2::ZERO);
     }
     let tris: Vec<([Vec3; 3], [Vec2; 3])> = mesh
         .indices
@@ -100,14 +107,15 @@ pub fn report(mesh: &Mesh) -> Option<LayoutReport> {
     });
     let mut ratios = Vec::new();
     let mut stretch = Vec::new();
-    for (p, q) in &tris {
+    for (t, (p, q)) in tris.iter().enumerate() {
         let (au, a3) = (signed(q), area3(p));
-        if au.abs() < 1e-20 || a3 < 1e-20 {
+        if au.abs() < 1e-20 || a3 < 1e-20 || !au.is_finite() {
             r.degenerate += 1;
             continue;
         }
         if au * majority < 0.0 {
             r.flipped += 1;
+            r.flipped_faces.push(t as u32);
         }
         ratios.push((au.abs() / total_uv) / (a3 / total_3d));
         // The 3D triangle in its own orthonormal frame, then J = Q · P⁻¹ (2×2).
@@ -181,7 +189,8 @@ pub fn report(mesh: &Mesh) -> Option<LayoutReport> {
             }
         }
     }
-    r.overlapping = bad.iter().filter(|&&b| b).count();
+    r.overlapping_faces = (0..n as u32).filter(|&t| bad[t as usize]).collect();
+    r.overlapping = r.overlapping_faces.len();
 
     // Seams: edges by position, with the UVs each side gives them.
     let key = |p: Vec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
@@ -206,50 +215,135 @@ pub fn report(mesh: &Mesh) -> Option<LayoutReport> {
     Some(r)
 }
 
-/// Draws the layout's edges (antialiased lines of `color`) into an RGB image of `size`×`size`
-/// pixels covering [0, 1]² of texture space (v up), over `background(u, v)`.
-pub fn draw(
-    mesh: &Mesh,
-    size: u32,
-    color: Vec3,
-    background: &dyn Fn(Vec2) -> Vec3,
-) -> Option<Vec<Vec3>> {
-    let uv = mesh.uvs.first()?;
-    let s = size as f32;
-    let mut img: Vec<Vec3> = (0..size * size)
-        .map(|k| {
-            let (x, y) = (k % size, k / size);
-            background(Vec2::new((x as f32 + 0.5) / s, 1.0 - (y as f32 + 0.5) / s))
-        })
-        .collect();
-    let mut plot = |x: i64, y: i64, a: f32| {
-        if x >= 0 && y >= 0 && x < size as i64 && y < size as i64 {
-            let p = &mut img[(y as u32 * size + x as u32) as usize];
+/// An image of a window of texture space (v up): a square from `min` with sides `span`,
+/// onto which layouts are drawn.
+pub struct LayoutCanvas {
+    pub size: u32,
+    pub min: Vec2,
+    pub span: f32,
+    /// Rows top first, linear RGB.
+    pub pixels: Vec<Vec3>,
+}
+
+impl LayoutCanvas {
+    /// The square window showing [0, 1]² and the extent `lo`..`hi` (with a margin of 2 % when
+    /// the extent leaves the unit square).
+    pub fn window(lo: Vec2, hi: Vec2) -> (Vec2, f32) {
+        let (lo, hi) = (lo.min(Vec2::ZERO), hi.max(Vec2::ONE));
+        if lo == Vec2::ZERO && hi == Vec2::ONE {
+            return (lo, 1.0);
+        }
+        let span = (hi - lo).max_element();
+        let centre = (lo + hi) * 0.5;
+        let span = span * 1.04;
+        (centre - Vec2::splat(span * 0.5), span)
+    }
+
+    /// A canvas of `size`×`size` pixels over the window, each pixel `background(u, v)` at its
+    /// centre.
+    pub fn new(size: u32, (min, span): (Vec2, f32), background: &dyn Fn(Vec2) -> Vec3) -> Self {
+        let s = size as f32;
+        let pixels = (0..size * size)
+            .map(|k| {
+                let (x, y) = (k % size, k / size);
+                background(min + Vec2::new(x as f32 + 0.5, s - (y as f32 + 0.5)) / s * span)
+            })
+            .collect();
+        LayoutCanvas {
+            size,
+            min,
+            span,
+            pixels,
+        }
+    }
+
+    /// Texture space → pixel coordinates (y down).
+    fn to_pixel(&self, q: Vec2) -> Vec2 {
+        let s = self.size as f32;
+        let p = (q - self.min) / self.span * s;
+        Vec2::new(p.x, s - p.y)
+    }
+
+    fn blend(&mut self, x: i64, y: i64, color: Vec3, a: f32) {
+        if x >= 0 && y >= 0 && x < self.size as i64 && y < self.size as i64 {
+            let p = &mut self.pixels[(y as u32 * self.size + x as u32) as usize];
             *p = *p * (1.0 - a) + color * a;
         }
-    };
-    for t in &mesh.indices {
-        for k in 0..3 {
-            let (a, b) = (uv[t[k] as usize], uv[t[(k + 1) % 3] as usize]);
-            // Texture space → pixels, v up.
-            let pa = Vec2::new(a.x * s, (1.0 - a.y) * s);
-            let pb = Vec2::new(b.x * s, (1.0 - b.y) * s);
-            let d = pb - pa;
-            let steps = d.abs().max_element().ceil().clamp(1.0, 4.0 * s) as i64;
-            for i in 0..=steps {
-                let p = pa + d * (i as f32 / steps as f32) - Vec2::splat(0.5);
-                // Splat each point bilinearly onto its four pixels: an antialiased line.
-                let (fx, fy) = (p.x.floor(), p.y.floor());
-                let (ax, ay) = (p.x - fx, p.y - fy);
-                let (x0, y0) = (fx as i64, fy as i64);
-                plot(x0, y0, (1.0 - ax) * (1.0 - ay));
-                plot(x0 + 1, y0, ax * (1.0 - ay));
-                plot(x0, y0 + 1, (1.0 - ax) * ay);
-                plot(x0 + 1, y0 + 1, ax * ay);
+    }
+
+    /// Fills triangle `q` (texture space) with `color` at opacity `alpha`: the pixels whose
+    /// centres it covers, either orientation.
+    pub fn fill(&mut self, q: [Vec2; 3], color: Vec3, alpha: f32) {
+        let p = q.map(|v| self.to_pixel(v));
+        if !p.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let s = self.size as f32;
+        let lo = p[0].min(p[1]).min(p[2]).max(Vec2::ZERO).floor();
+        let hi = p[0].max(p[1]).max(p[2]).min(Vec2::splat(s)).ceil();
+        let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
+        if area == 0.0 {
+            return;
+        }
+        for y in lo.y as i64..hi.y as i64 {
+            for x in lo.x as i64..hi.x as i64 {
+                let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let w = [
+                    (p[2] - p[1]).perp_dot(c - p[1]),
+                    (p[0] - p[2]).perp_dot(c - p[2]),
+                    (p[1] - p[0]).perp_dot(c - p[0]),
+                ];
+                if w.iter().all(|&w| w * area >= 0.0) {
+                    self.blend(x, y, color, alpha);
+                }
             }
         }
     }
-    Some(img)
+
+    /// An antialiased line from `a` to `b` (texture space).
+    pub fn line(&mut self, a: Vec2, b: Vec2, color: Vec3) {
+        let (pa, pb) = (self.to_pixel(a), self.to_pixel(b));
+        if !(pa.is_finite() && pb.is_finite()) {
+            return;
+        }
+        let d = pb - pa;
+        let steps = d
+            .abs()
+            .max_element()
+            .ceil()
+            .clamp(1.0, 4.0 * self.size as f32) as i64;
+        for i in 0..=steps {
+            let p = pa + d * (i as f32 / steps as f32) - Vec2::splat(0.5);
+            // Splat each point bilinearly onto its four pixels.
+            let (fx, fy) = (p.x.floor(), p.y.floor());
+            let (ax, ay) = (p.x - fx, p.y - fy);
+            let (x0, y0) = (fx as i64, fy as i64);
+            self.blend(x0, y0, color, (1.0 - ax) * (1.0 - ay));
+            self.blend(x0 + 1, y0, color, ax * (1.0 - ay));
+            self.blend(x0, y0 + 1, color, (1.0 - ax) * ay);
+            self.blend(x0 + 1, y0 + 1, color, ax * ay);
+        }
+    }
+
+    /// The edges of every triangle of `mesh`'s UV set 0.
+    pub fn edges(&mut self, mesh: &Mesh, color: Vec3) {
+        let Some(uv) = mesh.uvs.first() else { return };
+        for t in &mesh.indices {
+            for k in 0..3 {
+                self.line(uv[t[k] as usize], uv[t[(k + 1) % 3] as usize], color);
+            }
+        }
+    }
+
+    /// The triangles `faces` of `mesh`'s UV set 0, filled.
+    pub fn fill_faces(&mut self, mesh: &Mesh, faces: &[u32], color: Vec3, alpha: f32) {
+        let Some(uv) = mesh.uvs.first() else { return };
+        for &f in faces {
+            if let Some(t) = mesh.indices.get(f as usize) {
+                self.fill(t.map(|i| uv[i as usize]), color, alpha);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -296,5 +390,39 @@ mod tests {
         let r = report(&generate::cube(1.0)).unwrap();
         assert_eq!(r.seam_edges, 12);
         assert_eq!(r.overlapping, 12);
+        assert_eq!(r.overlapping_faces, (0..12).collect::<Vec<u32>>());
+    }
+
+    #[test]
+    fn triangles_sharing_an_edge_far_from_the_origin_do_not_overlap() {
+        // f32 projections onto the shared diagonal's normal round differently at u = 5..6.
+        let y = 0.999_999_9_f32;
+        let a = [Vec2::new(6.0, 0.0), Vec2::new(5.0, 0.0), Vec2::new(6.0, y)];
+        let b = [Vec2::new(5.0, y), Vec2::new(6.0, y), Vec2::new(5.0, 0.0)];
+        assert!(!overlap(&a, &b));
+        let c = [
+            Vec2::new(5.5, 0.2),
+            Vec2::new(6.5, 0.2),
+            Vec2::new(5.5, 0.9),
+        ];
+        assert!(overlap(&a, &c));
+    }
+
+    #[test]
+    fn the_window_covers_the_unit_square_and_the_extent() {
+        assert_eq!(
+            LayoutCanvas::window(Vec2::splat(0.1), Vec2::splat(0.9)),
+            (Vec2::ZERO, 1.0)
+        );
+        let (min, span) = LayoutCanvas::window(Vec2::new(-1.0, 0.0), Vec2::new(2.0, 1.0));
+        assert!(min.x < -1.0 && min.x + span > 2.0 && min.y < 0.0 && min.y + span > 1.0);
+        // A filled triangle covers half of a canvas it spans, and its edges hit the corners.
+        let mut c = LayoutCanvas::new(64, (Vec2::ZERO, 1.0), &|_| Vec3::ZERO);
+        c.fill([Vec2::ZERO, Vec2::X, Vec2::ONE], Vec3::ONE, 1.0);
+        let lit = c.pixels.iter().filter(|p| p.x > 0.5).count();
+        assert!((lit as i64 - 64 * 65 / 2).abs() <= 64, "{lit}");
+        // Bottom right is inside (v up), top left is not.
+        assert_eq!(c.pixels[(63 * 64 + 63) as usize], Vec3::ONE);
+        assert_eq!(c.pixels[0], Vec3::ZERO);
     }
 }

@@ -50,6 +50,13 @@ pub fn drop_unused_vertices(mesh: &Mesh) -> (Mesh, usize) {
 /// first one kept), drops attributes' later copies, and remaps the triangles. Returns the
 /// number of vertices merged away. With `eps` = 0 only identical positions merge (−0 = +0).
 pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
+    let (remap, kept) = position_classes(&mesh.positions, eps);
+    rebuild(mesh, &kept, &remap)
+}
+
+/// The classes [`weld_positions`] merges: for each position, the index of its class, and for
+/// each class, its first position (the one whose attributes a weld keeps).
+pub fn position_classes(positions: &[Vec3], eps: f32) -> (Vec<u32>, Vec<u32>) {
     let cell = if eps > 0.0 { eps * 2.0 } else { 1.0 };
     let key = |p: Vec3| -> [i64; 3] {
         if eps > 0.0 {
@@ -65,9 +72,9 @@ pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
         }
     };
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
-    let mut remap = vec![0u32; mesh.positions.len()];
+    let mut remap = vec![0u32; positions.len()];
     let mut kept: Vec<u32> = Vec::new();
-    for (i, &p) in mesh.positions.iter().enumerate() {
+    for (i, &p) in positions.iter().enumerate() {
         let k = key(p);
         let mut found = None;
         if eps > 0.0 {
@@ -76,7 +83,7 @@ pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
                     for dz in -1..=1 {
                         if let Some(list) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
                             for &j in list {
-                                if (mesh.positions[kept[j as usize] as usize] - p).length() <= eps {
+                                if (positions[kept[j as usize] as usize] - p).length() <= eps {
                                     found = Some(j);
                                     break 'search;
                                 }
@@ -99,7 +106,7 @@ pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
         };
         remap[i] = id;
     }
-    rebuild(mesh, &kept, &remap)
+    (remap, kept)
 }
 
 /// Like [`weld_positions`], but a vertex merges only with one whose normal, texture

@@ -26,6 +26,9 @@ pub struct TextureBinding {
     pub space: Space,
     /// Homogeneous 2D transform of (u, v, 1), in tessera's UV convention.
     pub transform: Mat3,
+    /// The image file the texture was read from (None for embedded and generated images):
+    /// what a written MTL refers to.
+    pub source: Option<std::path::PathBuf>,
 }
 
 impl TextureBinding {
@@ -56,6 +59,7 @@ impl TextureBinding {
             coords: TexCoordFn::Uv(0),
             space: Space::Object,
             transform: Mat3::IDENTITY,
+            source: None,
         }
     }
 

@@ -143,6 +143,11 @@ impl<'a> Ctx<'a> {
             },
         );
         b.coords = TexCoordFn::Uv(tex_coord as usize);
+        if let gltf::image::Source::Uri { uri, .. } = tex.source().source() {
+            if !uri.starts_with("data:") {
+                b.source = self.path.parent().map(|d| d.join(percent_decode(uri)));
+            }
+        }
         if let Some(tt) = transform {
             b.transform = texture_transform(tt.offset(), tt.rotation(), tt.scale());
             if let Some(set) = tt.tex_coord() {

@@ -278,6 +278,7 @@ pub(super) fn texture_binding(
         .compact8_if_exact()
         .with_layout(layout);
     let mut b = TextureBinding::new(Arc::new(mip), sampler);
+    b.source = t.file.as_ref().map(|f| resolve(base, f));
     let m = t
         .matrix
         .map(|rows| Mat4::from_cols_array_2d(&rows).transpose())
