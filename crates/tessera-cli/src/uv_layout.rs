@@ -188,6 +188,14 @@ fn draw(part: &Part, size: u32) -> LayoutCanvas {
         }
     };
     let mut canvas = LayoutCanvas::new(size, window, &background);
+    for (_, m, r) in &part.meshes {
+        canvas.fill_faces(m, &r.overlapping_faces, OVERLAP, 0.45);
+        canvas.fill_faces(m, &r.flipped_faces, FLIPPED, 0.6);
+    }
+    for (_, m, _) in &part.meshes {
+        canvas.edges(m, EDGE);
+    }
+    // The unit square on top, so that edges along it do not hide it.
     if window != (Vec2::ZERO, 1.0) {
         for (a, b) in [
             (Vec2::ZERO, Vec2::X),
@@ -197,13 +205,6 @@ fn draw(part: &Part, size: u32) -> LayoutCanvas {
         ] {
             canvas.line(a, b, UNIT_SQUARE);
         }
-    }
-    for (_, m, r) in &part.meshes {
-        canvas.fill_faces(m, &r.overlapping_faces, OVERLAP, 0.45);
-        canvas.fill_faces(m, &r.flipped_faces, FLIPPED, 0.6);
-    }
-    for (_, m, _) in &part.meshes {
-        canvas.edges(m, EDGE);
     }
     canvas
 }
