@@ -122,21 +122,28 @@ impl GlobalArgs {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene file or a model to an image (with no input: the built-in demo scene).
+    #[command(allow_negative_numbers = true)]
     Render(RenderArgs),
     /// Reproduce one of the text's figures and measure it.
+    #[command(allow_negative_numbers = true)]
     Figure(FigureArgs),
     /// Draw a model's texture layout (its triangles in texture space over its texture) and
     /// report the layout's quality: overlaps, flips, area and shape distortion, seams.
+    #[command(allow_negative_numbers = true)]
     UvLayout(UvLayoutArgs),
     /// Report a mesh's topology (§12.1.1): counts, manifoldness, orientation, components,
     /// boundary loops, Euler characteristic and genus, with the definitions in the docs.
+    #[command(allow_negative_numbers = true)]
     Check(CheckArgs),
     /// Repair a mesh (remove degenerate and duplicate triangles, orient consistently and
-    /// outward) and write it as OBJ or PLY.
+    /// outward, optionally split non-manifold vertices and close holes) and write it as OBJ
+    /// (with its materials) or PLY, keeping its texture coordinates, normals and colours.
+    #[command(allow_negative_numbers = true)]
     Repair(RepairArgs),
     /// Time a scene's frames: loading, texture decoding and mipmaps once (reported as setup),
     /// then warm-up frames, then timed frames, each a whole frame (shadow maps, vertices,
     /// rasterization, shading, resolve); prints min / median / max milliseconds.
+    #[command(allow_negative_numbers = true)]
     Bench(BenchArgs),
 }
 

@@ -315,7 +315,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         let b = ProgressBar::new(0);
         b.set_style(
             ProgressStyle::with_template(
-                "{spinner} rendering [{bar:30}] {pos}/{len} tiles {elapsed}",
+                "{spinner} rendering [{bar:30}] {percent:>3}% {elapsed} elapsed, about {eta} left",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
@@ -337,6 +337,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         // Only the first render of a process can install it (the CLI renders once).
         let _ = ctrlc::set_handler(handler);
     }
+    // Progress in samples' worth (see `tessera::render::render`), so the ETA follows the work.
     let progress = |done: usize, total: usize| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);

@@ -150,6 +150,30 @@ fn usage_errors_exit_2() {
 }
 
 #[test]
+fn negative_numbers_are_values() {
+    // A negative number is read as the option's value and refused for its range, not taken
+    // for an unknown flag.
+    for (args, what) in [
+        (
+            vec!["render", "--height", "-5"],
+            "invalid value '-5' for '--height",
+        ),
+        (
+            vec!["render", "--env-intensity", "-1"],
+            "must be at least 0, got -1",
+        ),
+        (
+            vec!["bench", "x.toml", "--frames", "-2"],
+            "invalid value '-2' for '--frames",
+        ),
+    ] {
+        let o = tessera(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(what), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
 fn help_lists_every_option() {
     let o = tessera(&["render", "--help"]);
     assert!(o.status.success());

@@ -73,16 +73,27 @@ pub(crate) fn render_frame(
     let scene = TraceScene::new(dl, s, view)?;
     let tiles_x = s.width.div_ceil(TILE) as usize;
     let tiles_y = s.height.div_ceil(TILE) as usize;
-    let total = tiles_x * tiles_y;
+    let tiles = tiles_x * tiles_y;
+    // Progress in samples: each tile's pixels times the samples per pixel.
+    let work = |ti: usize| {
+        let (tx, ty) = ((ti % tiles_x) as u32, (ti / tiles_x) as u32);
+        let w = (s.width - tx * TILE).min(TILE) as usize;
+        let h = (s.height - ty * TILE).min(TILE) as usize;
+        w * h * (n * n) as usize
+    };
+    let total = s.width as usize * s.height as usize * (n * n) as usize;
     let done = AtomicUsize::new(0);
-    let tile_rows = TileRows::of_frame(pixels, s.width as usize, s.height as usize, total);
+    let tile_rows = TileRows::of_frame(pixels, s.width as usize, s.height as usize, tiles);
     let texels: u64 = tile_rows
         .into_par_iter()
         .enumerate()
         .map(|(ti, mut rows)| {
             let texels = trace_tile(&scene, ti, tiles_x, n, &mut rows);
             if let Some(p) = progress {
-                p(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                p(
+                    done.fetch_add(work(ti), Ordering::Relaxed) + work(ti),
+                    total,
+                );
             }
             texels
         })

@@ -121,7 +121,11 @@ fn painter_order(
         .collect())
 }
 
-/// Renders the draw list seen from `camera`. `progress(done, total)` is called as tiles finish.
+/// Renders the draw list seen from `camera`. `progress(done, total)` is called as each tile
+/// finishes, with the work done and in all counted in samples: for the rasterizer an estimate
+/// of the samples' worth a tile costs (from its triangles and their boxes: `setup::tile_work`),
+/// for the ray tracer its pixels times the samples per pixel. A rate, and an ETA, from these follow the
+/// samples shaded rather than the count of tiles.
 pub fn render(
     dl: &DrawList,
     camera: &PlacedCamera,
@@ -381,8 +385,9 @@ fn render_inner(
             .collect(),
         needs,
     };
+    let work = setup::tile_work(&tris, &bins, tiles_x, ts, (sw, sh));
+    let total: usize = work.iter().sum();
     let done = AtomicUsize::new(0);
-    let total = bins.len();
     // Each tile gets its own rows of the frame (disjoint slices) to write its pixels into.
     let tile_rows = TileRows::of_frame(pixels, s.width as usize, s.height as usize, bins.len());
     let (shaded, texels) = tile_rows
@@ -392,7 +397,10 @@ fn render_inner(
             let r = tile_rect(ti, tiles_x, ts, (sw, sh));
             let (shaded, texels) = shade_tile(&ctx, r, &bins[ti], &line_bins[ti], n, &mut rows);
             if let Some(p) = progress {
-                p(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                p(
+                    done.fetch_add(work[ti], Ordering::Relaxed) + work[ti],
+                    total,
+                );
             }
             (shaded, texels)
         })

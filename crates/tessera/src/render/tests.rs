@@ -874,3 +874,42 @@ fn many_small_instances_do_not_run_out_of_chunk_ids() {
         assert!(frame.pixels.iter().any(|p| p.x >= 0.0), "nothing drawn");
     }
 }
+
+#[test]
+fn progress_counts_the_work_of_each_tile_not_tiles() {
+    // A dense sphere in one corner of a 256×256 frame: the tile holding it carries most of the
+    // work, so progress jumps there instead of moving one tile's share per tile.
+    let mut sphere = crate::mesh::generate::uv_sphere(0.3, 64, 32);
+    sphere.normals = None;
+    let dl = DrawList {
+        instances: vec![Instance::new(
+            Arc::new(sphere),
+            Arc::new(Material::default()),
+            Mat4::from_translation(Vec3::new(-3.2, 3.2, -4.0)),
+        )],
+        ..Default::default()
+    };
+    let calls = std::sync::Mutex::new(Vec::new());
+    let progress = |done: usize, total: usize| calls.lock().unwrap().push((done, total));
+    let s = settings(256, 256, Interpolation::Perspective);
+    render(&dl, &origin_camera(None), &s, Some(&progress)).unwrap();
+    let mut calls = calls.into_inner().unwrap();
+    calls.sort();
+    let tiles = (256 / TILE as usize).pow(2);
+    assert_eq!(calls.len(), tiles);
+    let total = calls[0].1;
+    assert!(calls.iter().all(|c| c.1 == total));
+    assert_eq!(calls.last().unwrap().0, total);
+    // Empty tiles weigh a thirty-second of their samples; the sphere's tile outweighs all
+    // the empty ones together.
+    let steps: Vec<usize> = std::iter::once(calls[0].0)
+        .chain(calls.windows(2).map(|w| w[1].0 - w[0].0))
+        .collect();
+    let empty = (TILE * TILE) as usize / 32 + 1;
+    assert!(
+        steps.iter().filter(|&&w| w == empty).count() >= tiles - 4,
+        "{steps:?}"
+    );
+    let big = *steps.iter().max().unwrap();
+    assert!(big * 2 > total, "{big} of {total}");
+}
