@@ -371,6 +371,12 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         (stats, render_time)
     };
     if !args.quiet {
+        if stats.non_finite_pixels > 0 {
+            eprintln!(
+                "warning: {} pixels came out NaN or infinite (a value too large for f32 along the way): NaN set to 0, infinities to ±65504",
+                stats.non_finite_pixels
+            );
+        }
         if stats.non_finite > 0 {
             eprintln!(
                 "warning: skipped {} triangles with non-finite vertices",

@@ -550,3 +550,94 @@ fn obj_indices_past_any_vertex_count_are_errors_not_wrapped_reads() {
     )
     .is_ok());
 }
+
+/// Every channel of every pixel of a float render of `input` (a model or a scene file), and
+/// the load's warnings.
+fn render_float(input: &Path) -> (Vec<f32>, Vec<String>) {
+    let s = RenderSettings {
+        width: 48,
+        height: 32,
+        ..Default::default()
+    };
+    let sc = if input.extension().is_some_and(|e| e == "toml") {
+        tessera::io::scene::load_scene_file(input, &Limits::default()).map(|mut d| {
+            d.settings.width = 48;
+            d.settings.height = 32;
+            d
+        })
+    } else {
+        tessera::io::scene::scene_from_model(input, s, &Limits::default(), true)
+    }
+    .unwrap();
+    let (frame, _) = render(&sc.draw, &sc.camera, &sc.settings, None).unwrap();
+    let px = frame.pixels.iter().flat_map(|p| p.to_array()).collect();
+    (px, sc.warnings)
+}
+
+#[test]
+fn values_too_large_for_f32_never_reach_the_pixels() {
+    let d = scratch("non-finite-values");
+    // An MTL colour past f32's range, and vertex colours of NaN (OBJ's `v x y z r g b`).
+    std::fs::write(d.join("k.mtl"), "newmtl hot\nKd 1e39 1e39 1e39\nKs 1e39 0 0\n").unwrap();
+    std::fs::write(
+        d.join("k.obj"),
+        "mtllib k.mtl\nv 0 0 0 nan 0 0\nv 1 0 0 1 1 1\nv 0 1 0 1 1 1\nusemtl hot\nf 1 2 3\n",
+    )
+    .unwrap();
+    // A glTF light of intensity 1e39 (infinite once read as f32).
+    let tri = "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA";
+    std::fs::write(
+        d.join("l.gltf"),
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0, 1]}}],
+            "extensionsUsed": ["KHR_lights_punctual"],
+            "extensions": {{"KHR_lights_punctual": {{"lights": [{{"type": "point", "intensity": 1e39}}]}}}},
+            "nodes": [{{"mesh": 0}}, {{"translation": [0, 0, 2], "extensions": {{"KHR_lights_punctual": {{"light": 0}}}}}}],
+            "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
+            "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}}],
+            "bufferViews": [{{"buffer": 0, "byteLength": 36}}],
+            "buffers": [{{"byteLength": 36, "uri": "data:application/octet-stream;base64,{tri}"}}]}}"#
+        ),
+    )
+    .unwrap();
+    for (file, says) in [("k.obj", "material 'hot': specular colour, base colour"), ("l.gltf", "light 0")] {
+        let (px, warnings) = render_float(&d.join(file));
+        assert!(px.iter().all(|c| c.is_finite()), "{file}: a pixel is not finite");
+        assert!(
+            warnings.iter().any(|w| w.contains(says) && w.contains("not finite")),
+            "{file}: {warnings:?}"
+        );
+    }
+    // A scene file's nan, inf or 1e39 is an error naming the key.
+    for (text, key) in [
+        ("[render]\nambient = [nan, 0, 0]\n", "render.ambient[0]"),
+        ("[[light]]\ntype = \"point\"\nposition = [0, 1, 2]\nintensity = 1e39\n", "light 0.intensity"),
+        ("[[object]]\nshape = \"cube\"\ntranslate = [0, -inf, 0]\n", "object 0.translate[1]"),
+    ] {
+        let p = d.join("s.toml");
+        std::fs::write(&p, text).unwrap();
+        let e = tessera::io::scene::load_scene_file(&p, &Limits::default()).unwrap_err();
+        assert!(e.to_string().contains(key), "{e}");
+    }
+}
+
+#[test]
+fn exr_textures_with_nan_or_infinite_texels_are_made_finite() {
+    let d = scratch("exr-texels");
+    let p = d.join("t.exr");
+    exr::prelude::write_rgba_file(&p, 4, 4, |x, y| {
+        let v = match (x, y) {
+            (0, 0) => f32::NAN,
+            (1, 0) => f32::INFINITY,
+            _ => 0.5,
+        };
+        (v, v, v, 1.0f32)
+    })
+    .unwrap();
+    let mut warnings = Vec::new();
+    let t = tessera::io::image::read_texture(&p, false, &Limits::default(), &mut warnings).unwrap();
+    assert!(t.texels().iter().all(|c| c.is_finite()));
+    assert_eq!(t.texel(0, 3).x, 0.0, "NaN → 0 (EXR rows run top down)");
+    assert_eq!(t.texel(1, 3).x, 65504.0);
+    assert!(warnings.len() == 1 && warnings[0].contains("2 texels"), "{warnings:?}");
+}

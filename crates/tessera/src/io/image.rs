@@ -22,7 +22,15 @@ pub fn read_texture(
 
 /// Decodes an OpenEXR image (its first RGBA layer, largest resolution level; linear float),
 /// checking every layer's size against the limits before any pixel is allocated.
-fn decode_exr(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Texture> {
+/// Decodes OpenEXR. Its NaN or infinite texels (which half and float channels can hold) are
+/// set to 0 and ±65504 (the largest half float), with a warning: a texture filter would
+/// spread them over every pixel that reads them.
+fn decode_exr(
+    bytes: &[u8],
+    path: &Path,
+    limits: &Limits,
+    warnings: &mut Vec<String>,
+) -> Result<Texture> {
     use crate::Error;
     use exr::prelude::{read, ReadChannels, ReadLayers, RgbaChannels, Vec2};
     let bad = |e: exr::error::Error| Error::invalid(path, "OpenEXR data", e.to_string());
@@ -66,6 +74,23 @@ fn decode_exr(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Texture> {
     for j in 0..h {
         texels.extend_from_slice(&px[(h - 1 - j) * w..(h - j) * w]);
     }
+    let mut bad = 0usize;
+    for t in texels.iter_mut().filter(|t| !t.is_finite()) {
+        *t = Vec4::from_array(t.to_array().map(|c| {
+            if c.is_nan() {
+                0.0
+            } else {
+                c.clamp(-65504.0, 65504.0)
+            }
+        }));
+        bad += 1;
+    }
+    if bad > 0 {
+        warnings.push(format!(
+            "{}: {bad} texels are NaN or infinite: NaN read as 0, infinities as ±65504",
+            path.display()
+        ));
+    }
     Ok(Texture::new(w as u32, h as u32, texels))
 }
 
@@ -90,7 +115,7 @@ pub fn decode_texture(
     warnings: &mut Vec<String>,
 ) -> Result<Texture> {
     if bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
-        return decode_exr(bytes, path, limits);
+        return decode_exr(bytes, path, limits, warnings);
     }
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()

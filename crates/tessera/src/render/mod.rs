@@ -149,15 +149,43 @@ pub fn render_into(
 ) -> Result<RenderStats> {
     s.validate()?;
     let mut pixels = std::mem::take(&mut frame.pixels);
-    let stats = with_threads(s.threads, || {
+    let mut stats = with_threads(s.threads, || {
         render_inner(dl, camera, s, progress, FramePixels::Float(&mut pixels))
-    })?;
+    })??;
+    stats.non_finite_pixels = make_pixels_finite(&mut pixels);
     *frame = Frame {
         width: s.width,
         height: s.height,
         pixels,
     };
-    stats
+    Ok(stats)
+}
+
+/// The brightest value a non-finite channel is clamped to: the largest half float, so that
+/// an EXR of either precision holds it.
+const BRIGHTEST: f32 = 65504.0;
+
+/// Sets NaN channels to 0 and infinite ones to ±[`BRIGHTEST`], so that every pixel of a float
+/// frame is finite; returns the pixels changed. (An 8-bit frame is finite by construction.)
+fn make_pixels_finite(pixels: &mut [crate::math::Color]) -> usize {
+    use rayon::prelude::*;
+    pixels
+        .par_chunks_mut(4096)
+        .map(|chunk| {
+            let mut n = 0;
+            for p in chunk.iter_mut().filter(|p| !p.is_finite()) {
+                *p = crate::math::Vec3::from_array(p.to_array().map(|c| {
+                    if c.is_nan() {
+                        0.0
+                    } else {
+                        c.clamp(-BRIGHTEST, BRIGHTEST)
+                    }
+                }));
+                n += 1;
+            }
+            n
+        })
+        .sum()
 }
 
 /// [`render_into`] straight to an 8-bit RGB image in the colour space `cs`, as PNG output,

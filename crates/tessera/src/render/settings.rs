@@ -213,4 +213,7 @@ pub struct RenderStats {
     pub culled_clusters: usize,
     /// Texels the texture filters read (for comparing their cost).
     pub texels_read: u64,
+    /// Float-frame pixels whose colour came out NaN or infinite (from a value too large for
+    /// f32 along the way): NaN channels were set to 0, infinite ones to ±65504.
+    pub non_finite_pixels: usize,
 }

@@ -913,3 +913,30 @@ fn progress_counts_the_work_of_each_tile_not_tiles() {
     let big = *steps.iter().max().unwrap();
     assert!(big * 2 > total, "{big} of {total}");
 }
+
+#[test]
+fn colours_that_overflow_in_shading_leave_finite_pixels() {
+    // Finite inputs whose product overflows f32: the pixel guard clamps what comes out.
+    let mut dl = colour_mesh(
+        vec![Vec3::new(-1.0, -1.0, -2.0), Vec3::new(1.0, -1.0, -2.0), Vec3::new(0.0, 1.0, -2.0)],
+        vec![[0, 1, 2]],
+    );
+    let mut mat = (*dl.instances[0].material).clone();
+    mat.model = ShadingModel::Lambert;
+    mat.base_color = Vec4::new(3e38, 3e38, 3e38, 1.0);
+    dl.instances[0].material = Arc::new(mat);
+    dl.instances[0].mesh = Arc::new(Mesh {
+        colors: None,
+        ..(*dl.instances[0].mesh).clone()
+    });
+    dl.lights = vec![crate::scene::Light {
+        intensity: 3e38,
+        direction: -Vec3::Z,
+        ..Default::default()
+    }];
+    let (frame, stats) =
+        render(&dl, &origin_camera(None), &settings(16, 16, Interpolation::Perspective), None).unwrap();
+    assert!(stats.non_finite_pixels > 0);
+    assert!(frame.pixels.iter().all(|p| p.is_finite()));
+    assert!(frame.pixels.iter().any(|p| p.x == 65504.0));
+}

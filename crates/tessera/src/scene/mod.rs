@@ -3,6 +3,7 @@
 //! transforms into a draw list in world space.
 
 pub mod camera;
+pub mod finite;
 pub mod light;
 pub mod material;
 

@@ -65,6 +65,17 @@ pub fn parse_scene(
             e.to_string().trim_end().replace('\n', "\n  "),
         )
     })?;
+    // TOML has nan and inf, and a number past f32's range becomes infinite once read: none
+    // of them is a value any key takes.
+    if let Ok(v) = toml::from_str::<toml::Value>(text) {
+        if let Some((key, x)) = first_non_finite(&v, String::new()) {
+            return Err(Error::invalid(
+                name,
+                &key,
+                format!("is {x:e}: every number must be finite and within f32's range (±3.4e38)"),
+            ));
+        }
+    }
     let mut warnings = Vec::new();
 
     let (s, color_space) = render_settings(&f.render, name)?;
@@ -98,6 +109,7 @@ pub fn parse_scene(
             &mut warnings,
         )?));
     }
+    warnings.extend(draw.make_finite().into_iter().map(|w| format!("{}: {w}", name.display())));
     draw.prepare_tangents();
     Ok(SceneDescription {
         draw,
@@ -106,6 +118,41 @@ pub fn parse_scene(
         color_space,
         warnings,
     })
+}
+
+/// The first number in `v` that is not finite or not within f32's range, with its key path
+/// (`light 2.intensity`, `object 0.position[1]`).
+fn first_non_finite(v: &toml::Value, path: String) -> Option<(String, f64)> {
+    match v {
+        toml::Value::Float(x) if !x.is_finite() || x.abs() > f32::MAX as f64 => Some((path, *x)),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_non_finite(x, format!("{path}[{i}]"))),
+        toml::Value::Table(t) => t.iter().find_map(|(k, x)| {
+            // Arrays of tables read as their element names: `light 2`, `object 0`.
+            let key = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
+            match x {
+                toml::Value::Array(items) if items.iter().all(|i| i.is_table()) => {
+                    let el = k.trim_end_matches('s');
+                    items.iter().enumerate().find_map(|(i, x)| {
+                        let base = if path.is_empty() {
+                            format!("{el} {i}")
+                        } else {
+                            format!("{path}.{el} {i}")
+                        };
+                        first_non_finite(x, base)
+                    })
+                }
+                _ => first_non_finite(x, key),
+            }
+        }),
+        _ => None,
+    }
 }
 
 /// A model file given directly: its own camera (the first) or one framing its bounds, its own
@@ -133,13 +180,15 @@ pub fn scene_from_model(
     if draw.lights.is_empty() {
         draw.lights = default_lights(&camera);
     }
+    let mut warnings = loaded.warnings;
+    warnings.extend(draw.make_finite().into_iter().map(|w| format!("{}: {w}", path.display())));
     draw.prepare_tangents();
     Ok(SceneDescription {
         draw,
         camera,
         settings,
         color_space: ColorSpace::Srgb,
-        warnings: loaded.warnings,
+        warnings,
     })
 }
 
