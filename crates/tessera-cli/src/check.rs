@@ -473,7 +473,7 @@ fn render_problems(
         tessera::figures::draw_number(&mut frame, 42, y + 2, n, 3, Vec3::splat(0.1));
     }
     tessera::output::write_frame_with(&frame, out, ColorSpace::Srgb, clobber)
-        .with_context(|| format!("cannot write {}", out.display()))?;
+        .context("cannot write")?;
     eprintln!(
         "wrote {}: boundary edges (red) {}, non-manifold edges (magenta) {}, non-manifold vertices (yellow) {}, inconsistently oriented faces (orange) {}, self-intersecting pairs (cyan faces) {}",
         out.display(), counts[0], counts[1], counts[2], counts[3], counts[4]

@@ -76,7 +76,7 @@ pub(crate) fn figure(args: FigureArgs, ctx: &Ctx) -> Result<()> {
     let write = |name: &str, f: &tessera::render::Frame| -> Result<()> {
         let p = args.output.join(name);
         tessera::output::write_frame_with(f, &p, ColorSpace::Linear, ctx.clobber)
-            .with_context(|| format!("cannot write {}", p.display()))
+            .context("cannot write")
     };
     write("grazing_reference.png", &ref_frame)?;
     for r in &results {

@@ -170,6 +170,14 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     }
     let cli = Cli::parse();
+    // Past a file-size limit (`ulimit -f`) the kernel sends SIGXFSZ, whose default kills the
+    // process mid-write and leaves the temporary file. With a handler installed the write
+    // fails with EFBIG instead: the error path removes the temporary file and says why.
+    #[cfg(unix)]
+    let _ = signal_hook::flag::register(
+        signal_hook::consts::SIGXFSZ,
+        std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
+    );
     std::panic::set_hook(Box::new(|info| {
         // A reader that stops reading (`tessera check … | head`) makes printing fail: that is
         // no bug, and the shell's convention is to end quietly as SIGPIPE would (128 + 13).

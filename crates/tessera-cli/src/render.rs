@@ -356,8 +356,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         )?;
         bar.finish_and_clear();
         let render_time = t1.elapsed();
-        tessera::output::write_rgb8_with(&f8, &args.output, ctx.clobber)
-            .with_context(|| format!("cannot write {}", args.output.display()))?;
+        tessera::output::write_rgb8_with(&f8, &args.output, ctx.clobber).context("cannot write")?;
         WRITTEN.store(true, std::sync::atomic::Ordering::SeqCst);
         (stats, render_time)
     } else {
@@ -366,7 +365,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         bar.finish_and_clear();
         let render_time = t1.elapsed();
         tessera::output::write_frame_with(&frame, &args.output, scene.color_space, ctx.clobber)
-            .with_context(|| format!("cannot write {}", args.output.display()))?;
+            .context("cannot write")?;
         WRITTEN.store(true, std::sync::atomic::Ordering::SeqCst);
         (stats, render_time)
     };

@@ -243,7 +243,7 @@ pub(crate) fn uv_layout(args: UvLayoutArgs, ctx: &Ctx) -> Result<()> {
             pixels: canvas.pixels,
         };
         tessera::output::write_frame_with(&frame, path, ColorSpace::Srgb, ctx.clobber)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+            .context("cannot write")?;
     }
     let name = |k: usize, m: &Mesh| {
         if m.name.is_empty() {

@@ -756,8 +756,9 @@ fn read_only_folder_gives_a_clear_error_and_keeps_the_old_file() {
 #[test]
 fn output_cut_off_by_a_file_size_limit_leaves_the_old_file() {
     // A quota that runs out part-way through the write (the shell's `ulimit -f`, in 512- or
-    // 1024-byte blocks): the kernel stops the process when the image passes 8 blocks. The old
-    // file under the output name must be intact; only a hidden temporary may remain.
+    // 1024-byte blocks): past 8 blocks the kernel sends SIGXFSZ, which would kill tessera and
+    // leave its temporary file. The write must fail instead: status 1, a message, the old file
+    // under the output name intact, and no temporary left.
     let d = scratch("quota");
     let out = d.join("out.png");
     std::fs::write(&out, b"old").unwrap();
@@ -767,14 +768,14 @@ fn output_cut_off_by_a_file_size_limit_leaves_the_old_file() {
         out.display()
     );
     let o = Command::new("sh").args(["-c", &cmd]).output().unwrap();
-    assert!(
-        !o.status.success(),
+    assert_eq!(
+        o.status.code(),
+        Some(1),
         "a 256×256 demo PNG is larger than 4 KiB"
     );
+    assert!(stderr(&o).contains("File too large"), "{}", stderr(&o));
     assert_eq!(std::fs::read(&out).unwrap(), b"old");
-    for f in files_in(&d) {
-        assert!(f == "out.png" || f.starts_with(".out.png."), "{f}");
-    }
+    assert_eq!(files_in(&d), vec!["out.png"]);
 }
 
 #[test]

@@ -578,7 +578,11 @@ fn render_float(input: &Path) -> (Vec<f32>, Vec<String>) {
 fn values_too_large_for_f32_never_reach_the_pixels() {
     let d = scratch("non-finite-values");
     // An MTL colour past f32's range, and vertex colours of NaN (OBJ's `v x y z r g b`).
-    std::fs::write(d.join("k.mtl"), "newmtl hot\nKd 1e39 1e39 1e39\nKs 1e39 0 0\n").unwrap();
+    std::fs::write(
+        d.join("k.mtl"),
+        "newmtl hot\nKd 1e39 1e39 1e39\nKs 1e39 0 0\n",
+    )
+    .unwrap();
     std::fs::write(
         d.join("k.obj"),
         "mtllib k.mtl\nv 0 0 0 nan 0 0\nv 1 0 0 1 1 1\nv 0 1 0 1 1 1\nusemtl hot\nf 1 2 3\n",
@@ -600,19 +604,33 @@ fn values_too_large_for_f32_never_reach_the_pixels() {
         ),
     )
     .unwrap();
-    for (file, says) in [("k.obj", "material 'hot': specular colour, base colour"), ("l.gltf", "light 0")] {
+    for (file, says) in [
+        ("k.obj", "material 'hot': specular colour, base colour"),
+        ("l.gltf", "light 0"),
+    ] {
         let (px, warnings) = render_float(&d.join(file));
-        assert!(px.iter().all(|c| c.is_finite()), "{file}: a pixel is not finite");
         assert!(
-            warnings.iter().any(|w| w.contains(says) && w.contains("not finite")),
+            px.iter().all(|c| c.is_finite()),
+            "{file}: a pixel is not finite"
+        );
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.contains(says) && w.contains("not finite")),
             "{file}: {warnings:?}"
         );
     }
     // A scene file's nan, inf or 1e39 is an error naming the key.
     for (text, key) in [
         ("[render]\nambient = [nan, 0, 0]\n", "render.ambient[0]"),
-        ("[[light]]\ntype = \"point\"\nposition = [0, 1, 2]\nintensity = 1e39\n", "light 0.intensity"),
-        ("[[object]]\nshape = \"cube\"\ntranslate = [0, -inf, 0]\n", "object 0.translate[1]"),
+        (
+            "[[light]]\ntype = \"point\"\nposition = [0, 1, 2]\nintensity = 1e39\n",
+            "light 0.intensity",
+        ),
+        (
+            "[[object]]\nshape = \"cube\"\ntranslate = [0, -inf, 0]\n",
+            "object 0.translate[1]",
+        ),
     ] {
         let p = d.join("s.toml");
         std::fs::write(&p, text).unwrap();
@@ -639,5 +657,8 @@ fn exr_textures_with_nan_or_infinite_texels_are_made_finite() {
     assert!(t.texels().iter().all(|c| c.is_finite()));
     assert_eq!(t.texel(0, 3).x, 0.0, "NaN → 0 (EXR rows run top down)");
     assert_eq!(t.texel(1, 3).x, 65504.0);
-    assert!(warnings.len() == 1 && warnings[0].contains("2 texels"), "{warnings:?}");
+    assert!(
+        warnings.len() == 1 && warnings[0].contains("2 texels"),
+        "{warnings:?}"
+    );
 }

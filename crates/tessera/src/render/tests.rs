@@ -918,7 +918,11 @@ fn progress_counts_the_work_of_each_tile_not_tiles() {
 fn colours_that_overflow_in_shading_leave_finite_pixels() {
     // Finite inputs whose product overflows f32: the pixel guard clamps what comes out.
     let mut dl = colour_mesh(
-        vec![Vec3::new(-1.0, -1.0, -2.0), Vec3::new(1.0, -1.0, -2.0), Vec3::new(0.0, 1.0, -2.0)],
+        vec![
+            Vec3::new(-1.0, -1.0, -2.0),
+            Vec3::new(1.0, -1.0, -2.0),
+            Vec3::new(0.0, 1.0, -2.0),
+        ],
         vec![[0, 1, 2]],
     );
     let mut mat = (*dl.instances[0].material).clone();
@@ -934,8 +938,13 @@ fn colours_that_overflow_in_shading_leave_finite_pixels() {
         direction: -Vec3::Z,
         ..Default::default()
     }];
-    let (frame, stats) =
-        render(&dl, &origin_camera(None), &settings(16, 16, Interpolation::Perspective), None).unwrap();
+    let (frame, stats) = render(
+        &dl,
+        &origin_camera(None),
+        &settings(16, 16, Interpolation::Perspective),
+        None,
+    )
+    .unwrap();
     assert!(stats.non_finite_pixels > 0);
     assert!(frame.pixels.iter().all(|p| p.is_finite()));
     assert!(frame.pixels.iter().any(|p| p.x == 65504.0));

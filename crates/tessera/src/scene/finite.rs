@@ -61,7 +61,11 @@ fn light_is_finite(l: &Light) -> bool {
 fn mesh(m: &Mesh) -> Option<(Mesh, Vec<&'static str>)> {
     let mut what = Vec::new();
     let mut out = m.clone();
-    if out.normals.as_ref().is_some_and(|n| !n.iter().all(|v| v.is_finite())) {
+    if out
+        .normals
+        .as_ref()
+        .is_some_and(|n| !n.iter().all(|v| v.is_finite()))
+    {
         out.normals = None;
         out.ensure_normals();
         what.push("normals");
@@ -86,7 +90,11 @@ fn mesh(m: &Mesh) -> Option<(Mesh, Vec<&'static str>)> {
             what.push("vertex colours");
         }
     }
-    if out.tangents.as_ref().is_some_and(|t| !t.iter().all(|v| v.is_finite())) {
+    if out
+        .tangents
+        .as_ref()
+        .is_some_and(|t| !t.iter().all(|v| v.is_finite()))
+    {
         out.tangents = None;
         what.push("tangents");
     }
@@ -197,7 +205,10 @@ mod tests {
         let m = &dl.instances[0].mesh;
         assert!(m.normals.as_ref().unwrap().iter().all(|n| n.is_finite()));
         assert_eq!(m.colors.as_ref().unwrap()[3], Vec4::ONE);
-        assert_eq!(dl.instances[1].material.base_color, Material::default().base_color);
+        assert_eq!(
+            dl.instances[1].material.base_color,
+            Material::default().base_color
+        );
         // Nothing left to fix.
         assert!(dl.make_finite().is_empty());
     }

@@ -109,7 +109,11 @@ pub fn parse_scene(
             &mut warnings,
         )?));
     }
-    warnings.extend(draw.make_finite().into_iter().map(|w| format!("{}: {w}", name.display())));
+    warnings.extend(
+        draw.make_finite()
+            .into_iter()
+            .map(|w| format!("{}: {w}", name.display())),
+    );
     draw.prepare_tangents();
     Ok(SceneDescription {
         draw,
@@ -181,7 +185,11 @@ pub fn scene_from_model(
         draw.lights = default_lights(&camera);
     }
     let mut warnings = loaded.warnings;
-    warnings.extend(draw.make_finite().into_iter().map(|w| format!("{}: {w}", path.display())));
+    warnings.extend(
+        draw.make_finite()
+            .into_iter()
+            .map(|w| format!("{}: {w}", path.display())),
+    );
     draw.prepare_tangents();
     Ok(SceneDescription {
         draw,
