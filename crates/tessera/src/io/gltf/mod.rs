@@ -336,11 +336,9 @@ mod tests {
         assert!(plain.warnings.is_empty(), "{:?}", plain.warnings);
     }
 
-    #[test]
-    fn a_primitive_without_normals_is_flat_shaded() {
-        // Two triangles folded 90° along a shared edge, four shared vertices, no NORMAL: glTF
-        // asks for flat normals, so each triangle gets its own vertices with its plane normal
-        // (smoothing would tilt both toward the fold).
+    /// Two triangles folded 90° along a shared edge: four shared vertices, six u16 indices
+    /// (their accessor given `index_fields` besides the usual), no NORMAL.
+    fn folded_pair(index_fields: &str) -> String {
         use base64::Engine;
         let pos: [[f32; 3]; 4] = [
             [0.0, 0.0, 0.0],
@@ -352,17 +350,37 @@ mod tests {
         let mut bytes: Vec<u8> = pos.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
         bytes.extend(idx.iter().flat_map(|i| i.to_le_bytes()));
         let data = base64::engine::general_purpose::STANDARD.encode(&bytes);
-        let json = format!(
+        format!(
             r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
             "nodes": [{{"mesh": 0}}],
             "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
             "accessors": [
               {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,1]}},
-              {{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}}],
+              {{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"{index_fields}}}],
             "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 12}}],
             "buffers": [{{"byteLength": {}, "uri": "data:application/octet-stream;base64,{data}"}}]}}"#,
             bytes.len()
-        );
+        )
+    }
+
+    #[test]
+    fn an_index_offset_near_2_pow_64_is_an_error_not_a_drawing_without_indices() {
+        let e = load_str(
+            &folded_pair(r#", "byteOffset": 18446744073709551614"#),
+            "wrap",
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("accessor 1") && e.contains("need"), "{e}");
+    }
+
+    #[test]
+    fn a_primitive_without_normals_is_flat_shaded() {
+        // Two triangles folded 90° along a shared edge, four shared vertices, no NORMAL: glTF
+        // asks for flat normals, so each triangle gets its own vertices with its plane normal
+        // (smoothing would tilt both toward the fold).
+        let json = folded_pair("");
         let l = load_str(&json, "flat").unwrap();
         let dl = l.scene.flatten().unwrap();
         let m = &dl.instances[0].mesh;

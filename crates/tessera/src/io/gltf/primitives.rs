@@ -66,12 +66,13 @@ impl<'a> Ctx<'a> {
                 ),
             ));
         }
-        let need = if count == 0 {
+        // In u128: a byteOffset near 2^64 must not wrap around into range.
+        let need: u128 = if count == 0 {
             0
         } else {
-            a.offset() as u64 + stride * (count - 1) + elem
+            a.offset() as u128 + stride as u128 * (count as u128 - 1) + elem as u128
         };
-        if need > bytes.len() as u64 {
+        if need > bytes.len() as u128 {
             return Err(Error::invalid(
                 self.path,
                 format!("{element}: accessor {}", a.index()),
@@ -153,9 +154,18 @@ impl<'a> Ctx<'a> {
         let colors = reader
             .read_colors(0)
             .map(|c| c.into_rgba_f32().map(Vec4::from_array).collect::<Vec<_>>());
-        let flat: Vec<u32> = match reader.read_indices() {
-            Some(i) => i.into_u32().collect(),
-            None => (0..n as u32).collect(),
+        let flat: Vec<u32> = match (reader.read_indices(), prim.indices()) {
+            (Some(i), _) => i.into_u32().collect(),
+            (None, None) => (0..n as u32).collect(),
+            // Checked above; should the reader still find nothing, the primitive is not
+            // drawn as if it had no indices.
+            (None, Some(a)) => {
+                return Err(Error::invalid(
+                    self.path,
+                    format!("{element}: accessor {}", a.index()),
+                    "the indices cannot be read from their buffer",
+                ))
+            }
         };
         let mut indices = Vec::with_capacity(flat.len() / 3);
         match mode {
