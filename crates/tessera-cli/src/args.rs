@@ -104,6 +104,32 @@ pub(crate) fn lines(s: &str) -> Result<LineSet, String> {
     Ok(l)
 }
 
+/// `--max-memory`: bytes, or a number with a K, M or G suffix (powers of 1024), at least 1M.
+pub(crate) fn memory(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (num, unit) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
+        _ => (t, 'B'),
+    };
+    let scale: u64 = match unit {
+        'B' => 1,
+        'K' => 1 << 10,
+        'M' => 1 << 20,
+        'G' => 1 << 30,
+        _ => return Err(format!("'{s}' has an unknown unit (expected K, M or G)")),
+    };
+    let x: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a size (bytes, or a number with K, M or G)"))?;
+    let b = x * scale as f64;
+    if b.is_finite() && b >= (1 << 20) as f64 && b < u64::MAX as f64 {
+        Ok(b as u64)
+    } else {
+        Err(format!("must be at least 1M, got {s}"))
+    }
+}
+
 /// An output image path: `.png`, `.jpg` (or `.jpeg`) or `.exr`.
 pub(crate) fn image_output(s: &str) -> Result<PathBuf, String> {
     let p = PathBuf::from(s);

@@ -96,6 +96,7 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
     }
     s.threads = None;
     s.max_samples = ctx.max_samples;
+    s.max_memory = ctx.max_memory;
     if let Some(b) = args.backend {
         s.backend = b;
     }

@@ -59,6 +59,36 @@ pub(crate) struct RepairArgs {
     max_hole_edges: Option<u32>,
 }
 
+/// Bytes per triangle `check` and `repair` take for a model read as one mesh: the mesh, its
+/// edge tables, the self-intersection BVH (about 260 MB in all for a 1,000,000-triangle torus,
+/// measured as peak resident memory).
+const WHOLE_MESH_BYTES_PER_TRIANGLE: u64 = 256;
+
+/// Refuses a model whose meshes, each drawn by every instance, would pass the memory budget as
+/// one mesh (fifty thousand instances of a 20,000-triangle mesh are a billion triangles).
+fn check_whole_mesh_budget(
+    dl: &tessera::scene::DrawList,
+    path: &Path,
+    limits: &Limits,
+) -> Result<()> {
+    let triangles: u64 = dl
+        .instances
+        .iter()
+        .map(|i| i.mesh.indices.len() as u64)
+        .sum();
+    let need = triangles.saturating_mul(WHOLE_MESH_BYTES_PER_TRIANGLE);
+    if need > limits.max_memory {
+        bail!(
+            "{}: its {} instances make {triangles} triangles, about {} MiB to check as one mesh, more than the memory budget of {} MiB (raise it with --max-memory)",
+            path.display(),
+            dl.instances.len(),
+            need >> 20,
+            limits.max_memory >> 20
+        );
+    }
+    Ok(())
+}
+
 /// What a model holds besides its triangles: polylines and points (OBJ `l` and `p`).
 struct NotFaces {
     lines: usize,
@@ -77,6 +107,7 @@ fn whole_mesh_and_memory(
         points: loaded.scene.points.len(),
     };
     let dl = loaded.scene.flatten()?;
+    check_whole_mesh_budget(&dl, path, limits)?;
     let indexed: usize = dl.instances.iter().map(|i| i.mesh.memory_bytes()).sum();
     let separate: usize = dl
         .instances
@@ -117,6 +148,7 @@ fn whole_mesh_with_attributes(path: &Path, limits: &Limits) -> Result<Whole> {
         eprintln!("warning: {w}");
     }
     let dl = loaded.scene.flatten()?;
+    check_whole_mesh_budget(&dl, path, limits)?;
     let mut notes = Vec::new();
     let sets = dl
         .instances

@@ -81,6 +81,11 @@ struct GlobalArgs {
     /// Most samples (width × height × spp) an output image may have [default: 2^28].
     #[arg(long, global = true, value_name = "N")]
     max_samples: Option<u64>,
+    /// Memory budget for a frame's large buffers and for a model read as one mesh, in bytes
+    /// or with a K, M or G suffix (powers of 1024); what would not fit is refused before it
+    /// is allocated, with what it would need [default: 2G].
+    #[arg(long, global = true, value_name = "BYTES", value_parser = args::memory)]
+    max_memory: Option<u64>,
 }
 
 /// What every subcommand takes from [`GlobalArgs`].
@@ -88,6 +93,7 @@ pub(crate) struct Ctx {
     limits: Limits,
     clobber: Clobber,
     max_samples: u64,
+    max_memory: u64,
 }
 
 impl GlobalArgs {
@@ -100,6 +106,7 @@ impl GlobalArgs {
                 max_elements: self.max_elements.unwrap_or(d.max_elements),
                 allow_outside_paths: self.allow_outside_paths,
                 crease_angle_deg: d.crease_angle_deg,
+                max_memory: self.max_memory.unwrap_or(d.max_memory),
             },
             clobber: if self.no_clobber {
                 Clobber::Refuse
@@ -107,6 +114,7 @@ impl GlobalArgs {
                 Clobber::Replace
             },
             max_samples: self.max_samples.unwrap_or(tessera::render::MAX_SAMPLES),
+            max_memory: self.max_memory.unwrap_or(tessera::render::MAX_MEMORY),
         }
     }
 

@@ -283,6 +283,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         s.seed = seed;
     }
     s.max_samples = ctx.max_samples;
+    s.max_memory = ctx.max_memory;
     s.validate()?;
     if let Some(spec) = &args.environment {
         let env = tessera::io::scene::environment_from_image(

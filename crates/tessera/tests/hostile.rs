@@ -279,7 +279,7 @@ fn ply_and_stl_counts_are_checked_against_the_file_length() {
     let ply = d.join("liar.ply");
     std::fs::write(
         &ply,
-        "ply\nformat binary_little_endian 1.0\nelement vertex 200000000\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\0\0\0\0",
+        "ply\nformat binary_little_endian 1.0\nelement vertex 10000000\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\0\0\0\0",
     )
     .unwrap();
     let msg = tessera::io::load_model(&ply, &Limits::default())
@@ -661,4 +661,161 @@ fn exr_textures_with_nan_or_infinite_texels_are_made_finite() {
         warnings.len() == 1 && warnings[0].contains("2 texels"),
         "{warnings:?}"
     );
+}
+
+/// A GLB of `json` (its "BIN" chunk `bin`).
+fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut j = json.as_bytes().to_vec();
+    while !j.len().is_multiple_of(4) {
+        j.push(b' ');
+    }
+    let mut b = bin.to_vec();
+    while !b.len().is_multiple_of(4) {
+        b.push(0);
+    }
+    let total = 12 + 8 + j.len() + 8 + b.len();
+    let mut out = Vec::new();
+    for w in [0x4654_6C67u32, 2, total as u32, j.len() as u32, 0x4E4F_534A] {
+        out.extend(w.to_le_bytes());
+    }
+    out.extend(&j);
+    for w in [b.len() as u32, 0x004E_4942] {
+        out.extend(w.to_le_bytes());
+    }
+    out.extend(&b);
+    out
+}
+
+#[test]
+fn repeated_images_and_primitives_are_read_once_and_instances_are_budgeted() {
+    let d = scratch("amplified");
+    // One triangle with UVs, and one 64×64 PNG that twelve images name (one buffer view).
+    let mut bin: Vec<u8> = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+        .iter()
+        .chain(&[0.0f32, 0.0, 1.0, 0.0, 0.0, 1.0])
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(64, 64, image::Rgba([200, 100, 50, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    bin.extend(&png);
+    let k = 12;
+    let list = |f: &dyn Fn(usize) -> String| (0..k).map(f).collect::<Vec<_>>().join(",");
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [{nodes}]}}],
+        "nodes": [{node}], "meshes": [{meshes}], "materials": [{materials}],
+        "textures": [{textures}], "images": [{images}],
+        "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}},
+                      {{"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}}],
+        "bufferViews": [{{"buffer": 0, "byteLength": 36}}, {{"buffer": 0, "byteOffset": 36, "byteLength": 24}},
+                        {{"buffer": 0, "byteOffset": 60, "byteLength": {png}}}],
+        "buffers": [{{"byteLength": {all}}}]}}"#,
+        nodes = list(&|i| i.to_string()),
+        node = list(&|i| format!(r#"{{"mesh": {i}, "translation": [{i}, 0, 0]}}"#)),
+        meshes = list(&|i| format!(
+            r#"{{"primitives": [{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "material": {i}}}, {{"attributes": {{"TEXCOORD_0": 1, "POSITION": 0}}, "material": {i}}}]}}"#
+        )),
+        materials = list(&|i| format!(
+            r#"{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": {i}}}}}}}"#
+        )),
+        textures = list(&|i| format!(r#"{{"source": {i}}}"#)),
+        images = list(&|_| r#"{"bufferView": 2, "mimeType": "image/png"}"#.to_string()),
+        png = png.len(),
+        all = bin.len(),
+    );
+    let p = d.join("repeats.glb");
+    std::fs::write(&p, glb(&json, &bin)).unwrap();
+    let l = tessera::io::load_model(&p, &Limits::default()).unwrap();
+    let dl = l.scene.flatten().unwrap();
+    assert_eq!(dl.instances.len(), 2 * k);
+    let first = &dl.instances[0];
+    let tex = |i: &Instance| match &i.material.base_color_texture.as_ref().unwrap().texture {
+        tessera::scene::material::TextureImage::Flat(m) => Arc::as_ptr(m),
+        _ => unreachable!(),
+    };
+    for inst in &dl.instances {
+        // Twelve images of one buffer view: one decode. 24 primitives of the same
+        // accessors: one mesh.
+        assert_eq!(tex(inst), tex(first));
+        assert!(Arc::ptr_eq(&inst.mesh, &first.mesh));
+    }
+    // Instances multiply what a frame sets up: the budget refuses before allocating.
+    let mut dl = dl;
+    let one = dl.instances[0].clone();
+    dl.instances = (0..40_000)
+        .map(|i| {
+            let mut c = one.clone();
+            c.set_model(Mat4::from_translation(Vec3::new(
+                0.0,
+                0.0,
+                -(i as f32) * 1e-4,
+            )));
+            c
+        })
+        .collect();
+    let cam = PlacedCamera {
+        camera: Camera::perspective(1.0, 0.1, None),
+        world_from_camera: look_at(Vec3::new(0.5, 0.5, 3.0), Vec3::new(0.5, 0.5, 0.0), Vec3::Y),
+    };
+    let tight = RenderSettings {
+        width: 32,
+        height: 32,
+        max_memory: 4 << 20,
+        ..Default::default()
+    };
+    let e = render(&dl, &cam, &tight, None).unwrap_err().to_string();
+    assert!(
+        e.contains("40000 triangles set up") && e.contains("memory budget of 4 MiB"),
+        "{e}"
+    );
+    let roomy = RenderSettings {
+        max_memory: 64 << 20,
+        ..tight
+    };
+    assert!(render(&dl, &cam, &roomy, None).is_ok());
+}
+
+#[test]
+fn polygons_fanned_around_one_corner_many_times_load_in_linear_time() {
+    // 2000 copies of one 255-gon: every triangle of every fan meets at the first corner
+    // (half a million triangles around one position). Creased normals group the corners
+    // there by plane instead of comparing each with each.
+    let d = scratch("fans");
+    let n = 255;
+    let mut text = format!(
+        "ply\nformat ascii 1.0\nelement vertex {n}\nproperty float x\nproperty float y\nproperty float z\nelement face 2000\nproperty list uchar int vertex_indices\nend_header\n"
+    );
+    for i in 0..n {
+        let a = i as f32 * std::f32::consts::TAU / n as f32;
+        text += &format!("{} {} 0\n", a.cos(), a.sin());
+    }
+    let face = format!(
+        "{n} {}\n",
+        (0..n).map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
+    );
+    for _ in 0..2000 {
+        text += &face;
+    }
+    let p = d.join("fans.ply");
+    std::fs::write(&p, text).unwrap();
+    let l = tessera::io::load_model(&p, &Limits::default()).unwrap();
+    let dl = l.scene.flatten().unwrap();
+    let m = &dl.instances[0].mesh;
+    assert_eq!(m.indices.len(), 2000 * (n - 2));
+    let normals = m.normals.as_ref().unwrap();
+    assert!(
+        normals.iter().all(|v| (v.z.abs() - 1.0).abs() < 1e-5),
+        "a flat disk's normals are ±z"
+    );
+    // The memory budget caps what a file may become.
+    let small = Limits {
+        max_memory: 16 << 20,
+        ..Limits::default()
+    };
+    let e = tessera::io::load_model(&p, &small)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("memory budget of 16 MiB"), "{e}");
 }

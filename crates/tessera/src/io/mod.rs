@@ -44,6 +44,36 @@ pub struct Limits {
     /// others (default 30; see [`crate::mesh::normals`]). glTF primitives without normals are
     /// flat, as glTF requires.
     pub crease_angle_deg: f32,
+    /// The most memory a whole model may take once read as one mesh (`tessera check`,
+    /// `repair`): what a file becomes, not its size (default [`crate::render::MAX_MEMORY`]).
+    pub max_memory: u64,
+}
+
+/// Bytes one triangle of a mesh takes while it is read and prepared (indices, positions,
+/// creased normals and their tables; about 150 for a 25,300,000-triangle PLY, measured as
+/// peak resident memory): with the memory budget it caps how many a file may make.
+pub const LOAD_BYTES_PER_ELEMENT: u64 = 160;
+
+impl Limits {
+    /// The most vertices or triangles one mesh may have: [`Limits::max_elements`], or fewer if
+    /// the memory budget holds fewer at [`LOAD_BYTES_PER_ELEMENT`] each.
+    pub fn element_cap(&self) -> u64 {
+        self.max_elements
+            .min(self.max_memory / LOAD_BYTES_PER_ELEMENT)
+    }
+
+    /// [`Limits::element_cap`] as an error states it, with the option that sets it.
+    pub fn element_limit(&self) -> String {
+        let cap = self.element_cap();
+        if cap < self.max_elements {
+            format!(
+                "{cap} (what the memory budget of {} MiB holds: --max-memory)",
+                self.max_memory >> 20
+            )
+        } else {
+            format!("{cap} (--max-elements)")
+        }
+    }
 }
 
 impl Default for Limits {
@@ -54,6 +84,7 @@ impl Default for Limits {
             max_elements: 1 << 28,
             allow_outside_paths: false,
             crease_angle_deg: crate::mesh::normals::DEFAULT_CREASE_ANGLE_DEG,
+            max_memory: crate::render::MAX_MEMORY,
         }
     }
 }

@@ -151,11 +151,12 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         let mesh = &model.mesh;
         let element = format!("object {mi} ('{}')", model.name);
         let n = mesh.positions.len() / 3;
-        if n as u64 > limits.max_elements || (mesh.indices.len() / 3) as u64 > limits.max_elements {
+        if n as u64 > limits.element_cap() || (mesh.indices.len() / 3) as u64 > limits.element_cap()
+        {
             return Err(Error::limit(
                 path,
                 format!("{element} size"),
-                limits.max_elements,
+                limits.element_limit(),
             ));
         }
         let positions: Vec<Vec3> = mesh

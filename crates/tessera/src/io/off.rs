@@ -84,7 +84,7 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
     // Each vertex needs at least "0 0 0\n" (6 bytes) and each face "3 0 0 0\n" (8 bytes).
     let room = text.len() as u64;
     let needs = nv.saturating_mul(6).saturating_add(nf.saturating_mul(8));
-    if nv > limits.max_elements || nf > limits.max_elements || needs > room.saturating_add(16) {
+    if nv > limits.element_cap() || nf > limits.element_cap() || needs > room.saturating_add(16) {
         return Err(Error::limit(
             path,
             format!("header counts ({nv} vertices, {nf} faces) for a file of {room} bytes"),
@@ -151,11 +151,11 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
             .map_err(|_| bad(t.line, format!("face {i} has a malformed vertex index")))?;
         fanned.fan(&poly, &mut indices);
         // The limit counts what the faces become: a face of n vertices is n − 2 triangles.
-        if indices.len() as u64 > limits.max_elements {
+        if indices.len() as u64 > limits.element_cap() {
             return Err(Error::limit(
                 path,
-                format!("more than {} triangles (face {i})", limits.max_elements),
-                limits.max_elements,
+                format!("more than {} triangles (face {i})", limits.element_cap()),
+                limits.element_limit(),
             ));
         }
     }

@@ -372,14 +372,14 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                                 fanned.fan(&list, &mut indices);
                                 // The limit counts what the faces become: a face of n
                                 // vertices is n − 2 triangles.
-                                if indices.len() as u64 > limits.max_elements {
+                                if indices.len() as u64 > limits.element_cap() {
                                     return Err(Error::limit(
                                         path,
                                         format!(
                                             "more than {} triangles (face {i})",
-                                            limits.max_elements
+                                            limits.element_cap()
                                         ),
-                                        limits.max_elements,
+                                        limits.element_limit(),
                                     ));
                                 }
                             }
@@ -500,11 +500,11 @@ fn check_header_counts(bytes: &[u8], path: &Path, limits: &Limits) -> Result<()>
         match t.first().copied() {
             Some("element") => {
                 if let Some(c) = t.get(2).and_then(|c| c.parse::<u64>().ok()) {
-                    if c > limits.max_elements {
+                    if c > limits.element_cap() {
                         return Err(Error::limit(
                             path,
                             format!("element '{}' count {c}", t[1]),
-                            limits.max_elements,
+                            limits.element_limit(),
                         ));
                     }
                     if let Some(last) = counts.last_mut() {

@@ -29,11 +29,11 @@ pub fn parse(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Mesh> {
     let mut positions = Vec::new();
     match binary_count {
         Some(n) if 84 + 50 * n == bytes.len() as u64 => {
-            if n > limits.max_elements {
+            if n > limits.element_cap() {
                 return Err(Error::limit(
                     path,
                     format!("{n} triangles"),
-                    limits.max_elements,
+                    limits.element_limit(),
                 ));
             }
             positions.reserve(3 * n as usize);
@@ -50,11 +50,11 @@ pub fn parse(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Mesh> {
         _ if looks_ascii => {
             positions = parse_ascii(bytes, path)?;
             let n = positions.len() as u64 / 3;
-            if n > limits.max_elements {
+            if n > limits.element_cap() {
                 return Err(Error::limit(
                     path,
                     format!("{n} triangles"),
-                    limits.max_elements,
+                    limits.element_limit(),
                 ));
             }
         }

@@ -136,28 +136,60 @@ fn creased_corner_normals(m: &Mesh, crease_angle_deg: f32) -> Vec<Vec3> {
             fill[p] += 1;
         }
     }
-    m.indices
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(f, t)| {
-            let (nf, around, start, angles, unit, same) =
-                (unit[f], &around, &start, &angles, &unit, &same);
-            t.map(move |v| {
-                let p = same[v as usize] as usize;
-                let faces = &around[start[p] as usize..start[p + 1] as usize];
-                let mut sum = Vec3::ZERO;
-                for &(g, k) in faces {
-                    let ng = unit[g as usize];
-                    if nf == Vec3::ZERO || nf.dot(ng) >= cos_crease {
-                        sum += ng * angles[g as usize][k as usize];
-                    }
+    // Per position: the distinct plane normals around it, each with the summed angles of its
+    // corners there; a corner's normal sums the groups within the crease angle of its own.
+    // Corners that share a plane share the sum, so the work is the square of the distinct
+    // planes at a position, not of its corners (a polygon fanned from one corner puts all its
+    // triangles there, in one plane); past MAX_PLANES distinct planes at one position, the
+    // corners there keep their own plane's normal, which bounds the work by a constant per
+    // corner.
+    let mut corner = vec![Vec3::Z; 3 * m.indices.len()];
+    let per_position: Vec<Vec<(u32, Vec3)>> = (0..ids.len())
+        .into_par_iter()
+        .map(|p| {
+            let faces = &around[start[p] as usize..start[p + 1] as usize];
+            let mut order: Vec<(u32, u8)> = faces.to_vec();
+            let bits = |g: u32| unit[g as usize].to_array().map(f32::to_bits);
+            order.sort_unstable_by_key(|&(g, _)| bits(g));
+            // Groups: (plane normal, Σ angle·normal), and each corner's group.
+            let mut groups: Vec<(Vec3, Vec3)> = Vec::new();
+            let mut of_corner: Vec<(u32, usize)> = Vec::with_capacity(order.len());
+            for (i, &(g, k)) in order.iter().enumerate() {
+                if i == 0 || bits(g) != bits(order[i - 1].0) {
+                    groups.push((unit[g as usize], Vec3::ZERO));
                 }
-                sum.try_normalize()
-                    .unwrap_or(if nf == Vec3::ZERO { Vec3::Z } else { nf })
-            })
+                let last = groups.len() - 1;
+                groups[last].1 += unit[g as usize] * angles[g as usize][k as usize];
+                of_corner.push((3 * g + k as u32, last));
+            }
+            let sums: Vec<Vec3> = groups
+                .iter()
+                .map(|&(nf, _)| {
+                    if groups.len() > MAX_PLANES && nf != Vec3::ZERO {
+                        return nf;
+                    }
+                    let sum: Vec3 = groups
+                        .iter()
+                        .filter(|(ng, _)| nf == Vec3::ZERO || nf.dot(*ng) >= cos_crease)
+                        .map(|g| g.1)
+                        .sum();
+                    sum.try_normalize()
+                        .unwrap_or(if nf == Vec3::ZERO { Vec3::Z } else { nf })
+                })
+                .collect();
+            of_corner.into_iter().map(|(c, g)| (c, sums[g])).collect()
         })
-        .collect()
+        .collect();
+    for list in per_position {
+        for (c, n) in list {
+            corner[c as usize] = n;
+        }
+    }
+    corner
 }
+
+/// Distinct planes around one position past which its corners keep their own plane's normal.
+const MAX_PLANES: usize = 512;
 
 #[cfg(test)]
 mod tests {

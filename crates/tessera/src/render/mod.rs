@@ -21,6 +21,7 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+pub mod budget;
 mod cull;
 mod fast;
 mod fast_lit;
@@ -39,8 +40,8 @@ pub use crate::shading::maps::surface_derivatives;
 pub use crate::shading::NormalMode;
 pub use fragment::Fragment;
 pub use settings::{
-    Backend, RenderSettings, RenderStats, Visibility, MAX_DEPTH, MAX_ENV_SAMPLES, MAX_SAMPLES,
-    MAX_SIDE, TILE,
+    Backend, RenderSettings, RenderStats, Visibility, MAX_DEPTH, MAX_ENV_SAMPLES, MAX_MEMORY,
+    MAX_SAMPLES, MAX_SIDE, TILE,
 };
 
 pub(crate) use rows::split_into_tiles;
@@ -238,6 +239,7 @@ fn render_inner(
     pixels: FramePixels,
 ) -> Result<RenderStats> {
     if s.backend == Backend::Raytrace {
+        budget::check(dl, s, &vec![true; dl.instances.len()])?;
         return crate::raytrace::render_frame(dl, camera, s, progress, pixels);
     }
     let n = s.grid()?;
@@ -245,9 +247,6 @@ fn render_inner(
     let aspect = s.width as f32 / s.height as f32;
     let (view, view_proj) = View::of_frame(camera, s, n);
     let mut stats = RenderStats::default();
-
-    // Shadow pass: one depth image per shadowed light, from the light.
-    let shadow_maps = shadow::render_shadow_maps(dl, s.shadows.as_ref(), Some((camera, aspect)))?;
 
     // Vertex stage, into the calling thread's vertex buffer of the previous frame (its
     // memory reused: a large mesh's vertices are tens of megabytes, and fresh pages cost).
@@ -261,15 +260,23 @@ fn render_inner(
     // View-frustum culling (see `cull`): an instance whose box lies outside the frustum, or a
     // cluster of a visible instance's triangles whose box does, has no sample to give, so it
     // skips setup, and the vertices only it uses skip the vertex stage.
+    // Each mesh's box is found once, however many instances draw it.
+    let mut boxes: std::collections::HashMap<*const crate::mesh::Mesh, crate::math::Aabb> =
+        Default::default();
     let visible: Vec<bool> = dl
         .instances
         .iter()
         .map(|inst| {
-            !s.frustum_culling
-                || !cull::outside_frustum(&inst.mesh.bounds(), &(view_proj * inst.model))
+            !s.frustum_culling || {
+                let b = boxes
+                    .entry(std::sync::Arc::as_ptr(&inst.mesh))
+                    .or_insert_with(|| inst.mesh.bounds());
+                !cull::outside_frustum(b, &(view_proj * inst.model))
+            }
         })
         .collect();
     stats.culled_instances = visible.iter().filter(|v| !**v).count();
+    budget::check(dl, s, &visible)?;
     let kept: Vec<Option<cull::KeptClusters>> = dl
         .instances
         .iter()
@@ -281,6 +288,9 @@ fn render_inner(
         })
         .collect();
     stats.culled_clusters = kept.iter().flatten().map(|k| k.culled()).sum();
+
+    // Shadow pass: one depth image per shadowed light, from the light.
+    let shadow_maps = shadow::render_shadow_maps(dl, s.shadows.as_ref(), Some((camera, aspect)))?;
     for (k, inst) in dl.instances.iter().enumerate() {
         offsets.push(pool.len() as u32);
         if !visible[k] {

@@ -69,6 +69,11 @@ pub struct RenderSettings {
     /// The most samples (width × height × spp) this frame may have ([`MAX_SAMPLES`] unless
     /// the caller's limits say otherwise: `--max-samples`).
     pub max_samples: u64,
+    /// The most memory the frame's large buffers may take, in bytes ([`MAX_MEMORY`] unless the
+    /// caller says otherwise: `--max-memory`): shadow maps, transformed vertices, set-up
+    /// triangles, the ray tracer's structure and the frame. A frame whose estimate is larger is
+    /// refused before anything is allocated, naming what would not fit (`budget`).
+    pub max_memory: u64,
     /// Which backend renders the frame (default the rasterizer).
     pub backend: Backend,
     /// The rasterizer's hidden-surface removal (default the z-buffer).
@@ -115,6 +120,7 @@ impl Default for RenderSettings {
             lines: LineSettings::default(),
             shadows: None,
             max_samples: MAX_SAMPLES,
+            max_memory: MAX_MEMORY,
             backend: Backend::Raster,
             visibility: Visibility::Zbuffer,
             accel: crate::accel::AccelKind::Bvh,
@@ -126,6 +132,10 @@ impl Default for RenderSettings {
         }
     }
 }
+
+/// The default memory budget: 2 GiB, what a 2–4 GB machine can give a frame. The heaviest
+/// benchmark scenes take a quarter of it (`big_mesh`: about 240 MB in all).
+pub const MAX_MEMORY: u64 = 2 << 30;
 
 /// The default most samples (width × height × spp) a frame may have: 2^28, about 16k×16k at
 /// 1 spp, or 4K at 32 spp; the colour buffer of that many samples takes 3 GiB.

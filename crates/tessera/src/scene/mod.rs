@@ -232,6 +232,45 @@ impl Scene {
 
 impl DrawList {
     /// World-space bounds of everything drawn.
+    /// Calls `f` with each point that frames the instances in world space: every vertex of a
+    /// mesh drawn by at most four instances, and for a mesh drawn by more, the corners of its
+    /// box (found once) under each instance's transform, conservative under rotation:
+    /// transforming every vertex of every instance would cost instances × vertices.
+    pub fn visit_framing_points(&self, mut f: impl FnMut(Vec3)) {
+        let mut uses: std::collections::HashMap<*const Mesh, (usize, Aabb)> = Default::default();
+        for inst in &self.instances {
+            uses.entry(Arc::as_ptr(&inst.mesh))
+                .or_insert((0, Aabb::EMPTY))
+                .0 += 1;
+        }
+        for inst in &self.instances {
+            let Some((n, local)) = uses.get_mut(&Arc::as_ptr(&inst.mesh)) else {
+                continue;
+            };
+            if *n <= 4 {
+                for &p in &inst.mesh.positions {
+                    f(inst.model.transform_point3(p));
+                }
+                continue;
+            }
+            if local.is_empty() {
+                *local = inst.mesh.bounds();
+            }
+            if !local.is_empty() {
+                let (lo, hi) = (local.min, local.max);
+                for k in 0..8 {
+                    let pick = |bit: usize, a: f32, b: f32| if k & bit == 0 { a } else { b };
+                    let c = Vec3::new(
+                        pick(1, lo.x, hi.x),
+                        pick(2, lo.y, hi.y),
+                        pick(4, lo.z, hi.z),
+                    );
+                    f(inst.model.transform_point3(c));
+                }
+            }
+        }
+    }
+
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
         for &(p, q, _) in &self.lines {
@@ -240,13 +279,7 @@ impl DrawList {
                 b.grow(q);
             }
         }
-        for inst in &self.instances {
-            let ib = inst.mesh.bounds_transformed(&inst.model);
-            if !ib.is_empty() {
-                b.grow(ib.min);
-                b.grow(ib.max);
-            }
-        }
+        self.visit_framing_points(|p| b.grow(p));
         b
     }
 

@@ -157,13 +157,23 @@ impl<'a> Ctx<'a> {
         Ok(b)
     }
 
-    /// Decodes image `index` (once per colour space).
+    /// Decodes image `index`, once per source and colour space: images that name the same
+    /// buffer view or URI share one decode (a small file can list one large image many times).
     pub(super) fn image(&mut self, index: usize, srgb: bool) -> Result<Arc<MipMap>> {
-        if let Some(t) = self.textures.get(&(index, srgb)) {
-            return Ok(t.clone());
-        }
         let element = format!("image {index}");
         let doc_img = self.doc_image(index)?;
+        let key = match doc_img.source() {
+            gltf::image::Source::View { view, .. } => super::ImageSource::View(view.index()),
+            gltf::image::Source::Uri { uri, .. } => {
+                use std::hash::{Hash, Hasher};
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                uri.hash(&mut h);
+                super::ImageSource::Uri(uri.len(), h.finish())
+            }
+        };
+        if let Some(t) = self.textures.get(&(key, srgb)) {
+            return Ok(t.clone());
+        }
         let (bytes, name): (Vec<u8>, PathBuf) = match doc_img.source() {
             gltf::image::Source::View { view, .. } => {
                 let data = self.view_bytes(&view, &element)?;
@@ -193,7 +203,7 @@ impl<'a> Ctx<'a> {
         let t = Arc::new(
             MipMap::new(t, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat)).compact8_if_exact(),
         );
-        self.textures.insert((index, srgb), t.clone());
+        self.textures.insert((key, srgb), t.clone());
         Ok(t)
     }
 

@@ -21,6 +21,17 @@ use crate::{Error, Result};
 use buffers::load_buffers;
 use preflight::preflight;
 use std::collections::HashMap;
+
+/// What makes two primitives one mesh: their attributes' accessors (by semantic), their
+/// indices' accessor and their mode.
+type PrimitiveKey = (Vec<(String, usize)>, Option<usize>, u32);
+
+/// Where an image's bytes come from: a buffer view, or a URI (known by its length and hash).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(super) enum ImageSource {
+    View(usize),
+    Uri(usize, u64),
+}
 use std::path::Path;
 use std::sync::Arc;
 
@@ -52,22 +63,39 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     }
     let default_material = Arc::new(Material::from_metallic_roughness(Vec4::ONE, 1.0, 1.0));
 
-    // Meshes: one of ours per primitive.
+    // Meshes: one of ours per primitive. Primitives that read the same accessors in the same
+    // mode are one mesh, read once (a small file can repeat a large primitive many times).
     let mut meshes: Vec<Vec<Primitive>> = Vec::new();
+    let mut read: HashMap<PrimitiveKey, Arc<crate::mesh::Mesh>> = HashMap::new();
     for mesh in doc.meshes() {
         let mut prims = Vec::new();
         for prim in mesh.primitives() {
-            let Some(m) = ctx.primitive(&mesh, &prim)? else {
-                continue;
+            let mut attributes: Vec<(String, usize)> = prim
+                .attributes()
+                .map(|(sem, a)| (sem.to_string(), a.index()))
+                .collect();
+            attributes.sort();
+            let key = (
+                attributes,
+                prim.indices().map(|a| a.index()),
+                prim.mode().as_gl_enum(),
+            );
+            let m = match read.get(&key) {
+                Some(m) => m.clone(),
+                None => {
+                    let Some(m) = ctx.primitive(&mesh, &prim)? else {
+                        continue;
+                    };
+                    let m = Arc::new(m);
+                    read.insert(key, m.clone());
+                    m
+                }
             };
             let material = match prim.material().index() {
                 Some(i) => materials[i].clone(),
                 None => default_material.clone(),
             };
-            prims.push(Primitive {
-                mesh: Arc::new(m),
-                material,
-            });
+            prims.push(Primitive { mesh: m, material });
         }
         meshes.push(prims);
     }
@@ -147,7 +175,7 @@ pub(super) struct Ctx<'a> {
     pub(super) limits: &'a Limits,
     pub(super) buffers: &'a [Vec<u8>],
     /// Decoded images by (image index, sRGB).
-    pub(super) textures: HashMap<(usize, bool), Arc<MipMap>>,
+    pub(super) textures: HashMap<(ImageSource, bool), Arc<MipMap>>,
     pub(super) warnings: Vec<String>,
 }
 

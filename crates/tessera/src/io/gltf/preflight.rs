@@ -39,14 +39,16 @@ pub(super) fn preflight(bytes: &[u8], path: &Path) -> Result<()> {
     } else {
         bytes
     };
-    let Ok(doc) = serde_json::from_slice::<serde_json::Value>(json) else {
+    // Only the fields looked at are read; everything else (`extras` of any size, buffers as
+    // data URIs, …) is skipped as it is parsed, never held.
+    let Ok(doc) = serde_json::from_slice::<Document>(json) else {
         return Ok(()); // the full parse gives the syntax error with its position
     };
-    let version = doc.pointer("/asset/version").and_then(|v| v.as_str());
+    let version = doc.asset.as_ref().and_then(|a| a.version.as_deref());
     // glTF 1.0 keeps its objects in maps keyed by name, 2.0 in arrays.
-    let v1_maps = ["accessors", "meshes", "nodes"]
+    let v1_maps = [&doc.accessors.is_map, &doc.meshes.is_map, &doc.nodes.is_map]
         .iter()
-        .any(|k| doc.get(*k).is_some_and(|v| v.is_object()));
+        .any(|m| **m);
     match version {
         Some(v) if !v.starts_with("2.") => {
             return Err(Error::unsupported(
@@ -66,20 +68,14 @@ pub(super) fn preflight(bytes: &[u8], path: &Path) -> Result<()> {
     // index unchecked (mesh.rs, `primitive_validate_hook`): an index past the end panics
     // inside the crate. Check every accessor index a primitive names first (found by the
     // fuzzer; fuzz/regressions/gltf/).
-    let accessors = doc
-        .get("accessors")
-        .and_then(|a| a.as_array())
-        .map_or(0, |a| a.len());
-    let meshes = doc.get("meshes").and_then(|m| m.as_array());
-    for (mi, mesh) in meshes.into_iter().flatten().enumerate() {
-        let prims = mesh.get("primitives").and_then(|p| p.as_array());
-        for (pi, prim) in prims.into_iter().flatten().enumerate() {
-            let attributes = prim.get("attributes").and_then(|a| a.as_object());
-            let named = attributes
-                .into_iter()
-                .flatten()
+    let accessors = doc.accessors.items.len();
+    for (mi, mesh) in doc.meshes.items.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            let named = prim
+                .attributes
+                .iter()
                 .map(|(k, v)| (k.as_str(), v))
-                .chain(prim.get("indices").map(|v| ("indices", v)));
+                .chain(prim.indices.as_ref().map(|v| ("indices", v)));
             for (what, v) in named {
                 if let Some(a) = v.as_u64().filter(|&a| a >= accessors as u64) {
                     return Err(Error::invalid(
@@ -93,10 +89,10 @@ pub(super) fn preflight(bytes: &[u8], path: &Path) -> Result<()> {
             }
         }
     }
-    if let Some(req) = doc.get("extensionsRequired").and_then(|r| r.as_array()) {
+    if let Some(req) = &doc.extensions_required {
         let missing: Vec<&str> = req
             .iter()
-            .filter_map(|e| e.as_str())
+            .map(String::as_str)
             .filter(|e| !SUPPORTED_EXTENSIONS.contains(e))
             .collect();
         if !missing.is_empty() {
@@ -112,4 +108,90 @@ pub(super) fn preflight(bytes: &[u8], path: &Path) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The parts of a glTF document the preflight reads.
+#[derive(serde::Deserialize, Default)]
+#[serde(default)]
+struct Document {
+    asset: Option<Asset>,
+    accessors: Items<serde::de::IgnoredAny>,
+    meshes: Items<MeshEntry>,
+    nodes: Items<serde::de::IgnoredAny>,
+    #[serde(rename = "extensionsRequired")]
+    extensions_required: Option<Vec<String>>,
+}
+
+#[derive(serde::Deserialize, Default)]
+#[serde(default)]
+struct Asset {
+    version: Option<String>,
+}
+
+#[derive(serde::Deserialize, Default)]
+#[serde(default)]
+struct MeshEntry {
+    primitives: Vec<PrimitiveEntry>,
+}
+
+#[derive(serde::Deserialize, Default)]
+#[serde(default)]
+struct PrimitiveEntry {
+    attributes: std::collections::BTreeMap<String, serde_json::Value>,
+    indices: Option<serde_json::Value>,
+}
+
+/// A glTF 2.0 array of objects, or a glTF 1.0 map of them (its entries skipped: only that it
+/// is a map matters).
+struct Items<T> {
+    is_map: bool,
+    items: Vec<T>,
+}
+
+impl<T> Default for Items<T> {
+    fn default() -> Self {
+        Items {
+            is_map: false,
+            items: Vec::new(),
+        }
+    }
+}
+
+impl<'de, T: serde::Deserialize<'de>> serde::Deserialize<'de> for Items<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: serde::Deserialize<'de>> serde::de::Visitor<'de> for V<T> {
+            type Value = Items<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an array or an object")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<Items<T>, A::Error> {
+                let mut items = Vec::new();
+                while let Some(x) = seq.next_element()? {
+                    items.push(x);
+                }
+                Ok(Items {
+                    is_map: false,
+                    items,
+                })
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> std::result::Result<Items<T>, A::Error> {
+                while map
+                    .next_entry::<serde::de::IgnoredAny, serde::de::IgnoredAny>()?
+                    .is_some()
+                {}
+                Ok(Items {
+                    is_map: true,
+                    items: Vec::new(),
+                })
+            }
+        }
+        d.deserialize_any(V(std::marker::PhantomData))
+    }
 }

@@ -35,11 +35,11 @@ impl<'a> Ctx<'a> {
     /// is within the limits.
     pub(super) fn check_accessor(&self, a: &gltf::Accessor, element: &str) -> Result<()> {
         let count = a.count() as u64;
-        if count > self.limits.max_elements {
+        if count > self.limits.element_cap() {
             return Err(Error::limit(
                 self.path,
                 format!("{element}: accessor {} count {count}", a.index()),
-                self.limits.max_elements,
+                self.limits.element_limit(),
             ));
         }
         if a.sparse().is_some() {

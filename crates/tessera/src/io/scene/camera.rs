@@ -115,26 +115,22 @@ pub fn auto_camera(draw: &DrawList, aspect: f32) -> PlacedCamera {
     let mut dist = 0.0f32;
     // The extent of the vertices along `back`, for the near and far planes.
     let (mut zmin, mut zmax) = (f32::INFINITY, f32::NEG_INFINITY);
-    let line_ends = draw.lines.iter().flat_map(|&(a, b, _)| [a, b]);
-    let vertices = draw.instances.iter().flat_map(|inst| {
-        inst.mesh
-            .positions
-            .iter()
-            .map(|&p| inst.model.transform_point3(p))
-    });
-    {
-        for p in vertices.chain(line_ends) {
-            let q = p - center;
-            if !q.is_finite() {
-                continue;
-            }
-            let z = q.dot(back);
-            dist = dist
-                .max(z + q.dot(right).abs() / tan_h)
-                .max(z + q.dot(up).abs() / tan_v);
-            zmin = zmin.min(z);
-            zmax = zmax.max(z);
+    let mut visit = |p: Vec3| {
+        let q = p - center;
+        if !q.is_finite() {
+            return;
         }
+        let z = q.dot(back);
+        dist = dist
+            .max(z + q.dot(right).abs() / tan_h)
+            .max(z + q.dot(up).abs() / tan_v);
+        zmin = zmin.min(z);
+        zmax = zmax.max(z);
+    };
+    draw.visit_framing_points(&mut visit);
+    for &(a, b, _) in &draw.lines {
+        visit(a);
+        visit(b);
     }
     if dist.is_nan() || dist <= 0.0 || !dist.is_finite() || zmin > zmax {
         dist = radius / (yfov / 2.0).sin();

@@ -42,11 +42,11 @@ pub(super) fn objects(
                 // Triangles the generator will make, checked against the element limit before
                 // it allocates (a scene file is text: `segments = 4000000000` is one line).
                 let tris = shape.triangles(o);
-                if tris > limits.max_elements {
+                if tris > limits.element_cap() {
                     return Err(Error::limit(
                         name,
                         format!("{el}: shape '{shape}' of {tris} triangles"),
-                        limits.max_elements,
+                        limits.element_limit(),
                     ));
                 }
                 let mesh = shape.build(o).map_err(|e| Error::invalid(name, &el, e))?;
@@ -150,11 +150,11 @@ pub(super) fn objects(
                         (None, None) => 0,
                     };
                     let out = (mesh.indices.len() as u128) << (2 * levels.min(32));
-                    if out > limits.max_elements as u128 {
+                    if out > limits.element_cap() as u128 {
                         return Err(Error::limit(
                             name,
                             format!("{el}: tessellation to {out} triangles"),
-                            limits.max_elements,
+                            limits.element_limit(),
                         ));
                     }
                     mesh = crate::mesh::displace::subdivide(&mesh, levels)
