@@ -1,7 +1,9 @@
 #![no_main]
 // The TOML scene file: parsed, and when it parses, rendered tiny.
-libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+libfuzzer_sys::fuzz_target!(|data: &[u8]| tessera_fuzz::bounded(data.len(), || {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     let dir = tessera_fuzz::scratch();
     let name = dir.join("f.toml");
     let Ok(mut sc) = tessera::io::scene::parse_scene(text, &name, &dir, &tessera_fuzz::scene_limits())
@@ -21,4 +23,4 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
             assert!(frame.pixels.iter().all(|p| p.is_finite()), "non-finite pixel");
         }
     }
-});
+}));
