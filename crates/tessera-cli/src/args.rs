@@ -47,6 +47,11 @@ pub(crate) fn non_negative(s: &str) -> Result<f32, String> {
     float_in(s, 0.0, f32::MAX, "")
 }
 
+/// `--exposure`: stops in [−64, 64].
+pub(crate) fn exposure(s: &str) -> Result<f32, String> {
+    float_in(s, -64.0, 64.0, " stops")
+}
+
 /// `--threads`: at least 1.
 pub(crate) fn threads(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {

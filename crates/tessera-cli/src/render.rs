@@ -90,6 +90,14 @@ pub(crate) struct RenderArgs {
     /// Scales the environment's radiance, at least 0.
     #[arg(long, value_name = "X", default_value_t = 1.0, allow_negative_numbers = true, value_parser = args::non_negative)]
     env_intensity: f32,
+    /// Exposure in stops: every pixel is multiplied by 2^EV before the tone map and encoding.
+    #[arg(long, value_name = "EV", allow_negative_numbers = true, value_parser = args::exposure)]
+    exposure: Option<f32>,
+    /// Tone map from linear radiance to the displayed range: none (clamp at encoding), aces
+    /// (three.js's ACES filmic) or khronos-neutral (Khronos PBR Neutral) [default: the
+    /// scene's, else none].
+    #[arg(long, ignore_case = true, value_parser = mode_parser!(tessera::render::display::ToneMap))]
+    tonemap: Option<tessera::render::display::ToneMap>,
     /// Face culling [default: none].
     #[arg(long, ignore_case = true, value_parser = mode_parser!(Cull))]
     cull: Option<Cull>,
@@ -284,6 +292,12 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     }
     s.max_samples = ctx.max_samples;
     s.max_memory = ctx.max_memory;
+    if let Some(ev) = args.exposure {
+        s.display.exposure_ev = ev;
+    }
+    if let Some(t) = args.tonemap {
+        s.display.tonemap = t;
+    }
     s.validate()?;
     if let Some(spec) = &args.environment {
         let env = tessera::io::scene::environment_from_image(

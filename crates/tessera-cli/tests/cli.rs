@@ -1232,3 +1232,61 @@ fn repair_refuses_to_write_what_check_would_refuse() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("1 unused positions"));
 }
+
+#[test]
+fn exposure_doubles_per_stop_and_tone_maps_keep_highlights() {
+    let d = scratch("exposure");
+    let run = |name: &str, extra: &[&str]| {
+        let out = d.join(name);
+        let mut args = vec![
+            "render",
+            "-q",
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "--color-space",
+            "linear",
+            "-o",
+        ];
+        let o = out.to_str().unwrap().to_string();
+        args.push(&o);
+        args.extend_from_slice(extra);
+        let r = tessera(&args);
+        assert!(r.status.success(), "{}", stderr(&r));
+        image::open(&out).unwrap().to_rgb8()
+    };
+    let base = run("base.png", &[]);
+    let up = run("up.png", &["--exposure", "1"]);
+    // Linear 8-bit output: one stop doubles each dim value (to the rounding of both).
+    let mut dim = 0;
+    for (a, b) in base.as_raw().iter().zip(up.as_raw()) {
+        if *a < 100 {
+            assert!((*b as i32 - 2 * *a as i32).abs() <= 1, "{a} → {b}");
+            dim += 1;
+        }
+    }
+    assert!(dim > 1000);
+    // Four stops up: without a tone map most of the frame clips; PBR Neutral and ACES keep
+    // it below white.
+    let white = |img: &image::RgbImage| img.pixels().filter(|p| p.0 == [255, 255, 255]).count();
+    let clipped = white(&run("hot.png", &["--exposure", "4"]));
+    for t in ["khronos-neutral", "aces"] {
+        let mapped = white(&run(
+            &format!("{t}.png"),
+            &["--exposure", "4", "--tonemap", t],
+        ));
+        assert!(
+            mapped * 10 < clipped,
+            "{t}: {mapped} white pixels against {clipped}"
+        );
+    }
+    assert_eq!(
+        tessera(&["render", "--tonemap", "reinhardt"]).status.code(),
+        Some(2)
+    );
+    assert_eq!(
+        tessera(&["render", "--exposure", "100"]).status.code(),
+        Some(2)
+    );
+}

@@ -23,6 +23,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 pub mod budget;
 mod cull;
+pub mod display;
 mod fast;
 mod fast_lit;
 pub(crate) mod fragment;
@@ -153,6 +154,10 @@ pub fn render_into(
     let mut stats = with_threads(s.threads, || {
         render_inner(dl, camera, s, progress, FramePixels::Float(&mut pixels))
     })??;
+    if !s.display.is_identity() {
+        use rayon::prelude::*;
+        pixels.par_iter_mut().for_each(|p| *p = s.display.apply(*p));
+    }
     stats.non_finite_pixels = make_pixels_finite(&mut pixels);
     *frame = Frame {
         width: s.width,
@@ -205,7 +210,13 @@ pub fn render_rgb8_into(
     s.validate()?;
     let mut rgb = std::mem::take(&mut frame.rgb);
     let stats = with_threads(s.threads, || {
-        render_inner(dl, camera, s, progress, FramePixels::Rgb8(&mut rgb, cs))
+        render_inner(
+            dl,
+            camera,
+            s,
+            progress,
+            FramePixels::Rgb8(&mut rgb, cs, s.display),
+        )
     })?;
     *frame = crate::output::Rgb8Frame {
         width: s.width,

@@ -1,6 +1,7 @@
 //! The tiles' rows of the frame's pixels: float colours or 8-bit RGB, written by the tiles in
 //! parallel (each owns its rows).
 
+use super::display::Display;
 use super::TILE;
 use crate::math::Color;
 use crate::output::ColorSpace;
@@ -9,14 +10,14 @@ use rayon::prelude::*;
 /// The memory a frame's pixels go to (resized to the image).
 pub(crate) enum FramePixels<'a> {
     Float(&'a mut Vec<Color>),
-    /// Three bytes a pixel, encoded in the colour space.
-    Rgb8(&'a mut Vec<u8>, ColorSpace),
+    /// Three bytes a pixel, encoded in the colour space after the display transform.
+    Rgb8(&'a mut Vec<u8>, ColorSpace, Display),
 }
 
 /// One tile's rows of the frame (disjoint from every other tile's).
 pub(crate) enum TileRows<'a> {
     Float(Vec<&'a mut [Color]>),
-    Rgb8(Vec<&'a mut [u8]>, ColorSpace),
+    Rgb8(Vec<&'a mut [u8]>, ColorSpace, Display),
 }
 
 impl<'a> TileRows<'a> {
@@ -41,10 +42,10 @@ impl<'a> TileRows<'a> {
                 .into_iter()
                 .map(TileRows::Float)
                 .collect(),
-            FramePixels::Rgb8(v, cs) => {
+            FramePixels::Rgb8(v, cs, d) => {
                 split_into_tiles(sized(v, 3 * width * height), width, 3, t, tiles)
                     .into_iter()
-                    .map(|r| TileRows::Rgb8(r, cs))
+                    .map(|r| TileRows::Rgb8(r, cs, d))
                     .collect()
             }
         }
@@ -63,10 +64,10 @@ impl<'a> TileRows<'a> {
     pub(crate) fn fill(&mut self, c: Color) {
         match self {
             TileRows::Float(rows) => rows.iter_mut().for_each(|r| r.fill(c)),
-            TileRows::Rgb8(rows, cs) => {
+            TileRows::Rgb8(rows, cs, d) => {
                 // One row's bytes made once, then copied into every row.
                 let mut px = [0u8; 3];
-                crate::output::encode_rgb8(&[c], &mut px, *cs);
+                crate::output::encode_rgb8(&[d.apply(c)], &mut px, *cs);
                 let mut pattern = [0u8; 3 * TILE as usize];
                 for d in pattern.chunks_exact_mut(3) {
                     d.copy_from_slice(&px);
@@ -83,7 +84,16 @@ impl<'a> TileRows<'a> {
     pub(crate) fn put_row(&mut self, y: usize, row: &[Color]) {
         match self {
             TileRows::Float(rows) => rows[y].copy_from_slice(row),
-            TileRows::Rgb8(rows, cs) => crate::output::encode_rgb8(row, rows[y], *cs),
+            TileRows::Rgb8(rows, cs, d) if d.is_identity() => {
+                crate::output::encode_rgb8(row, rows[y], *cs)
+            }
+            TileRows::Rgb8(rows, cs, d) => {
+                let mut shown = [Color::ZERO; TILE as usize];
+                for (s, c) in shown.iter_mut().zip(row) {
+                    *s = d.apply(*c);
+                }
+                crate::output::encode_rgb8(&shown[..row.len().min(TILE as usize)], rows[y], *cs)
+            }
         }
     }
 }

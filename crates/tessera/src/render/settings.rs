@@ -74,6 +74,9 @@ pub struct RenderSettings {
     /// triangles, the ray tracer's structure and the frame. A frame whose estimate is larger is
     /// refused before anything is allocated, naming what would not fit (`budget`).
     pub max_memory: u64,
+    /// Exposure and tone map between the frame's linear radiance and the stored pixels
+    /// (default none: [`super::display`]).
+    pub display: super::display::Display,
     /// Which backend renders the frame (default the rasterizer).
     pub backend: Backend,
     /// The rasterizer's hidden-surface removal (default the z-buffer).
@@ -121,6 +124,7 @@ impl Default for RenderSettings {
             shadows: None,
             max_samples: MAX_SAMPLES,
             max_memory: MAX_MEMORY,
+            display: Default::default(),
             backend: Backend::Raster,
             visibility: Visibility::Zbuffer,
             accel: crate::accel::AccelKind::Bvh,

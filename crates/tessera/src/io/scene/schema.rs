@@ -67,6 +67,9 @@ pub(super) struct RenderSection {
     pub(super) env_samples: Option<u32>,
     /// The ray tracer's jitter seed.
     pub(super) seed: Option<u64>,
+    /// Exposure in stops (pixels × 2^EV) and the tone map ("none", "aces", "khronos-neutral").
+    pub(super) exposure: Option<f32>,
+    pub(super) tonemap: Option<String>,
 }
 
 /// `shadow = true` (defaults) or a table of settings.

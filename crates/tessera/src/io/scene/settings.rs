@@ -79,6 +79,21 @@ pub(super) fn render_settings(
     if let Some(seed) = r.seed {
         s.seed = seed;
     }
+    if let Some(ev) = r.exposure {
+        if !(-64.0..=64.0).contains(&ev) {
+            return Err(Error::Invalid {
+                path: name.to_path_buf(),
+                element: "render.exposure".into(),
+                problem: format!("is {ev} stops; it is between -64 and 64"),
+            });
+        }
+        s.display.exposure_ev = ev;
+    }
+    if let Some(t) =
+        parse_enum::<crate::render::display::ToneMap>(&r.tonemap, "render.tonemap", name)?
+    {
+        s.display.tonemap = t;
+    }
     if let Some(l) = &r.lines {
         let d = crate::raster::lines::LineSettings::default();
         s.lines = crate::raster::lines::LineSettings {
