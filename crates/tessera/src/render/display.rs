@@ -65,7 +65,7 @@ pub fn aces(c: Color) -> Color {
     );
     let v = input * (c / 0.6);
     let a = v * (v + 0.0245786) - 0.000090537;
-    let b = v * (0.983729 * v + 0.4329510) + 0.238081;
+    let b = v * (0.983729 * v + 0.432951) + 0.238081;
     (output * (a / b)).clamp(Vec3::ZERO, Vec3::ONE)
 }
 
