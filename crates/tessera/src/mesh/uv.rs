@@ -91,10 +91,8 @@ pub fn assign_uvs(mesh: &mut Mesh, func: &TexCoordFn, fix_seams: bool) -> SeamRe
                 continue;
             }
             let copy = *dup.entry((i, u.to_bits())).or_insert_with(|| {
-                let c = mesh.positions.len() as u32;
-                copy_vertex(mesh, i as usize);
-                let last = mesh.uvs[0].len() - 1;
-                mesh.uvs[0][last] = Vec2::new(u, v);
+                let c = mesh.duplicate_vertex(i);
+                mesh.uvs[0][c as usize] = Vec2::new(u, v);
                 c
             });
             mesh.indices[t][k] = copy;
@@ -106,22 +104,6 @@ pub fn assign_uvs(mesh: &mut Mesh, func: &TexCoordFn, fix_seams: bool) -> SeamRe
 
 fn span(u: [f32; 3]) -> f32 {
     u.iter().cloned().fold(f32::MIN, f32::max) - u.iter().cloned().fold(f32::MAX, f32::min)
-}
-
-fn copy_vertex(mesh: &mut Mesh, i: usize) {
-    mesh.positions.push(mesh.positions[i]);
-    if let Some(n) = &mut mesh.normals {
-        n.push(n[i]);
-    }
-    for set in &mut mesh.uvs {
-        set.push(set[i]);
-    }
-    if let Some(c) = &mut mesh.colors {
-        c.push(c[i]);
-    }
-    if let Some(t) = &mut mesh.tangents {
-        t.push(t[i]);
-    }
 }
 
 #[cfg(test)]
