@@ -465,3 +465,5 @@ fn render_inner(
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_limits;
