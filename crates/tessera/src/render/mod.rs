@@ -15,7 +15,7 @@ use crate::raster::setup::{DepthKey, Viewport};
 use crate::raster::vertex::ClipVertex;
 use crate::raster::Cull;
 use crate::raster::Interpolation;
-use crate::scene::{DrawList, Material, PlacedCamera};
+use crate::scene::{DrawList, Material, PlacedCamera, ShadingModel};
 use crate::shading::SurfaceNeeds;
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -55,14 +55,46 @@ use tile::{shade_tile, ShadeCtx};
 use view::View;
 
 /// Each instance's material as this frame shades it: the frame's overrides (shading model,
-/// filter, maximum anisotropy, normal mode) applied once, here, rather than per sample.
+/// filter, maximum anisotropy, normal mode) applied once, here, rather than per sample. The
+/// environment's glossy prefiltering is made here too when a material will read it, before
+/// the frame's threads start.
 pub(crate) fn resolve_materials(dl: &DrawList, s: &RenderSettings) -> Vec<Material> {
+    let materials = resolve_each(dl, s);
+    if materials.iter().any(|m| m.model == ShadingModel::Pbr) {
+        crate::shading::pbr::split_sum();
+    }
+    if let Some(env) = &dl.environment {
+        if materials.iter().any(|m| {
+            m.model == ShadingModel::Pbr
+                || (m.glossy_reflection && m.reflectivity != crate::math::Color::ZERO)
+        }) {
+            env.prepare_glossy();
+        }
+    }
+    materials
+}
+
+fn resolve_each(dl: &DrawList, s: &RenderSettings) -> Vec<Material> {
     dl.instances
         .iter()
         .map(|inst| {
             let mut m = Material::clone(&inst.material);
             if let Some(model) = s.shading_override {
                 m.model = model;
+            }
+            // Constant metalness and roughness under a Phong model: mapped once here, as
+            // shading would per sample.
+            if let (Some(mr), false) = (&m.metallic_roughness, m.model == ShadingModel::Pbr) {
+                if mr.texture.is_none() {
+                    let (c_r, c_p, p) = crate::scene::material::metallic_roughness_to_phong(
+                        m.base_color.truncate(),
+                        mr.metallic,
+                        mr.roughness,
+                    );
+                    m.base_color = c_r.extend(m.base_color.w);
+                    (m.specular, m.shininess, m.metal) = (c_p, p, false);
+                    m.metallic_roughness = None;
+                }
             }
             m.normals = Some(m.normals.unwrap_or(s.normals));
             m.for_each_binding_mut(|tb| {

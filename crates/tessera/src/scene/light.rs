@@ -86,7 +86,7 @@ impl Light {
 
     /// At surface point `p`: (l, c_l), the unit vector toward the light and the light's colour
     /// there. Point and spot lights fall off with the inverse square of distance, windowed to
-    /// zero at `range` as glTF recommends; spot lights fade between the cone angles with a
+    /// zero at `range` as KHR_lights_punctual gives it; spot lights fade between the cone angles with a
     /// squared linear ramp in cos θ, as in the glTF reference implementation.
     #[inline]
     pub fn at(&self, p: Vec3) -> (Vec3, Color) {
@@ -98,8 +98,9 @@ impl Light {
                 let l = d / dist2.sqrt();
                 let mut att = 1.0 / dist2;
                 if let Some(r) = self.range {
+                    // KHR_lights_punctual's window: max(min(1 − (d/range)⁴, 1), 0).
                     let x = (dist2 / (r * r)).powi(2);
-                    att *= (1.0 - x).clamp(0.0, 1.0).powi(2);
+                    att *= (1.0 - x).clamp(0.0, 1.0);
                 }
                 if let LightKind::Spot { inner, outer } = self.kind {
                     let cos_t = (-l).dot(self.direction);

@@ -184,14 +184,15 @@ pub enum ShininessMapping {
     Roughness { factor: f32 },
 }
 
-/// glTF `metallicRoughnessTexture`: metalness from the blue channel and roughness from the
-/// green, times the factors, per sample; the diffuse and highlight colours and the exponent
-/// follow as in [`Material::from_metallic_roughness`], from the material's unscaled base colour.
+/// glTF's `pbrMetallicRoughness` parameters: metalness and roughness factors, times the blue
+/// and green channels of `texture` where there is one, per sample. A material that has them
+/// keeps glTF's base colour as its `base_color`; the [`ShadingModel::Pbr`] model reads them as
+/// they are, and the other models through [`metallic_roughness_to_phong`].
 #[derive(Clone, Debug)]
 pub struct MetallicRoughness {
     pub metallic: f32,
     pub roughness: f32,
-    pub texture: TextureBinding,
+    pub texture: Option<TextureBinding>,
 }
 
 modes! {
@@ -257,7 +258,7 @@ pub struct Material {
     pub specular_map: Option<ParamMap>,
     /// Sets the Phong exponent p per sample (§11.4.1).
     pub shininess_map: Option<(ParamMap, ShininessMapping)>,
-    /// glTF metallic-roughness texture (the base colour is then unscaled).
+    /// glTF's metalness and roughness (the base colour is then glTF's, unscaled).
     pub metallic_roughness: Option<MetallicRoughness>,
     /// Ambient occlusion: the ambient term is scaled by 1 + strength·(v − 1).
     pub occlusion_map: Option<(ParamMap, f32)>,
@@ -309,18 +310,34 @@ impl Default for Material {
 }
 
 impl Material {
-    /// Maps glTF's `pbrMetallicRoughness` onto our models: diffuse c_r = base·(1 − metallic);
-    /// highlight c_p = mix(0.04, base, metallic) (the dielectric reflectance at normal incidence,
-    /// and the base colour for metals); exponent p from roughness r through α = r² and
-    /// p = 2/α² − 2 (the usual match of a Blinn-Phong lobe to a microfacet one), clamped to
-    /// [1, 4096].
+    /// A glTF `pbrMetallicRoughness` material, shaded with glTF's own BRDF
+    /// ([`ShadingModel::Pbr`]). Under the other models it reads as
+    /// [`metallic_roughness_to_phong`] maps it; `specular` and `shininess` hold that mapping of
+    /// the factors (what a format without metalness, such as MTL, is given).
     pub fn from_metallic_roughness(base: Vec4, metallic: f32, roughness: f32) -> Self {
-        let (c_r, c_p, p) = metallic_roughness_to_phong(base.truncate(), metallic, roughness);
+        let (_, c_p, p) = metallic_roughness_to_phong(base.truncate(), metallic, roughness);
         Material {
-            base_color: c_r.extend(base.w),
+            model: ShadingModel::Pbr,
+            base_color: base,
             specular: c_p,
             shininess: p,
+            metal: metallic >= 0.5,
+            metallic_roughness: Some(MetallicRoughness {
+                metallic,
+                roughness,
+                texture: None,
+            }),
             ..Default::default()
+        }
+    }
+
+    /// The diffuse colour the Phong models see for the constant parameters: the base colour,
+    /// times 1 − metalness for a metallic-roughness material.
+    pub fn diffuse_color(&self) -> Vec4 {
+        match &self.metallic_roughness {
+            Some(mr) => (self.base_color.truncate() * (1.0 - mr.metallic.clamp(0.0, 1.0)))
+                .extend(self.base_color.w),
+            None => self.base_color,
         }
     }
 
@@ -343,7 +360,9 @@ impl Material {
             });
         let direct = [
             self.base_color_texture.as_mut(),
-            self.metallic_roughness.as_mut().map(|m| &mut m.texture),
+            self.metallic_roughness
+                .as_mut()
+                .and_then(|m| m.texture.as_mut()),
             self.normal_map.as_mut().map(|m| &mut m.texture),
         ];
         direct
@@ -357,7 +376,9 @@ impl Material {
     fn direct_bindings(&self) -> [Option<&TextureBinding>; 3] {
         [
             self.base_color_texture.as_ref(),
-            self.metallic_roughness.as_ref().map(|m| &m.texture),
+            self.metallic_roughness
+                .as_ref()
+                .and_then(|m| m.texture.as_ref()),
             self.normal_map.as_ref().map(|m| &m.texture),
         ]
     }

@@ -7,6 +7,7 @@ use super::lanes::{facing_normal, V3};
 use super::maps::{
     apply_bump, apply_normal_map, eval_param, procedural_point, sample_binding, scalar,
 };
+use super::pbr::{self, PbrSurface};
 use super::{
     combine, gooch, light_terms_shadowed, reflect, EnvironmentQuery, LightTerms, Lighting,
     NormalMode, ShadingModel, ShadowQuery, SurfacePoint,
@@ -37,14 +38,20 @@ pub fn shade<S: ShadowQuery, R: EnvironmentQuery>(
     if let Some(pb) = &mat.base_color_procedural {
         base *= pb.texture.eval(procedural_point(pb, sp)).extend(1.0);
     }
-    // Shading parameters (§11.4.1): constants, or read from maps.
+    // Shading parameters (§11.4.1): constants, or read from maps. glTF's metalness and
+    // roughness are factors times the blue and green channels of their texture.
     let mut c_r = base.truncate();
+    let metallic_roughness = mat.metallic_roughness.as_ref().map(|mr| match &mr.texture {
+        Some(tb) => {
+            let t = sample_binding(tb, sp, texels);
+            (mr.metallic * t.z, mr.roughness * t.y)
+        }
+        None => (mr.metallic, mr.roughness),
+    });
     let mut c_p = if mat.metal { c_r } else { mat.specular };
     let mut shininess = mat.shininess;
-    if let Some(mr) = &mat.metallic_roughness {
-        let t = sample_binding(&mr.texture, sp, texels);
-        (c_r, c_p, shininess) =
-            metallic_roughness_to_phong(c_r, mr.metallic * t.z, mr.roughness * t.y);
+    if let (Some((m, r)), false) = (metallic_roughness, model == ShadingModel::Pbr) {
+        (c_r, c_p, shininess) = metallic_roughness_to_phong(c_r, m, r);
     }
     if let Some(pm) = &mat.specular_map {
         c_p *= eval_param(pm, sp, texels).truncate();
@@ -63,13 +70,14 @@ pub fn shade<S: ShadowQuery, R: EnvironmentQuery>(
     if model == ShadingModel::Unlit {
         return c_r + emission;
     }
-    let ambient = match &mat.occlusion_map {
+    let occlusion = match &mat.occlusion_map {
         Some((pm, strength)) => {
             let ao = scalar(eval_param(pm, sp, texels));
-            lighting.ambient * (1.0 + strength * (ao - 1.0))
+            1.0 + strength * (ao - 1.0)
         }
-        None => lighting.ambient,
+        None => 1.0,
     };
+    let ambient = lighting.ambient * occlusion;
     let p = sp.p;
     let g = sp.geometric_normal;
     let shadows = lighting.shadows;
@@ -115,6 +123,21 @@ pub fn shade<S: ShadowQuery, R: EnvironmentQuery>(
         n0 = apply_bump(bm, n0, sp, texels);
     }
     let n = if flip { -n0 } else { n0 };
+    if model == ShadingModel::Pbr {
+        // A Phong material shaded with the glTF BRDF: metal or not, roughness from its exponent.
+        let (metallic, roughness) = metallic_roughness.unwrap_or_else(|| {
+            (
+                f32::from(u8::from(mat.metal)),
+                pbr::exponent_to_roughness(shininess),
+            )
+        });
+        let surface = PbrSurface {
+            base: c_r,
+            metallic,
+            roughness,
+        };
+        return shade_pbr(sp, lighting, &surface, n, occlusion, texels) + emission;
+    }
     if model == ShadingModel::Gooch {
         return gooch(
             n,
@@ -171,6 +194,46 @@ pub fn shade<S: ShadowQuery, R: EnvironmentQuery>(
         }
     }
     combine(model, c_r, c_p, &t) + c
+}
+
+/// The glTF BRDF at `sp` with shading normal n: the lights (each through its shadow query),
+/// then the light from all directions, scaled by the occlusion: the ambient term as a uniform
+/// environment of that radiance, and the environment (its SH irradiance for the diffuse lobe,
+/// its lookup around the mirror direction widened to the lobe for the specular one).
+fn shade_pbr<S: ShadowQuery, R: EnvironmentQuery>(
+    sp: &SurfacePoint,
+    lighting: &Lighting<S, R>,
+    surface: &PbrSurface,
+    n: Vec3,
+    occlusion: f32,
+    texels: &mut u64,
+) -> Color {
+    let (p, g, e) = (sp.p, sp.geometric_normal, sp.e);
+    let shadows = lighting.shadows;
+    let lights = lighting.lights.iter().enumerate().map(|(k, light)| {
+        let (l, c) = light.at(p);
+        if c != Color::ZERO && shadows.casts_shadows(k) {
+            (l, c * shadows.visibility(k, p, g, l))
+        } else {
+            (l, c)
+        }
+    });
+    let direct = pbr::direct(surface, n, e, lights);
+    let mut irradiance = lighting.ambient * std::f32::consts::PI;
+    let mut prefiltered = lighting.ambient;
+    if let Some(env) = lighting.environment {
+        if env.diffuse {
+            irradiance += lighting
+                .environment_query
+                .irradiance(sp, n)
+                .unwrap_or_else(|| env.irradiance(n));
+        }
+        // The reflected-direction lobe is about twice as wide as the half-vector one that
+        // roughness_to_exponent matches, so its exponent is a quarter of it.
+        let lobe = (roughness_to_exponent(surface.roughness) / 4.0).max(1.0);
+        prefiltered += env.glossy(reflect(e, n), lobe, texels);
+    }
+    direct + pbr::indirect(surface, n.dot(e), irradiance, prefiltered) * occlusion
 }
 
 /// Screen derivatives of the reflected view vector r = 2(e·n)n − e: with e and n changing

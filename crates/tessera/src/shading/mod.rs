@@ -11,6 +11,7 @@ pub mod lanes;
 pub mod maps;
 mod material;
 pub mod model;
+pub mod pbr;
 mod surface;
 
 pub use material::{shade, vertex_light};

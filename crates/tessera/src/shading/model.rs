@@ -20,6 +20,10 @@ modes! {
         /// Cel (toon) shading: the diffuse factor n·l quantised to `bands` levels and a hard-edged
         /// Blinn-Phong highlight.
         Toon = "toon" | "cel",
+        /// glTF 2.0's metallic-roughness BRDF (its Appendix B; [`crate::shading::pbr`]): a
+        /// Lambertian and a GGX lobe mixed by Schlick's Fresnel and by metalness, lit by the
+        /// lights, the ambient term and the environment (split-sum image-based light).
+        Pbr = "pbr" | "metallic-roughness" | "gltf",
     }
 }
 

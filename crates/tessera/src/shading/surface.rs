@@ -114,7 +114,7 @@ impl SurfaceNeeds {
         let gouraud = material.normals == Some(super::NormalMode::Gouraud)
             && !matches!(
                 material.model,
-                super::ShadingModel::Gooch | super::ShadingModel::Unlit
+                super::ShadingModel::Gooch | super::ShadingModel::Unlit | super::ShadingModel::Pbr
             );
         let lit = material.model != super::ShadingModel::Unlit;
         let eye = lit && !gouraud;

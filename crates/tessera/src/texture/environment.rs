@@ -14,10 +14,11 @@
 //!   lookup selects is the map prefiltered to the lobe (anisotropic, so that the stretch of a
 //!   latitude–longitude map near its poles does not blur the lobe further).
 
-use super::{CubeMap, Filter, MipMap, Sampler, TexCoordFn, TexelCounter};
-use crate::math::{Color, Mat3, Mat4, Vec3, Vec4};
+use super::prefilter::{GlossyLadder, SHARPEST};
+use super::{CubeMap, Filter, Footprint, MipMap, Sampler, TexCoordFn, TexelCounter};
+use crate::math::{Color, Mat3, Mat4, Vec2, Vec3, Vec4};
 use std::f32::consts::PI;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// The image an environment is read from.
 #[derive(Clone, Debug)]
@@ -41,6 +42,8 @@ pub struct Environment {
     /// The SH9 coefficients L_lm of the radiance (×intensity), order (0,0), (1,−1), (1,0),
     /// (1,1), (2,−2), (2,−1), (2,0), (2,1), (2,2).
     pub sh: [Color; 9],
+    /// The radiance prefiltered to glossy lobes, made on first use ([`Self::prepare_glossy`]).
+    glossy: OnceLock<Arc<GlossyLadder>>,
 }
 
 /// Latitude–longitude frame: the map direction q = (−d_z, d_x, d_y) feeds the spherical
@@ -82,6 +85,7 @@ impl Environment {
             background: true,
             diffuse: true,
             sh: [Color::ZERO; 9],
+            glossy: OnceLock::new(),
         };
         // The quadrature grid: the latitude–longitude map's own texels (capped), so a small
         // bright source is integrated with its true footprint.
@@ -136,20 +140,70 @@ impl Environment {
         c.truncate() * self.intensity
     }
 
-    /// The environment seen in a glossy mirror of Phong exponent `p`: the lookup in direction
-    /// `d` widened to the lobe's angular width 2/√p (trilinear, so the mipmap level matches
-    /// the lobe).
+    /// The environment seen in a glossy mirror of Phong exponent `p`: the radiance around
+    /// direction `d` averaged over the normalised lobe (p + 1)/(2π) cos^p θ.
+    ///
+    /// Lobes up to [`SHARPEST`] come from the prefiltered ladder ([`GlossyLadder`]). Sharper
+    /// ones (within a few degrees) are the lookup in `d` widened to the lobe's width w = 2/√p,
+    /// anisotropic so that the mipmap level follows the lobe's narrow side, and on a
+    /// latitude–longitude map laid along the map's axes (w/π of v, w/(2π sin θ) of u at polar
+    /// angle θ), so that it does not swing with an arbitrary tangent at the poles. Between
+    /// SHARPEST and twice that, the two are blended.
     #[inline]
     pub fn glossy<C: TexelCounter>(&self, d: Vec3, p: f32, count: &mut C) -> Color {
-        let w = (2.0 / p.max(1.0).sqrt()).min(2.0);
         let d = d.normalize_or(Vec3::Y);
-        let t = d.any_orthonormal_vector();
-        let b = d.cross(t);
-        // Anisotropic: near the poles of a latitude–longitude map a round lobe covers a wide
-        // band of u and a narrow one of v, which an isotropic level choice would over-blur.
+        let p = p.max(0.0);
+        if p <= SHARPEST {
+            return self.ladder().lookup(d, p) * self.intensity;
+        }
+        let sharp = self.sharp_glossy(d, p, count);
+        if p >= 2.0 * SHARPEST {
+            return sharp;
+        }
+        let f = (p / SHARPEST).log2();
+        self.ladder().lookup(d, SHARPEST) * self.intensity * (1.0 - f) + sharp * f
+    }
+
+    /// The prefiltered ladder, made now if it was not (call before a parallel frame, so that
+    /// the threads do not wait on one of them making it).
+    pub fn prepare_glossy(&self) {
+        self.ladder();
+    }
+
+    fn ladder(&self) -> &GlossyLadder {
+        self.glossy.get_or_init(|| {
+            let sampler = Sampler {
+                filter: Filter::Trilinear,
+                ..self.sampler
+            };
+            Arc::new(GlossyLadder::new(|d, omega| {
+                // A footprint of the texel's solid angle, √ω radians a side, in map radiance
+                // (the intensity is applied at lookup).
+                let t = d.any_orthonormal_vector() * omega.sqrt();
+                let b = d.cross(t);
+                self.lookup_with(&sampler, d, t, b, &mut ()) / self.intensity.max(f32::MIN_POSITIVE)
+            }))
+        })
+    }
+
+    fn sharp_glossy<C: TexelCounter>(&self, d: Vec3, p: f32, count: &mut C) -> Color {
+        let w = (2.0 / p.max(1.0).sqrt()).min(2.0);
         let mut s = self.sampler;
         s.filter = Filter::Anisotropic;
         s.max_aniso = s.max_aniso.max(16.0);
+        if let EnvImage::LatLong(mip) = &self.image {
+            let q = (self.rotation * d).normalize_or(Vec3::Y);
+            let (uv, _) = TexCoordFn::Spherical(LATLONG).eval(q, Vec3::ZERO, Vec3::ZERO);
+            let sin_t = (1.0 - q.y * q.y).max(0.0).sqrt();
+            let du = (w / (2.0 * PI * sin_t.max(1e-6))).min(1.0);
+            let fp = Footprint {
+                dx: Vec2::new(du, 0.0),
+                dy: Vec2::new(0.0, w / PI),
+            };
+            return s.sample_counted(mip, uv, &fp, count).truncate() * self.intensity;
+        }
+        let t = d.any_orthonormal_vector();
+        let b = d.cross(t);
         self.lookup_with(&s, d, t * w, b * w, count)
     }
 

@@ -13,6 +13,7 @@ pub mod filter_math;
 pub mod lanes;
 pub mod mipmap;
 pub mod noise;
+pub mod prefilter;
 pub mod procedural;
 pub mod sampler;
 pub mod test_image;

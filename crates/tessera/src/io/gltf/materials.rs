@@ -44,7 +44,7 @@ impl<'a> Ctx<'a> {
         mat.name = m.name().unwrap_or("").to_string();
         if m.unlit() {
             mat.model = ShadingModel::Unlit;
-            mat.base_color = Vec4::from_array(pbr.base_color_factor());
+            mat.metallic_roughness = None;
         }
         if let Some(info) = pbr.base_color_texture() {
             let b = self.binding(
@@ -66,11 +66,10 @@ impl<'a> Ctx<'a> {
                 false,
             )?;
             if !m.unlit() {
-                mat.base_color = Vec4::from_array(pbr.base_color_factor());
                 mat.metallic_roughness = Some(MetallicRoughness {
                     metallic: pbr.metallic_factor(),
                     roughness: pbr.roughness_factor(),
-                    texture,
+                    texture: Some(texture),
                 });
             }
         }
@@ -93,7 +92,9 @@ impl<'a> Ctx<'a> {
                 ot.strength(),
             ));
         }
-        mat.emission = Vec3::from_array(m.emissive_factor());
+        // KHR_materials_emissive_strength scales the emissive factor past 1.
+        mat.emission =
+            Vec3::from_array(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0).max(0.0);
         if let Some(info) = m.emissive_texture() {
             let texture = self.binding(
                 &info.texture(),

@@ -200,6 +200,12 @@ fn camera(c: &gltf::Camera) -> Camera {
     }
 }
 
+/// A `KHR_lights_punctual` light. Its intensity is photometric (lux for a directional light,
+/// candela for point and spot lights, so intensity/d² is lux at distance d): an irradiance E,
+/// where tessera's light colour is the radiance E/π a white Lambertian surface facing the
+/// light reflects ([`crate::shading::pbr`]), hence the division by π. This is how three.js
+/// and Filament read the extension: their Lambertian BRDF is base/π under an irradiance of
+/// the light's intensity.
 fn light(l: &gltf::khr_lights_punctual::Light) -> Light {
     use gltf::khr_lights_punctual::Kind;
     let kind = match l.kind() {
@@ -217,7 +223,7 @@ fn light(l: &gltf::khr_lights_punctual::Light) -> Light {
         name: l.name().unwrap_or("").to_string(),
         kind,
         color: Vec3::from_array(l.color()),
-        intensity: l.intensity(),
+        intensity: l.intensity() / std::f32::consts::PI,
         position: Vec3::ZERO,
         direction: -Vec3::Z,
         range: l.range(),
@@ -453,7 +459,7 @@ mod tests {
             light.position
         );
         assert!(matches!(light.kind, LightKind::Spot { .. }));
-        assert!((light.intensity - 3.0).abs() < 1e-6);
+        assert!((light.intensity - 3.0 / std::f32::consts::PI).abs() < 1e-6);
         // Camera: infinite far plane, aspect from the file, placed at (0,1,8).
         let cam = &dl.cameras[0];
         assert_eq!(cam.camera.aspect(), Some(1.5));

@@ -9,6 +9,7 @@ pub(super) const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_unlit",
     "KHR_lights_punctual",
     "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
 ];
 
 /// Checks, before the full parse, what the gltf crate would report only as a schema error deep

@@ -6,7 +6,8 @@ use super::schema::*;
 use crate::io::{self, Limits};
 use crate::math::{Mat3, Mat4, Vec3, Vec4};
 use crate::scene::material::{
-    BumpMap, Channel, MapSource, NormalMap, NormalSpace, ParamMap, ShininessMapping,
+    metallic_roughness_to_phong, BumpMap, Channel, MapSource, MetallicRoughness, NormalMap,
+    NormalSpace, ParamMap, ShininessMapping,
 };
 use crate::scene::{Material, TextureBinding};
 use crate::shading::{NormalMode, ShadingModel};
@@ -89,6 +90,41 @@ pub(super) fn materials(
                 warnings,
             )
         };
+        if m.metallic.is_some() || m.roughness.is_some() || m.metallic_roughness_map.is_some() {
+            let (metallic, roughness) = (m.metallic.unwrap_or(0.0), m.roughness.unwrap_or(0.5));
+            if !(0.0..=1.0).contains(&metallic) || !(0.0..=1.0).contains(&roughness) {
+                return Err(Error::invalid(
+                    name,
+                    &el,
+                    "metallic and roughness must be numbers in [0, 1]",
+                ));
+            }
+            let texture = match &m.metallic_roughness_map {
+                Some(t) => Some(texture_binding(
+                    t,
+                    &format!("{el} metallic_roughness_map"),
+                    name,
+                    base,
+                    false,
+                    limits,
+                    warnings,
+                )?),
+                None => None,
+            };
+            let (_, c_p, p) =
+                metallic_roughness_to_phong(mat.base_color.truncate(), metallic, roughness);
+            if m.specular.is_none() {
+                mat.specular = c_p;
+            }
+            if m.shininess.is_none() {
+                mat.shininess = p;
+            }
+            mat.metallic_roughness = Some(MetallicRoughness {
+                metallic,
+                roughness,
+                texture,
+            });
+        }
         if let Some(t) = &m.specular_map {
             mat.specular_map = Some(map(t, "specular_map", true, warnings)?);
         }

@@ -160,6 +160,11 @@ pub(super) struct MaterialSection {
     pub(super) specular: Option<Spec>,
     pub(super) shininess: Option<f32>,
     pub(super) metal: Option<bool>,
+    /// glTF's metallic-roughness parameters, for the `pbr` model (and mapped for the others).
+    pub(super) metallic: Option<f32>,
+    pub(super) roughness: Option<f32>,
+    /// Metalness in blue and roughness in green, times the two factors, as glTF stores them.
+    pub(super) metallic_roughness_map: Option<TextureSection>,
     pub(super) normals: Option<String>,
     pub(super) texture: Option<TextureSection>,
     pub(super) procedural: Option<ProceduralSection>,
