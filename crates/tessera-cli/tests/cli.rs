@@ -282,6 +282,7 @@ fn example_scenes_render() {
         "cubemap",
         "seams",
         "grazing_plane",
+        "pbr",
     ] {
         let out = d.join(format!("{s}.png"));
         let scene = root.join(format!("{s}.toml"));
@@ -1289,4 +1290,39 @@ fn exposure_doubles_per_stop_and_tone_maps_keep_highlights() {
         tessera(&["render", "--exposure", "100"]).status.code(),
         Some(2)
     );
+}
+
+#[test]
+fn pbr_is_a_shading_model_with_checked_parameters() {
+    let d = scratch("pbr");
+    let o = tessera(&["render", "--help"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("pbr"));
+    let scene = |extra: &str| {
+        format!(
+            "[render]\nwidth = 48\nheight = 48\n[[material]]\nname = \"m\"\nmodel = \"pbr\"\n{extra}\n\
+             [[object]]\nshape = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
+        )
+    };
+    let f = d.join("s.toml");
+    std::fs::write(&f, scene("metallic = 1.0\nroughness = 0.4")).unwrap();
+    let metal = d.join("metal.png");
+    assert!(render_to(&f, &metal, &["-q"]).status.success());
+    // The same surface under the Phong mapping is another image.
+    let phong = d.join("phong.png");
+    assert!(render_to(&f, &phong, &["-q", "--shading", "blinn-phong"])
+        .status
+        .success());
+    assert_ne!(
+        std::fs::read(&metal).unwrap(),
+        std::fs::read(&phong).unwrap()
+    );
+    std::fs::write(&f, scene("roughness = 2")).unwrap();
+    let o = render_to(&f, &d.join("bad.png"), &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("material 0 ('m')") && stderr(&o).contains("[0, 1]"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!d.join("bad.png").exists());
 }
