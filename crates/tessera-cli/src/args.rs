@@ -52,6 +52,54 @@ pub(crate) fn exposure(s: &str) -> Result<f32, String> {
     float_in(s, -64.0, 64.0, " stops")
 }
 
+/// `--eye`, `--target`, `--up`: three finite numbers separated by commas.
+pub(crate) fn vec3(s: &str) -> Result<tessera::math::Vec3, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [x, y, z] = parts.as_slice() else {
+        return Err(format!(
+            "expected X,Y,Z (three numbers separated by commas), got '{s}'"
+        ));
+    };
+    let num = |t: &str| -> Result<f32, String> {
+        match t.trim().parse::<f32>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(format!("'{}' in '{s}' is not a finite number", t.trim())),
+        }
+    };
+    Ok(tessera::math::Vec3::new(num(x)?, num(y)?, num(z)?))
+}
+
+/// `--yfov`: degrees strictly between 0 and 180.
+pub(crate) fn yfov(s: &str) -> Result<f32, String> {
+    let x = float_in(s, 0.0, 180.0, " degrees")?;
+    if x > 0.0 && x < 180.0 {
+        Ok(x)
+    } else {
+        Err(format!(
+            "must be more than 0 and less than 180 degrees, got {s}"
+        ))
+    }
+}
+
+/// `--azimuth`, `--elevation`: finite degrees (`--elevation` within [−90, 90]).
+pub(crate) fn degrees(s: &str) -> Result<f32, String> {
+    float_in(s, f32::MIN, f32::MAX, " degrees")
+}
+
+pub(crate) fn elevation(s: &str) -> Result<f32, String> {
+    float_in(s, -90.0, 90.0, " degrees")
+}
+
+/// `--distance`: a positive finite number.
+pub(crate) fn positive(s: &str) -> Result<f32, String> {
+    let x = float_in(s, 0.0, f32::MAX, "")?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("must be more than 0, got {s}"))
+    }
+}
+
 /// `--threads`: at least 1.
 pub(crate) fn threads(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {

@@ -7,8 +7,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
 use tessera::accel::AccelKind;
-use tessera::io::scene::{load_scene_file, scene_from_model, SceneDescription};
+use tessera::io::scene::{
+    load_scene_file, pick_camera, scene_from_model_with, CameraChoice, CameraControls,
+    SceneDescription, UpAxis,
+};
 use tessera::io::Limits;
+use tessera::math::Vec3;
 use tessera::output::ColorSpace;
 use tessera::raster::{Cull, Interpolation};
 use tessera::render::{Backend, NormalMode, Visibility};
@@ -107,6 +111,36 @@ pub(crate) struct RenderArgs {
     /// For a model file: ignore the cameras it contains and frame its bounds instead.
     #[arg(long)]
     auto_camera: bool,
+    /// See the scene through the N-th camera the models bring (from 0).
+    #[arg(long, value_name = "N", conflicts_with_all = ["auto_camera", "eye", "target", "azimuth", "elevation", "distance"])]
+    camera: Option<usize>,
+    /// Camera position [default: the automatic camera's, framing everything].
+    #[arg(long, value_name = "X,Y,Z", value_parser = args::vec3, allow_hyphen_values = true)]
+    eye: Option<Vec3>,
+    /// The point the camera looks at [default: the centre of the bounds].
+    #[arg(long, value_name = "X,Y,Z", value_parser = args::vec3, allow_hyphen_values = true)]
+    target: Option<Vec3>,
+    /// The direction that is up on screen [default: the up axis].
+    #[arg(long, value_name = "X,Y,Z", value_parser = args::vec3, allow_hyphen_values = true)]
+    up: Option<Vec3>,
+    /// Vertical field of view in degrees [default: 40, or the file camera's].
+    #[arg(long, value_name = "DEG", value_parser = args::yfov)]
+    yfov: Option<f32>,
+    /// Orbit: the eye's angle about the up axis, from the front (+Z; −Y when Z is up),
+    /// positive toward +X [default: 28.8].
+    #[arg(long, value_name = "DEG", value_parser = args::degrees, conflicts_with = "eye")]
+    azimuth: Option<f32>,
+    /// Orbit: the eye's angle above the horizon, −90 to 90 [default: 21.5].
+    #[arg(long, value_name = "DEG", value_parser = args::elevation, conflicts_with = "eye")]
+    elevation: Option<f32>,
+    /// Orbit: the eye's distance from the target [default: the distance that frames
+    /// everything from that direction].
+    #[arg(long, value_name = "D", value_parser = args::positive, conflicts_with = "eye")]
+    distance: Option<f32>,
+    /// The world's up axis: +y (glTF), or +z for models authored Z-up (STL and many CAD
+    /// files); also -y, ±x, -z [default: +y].
+    #[arg(long, value_name = "AXIS", ignore_case = true, allow_hyphen_values = true, value_parser = mode_parser!(UpAxis))]
+    up_axis: Option<UpAxis>,
     /// Worker threads [default: one per core]. The image is the same for any number.
     #[arg(long, value_parser = args::threads)]
     threads: Option<usize>,
@@ -165,12 +199,38 @@ fn load(args: &RenderArgs, limits: &Limits) -> Result<SceneDescription> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_toml {
-        Ok(load_scene_file(input, limits)?)
+        let mut scene = load_scene_file(input, limits)?;
+        // Camera options replace the scene's camera (framed as for a model) or, a field of
+        // view alone, change it; the scene's lights stay as they are.
+        let controls = camera_controls(args);
+        if args.camera.is_some() || controls.places() || controls.yfov_deg.is_some() {
+            let mut s = scene.settings.clone();
+            apply_size(&mut s, args, scene.camera.camera.aspect());
+            let aspect = s.width as f32 / s.height as f32;
+            let choice = CameraChoice {
+                auto: true,
+                index: args.camera,
+                controls,
+            };
+            let picked = if args.camera.is_some() || controls.places() {
+                pick_camera(&scene.draw, aspect, &choice)
+            } else {
+                controls.with_fov(scene.camera.clone())
+            };
+            scene.camera =
+                picked.map_err(|e| anyhow::anyhow!("{}: camera: {e}", input.display()))?;
+        }
+        Ok(scene)
     } else if tessera::io::is_model_file(input) {
         let mut s = tessera::render::RenderSettings::default();
         // Pick the image size first: the automatic camera frames the model for it.
         apply_size(&mut s, args, None);
-        let mut scene = scene_from_model(input, s, limits, args.auto_camera)?;
+        let choice = CameraChoice {
+            auto: args.auto_camera,
+            index: args.camera,
+            controls: camera_controls(args),
+        };
+        let mut scene = scene_from_model_with(input, s, limits, &choice)?;
         // With no size given, a camera from the file sets the image's shape.
         let aspect = scene.camera.camera.aspect().filter(|_| !args.auto_camera);
         if let (None, None, Some(a)) = (args.width, args.height, aspect) {
@@ -186,6 +246,20 @@ fn load(args: &RenderArgs, limits: &Limits) -> Result<SceneDescription> {
             input.display(),
             tessera::io::MODEL_EXTENSIONS.join(", ")
         )
+    }
+}
+
+/// The camera options as the library's controls.
+fn camera_controls(args: &RenderArgs) -> CameraControls {
+    CameraControls {
+        eye: args.eye,
+        target: args.target,
+        up: args.up,
+        yfov_deg: args.yfov,
+        azimuth_deg: args.azimuth,
+        elevation_deg: args.elevation,
+        distance: args.distance,
+        up_axis: args.up_axis,
     }
 }
 

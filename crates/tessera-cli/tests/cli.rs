@@ -1326,3 +1326,80 @@ fn pbr_is_a_shading_model_with_checked_parameters() {
     );
     assert!(!d.join("bad.png").exists());
 }
+
+#[test]
+fn camera_options_place_the_view() {
+    let d = scratch("camera");
+    let f = d.join("s.toml");
+    // A red sphere at +X and a blue one at −X, seen from the front by default.
+    std::fs::write(
+        &f,
+        "[render]\nwidth = 64\nheight = 48\n\
+         [[material]]\nname = \"r\"\nmodel = \"unlit\"\nbase_color = [1, 0, 0]\n\
+         [[material]]\nname = \"b\"\nmodel = \"unlit\"\nbase_color = [0, 0, 1]\n\
+         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [2, 0, 0]\nmaterial = \"r\"\n\
+         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [-2, 0, 0]\nmaterial = \"b\"\n",
+    )
+    .unwrap();
+    // The mean x of the red pixels, in [0, 1], or None.
+    let red_x = |png: &Path| -> Option<f32> {
+        let img = image::open(png).unwrap().to_rgb8();
+        let (mut sum, mut n) = (0.0f32, 0u32);
+        for (x, _, p) in img.enumerate_pixels() {
+            if p[0] > 200 && p[2] < 50 {
+                sum += x as f32 / img.width() as f32;
+                n += 1;
+            }
+        }
+        (n > 0).then(|| sum / n as f32)
+    };
+    let run = |name: &str, extra: &[&str]| {
+        let out = d.join(name);
+        let o = render_to(&f, &out, &[&["-q"], extra].concat());
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        out
+    };
+    // From the front, red (+X) is on the right; from behind (azimuth 180), on the left.
+    assert!(red_x(&run("front.png", &["--azimuth", "0", "--elevation", "0"])).unwrap() > 0.6);
+    assert!(red_x(&run("back.png", &["--azimuth", "180", "--elevation", "0"])).unwrap() < 0.4);
+    // From far out on −X, looking along +X, the blue sphere hides the red one.
+    let hidden = run("hidden.png", &["--eye", "-10,0,0", "--target", "0,0,0"]);
+    assert_eq!(red_x(&hidden), None);
+    // Aimed at the red sphere (with a narrow field of view), it is at the image's centre.
+    let zoom = run(
+        "zoom.png",
+        &["--target", "2,0,0", "--azimuth", "0", "--yfov", "5"],
+    );
+    assert!((red_x(&zoom).unwrap() - 0.5).abs() < 0.05);
+    // Usage errors: a field of view of 0, a malformed vector, --eye with an orbit.
+    for bad in [
+        &["--yfov", "0"][..],
+        &["--eye", "1,2"],
+        &["--eye", "1,2,3", "--azimuth", "10"],
+        &["--elevation", "91"],
+        &["--up-axis", "w"],
+    ] {
+        let o = render_to(&f, &d.join("bad.png"), bad);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", stderr(&o));
+    }
+    // An impossible placement names the camera; a camera the file lacks names the count.
+    let o = render_to(
+        &f,
+        &d.join("bad.png"),
+        &["--eye", "0,0,0", "--target", "0,0,0"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("on the target"), "{}", stderr(&o));
+    let o = render_to(&f, &d.join("bad.png"), &["--camera", "3"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("has 0"), "{}", stderr(&o));
+    assert!(!d.join("bad.png").exists());
+    // The same keys in the scene file's [camera] section.
+    let text = std::fs::read_to_string(&f).unwrap();
+    std::fs::write(
+        &f,
+        format!("{text}[camera]\nazimuth_deg = 180\nelevation_deg = 0\n"),
+    )
+    .unwrap();
+    assert!(red_x(&run("scene_back.png", &[])).unwrap() < 0.4);
+}

@@ -14,7 +14,7 @@ mod schema;
 mod settings;
 mod shapes;
 
-pub use camera::auto_camera;
+pub use camera::{auto_camera, frame_camera, CameraControls, UpAxis};
 pub use lights::{default_lights, environment_from_image};
 
 use crate::io::{self, Limits};
@@ -90,7 +90,7 @@ pub fn parse_scene(
     }
     let aspect = s.width as f32 / s.height as f32;
     let camera = match &f.camera {
-        Some(c) => camera(c, &draw, name)?,
+        Some(c) => camera(c, &draw, name, aspect)?,
         None => match draw.cameras.first() {
             Some(c) => c.clone(),
             None => auto_camera(&draw, aspect),
@@ -159,14 +159,43 @@ fn first_non_finite(v: &toml::Value, path: String) -> Option<(String, f64)> {
     }
 }
 
+/// Which camera a model file is seen through: its own N-th (by default the first, if it has
+/// one), or the automatic one (`auto`, or when the file has none) with `controls` applied.
+/// Controls that place the camera imply the automatic one; a field of view alone also
+/// applies to the file's camera.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CameraChoice {
+    pub auto: bool,
+    pub index: Option<usize>,
+    pub controls: CameraControls,
+}
+
 /// A model file given directly: its own camera (the first) or one framing its bounds, its own
-/// lights or the default ones.
+/// lights or a default key and fill light.
 /// With `auto_camera` the file's cameras are ignored.
 pub fn scene_from_model(
     path: &Path,
     settings: RenderSettings,
     limits: &Limits,
     auto: bool,
+) -> Result<SceneDescription> {
+    scene_from_model_with(
+        path,
+        settings,
+        limits,
+        &CameraChoice {
+            auto,
+            ..Default::default()
+        },
+    )
+}
+
+/// [`scene_from_model`] seen through the camera `choice` names.
+pub fn scene_from_model_with(
+    path: &Path,
+    settings: RenderSettings,
+    limits: &Limits,
+    choice: &CameraChoice,
 ) -> Result<SceneDescription> {
     let loaded = io::load_model(path, limits)?;
     let mut draw = loaded
@@ -177,10 +206,8 @@ pub fn scene_from_model(
         return Err(Error::invalid(path, "scene", "has nothing to draw"));
     }
     let aspect = settings.width as f32 / settings.height as f32;
-    let camera = match draw.cameras.first() {
-        Some(c) if !auto => c.clone(),
-        _ => auto_camera(&draw, aspect),
-    };
+    let camera =
+        pick_camera(&draw, aspect, choice).map_err(|e| Error::invalid(path, "camera", e))?;
     if draw.lights.is_empty() {
         draw.lights = default_lights(&camera);
     }
@@ -198,6 +225,27 @@ pub fn scene_from_model(
         color_space: ColorSpace::Srgb,
         warnings,
     })
+}
+
+/// The camera `choice` names among `draw`'s cameras and the automatic one.
+pub fn pick_camera(
+    draw: &DrawList,
+    aspect: f32,
+    choice: &CameraChoice,
+) -> std::result::Result<PlacedCamera, String> {
+    if let Some(i) = choice.index {
+        let c = draw.cameras.get(i).cloned().ok_or_else(|| {
+            format!(
+                "camera {i} was asked for, but the file has {} (numbered from 0)",
+                draw.cameras.len()
+            )
+        })?;
+        return choice.controls.with_fov(c);
+    }
+    match draw.cameras.first() {
+        Some(c) if !choice.auto && !choice.controls.places() => choice.controls.with_fov(c.clone()),
+        _ => frame_camera(draw, aspect, &choice.controls),
+    }
 }
 
 pub(super) fn resolve(base: &Path, file: &str) -> PathBuf {

@@ -134,6 +134,11 @@ pub(super) struct CameraSection {
     pub(super) zfar: Option<f32>,
     pub(super) xmag: Option<f32>,
     pub(super) ymag: Option<f32>,
+    /// Framed automatically and orbited about the target (see `CameraControls`).
+    pub(super) azimuth_deg: Option<f32>,
+    pub(super) elevation_deg: Option<f32>,
+    pub(super) distance: Option<f32>,
+    pub(super) up_axis: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
