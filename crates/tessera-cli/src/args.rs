@@ -69,6 +69,16 @@ pub(crate) fn vec3(s: &str) -> Result<tessera::math::Vec3, String> {
     Ok(tessera::math::Vec3::new(num(x)?, num(y)?, num(z)?))
 }
 
+/// `--background`: three numbers in [0, 1], R,G,B.
+pub(crate) fn color(s: &str) -> Result<tessera::math::Vec3, String> {
+    let c = vec3(s)?;
+    if c.min_element() >= 0.0 && c.max_element() <= 1.0 {
+        Ok(c)
+    } else {
+        Err(format!("each of R,G,B must lie in [0, 1], got '{s}'"))
+    }
+}
+
 /// `--yfov`: degrees strictly between 0 and 180.
 pub(crate) fn yfov(s: &str) -> Result<f32, String> {
     let x = float_in(s, 0.0, 180.0, " degrees")?;

@@ -111,6 +111,15 @@ pub(crate) struct RenderArgs {
     /// For a model file: ignore the cameras it contains and frame its bounds instead.
     #[arg(long)]
     auto_camera: bool,
+    /// Background colour where no surface is, linear RGB as R,G,B in [0, 1] (the scene
+    /// file's `background`) [default: the scene's, else 0.02,0.02,0.03].
+    #[arg(long, value_name = "R,G,B", value_parser = args::color)]
+    background: Option<Vec3>,
+    /// Write N views around the target instead of one: OUT's stem with _000 … _{N−1}
+    /// before the extension, the azimuth stepped by 360°/N from --azimuth (or the default
+    /// view's), every view at one distance.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=3600), conflicts_with_all = ["camera", "eye"])]
+    turntable: Option<u32>,
     /// See the scene through the N-th camera the models bring (from 0).
     #[arg(long, value_name = "N", conflicts_with_all = ["auto_camera", "eye", "target", "azimuth", "elevation", "distance"])]
     camera: Option<usize>,
@@ -279,8 +288,24 @@ fn apply_size(
     }
 }
 
-/// Set once the output is in place (an interrupt after that has nothing to undo).
-static WRITTEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// The output being rendered and written, if any (an interrupt then removes its temporary
+/// file and says it was not written; one already in place has nothing to undo).
+static CURRENT: std::sync::Mutex<Option<PathBuf>> = std::sync::Mutex::new(None);
+
+/// A turntable view's file name: OUT's stem, `_` and the view's number padded to the digits
+/// of the last one (at least three), then OUT's extension.
+fn numbered(out: &std::path::Path, k: usize, n: u32) -> PathBuf {
+    let digits = (n.max(1) - 1).to_string().len().max(3);
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match out.extension() {
+        Some(e) => format!("{stem}_{k:0digits$}.{}", e.to_string_lossy()),
+        None => format!("{stem}_{k:0digits$}"),
+    };
+    out.with_file_name(name)
+}
 
 pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     let mut limits = ctx.limits;
@@ -366,6 +391,9 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     }
     s.max_samples = ctx.max_samples;
     s.max_memory = ctx.max_memory;
+    if let Some(b) = args.background {
+        s.background = b;
+    }
     if let Some(ev) = args.exposure {
         s.display.exposure_ev = ev;
     }
@@ -398,6 +426,21 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     }
     let load_time = t0.elapsed();
 
+    // The views: one, or a turntable's (each with the default lights remade for it, when the
+    // scene's lights are the default ones).
+    let views: Vec<(tessera::scene::PlacedCamera, PathBuf)> = match args.turntable {
+        None => vec![(scene.camera.clone(), args.output.clone())],
+        Some(n) => {
+            let aspect = scene.settings.width as f32 / scene.settings.height as f32;
+            let cams =
+                tessera::io::scene::turntable(&scene.draw, aspect, &camera_controls(&args), n)
+                    .map_err(|e| anyhow::anyhow!("--turntable: {e}"))?;
+            cams.into_iter()
+                .enumerate()
+                .map(|(k, c)| (c, numbered(&args.output, k, n)))
+                .collect()
+        }
+    };
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -412,12 +455,13 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         b
     };
     // Ctrl-C (or SIGTERM) during the render or the write: clear the bar, remove the temporary
-    // file, and say once that the output was not written.
+    // file of the output being made, and say once that it was not written.
     {
-        let (bar, out) = (bar.clone(), args.output.clone());
+        let bar = bar.clone();
         let handler = move || {
             bar.finish_and_clear();
-            if !WRITTEN.load(std::sync::atomic::Ordering::SeqCst) {
+            let current = CURRENT.lock().ok().and_then(|c| c.clone());
+            if let Some(out) = current {
                 let _ = std::fs::remove_file(tessera::output::temp_path(&out));
                 eprintln!("interrupted; {} not written", out.display());
             }
@@ -426,62 +470,78 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         // Only the first render of a process can install it (the CLI renders once).
         let _ = ctrlc::set_handler(handler);
     }
-    // Progress in samples' worth (see `tessera::render::render`), so the ETA follows the work.
-    let progress = |done: usize, total: usize| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    };
-    let t1 = Instant::now();
-    // PNG and JPEG get their bytes straight from the tiles; EXR keeps the float frame.
-    let (stats, render_time) = if tessera::output::Format::from_path(&args.output)?.is_8bit() {
-        let mut f8 = tessera::output::Rgb8Frame::default();
-        let stats = tessera::render::render_rgb8_into(
-            &scene.draw,
-            &scene.camera,
-            &scene.settings,
-            scene.color_space,
-            Some(&progress),
-            &mut f8,
-        )?;
-        bar.finish_and_clear();
-        let render_time = t1.elapsed();
-        tessera::output::write_rgb8_with(&f8, &args.output, ctx.clobber).context("cannot write")?;
-        WRITTEN.store(true, std::sync::atomic::Ordering::SeqCst);
-        (stats, render_time)
-    } else {
-        let (frame, stats) =
-            tessera::render::render(&scene.draw, &scene.camera, &scene.settings, Some(&progress))?;
-        bar.finish_and_clear();
-        let render_time = t1.elapsed();
-        tessera::output::write_frame_with(&frame, &args.output, scene.color_space, ctx.clobber)
-            .context("cannot write")?;
-        WRITTEN.store(true, std::sync::atomic::Ordering::SeqCst);
-        (stats, render_time)
-    };
-    if !args.quiet {
-        if stats.non_finite_pixels > 0 {
-            eprintln!(
-                "warning: {} pixels came out NaN or infinite (a value too large for f32 along the way): NaN set to 0, infinities to ±65504",
-                stats.non_finite_pixels
-            );
+    let count = views.len();
+    for (k, (camera, output)) in views.into_iter().enumerate() {
+        if let Ok(mut c) = CURRENT.lock() {
+            *c = Some(output.clone());
         }
-        if stats.non_finite > 0 {
-            eprintln!(
-                "warning: skipped {} triangles with non-finite vertices",
-                stats.non_finite
-            );
+        if args.turntable.is_some() && scene.default_lights {
+            scene.draw.lights = tessera::io::scene::default_lights(&camera);
         }
-        eprintln!(
-            "wrote {} ({}×{}, {} spp, {} triangles, {} clipped): load {:.1} ms, render {:.1} ms",
-            display(&args.output),
-            scene.settings.width,
-            scene.settings.height,
-            scene.settings.spp,
-            stats.triangles,
-            stats.clipped,
-            load_time.as_secs_f64() * 1e3,
-            render_time.as_secs_f64() * 1e3
-        );
+        // Progress in samples' worth (see `tessera::render::render`), so the ETA follows the
+        // work; over a turntable, each view counts as one share of the whole.
+        let progress = |done: usize, total: usize| {
+            bar.set_length((total * count) as u64);
+            bar.set_position((k * total + done) as u64);
+        };
+        let t1 = Instant::now();
+        // PNG and JPEG get their bytes straight from the tiles; EXR keeps the float frame.
+        let stats = if tessera::output::Format::from_path(&output)?.is_8bit() {
+            let mut f8 = tessera::output::Rgb8Frame::default();
+            let stats = tessera::render::render_rgb8_into(
+                &scene.draw,
+                &camera,
+                &scene.settings,
+                scene.color_space,
+                Some(&progress),
+                &mut f8,
+            )?;
+            if k + 1 == count {
+                bar.finish_and_clear();
+            }
+            tessera::output::write_rgb8_with(&f8, &output, ctx.clobber).context("cannot write")?;
+            stats
+        } else {
+            let (frame, stats) =
+                tessera::render::render(&scene.draw, &camera, &scene.settings, Some(&progress))?;
+            if k + 1 == count {
+                bar.finish_and_clear();
+            }
+            tessera::output::write_frame_with(&frame, &output, scene.color_space, ctx.clobber)
+                .context("cannot write")?;
+            stats
+        };
+        if let Ok(mut c) = CURRENT.lock() {
+            *c = None;
+        }
+        let render_time = t1.elapsed();
+        if !args.quiet {
+            if stats.non_finite_pixels > 0 {
+                eprintln!(
+                    "warning: {} pixels came out NaN or infinite (a value too large for f32 along the way): NaN set to 0, infinities to ±65504",
+                    stats.non_finite_pixels
+                );
+            }
+            if stats.non_finite > 0 {
+                eprintln!(
+                    "warning: skipped {} triangles with non-finite vertices",
+                    stats.non_finite
+                );
+            }
+            bar.suspend(|| {
+                eprintln!(
+                    "wrote {} ({}×{}, {} spp, {} triangles, {} clipped): load {:.1} ms, render {:.1} ms",
+                    display(&output),
+                    scene.settings.width,
+                    scene.settings.height,
+                    scene.settings.spp,
+                    stats.triangles,
+                    stats.clipped,
+                    load_time.as_secs_f64() * 1e3,
+                    render_time.as_secs_f64() * 1e3
+                )
+            });
+        }
     }
     Ok(())
 }

@@ -1403,3 +1403,64 @@ fn camera_options_place_the_view() {
     .unwrap();
     assert!(red_x(&run("scene_back.png", &[])).unwrap() < 0.4);
 }
+
+#[test]
+fn turntable_writes_numbered_views_around_the_target() {
+    let d = scratch("turntable");
+    let f = d.join("s.toml");
+    // A red sphere at +X: seen from azimuth 0, 90, 180, 270 it is right, centre, left, centre.
+    std::fs::write(
+        &f,
+        "[render]\nwidth = 64\nheight = 48\n\
+         [[material]]\nname = \"r\"\nmodel = \"unlit\"\nbase_color = [1, 0, 0]\n\
+         [[material]]\nname = \"g\"\nmodel = \"unlit\"\nbase_color = [0, 1, 0]\n\
+         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [2, 0, 0]\nmaterial = \"r\"\n\
+         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [-2, 0, 0]\nmaterial = \"g\"\n",
+    )
+    .unwrap();
+    let o = render_to(
+        &f,
+        &d.join("t.png"),
+        &[
+            "-q",
+            "--turntable",
+            "4",
+            "--azimuth",
+            "0",
+            "--elevation",
+            "0",
+            "--background",
+            "0,0,1",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        files_in(&d),
+        vec!["s.toml", "t_000.png", "t_001.png", "t_002.png", "t_003.png"]
+    );
+    let red_x = |k: usize| {
+        let img = image::open(d.join(format!("t_{k:03}.png")))
+            .unwrap()
+            .to_rgb8();
+        let (mut sum, mut n) = (0.0f32, 0u32);
+        for (x, _, p) in img.enumerate_pixels() {
+            if p[0] > 200 && p[1] < 50 && p[2] < 50 {
+                sum += x as f32 / img.width() as f32;
+                n += 1;
+            }
+        }
+        // The corner is the background given.
+        assert_eq!(img.get_pixel(0, 0).0, [0, 0, 255]);
+        (n > 0).then(|| sum / n as f32)
+    };
+    assert!(red_x(0).unwrap() > 0.6);
+    // From +X the red sphere is in front of the green one, at the centre.
+    assert!((red_x(1).unwrap() - 0.5).abs() < 0.05);
+    assert!(red_x(2).unwrap() < 0.4);
+    // From −X the green one hides it.
+    assert_eq!(red_x(3), None);
+    for bad in [&["--turntable", "0"][..], &["--background", "2,0,0"]] {
+        let o = render_to(&f, &d.join("bad.png"), bad);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+    }
+}

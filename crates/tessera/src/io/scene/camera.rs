@@ -211,6 +211,63 @@ impl CameraControls {
     }
 }
 
+/// `n` views around the target for a turntable: the automatic camera with `controls`, its
+/// azimuth stepped by 360°/n from the given one (or the default view's), all at one distance
+/// (the given one, or the largest that any of the views needs to frame everything), so that
+/// the model keeps its size from view to view.
+pub fn turntable(
+    draw: &DrawList,
+    aspect: f32,
+    controls: &CameraControls,
+    n: u32,
+) -> Result<Vec<PlacedCamera>, String> {
+    if controls.eye.is_some() {
+        return Err("a turntable orbits the target: give --azimuth, not --eye".into());
+    }
+    let axis = controls.up_axis.unwrap_or_default();
+    let (u, f) = (axis.up(), axis.front());
+    let d0 = (0.55 * u.cross(f) + 0.45 * u + f).normalize();
+    let az0 = controls
+        .azimuth_deg
+        .unwrap_or_else(|| d0.dot(u.cross(f)).atan2(d0.dot(f)).to_degrees());
+    let el = controls
+        .elevation_deg
+        .unwrap_or_else(|| d0.dot(u).asin().to_degrees());
+    let view = |k: u32, distance: Option<f32>| {
+        let c = CameraControls {
+            azimuth_deg: Some(az0 + 360.0 * k as f32 / n.max(1) as f32),
+            elevation_deg: Some(el),
+            distance,
+            ..*controls
+        };
+        frame_camera(draw, aspect, &c)
+    };
+    let distance = match controls.distance {
+        Some(d) => d,
+        None => {
+            let mut far = 0.0f32;
+            for k in 0..n {
+                let c = view(k, None)?;
+                let eye = c.world_from_camera.transform_point3(Vec3::ZERO);
+                let target = controls.target.unwrap_or_else(|| framing_sphere(draw).0);
+                far = far.max((eye - target).length());
+            }
+            far
+        }
+    };
+    (0..n).map(|k| view(k, Some(distance))).collect()
+}
+
+/// The centre and radius of the bounds (the origin and 1 for empty or non-finite ones).
+fn framing_sphere(draw: &DrawList) -> (Vec3, f32) {
+    let b = draw.bounds();
+    if !b.is_empty() && b.min.is_finite() && b.max.is_finite() {
+        (b.center(), b.radius().max(1e-6))
+    } else {
+        (Vec3::ZERO, 1.0)
+    }
+}
+
 fn check_fov(deg: f32) -> Result<f32, String> {
     if deg > 0.0 && deg < 180.0 {
         Ok(deg.to_radians())
@@ -253,13 +310,7 @@ pub fn frame_camera(
     controls: &CameraControls,
 ) -> Result<PlacedCamera, String> {
     let c = controls;
-    let b = draw.bounds();
-    let ok = !b.is_empty() && b.min.is_finite() && b.max.is_finite();
-    let (center, radius) = if ok {
-        (b.center(), b.radius().max(1e-6))
-    } else {
-        (Vec3::ZERO, 1.0)
-    };
+    let (center, radius) = framing_sphere(draw);
     let axis = c.up_axis.unwrap_or_default();
     let target = match c.target {
         Some(t) => finite(t, "the target")?,

@@ -14,7 +14,7 @@ mod schema;
 mod settings;
 mod shapes;
 
-pub use camera::{auto_camera, frame_camera, CameraControls, UpAxis};
+pub use camera::{auto_camera, frame_camera, turntable, CameraControls, UpAxis};
 pub use lights::{default_lights, environment_from_image};
 
 use crate::io::{self, Limits};
@@ -37,6 +37,9 @@ pub struct SceneDescription {
     pub settings: RenderSettings,
     pub color_space: ColorSpace,
     pub warnings: Vec<String>,
+    /// The lights are the default key and fill light made for `camera` (none were given):
+    /// a front end that moves the camera makes them again for the new one.
+    pub default_lights: bool,
 }
 
 /// The largest scene file read (it is text: 64 MiB is far more than any scene needs).
@@ -96,7 +99,8 @@ pub fn parse_scene(
             None => auto_camera(&draw, aspect),
         },
     };
-    if draw.lights.is_empty() && r.default_lights.unwrap_or(true) {
+    let defaulted = draw.lights.is_empty() && r.default_lights.unwrap_or(true);
+    if defaulted {
         draw.lights = default_lights(&camera);
     }
     if let Some(e) = &f.environment {
@@ -121,6 +125,7 @@ pub fn parse_scene(
         settings: s,
         color_space,
         warnings,
+        default_lights: defaulted,
     })
 }
 
@@ -208,7 +213,8 @@ pub fn scene_from_model_with(
     let aspect = settings.width as f32 / settings.height as f32;
     let camera =
         pick_camera(&draw, aspect, choice).map_err(|e| Error::invalid(path, "camera", e))?;
-    if draw.lights.is_empty() {
+    let defaulted = draw.lights.is_empty();
+    if defaulted {
         draw.lights = default_lights(&camera);
     }
     let mut warnings = loaded.warnings;
@@ -224,6 +230,7 @@ pub fn scene_from_model_with(
         settings,
         color_space: ColorSpace::Srgb,
         warnings,
+        default_lights: defaulted,
     })
 }
 
