@@ -167,7 +167,8 @@ material = "m"
 
 #[test]
 fn cube_environment_background_follows_the_gl_faces() {
-    // Looking down +X, −X, +Y (… ) the background must show that face's tint: the test cube
+    // With mirror_x = false, looking down +X, −X, +Y (… ) the background must show that
+    // face's tint: the test cube
     // tints +x red, −x cyan, +y green, −y magenta, +z blue, −z yellow.
     type Case = ([f32; 3], [f32; 3], fn(Vec3) -> bool);
     let dirs: [Case; 4] = [
@@ -184,7 +185,7 @@ fn cube_environment_background_follows_the_gl_faces() {
     ];
     for (dir, up, tint) in dirs {
         let text = format!(
-            "[render]\nwidth = 9\nheight = 9\ndefault_lights = false\n[camera]\neye = [0, 0, 0]\ntarget = [{}, {}, {}]\nup = [{}, {}, {}]\nyfov_deg = 10\n[environment]\nimage = {{ builtin = \"test-cube\" }}\n",
+            "[render]\nwidth = 9\nheight = 9\ndefault_lights = false\n[camera]\neye = [0, 0, 0]\ntarget = [{}, {}, {}]\nup = [{}, {}, {}]\nyfov_deg = 10\n[environment]\nimage = {{ builtin = \"test-cube\" }}\nmirror_x = false\n",
             dir[0], dir[1], dir[2], up[0], up[1], up[2]
         );
         let d = parse_scene(
@@ -199,4 +200,75 @@ fn cube_environment_background_follows_the_gl_faces() {
         let mean = f.pixels.iter().copied().sum::<Vec3>() / f.pixels.len() as f32;
         assert!(tint(mean), "looking along {dir:?}: {mean}");
     }
+}
+
+/// A skybox of six labelled faces, read as three.js reads one: looking toward +X shows the
+/// nx image, −X px, +Z pz and −Z nz, each the right way round (a mark in the image's top-left
+/// corner is at the view's top-left).
+#[test]
+fn cube_skyboxes_read_the_right_way_round() {
+    let dir = std::env::temp_dir().join(format!("tessera-skybox-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let names = ["px", "nx", "py", "ny", "pz", "nz"];
+    let tints: [[u8; 3]; 6] = [
+        [200, 0, 0],
+        [0, 200, 200],
+        [0, 200, 0],
+        [200, 0, 200],
+        [0, 0, 200],
+        [200, 200, 0],
+    ];
+    for (name, tint) in names.iter().zip(tints) {
+        let img = image::RgbImage::from_fn(32, 32, |x, y| {
+            if x < 8 && y < 8 {
+                image::Rgb([255, 255, 255])
+            } else {
+                image::Rgb(tint)
+            }
+        });
+        img.save(dir.join(format!("{name}.png"))).unwrap();
+    }
+    let faces = names.map(|n| format!("\"{}\"", dir.join(format!("{n}.png")).display()));
+    for (look, face) in [
+        ([1.0, 0.0, 0.0], 1),
+        ([-1.0, 0.0, 0.0], 0),
+        ([0.0, 0.0, 1.0], 4),
+        ([0.0, 0.0, -1.0], 5),
+    ] {
+        let text = format!(
+            "[render]\nwidth = 41\nheight = 41\ndefault_lights = false\n[camera]\neye = [0, 0, 0]\n\
+             target = [{}, {}, {}]\nyfov_deg = 80\n[environment]\nimage = {{ cube_faces = [{}], filter = \"nearest\" }}\n",
+            look[0],
+            look[1],
+            look[2],
+            faces.join(", ")
+        );
+        let d = parse_scene(
+            &text,
+            Path::new("t.toml"),
+            Path::new("."),
+            &Limits::default(),
+        )
+        .unwrap();
+        let (f, _) = render(&d.draw, &d.camera, &d.settings, None).unwrap();
+        // The face seen: the tint at the view's centre.
+        let c = f.pixel(20, 20);
+        let want = tints[face].map(|v| tessera::math::srgb_to_linear(f32::from(v) / 255.0));
+        assert!(
+            (c - Vec3::from_array(want)).length() < 0.02,
+            "looking along {look:?}: {c}, expected the {} image",
+            names[face]
+        );
+        // The mark: white pixels, all in the view's top-left quarter.
+        let white: Vec<(u32, u32)> = (0..41)
+            .flat_map(|y| (0..41).map(move |x| (x, y)))
+            .filter(|&(x, y)| f.pixel(x, y).min_element() > 0.9)
+            .collect();
+        assert!(!white.is_empty(), "looking along {look:?}: no mark");
+        assert!(
+            white.iter().all(|&(x, y)| x < 20 && y < 20),
+            "looking along {look:?}: the mark is not at the top left: {white:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

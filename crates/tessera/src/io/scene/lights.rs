@@ -127,7 +127,8 @@ pub(super) fn environment(
     }
     // rotate_deg turns the environment about +Y: world → map is the inverse rotation.
     let mut rotation = Mat3::from_rotation_y(-e.rotate_deg.unwrap_or(0.0).to_radians());
-    if e.mirror_x.unwrap_or(false) {
+    // Cube images are read as three.js reads skyboxes, x flipped (see `mirror_x`).
+    if e.mirror_x.unwrap_or(matches!(image, EnvImage::Cube(_))) {
         rotation = Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0)) * rotation;
     }
     let mut env = Environment::new(image, sampler, rotation, intensity);

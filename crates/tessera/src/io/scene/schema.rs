@@ -31,9 +31,10 @@ pub(super) struct EnvironmentSection {
     pub(super) rotate_deg: Option<f32>,
     pub(super) background: Option<bool>,
     pub(super) diffuse: Option<bool>,
-    /// Mirror the map left–right: cubemaps follow OpenGL's face table, which is left-handed
-    /// (seen from inside in our right-handed world their images read mirrored); skyboxes
-    /// authored for a right-handed viewer need this.
+    /// Mirror the map left–right (default: true for cube images, false for
+    /// latitude–longitude ones). OpenGL's face table is left-handed: seen from inside, in our
+    /// right-handed world, its images read mirrored. Skyboxes are made to be read the way
+    /// three.js reads them, flipping x before the lookup, so that is the default.
     pub(super) mirror_x: Option<bool>,
 }
 
