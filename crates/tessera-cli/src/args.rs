@@ -79,6 +79,23 @@ pub(crate) fn color(s: &str) -> Result<tessera::math::Vec3, String> {
     }
 }
 
+/// `--aov`'s list, one value of the option.
+#[derive(Clone, Debug)]
+pub(crate) struct AovList(pub(crate) Vec<tessera::raytrace::aov::Aov>);
+
+/// `--aov`: a comma-separated list of output variables, each named once.
+pub(crate) fn aovs(s: &str) -> Result<AovList, String> {
+    let mut out = Vec::new();
+    for word in s.split(',') {
+        let a: tessera::raytrace::aov::Aov = word.parse().map_err(|e| format!("{e}"))?;
+        if out.contains(&a) {
+            return Err(format!("'{}' is named twice", word.trim()));
+        }
+        out.push(a);
+    }
+    Ok(AovList(out))
+}
+
 /// `--yfov`: degrees strictly between 0 and 180.
 pub(crate) fn yfov(s: &str) -> Result<f32, String> {
     let x = float_in(s, 0.0, 180.0, " degrees")?;

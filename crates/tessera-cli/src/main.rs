@@ -131,7 +131,7 @@ impl GlobalArgs {
 enum Command {
     /// Render a scene file or a model to an image (with no input: the built-in demo scene).
     #[command(allow_negative_numbers = true)]
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Reproduce one of the text's figures and measure it.
     #[command(allow_negative_numbers = true)]
     Figure(FigureArgs),
@@ -204,7 +204,7 @@ fn main() -> ExitCode {
     let result = std::panic::catch_unwind(|| match cli.command {
         Command::Render(args) => g
             .check_output(Some(&args.output))
-            .and_then(|()| render(args, &ctx)),
+            .and_then(|()| render(*args, &ctx)),
         Command::Figure(args) => figure(args, &ctx),
         Command::UvLayout(args) => g
             .check_output(Some(&args.output))

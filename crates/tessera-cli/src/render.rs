@@ -15,6 +15,7 @@ use tessera::io::Limits;
 use tessera::math::Vec3;
 use tessera::output::ColorSpace;
 use tessera::raster::{Cull, Interpolation};
+use tessera::raytrace::aov::Aov;
 use tessera::render::{Backend, NormalMode, Visibility};
 use tessera::scene::ShadingModel;
 use tessera::texture::Filter;
@@ -115,6 +116,16 @@ pub(crate) struct RenderArgs {
     /// file's `background`) [default: the scene's, else 0.02,0.02,0.03].
     #[arg(long, value_name = "R,G,B", value_parser = args::color)]
     background: Option<Vec3>,
+    /// Output variables besides the colour, comma-separated: depth (distance along the view
+    /// axis, +inf where no surface is), normal, position, uv, instance, material, coverage.
+    /// In an EXR output they are extra channels (Z, N.X N.Y N.Z, P.X P.Y P.Z, uv.U uv.V,
+    /// id.instance, id.material, A); beside a PNG or JPEG, files STEM.depth.exr, ….
+    #[arg(long, value_name = "LIST", value_parser = args::aovs)]
+    aov: Option<args::AovList>,
+    /// Alpha where no surface is: a PNG with an alpha channel (0 where nothing is drawn, the
+    /// pixel's coverage at edges) or an EXR with A; the background is not drawn.
+    #[arg(long)]
+    transparent: bool,
     /// Write N views around the target instead of one: OUT's stem with _000 … _{N−1}
     /// before the extension, the azimuth stepped by 360°/N from --azimuth (or the default
     /// view's), every view at one distance.
@@ -288,6 +299,81 @@ fn apply_size(
     }
 }
 
+/// Writes a frame and its AOVs: all in one EXR for an EXR output; else the image (RGBA with
+/// `transparent`) and one EXR per AOV beside it, `STEM.NAME.exr`.
+#[allow(clippy::too_many_arguments)]
+fn write_with_aovs(
+    frame: &tessera::output::Frame,
+    image: &tessera::raytrace::aov::AovImage,
+    aovs: &[Aov],
+    transparent: bool,
+    output: &std::path::Path,
+    format: tessera::output::Format,
+    cs: ColorSpace,
+    ctx: &Ctx,
+) -> Result<()> {
+    let channels_of = |aov: Aov| -> Vec<(String, Vec<f32>)> {
+        let data = image.get(aov).unwrap_or_default();
+        aov.channels()
+            .iter()
+            .zip(data)
+            .map(|(name, d)| (name.to_string(), d.clone()))
+            .collect()
+    };
+    if format == tessera::output::Format::Exr {
+        let mut channels = tessera::output::rgb_channels(frame);
+        let mut list: Vec<Aov> = aovs.to_vec();
+        if transparent && !list.contains(&Aov::Coverage) {
+            list.push(Aov::Coverage);
+        }
+        for aov in list {
+            channels.extend(channels_of(aov));
+        }
+        tessera::output::write_exr_channels(
+            output,
+            frame.width,
+            frame.height,
+            &channels,
+            ctx.clobber,
+        )
+        .context("cannot write")?;
+    } else {
+        if transparent {
+            let alpha = image
+                .get(Aov::Coverage)
+                .and_then(|c| c.first())
+                .map(Vec::as_slice)
+                .unwrap_or_default();
+            tessera::output::write_rgba8_with(frame, alpha, output, cs, ctx.clobber)
+                .context("cannot write")?;
+        } else {
+            tessera::output::write_frame_with(frame, output, cs, ctx.clobber)
+                .context("cannot write")?;
+        }
+        for &aov in aovs {
+            let path = aov_path(output, aov);
+            tessera::output::write_exr_channels(
+                &path,
+                frame.width,
+                frame.height,
+                &channels_of(aov),
+                ctx.clobber,
+            )
+            .context("cannot write")?;
+        }
+    }
+    Ok(())
+}
+
+/// `STEM.NAME.exr` beside `output`.
+fn aov_path(output: &std::path::Path, aov: Aov) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    output.with_file_name(format!("{stem}.{}.exr", aov.name()))
+}
+
 /// The output being rendered and written, if any (an interrupt then removes its temporary
 /// file and says it was not written; one already in place has nothing to undo).
 static CURRENT: std::sync::Mutex<Option<PathBuf>> = std::sync::Mutex::new(None);
@@ -313,7 +399,14 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         limits.crease_angle_deg = a;
     }
     // Check the output name before doing any work.
-    tessera::output::Format::from_path(&args.output)?;
+    let format = tessera::output::Format::from_path(&args.output)?;
+    if args.transparent && format == tessera::output::Format::Jpeg {
+        clap::Error::raw(
+            clap::error::ErrorKind::ArgumentConflict,
+            "--transparent needs a PNG or EXR output: JPEG has no alpha channel\n",
+        )
+        .exit();
+    }
     let t0 = Instant::now();
     let mut scene = load(&args, &limits)?;
     let s = &mut scene.settings;
@@ -470,6 +563,16 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         // Only the first render of a process can install it (the CLI renders once).
         let _ = ctrlc::set_handler(handler);
     }
+    let aovs: Vec<Aov> = args.aov.clone().map(|l| l.0).unwrap_or_default();
+    if args.transparent {
+        // Rendered over black, so that a pixel holds coverage × colour (see write_rgba8_with).
+        scene.settings.background = Vec3::ZERO;
+        if let Some(env) = &scene.draw.environment {
+            let mut e = (**env).clone();
+            e.background = false;
+            scene.draw.environment = Some(std::sync::Arc::new(e));
+        }
+    }
     let count = views.len();
     for (k, (camera, output)) in views.into_iter().enumerate() {
         if let Ok(mut c) = CURRENT.lock() {
@@ -485,8 +588,37 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
             bar.set_position((k * total + done) as u64);
         };
         let t1 = Instant::now();
-        // PNG and JPEG get their bytes straight from the tiles; EXR keeps the float frame.
-        let stats = if tessera::output::Format::from_path(&output)?.is_8bit() {
+        let format = tessera::output::Format::from_path(&output)?;
+        // PNG and JPEG get their bytes straight from the tiles; EXR keeps the float frame, and
+        // so do alpha and AOVs, which are written beside it.
+        let stats = if args.transparent || !aovs.is_empty() {
+            let (frame, stats) =
+                tessera::render::render(&scene.draw, &camera, &scene.settings, Some(&progress))?;
+            let mut wanted = aovs.clone();
+            if args.transparent && !wanted.contains(&Aov::Coverage) {
+                wanted.push(Aov::Coverage);
+            }
+            let image = tessera::raytrace::aov::render_aovs(
+                &scene.draw,
+                &camera,
+                &scene.settings,
+                &wanted,
+            )?;
+            if k + 1 == count {
+                bar.finish_and_clear();
+            }
+            write_with_aovs(
+                &frame,
+                &image,
+                &aovs,
+                args.transparent,
+                &output,
+                format,
+                scene.color_space,
+                ctx,
+            )?;
+            stats
+        } else if format.is_8bit() {
             let mut f8 = tessera::output::Rgb8Frame::default();
             let stats = tessera::render::render_rgb8_into(
                 &scene.draw,

@@ -1464,3 +1464,66 @@ fn turntable_writes_numbered_views_around_the_target() {
         assert_eq!(o.status.code(), Some(2), "{bad:?}");
     }
 }
+
+#[test]
+fn aovs_and_transparency_are_written_beside_or_inside_the_image() {
+    let d = scratch("aov");
+    let f = d.join("s.toml");
+    std::fs::write(
+        &f,
+        "[render]\nwidth = 40\nheight = 30\n[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n\
+         [[object]]\nshape = \"sphere\"\nradius = 1\n",
+    )
+    .unwrap();
+    // Beside a PNG: one EXR per AOV, and the PNG with alpha.
+    let o = render_to(
+        &f,
+        &d.join("a.png"),
+        &["-q", "--aov", "depth,coverage", "--transparent"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        files_in(&d),
+        vec!["a.coverage.exr", "a.depth.exr", "a.png", "s.toml"]
+    );
+    let png = image::open(d.join("a.png")).unwrap();
+    assert_eq!(png.color(), image::ColorType::Rgba8);
+    let rgba = png.to_rgba8();
+    assert_eq!(rgba.get_pixel(0, 0)[3], 0);
+    assert_eq!(rgba.get_pixel(20, 15)[3], 255);
+    // The depth at the centre: the sphere's front at z = 1, 4 from the eye along the axis.
+    let depth = exr::prelude::read_first_flat_layer_from_file(d.join("a.depth.exr")).unwrap();
+    let z = &depth.layer_data.channel_data.list[0];
+    assert_eq!(z.name.to_string(), "Z");
+    let at = |x: usize, y: usize| z.sample_data.value_by_flat_index(y * 40 + x).to_f32();
+    assert!((at(20, 15) - 4.0).abs() < 0.01, "{}", at(20, 15));
+    assert_eq!(at(0, 0), f32::INFINITY);
+    // Inside an EXR: the colour's channels and the AOVs' together.
+    let o = render_to(
+        &f,
+        &d.join("b.exr"),
+        &["-q", "--aov", "normal,uv", "--transparent"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = exr::prelude::read_first_flat_layer_from_file(d.join("b.exr")).unwrap();
+    let mut names: Vec<String> = img
+        .layer_data
+        .channel_data
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["A", "B", "G", "N.X", "N.Y", "N.Z", "R", "uv.U", "uv.V"]
+    );
+    // Usage errors: an unknown AOV, one named twice, alpha in a JPEG.
+    for bad in [&["--aov", "depth,colour"][..], &["--aov", "z,depth"]] {
+        let o = render_to(&f, &d.join("bad.png"), bad);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", stderr(&o));
+    }
+    let o = render_to(&f, &d.join("bad.jpg"), &["--transparent"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!d.join("bad.png").exists() && !d.join("bad.jpg").exists());
+}

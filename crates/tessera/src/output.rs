@@ -301,6 +301,100 @@ pub fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()))
 }
 
+/// Named float channels written as one EXR layer (row-major images of `width`×`height`, row
+/// 0 at the top), through a temporary file as every output is: a colour frame's `R G B` with
+/// AOV channels beside it, or AOVs alone.
+pub fn write_exr_channels(
+    path: &Path,
+    width: u32,
+    height: u32,
+    channels: &[(String, Vec<f32>)],
+    clobber: Clobber,
+) -> Result<()> {
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, LineOrder, SmallVec, WritableImage,
+    };
+    let n = width as usize * height as usize;
+    if let Some((name, _)) = channels.iter().find(|(_, c)| c.len() != n) {
+        return Err(Error::Parameter(format!(
+            "{}: channel {name} does not have {width}×{height} values",
+            path.display()
+        )));
+    }
+    write_file(path, clobber, |tmp| {
+        let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
+            .iter()
+            .map(|(name, data)| AnyChannel::new(name.as_str(), FlatSamples::F32(data.clone())))
+            .collect();
+        let encoding = Encoding {
+            line_order: LineOrder::Increasing,
+            ..Encoding::FAST_LOSSLESS
+        };
+        Image::from_encoded_channels(
+            (width as usize, height as usize),
+            encoding,
+            AnyChannels::sort(list),
+        )
+        .write()
+        .to_file(tmp)
+        .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
+    })
+}
+
+/// The frame as `R G B` channels for [`write_exr_channels`].
+pub fn rgb_channels(frame: &Frame) -> Vec<(String, Vec<f32>)> {
+    ["R", "G", "B"]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            (
+                name.to_string(),
+                frame.pixels.iter().map(|c| c[k]).collect(),
+            )
+        })
+        .collect()
+}
+
+/// A frame with coverage `alpha` written as an 8-bit RGBA PNG: the colour is the frame's
+/// divided by alpha (the frame must have been rendered over black, so that it holds α·F and
+/// F is the surface's own colour, as PNG's unassociated alpha wants), encoded in `cs`.
+pub fn write_rgba8_with(
+    frame: &Frame,
+    alpha: &[f32],
+    path: &Path,
+    cs: ColorSpace,
+    clobber: Clobber,
+) -> Result<()> {
+    if Format::from_path(path)? != Format::Png {
+        return Err(Error::Parameter(format!(
+            "{}: an image with alpha is written as PNG or EXR (JPEG has no alpha)",
+            path.display()
+        )));
+    }
+    if alpha.len() != frame.pixels.len() {
+        return Err(Error::Parameter("alpha does not match the frame".into()));
+    }
+    let mut rgba = vec![0u8; frame.pixels.len() * 4];
+    for ((d, c), &a) in rgba.chunks_exact_mut(4).zip(&frame.pixels).zip(alpha) {
+        let straight = if a > 0.0 { *c / a } else { Color::ZERO };
+        let mut rgb = [0u8; 3];
+        encode_rgb8(&[straight], &mut rgb, cs);
+        d[..3].copy_from_slice(&rgb);
+        d[3] = (a.clamp(0.0, 1.0) * 255.0).round() as u8;
+    }
+    write_file(path, clobber, |tmp| {
+        image::save_buffer_with_format(
+            tmp,
+            &rgba,
+            frame.width,
+            frame.height,
+            image::ExtendedColorType::Rgba8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,6 +17,7 @@
 //! Not yet in this backend: lines (silhouettes, creases; the rasterizer draws them), face
 //! culling and screen-space (affine) interpolation, which are the rasterizer's own.
 
+pub mod aov;
 pub mod cache;
 pub mod camera;
 mod environment;
