@@ -31,6 +31,7 @@ mod bench;
 mod check;
 mod figure;
 mod render;
+mod render_out;
 mod uv_layout;
 
 use bench::{bench, BenchArgs};

@@ -1,5 +1,6 @@
 //! `tessera render`: a scene file or a model (or the built-in demo) to an image.
 
+use crate::render_out::{numbered, write_with_aovs};
 use crate::{args, display, Ctx};
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -299,99 +300,9 @@ fn apply_size(
     }
 }
 
-/// Writes a frame and its AOVs: all in one EXR for an EXR output; else the image (RGBA with
-/// `transparent`) and one EXR per AOV beside it, `STEM.NAME.exr`.
-#[allow(clippy::too_many_arguments)]
-fn write_with_aovs(
-    frame: &tessera::output::Frame,
-    image: &tessera::raytrace::aov::AovImage,
-    aovs: &[Aov],
-    transparent: bool,
-    output: &std::path::Path,
-    format: tessera::output::Format,
-    cs: ColorSpace,
-    ctx: &Ctx,
-) -> Result<()> {
-    let channels_of = |aov: Aov| -> Vec<(String, Vec<f32>)> {
-        let data = image.get(aov).unwrap_or_default();
-        aov.channels()
-            .iter()
-            .zip(data)
-            .map(|(name, d)| (name.to_string(), d.clone()))
-            .collect()
-    };
-    if format == tessera::output::Format::Exr {
-        let mut channels = tessera::output::rgb_channels(frame);
-        let mut list: Vec<Aov> = aovs.to_vec();
-        if transparent && !list.contains(&Aov::Coverage) {
-            list.push(Aov::Coverage);
-        }
-        for aov in list {
-            channels.extend(channels_of(aov));
-        }
-        tessera::output::write_exr_channels(
-            output,
-            frame.width,
-            frame.height,
-            &channels,
-            ctx.clobber,
-        )
-        .context("cannot write")?;
-    } else {
-        if transparent {
-            let alpha = image
-                .get(Aov::Coverage)
-                .and_then(|c| c.first())
-                .map(Vec::as_slice)
-                .unwrap_or_default();
-            tessera::output::write_rgba8_with(frame, alpha, output, cs, ctx.clobber)
-                .context("cannot write")?;
-        } else {
-            tessera::output::write_frame_with(frame, output, cs, ctx.clobber)
-                .context("cannot write")?;
-        }
-        for &aov in aovs {
-            let path = aov_path(output, aov);
-            tessera::output::write_exr_channels(
-                &path,
-                frame.width,
-                frame.height,
-                &channels_of(aov),
-                ctx.clobber,
-            )
-            .context("cannot write")?;
-        }
-    }
-    Ok(())
-}
-
-/// `STEM.NAME.exr` beside `output`.
-fn aov_path(output: &std::path::Path, aov: Aov) -> PathBuf {
-    let stem = output
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    output.with_file_name(format!("{stem}.{}.exr", aov.name()))
-}
-
 /// The output being rendered and written, if any (an interrupt then removes its temporary
 /// file and says it was not written; one already in place has nothing to undo).
 static CURRENT: std::sync::Mutex<Option<PathBuf>> = std::sync::Mutex::new(None);
-
-/// A turntable view's file name: OUT's stem, `_` and the view's number padded to the digits
-/// of the last one (at least three), then OUT's extension.
-fn numbered(out: &std::path::Path, k: usize, n: u32) -> PathBuf {
-    let digits = (n.max(1) - 1).to_string().len().max(3);
-    let stem = out
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let name = match out.extension() {
-        Some(e) => format!("{stem}_{k:0digits$}.{}", e.to_string_lossy()),
-        None => format!("{stem}_{k:0digits$}"),
-    };
-    out.with_file_name(name)
-}
 
 pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     let mut limits = ctx.limits;
