@@ -127,6 +127,14 @@ pub(crate) struct RenderArgs {
     /// pixel's coverage at edges) or an EXR with A; the background is not drawn.
     #[arg(long)]
     transparent: bool,
+    /// A ground grid under the model (on the plane through its lowest point across the up
+    /// axis, lines a power of ten apart), as viewers draw one. Drawn by the rasterizer.
+    #[arg(long)]
+    grid: bool,
+    /// The world's axes from the origin (X red, Y green, Z blue), as long as the model is
+    /// wide. Drawn by the rasterizer.
+    #[arg(long)]
+    axes: bool,
     /// Write N views around the target instead of one: OUT's stem with _000 … _{N−1}
     /// before the extension, the azimuth stepped by 360°/N from --azimuth (or the default
     /// view's), every view at one distance.
@@ -430,6 +438,23 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     }
     let load_time = t0.elapsed();
 
+    if args.grid || args.axes {
+        let up = args.up_axis.unwrap_or_default().up();
+        let mut guides = Vec::new();
+        if args.grid {
+            guides.extend(tessera::scene::guides::ground_grid(&scene.draw, up));
+        }
+        if args.axes {
+            let b = scene.draw.bounds();
+            let length = if b.is_empty() {
+                1.0
+            } else {
+                (b.max - b.min).max_element().max(1e-6)
+            };
+            guides.extend(tessera::scene::guides::axes(length));
+        }
+        scene.draw.lines.extend(guides.iter().copied());
+    }
     // The views: one, or a turntable's (each with the default lights remade for it, when the
     // scene's lights are the default ones).
     let views: Vec<(tessera::scene::PlacedCamera, PathBuf)> = match args.turntable {
@@ -488,6 +513,12 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
     for (k, (camera, output)) in views.into_iter().enumerate() {
         if let Ok(mut c) = CURRENT.lock() {
             *c = Some(output.clone());
+        }
+        // Guides were added after the camera was fitted to the model: take them in too.
+        let mut camera = camera;
+        if args.grid || args.axes {
+            let ends = scene.draw.lines.iter().flat_map(|&(a, b, _)| [a, b]);
+            tessera::scene::guides::fit_depth_range(&mut camera, ends);
         }
         if args.turntable.is_some() && scene.default_lights {
             scene.draw.lights = tessera::io::scene::default_lights(&camera);

@@ -299,3 +299,45 @@ fn aovs_and_transparency_are_written_beside_or_inside_the_image() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!d.join("bad.png").exists() && !d.join("bad.jpg").exists());
 }
+
+#[test]
+fn grid_and_axes_are_drawn_with_the_model() {
+    let d = scratch("grid");
+    let f = d.join("s.toml");
+    std::fs::write(
+        &f,
+        "[render]\nwidth = 80\nheight = 60\nbackground = [0, 0, 0]\n\
+         [camera]\neye = [0, 3, 6]\ntarget = [0, 0, 0]\n\
+         [[object]]\nshape = \"sphere\"\nradius = 1\n",
+    )
+    .unwrap();
+    let lit = |name: &str, extra: &[&str]| {
+        let out = d.join(name);
+        let o = render_to(&f, &out, &[&["-q"], extra].concat());
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let img = image::open(&out).unwrap().to_rgb8();
+        // Pixels that are not the black background.
+        img.pixels().filter(|p| p.0 != [0, 0, 0]).count()
+    };
+    let (plain, grid) = (lit("plain.png", &[]), lit("grid.png", &["--grid"]));
+    assert!(grid > plain + 200, "{plain} {grid}");
+    // The axes: a red line along +X from the origin, right of the centre.
+    let out = d.join("axes.png");
+    assert!(render_to(
+        &f,
+        &out,
+        &["-q", "--axes", "--azimuth", "0", "--elevation", "0"]
+    )
+    .status
+    .success());
+    let img = image::open(&out).unwrap().to_rgb8();
+    let red = img
+        .enumerate_pixels()
+        .filter(|(_, _, p)| p[0] > 150 && p[1] < 80 && p[2] < 80)
+        .count();
+    assert!(red > 5, "{red}");
+    // The ray tracer draws no lines, and says so.
+    let o = render_to(&f, &d.join("rt.png"), &["--grid", "--backend", "raytrace"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("rasterizer"), "{}", stderr(&o));
+}

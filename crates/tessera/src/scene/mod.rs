@@ -4,6 +4,7 @@
 
 pub mod camera;
 pub mod finite;
+pub mod guides;
 pub mod light;
 pub mod material;
 
