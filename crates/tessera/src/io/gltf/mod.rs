@@ -560,4 +560,31 @@ mod tests {
             .to_string();
         assert!(e.contains("buffer 0") && e.contains("missing.bin"), "{e}");
     }
+
+    #[test]
+    fn metallic_roughness_materials_are_pbr_with_their_emissive_strength() {
+        let json = HAND_MADE
+            .replace(
+                r#""materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.6, 1]}, "extensions": {"KHR_materials_unlit": {}}}],"#,
+                r#""materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.6, 1], "metallicFactor": 0.25, "roughnessFactor": 0.5}, "emissiveFactor": [1, 0.5, 0], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4}}}],"#,
+            )
+            .replace(
+                r#""extensionsUsed": ["KHR_lights_punctual", "KHR_materials_unlit"],"#,
+                r#""extensionsUsed": ["KHR_lights_punctual", "KHR_materials_emissive_strength"],"#,
+            );
+        let l = load_str(&json, "pbr").unwrap();
+        assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+        let dl = l.scene.flatten().unwrap();
+        let m = &dl.instances[0].material;
+        assert_eq!(m.model, ShadingModel::Pbr);
+        // glTF's base colour, unscaled, and its factors.
+        assert!((m.base_color - Vec4::new(0.2, 0.4, 0.6, 1.0)).length() < 1e-6);
+        let mr = m.metallic_roughness.as_ref().unwrap();
+        assert_eq!((mr.metallic, mr.roughness), (0.25, 0.5));
+        assert!(
+            (m.emission - Vec3::new(4.0, 2.0, 0.0)).length() < 1e-6,
+            "{}",
+            m.emission
+        );
+    }
 }
