@@ -212,7 +212,8 @@ fn shade_pbr<S: ShadowQuery, R: EnvironmentQuery>(
     let shadows = lighting.shadows;
     let lights = lighting.lights.iter().enumerate().map(|(k, light)| {
         let (l, c) = light.at(p);
-        if c != Color::ZERO && shadows.casts_shadows(k) {
+        // (Lights below the surface add nothing: no shadow lookup for them.)
+        if c != Color::ZERO && n.dot(l) > 0.0 && shadows.casts_shadows(k) {
             (l, c * shadows.visibility(k, p, g, l))
         } else {
             (l, c)
