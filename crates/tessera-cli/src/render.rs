@@ -123,6 +123,9 @@ pub(crate) struct RenderArgs {
     /// id.instance, id.material, A); beside a PNG or JPEG, files STEM.depth.exr, ….
     #[arg(long, value_name = "LIST", value_parser = args::aovs)]
     aov: Option<args::AovList>,
+    /// JPEG quality, 1 (smallest file) to 100 (best) [default: 92].
+    #[arg(long, value_name = "Q", value_parser = clap::value_parser!(u8).range(1..=100))]
+    quality: Option<u8>,
     /// Alpha where no surface is: a PNG with an alpha channel (0 where nothing is drawn, the
     /// pixel's coverage at edges) or an EXR with A; the background is not drawn.
     #[arg(long)]
@@ -509,6 +512,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
             scene.draw.environment = Some(std::sync::Arc::new(e));
         }
     }
+    let quality = args.quality.unwrap_or(tessera::output::JPEG_QUALITY);
     let count = views.len();
     for (k, (camera, output)) in views.into_iter().enumerate() {
         if let Ok(mut c) = CURRENT.lock() {
@@ -550,6 +554,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
                 bar.finish_and_clear();
             }
             write_with_aovs(
+                quality,
                 &frame,
                 &image,
                 &aovs,
@@ -573,7 +578,8 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
             if k + 1 == count {
                 bar.finish_and_clear();
             }
-            tessera::output::write_rgb8_with(&f8, &output, ctx.clobber).context("cannot write")?;
+            tessera::output::write_rgb8_quality(&f8, &output, ctx.clobber, quality)
+                .context("cannot write")?;
             stats
         } else {
             let (frame, stats) =
@@ -581,8 +587,14 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
             if k + 1 == count {
                 bar.finish_and_clear();
             }
-            tessera::output::write_frame_with(&frame, &output, scene.color_space, ctx.clobber)
-                .context("cannot write")?;
+            tessera::output::write_frame_quality(
+                &frame,
+                &output,
+                scene.color_space,
+                ctx.clobber,
+                quality,
+            )
+            .context("cannot write")?;
             stats
         };
         if let Ok(mut c) = CURRENT.lock() {

@@ -11,6 +11,7 @@ use tessera::raytrace::aov::{Aov, AovImage};
 /// `transparent`) and one EXR per AOV beside it, `STEM.NAME.exr`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn write_with_aovs(
+    quality: u8,
     frame: &Frame,
     image: &AovImage,
     aovs: &[Aov],
@@ -55,7 +56,7 @@ pub(crate) fn write_with_aovs(
             tessera::output::write_rgba8_with(frame, alpha, output, cs, ctx.clobber)
                 .context("cannot write")?;
         } else {
-            tessera::output::write_frame_with(frame, output, cs, ctx.clobber)
+            tessera::output::write_frame_quality(frame, output, cs, ctx.clobber, quality)
                 .context("cannot write")?;
         }
         for &aov in aovs {

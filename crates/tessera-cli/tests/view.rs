@@ -341,3 +341,38 @@ fn grid_and_axes_are_drawn_with_the_model() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("rasterizer"), "{}", stderr(&o));
 }
+
+#[test]
+fn jpeg_quality_trades_size_for_fidelity() {
+    let d = scratch("quality");
+    let size = |q: &str| {
+        let out = d.join(format!("q{q}.jpg"));
+        // The built-in demo scene.
+        let o = tessera(&[
+            "render",
+            "-q",
+            "--width",
+            "160",
+            "--height",
+            "90",
+            "--quality",
+            q,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{q}: {}", stderr(&o));
+        std::fs::metadata(&out).unwrap().len()
+    };
+    let (low, high) = (size("10"), size("100"));
+    assert!(low * 2 < high, "{low} {high}");
+    for bad in ["0", "101"] {
+        let o = tessera(&[
+            "render",
+            "--quality",
+            bad,
+            "-o",
+            d.join("x.jpg").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+    }
+}

@@ -134,6 +134,16 @@ pub struct Rgb8Frame {
 /// Writes an 8-bit image to `path` as PNG or JPEG (by extension), atomically, with the given
 /// policy for an existing file (an `.exr` name is refused: it needs the float frame).
 pub fn write_rgb8_with(frame: &Rgb8Frame, path: &Path, clobber: Clobber) -> Result<()> {
+    write_rgb8_quality(frame, path, clobber, JPEG_QUALITY)
+}
+
+/// [`write_rgb8_with`] with the JPEG quality, 1 (smallest) to 100 (best); PNG ignores it.
+pub fn write_rgb8_quality(
+    frame: &Rgb8Frame,
+    path: &Path,
+    clobber: Clobber,
+    quality: u8,
+) -> Result<()> {
     let format = Format::from_path(path)?;
     if !format.is_8bit() {
         return Err(Error::Parameter(format!(
@@ -142,7 +152,15 @@ pub fn write_rgb8_with(frame: &Rgb8Frame, path: &Path, clobber: Clobber) -> Resu
         )));
     }
     write_file(path, clobber, |tmp| {
-        encode_8bit(&frame.rgb, frame.width, frame.height, format, tmp, path)
+        encode_8bit(
+            &frame.rgb,
+            frame.width,
+            frame.height,
+            format,
+            quality,
+            tmp,
+            path,
+        )
     })
 }
 
@@ -152,6 +170,7 @@ fn encode_8bit(
     width: u32,
     height: u32,
     format: Format,
+    quality: u8,
     tmp: &Path,
     path: &Path,
 ) -> Result<()> {
@@ -160,7 +179,7 @@ fn encode_8bit(
         Format::Jpeg => {
             let file = std::fs::File::create(tmp).map_err(|e| Error::io(path, e))?;
             let mut out = std::io::BufWriter::new(file);
-            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, JPEG_QUALITY)
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, quality.clamp(1, 100))
                 .encode(rgb, width, height, image::ExtendedColorType::Rgb8)
                 .map_err(err)?;
             use std::io::Write;
@@ -201,11 +220,22 @@ pub fn write_frame_with(
     cs: ColorSpace,
     clobber: Clobber,
 ) -> Result<()> {
+    write_frame_quality(frame, path, cs, clobber, JPEG_QUALITY)
+}
+
+/// [`write_frame_with`] with the JPEG quality, 1 to 100 (PNG and EXR ignore it).
+pub fn write_frame_quality(
+    frame: &Frame,
+    path: &Path,
+    cs: ColorSpace,
+    clobber: Clobber,
+    quality: u8,
+) -> Result<()> {
     let format = Format::from_path(path)?;
     write_file(path, clobber, |tmp| match format {
         Format::Png | Format::Jpeg => {
             let buf = to_rgb8(frame, cs);
-            encode_8bit(&buf, frame.width, frame.height, format, tmp, path)
+            encode_8bit(&buf, frame.width, frame.height, format, quality, tmp, path)
         }
         Format::Exr => {
             use exr::prelude::{Encoding, Image, LineOrder, SpecificChannels, Vec2, WritableImage};

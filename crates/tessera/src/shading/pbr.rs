@@ -246,7 +246,7 @@ impl SplitSum {
     }
 }
 
-/// The split-sum tables, built on first use (about 15 ms of one core).
+/// The split-sum tables, built on first use (about 20 ms of one core).
 pub fn split_sum() -> &'static SplitSum {
     static T: OnceLock<SplitSum> = OnceLock::new();
     T.get_or_init(SplitSum::build)
