@@ -99,32 +99,36 @@ fn pbr_is_a_shading_model_with_checked_parameters() {
     assert!(!d.join("bad.png").exists());
 }
 
+/// Two unlit spheres of radius 0.5: red at +X and `other` (an RGB triple) at −X.
+fn two_spheres(other: &str) -> String {
+    format!(
+        "[render]\nwidth = 64\nheight = 48\n\
+         [[material]]\nname = \"r\"\nmodel = \"unlit\"\nbase_color = [1, 0, 0]\n\
+         [[material]]\nname = \"o\"\nmodel = \"unlit\"\nbase_color = {other}\n\
+         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [2, 0, 0]\nmaterial = \"r\"\n\
+         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [-2, 0, 0]\nmaterial = \"o\"\n"
+    )
+}
+
+/// The mean x (in [0, 1] of the width) of the pure red pixels of a PNG, or None.
+fn red_x(png: &Path) -> Option<f32> {
+    let img = image::open(png).unwrap().to_rgb8();
+    let (mut sum, mut n) = (0.0f32, 0u32);
+    for (x, _, p) in img.enumerate_pixels() {
+        if p[0] > 200 && p[1] < 50 && p[2] < 50 {
+            sum += x as f32 / img.width() as f32;
+            n += 1;
+        }
+    }
+    (n > 0).then(|| sum / n as f32)
+}
+
 #[test]
 fn camera_options_place_the_view() {
     let d = scratch("camera");
     let f = d.join("s.toml");
     // A red sphere at +X and a blue one at −X, seen from the front by default.
-    std::fs::write(
-        &f,
-        "[render]\nwidth = 64\nheight = 48\n\
-         [[material]]\nname = \"r\"\nmodel = \"unlit\"\nbase_color = [1, 0, 0]\n\
-         [[material]]\nname = \"b\"\nmodel = \"unlit\"\nbase_color = [0, 0, 1]\n\
-         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [2, 0, 0]\nmaterial = \"r\"\n\
-         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [-2, 0, 0]\nmaterial = \"b\"\n",
-    )
-    .unwrap();
-    // The mean x of the red pixels, in [0, 1], or None.
-    let red_x = |png: &Path| -> Option<f32> {
-        let img = image::open(png).unwrap().to_rgb8();
-        let (mut sum, mut n) = (0.0f32, 0u32);
-        for (x, _, p) in img.enumerate_pixels() {
-            if p[0] > 200 && p[2] < 50 {
-                sum += x as f32 / img.width() as f32;
-                n += 1;
-            }
-        }
-        (n > 0).then(|| sum / n as f32)
-    };
+    std::fs::write(&f, two_spheres("[0, 0, 1]")).unwrap();
     let run = |name: &str, extra: &[&str]| {
         let out = d.join(name);
         let o = render_to(&f, &out, &[&["-q"], extra].concat());
@@ -181,15 +185,7 @@ fn turntable_writes_numbered_views_around_the_target() {
     let d = scratch("turntable");
     let f = d.join("s.toml");
     // A red sphere at +X: seen from azimuth 0, 90, 180, 270 it is right, centre, left, centre.
-    std::fs::write(
-        &f,
-        "[render]\nwidth = 64\nheight = 48\n\
-         [[material]]\nname = \"r\"\nmodel = \"unlit\"\nbase_color = [1, 0, 0]\n\
-         [[material]]\nname = \"g\"\nmodel = \"unlit\"\nbase_color = [0, 1, 0]\n\
-         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [2, 0, 0]\nmaterial = \"r\"\n\
-         [[object]]\nshape = \"sphere\"\nradius = 0.5\ntranslate = [-2, 0, 0]\nmaterial = \"g\"\n",
-    )
-    .unwrap();
+    std::fs::write(&f, two_spheres("[0, 1, 0]")).unwrap();
     let o = render_to(
         &f,
         &d.join("t.png"),
@@ -210,27 +206,19 @@ fn turntable_writes_numbered_views_around_the_target() {
         files_in(&d),
         vec!["s.toml", "t_000.png", "t_001.png", "t_002.png", "t_003.png"]
     );
-    let red_x = |k: usize| {
-        let img = image::open(d.join(format!("t_{k:03}.png")))
-            .unwrap()
-            .to_rgb8();
-        let (mut sum, mut n) = (0.0f32, 0u32);
-        for (x, _, p) in img.enumerate_pixels() {
-            if p[0] > 200 && p[1] < 50 && p[2] < 50 {
-                sum += x as f32 / img.width() as f32;
-                n += 1;
-            }
-        }
+    let view = |k: usize| {
+        let png = d.join(format!("t_{k:03}.png"));
         // The corner is the background given.
+        let img = image::open(&png).unwrap().to_rgb8();
         assert_eq!(img.get_pixel(0, 0).0, [0, 0, 255]);
-        (n > 0).then(|| sum / n as f32)
+        red_x(&png)
     };
-    assert!(red_x(0).unwrap() > 0.6);
+    assert!(view(0).unwrap() > 0.6);
     // From +X the red sphere is in front of the green one, at the centre.
-    assert!((red_x(1).unwrap() - 0.5).abs() < 0.05);
-    assert!(red_x(2).unwrap() < 0.4);
+    assert!((view(1).unwrap() - 0.5).abs() < 0.05);
+    assert!(view(2).unwrap() < 0.4);
     // From −X the green one hides it.
-    assert_eq!(red_x(3), None);
+    assert_eq!(view(3), None);
     for bad in [&["--turntable", "0"][..], &["--background", "2,0,0"]] {
         let o = render_to(&f, &d.join("bad.png"), bad);
         assert_eq!(o.status.code(), Some(2), "{bad:?}");

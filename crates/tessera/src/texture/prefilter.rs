@@ -11,7 +11,7 @@
 //! singular point, where a latitude–longitude map's u is undefined at its poles (a footprint
 //! there is unbounded, which is what once showed as sparkles around the zenith's reflection).
 
-use super::cubemap::{face_coords, Face};
+use super::cubemap::{face_coords, Face, FACES};
 use super::{CubeMap, DownsampleFilter, Filter, Sampler, Texture, Wrap};
 use crate::math::{Color, Vec3, Vec4};
 use rayon::prelude::*;
@@ -46,15 +46,6 @@ pub fn face_direction(face: Face, s: f32, t: f32) -> Vec3 {
     };
     d.normalize()
 }
-
-const FACES: [Face; 6] = [
-    Face::PosX,
-    Face::NegX,
-    Face::PosY,
-    Face::NegY,
-    Face::PosZ,
-    Face::NegZ,
-];
 
 /// A cube of face size n whose texel in direction d holds f(d, texel solid angle), texels in
 /// our storage order (row 0 at the bottom: t = 1 − v).
