@@ -9,7 +9,7 @@
 //! covers the solid angle 1/(N·pdf) the sample stands for, so that 32 samples give a smooth
 //! result. The samples read a cubemap resampled from the environment first: a cube face has no
 //! singular point, where a latitude–longitude map's u is undefined at its poles (a footprint
-//! there is unbounded, which is what once showed as sparkles around the zenith's reflection).
+//! there is unbounded, and a glossy reflection of the zenith read through one sparkles).
 
 use super::cubemap::{face_coords, Face, FACES};
 use super::{CubeMap, DownsampleFilter, Filter, Sampler, Texture, Wrap};
