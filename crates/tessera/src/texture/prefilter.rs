@@ -6,7 +6,7 @@
 //!
 //! The convolution is computed once per environment by filtered importance sampling (Křivánek
 //! and Colbert 2008): directions drawn from the lobe, each read from a mipmap level whose texel
-//! covers the solid angle 1/(N·pdf) the sample stands for, so that 32 samples give a smooth
+//! covers the solid angle 1/(N·pdf) the sample stands for, so that a few dozen samples give a smooth
 //! result. The samples read a cubemap resampled from the environment first: a cube face has no
 //! singular point, where a latitude–longitude map's u is undefined at its poles (a footprint
 //! there is unbounded, and a glossy reflection of the zenith read through one sparkles).
