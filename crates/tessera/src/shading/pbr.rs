@@ -169,25 +169,35 @@ fn hammersley(i: u32, n: u32) -> (f32, f32) {
 
 impl SplitSum {
     fn build() -> SplitSum {
+        use rayon::prelude::*;
         let n = TABLE;
-        let mut a = vec![0.0; n * n];
-        let mut b = vec![0.0; n * n];
-        let mut w = vec![0.0; n];
-        for i in 0..n {
+        let view = |i: usize| {
             let n_v = ((i as f32 + 0.5) / n as f32).max(1e-4);
-            let v = Vec3::new((1.0 - n_v * n_v).max(0.0).sqrt(), 0.0, n_v);
-            // Diffuse: l cosine-distributed, so the estimator of ∫ x cos/π is the mean of x.
-            let mut sw = 0.0f64;
-            for k in 0..SAMPLES {
-                let (u1, u2) = hammersley(k, SAMPLES);
-                let (r, phi) = (u1.sqrt(), 2.0 * PI * u2);
-                let l = Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u1).max(0.0).sqrt());
-                if let Some(h) = (l + v).try_normalize() {
-                    sw += f64::from((1.0 - v.dot(h)).clamp(0.0, 1.0).powi(5));
+            (n_v, Vec3::new((1.0 - n_v * n_v).max(0.0).sqrt(), 0.0, n_v))
+        };
+        // Diffuse: l cosine-distributed, so the estimator of ∫ x cos/π is the mean of x.
+        let w = (0..n)
+            .map(|i| {
+                let (_, v) = view(i);
+                let mut sw = 0.0f64;
+                for k in 0..SAMPLES {
+                    let (u1, u2) = hammersley(k, SAMPLES);
+                    let (r, phi) = (u1.sqrt(), 2.0 * PI * u2);
+                    let l = Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u1).max(0.0).sqrt());
+                    if let Some(h) = (l + v).try_normalize() {
+                        sw += f64::from((1.0 - v.dot(h)).clamp(0.0, 1.0).powi(5));
+                    }
                 }
-            }
-            w[i] = (sw / f64::from(SAMPLES)) as f32;
-            for j in 0..n {
+                (sw / f64::from(SAMPLES)) as f32
+            })
+            .collect();
+        // Specular, each cell [roughness j][n·v i] on its own (in parallel: the same numbers
+        // for any number of threads).
+        let ab: Vec<(f32, f32)> = (0..n * n)
+            .into_par_iter()
+            .map(|cell| {
+                let (i, j) = (cell % n, cell / n);
+                let (n_v, v) = view(i);
                 let rough = (j as f32 + 0.5) / n as f32;
                 let alpha = (rough * rough).max(MIN_ALPHA);
                 let (mut sa, mut sb) = (0.0f64, 0.0f64);
@@ -211,10 +221,13 @@ impl SplitSum {
                     sa += f64::from(g * (1.0 - fw));
                     sb += f64::from(g * fw);
                 }
-                a[j * n + i] = (sa / f64::from(samples)) as f32;
-                b[j * n + i] = (sb / f64::from(samples)) as f32;
-            }
-        }
+                (
+                    (sa / f64::from(samples)) as f32,
+                    (sb / f64::from(samples)) as f32,
+                )
+            })
+            .collect();
+        let (a, b) = ab.into_iter().unzip();
         SplitSum { a, b, w, n }
     }
 
@@ -246,7 +259,7 @@ impl SplitSum {
     }
 }
 
-/// The split-sum tables, built on first use (about 20 ms of one core).
+/// The split-sum tables, built on first use, their cells in parallel (about 9 ms on two cores).
 pub fn split_sum() -> &'static SplitSum {
     static T: OnceLock<SplitSum> = OnceLock::new();
     T.get_or_init(SplitSum::build)
