@@ -13,6 +13,18 @@ use tessera::texture::{
     test_image, DownsampleFilter, EnvImage, Environment, MipMap, Sampler, Wrap,
 };
 
+/// The frame a scene file's text renders.
+fn render_text(text: &str) -> tessera::output::Frame {
+    let d = parse_scene(
+        text,
+        Path::new("t.toml"),
+        Path::new("."),
+        &Limits::default(),
+    )
+    .unwrap();
+    render(&d.draw, &d.camera, &d.settings, None).unwrap().0
+}
+
 /// E(n) = ∫ L(ω) max(0, n·ω) dω by stratified sampling: one jittered direction in each cell
 /// of a `w`×`h` grid in (φ, cos θ) (equal-area cells, so each weighs 4π/(w h)).
 fn brute_force_irradiance(env: &Environment, n: Vec3, w: u32, h: u32) -> Vec3 {
@@ -188,14 +200,7 @@ fn cube_environment_background_follows_the_gl_faces() {
             "[render]\nwidth = 9\nheight = 9\ndefault_lights = false\n[camera]\neye = [0, 0, 0]\ntarget = [{}, {}, {}]\nup = [{}, {}, {}]\nyfov_deg = 10\n[environment]\nimage = {{ builtin = \"test-cube\" }}\nmirror_x = false\n",
             dir[0], dir[1], dir[2], up[0], up[1], up[2]
         );
-        let d = parse_scene(
-            &text,
-            Path::new("t.toml"),
-            Path::new("."),
-            &Limits::default(),
-        )
-        .unwrap();
-        let (f, _) = render(&d.draw, &d.camera, &d.settings, None).unwrap();
+        let f = render_text(&text);
         // Average the view: the face's numbers are white, its background tinted.
         let mean = f.pixels.iter().copied().sum::<Vec3>() / f.pixels.len() as f32;
         assert!(tint(mean), "looking along {dir:?}: {mean}");
@@ -243,14 +248,7 @@ fn cube_skyboxes_read_the_right_way_round() {
             look[2],
             faces.join(", ")
         );
-        let d = parse_scene(
-            &text,
-            Path::new("t.toml"),
-            Path::new("."),
-            &Limits::default(),
-        )
-        .unwrap();
-        let (f, _) = render(&d.draw, &d.camera, &d.settings, None).unwrap();
+        let f = render_text(&text);
         // The face seen: the tint at the view's centre.
         let c = f.pixel(20, 20);
         let want = tints[face].map(|v| tessera::math::srgb_to_linear(f32::from(v) / 255.0));

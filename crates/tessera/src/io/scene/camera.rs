@@ -156,6 +156,19 @@ impl UpAxis {
         }
     }
 
+    /// The automatic camera's direction from the target toward the eye: in front, to the
+    /// right and above.
+    fn default_view(self) -> Vec3 {
+        let (u, f) = (self.up(), self.front());
+        (0.55 * u.cross(f) + 0.45 * u + f).normalize()
+    }
+
+    /// That direction's azimuth and elevation, in radians.
+    fn default_angles(self) -> (f32, f32) {
+        let (u, f, d) = (self.up(), self.front(), self.default_view());
+        (d.dot(u.cross(f)).atan2(d.dot(f)), d.dot(u).asin())
+    }
+
     /// The unit vector from the target toward a viewer in front of it, perpendicular to up:
     /// +Z for a Y-up or X-up world (glTF's front), −Y for a Z-up one (Blender's front view).
     pub fn front(self) -> Vec3 {
@@ -225,14 +238,9 @@ pub fn turntable(
         return Err("a turntable orbits the target: give --azimuth, not --eye".into());
     }
     let axis = controls.up_axis.unwrap_or_default();
-    let (u, f) = (axis.up(), axis.front());
-    let d0 = (0.55 * u.cross(f) + 0.45 * u + f).normalize();
-    let az0 = controls
-        .azimuth_deg
-        .unwrap_or_else(|| d0.dot(u.cross(f)).atan2(d0.dot(f)).to_degrees());
-    let el = controls
-        .elevation_deg
-        .unwrap_or_else(|| d0.dot(u).asin().to_degrees());
+    let (az_default, el_default) = axis.default_angles();
+    let az0 = controls.azimuth_deg.unwrap_or(az_default.to_degrees());
+    let el = controls.elevation_deg.unwrap_or(el_default.to_degrees());
     let view = |k: u32, distance: Option<f32>| {
         let c = CameraControls {
             azimuth_deg: Some(az0 + 360.0 * k as f32 / n.max(1) as f32),
@@ -339,18 +347,12 @@ pub fn frame_camera(
         None => {
             let (u, f) = (axis.up(), axis.front());
             let r = u.cross(f);
-            let d0 = (0.55 * r + 0.45 * u + f).normalize();
             if c.azimuth_deg.is_none() && c.elevation_deg.is_none() {
-                d0
+                axis.default_view()
             } else {
-                let az = c
-                    .azimuth_deg
-                    .map(f32::to_radians)
-                    .unwrap_or_else(|| d0.dot(r).atan2(d0.dot(f)));
-                let el = c
-                    .elevation_deg
-                    .map(f32::to_radians)
-                    .unwrap_or_else(|| d0.dot(u).asin());
+                let (az_default, el_default) = axis.default_angles();
+                let az = c.azimuth_deg.map_or(az_default, f32::to_radians);
+                let el = c.elevation_deg.map_or(el_default, f32::to_radians);
                 if !(az.is_finite() && el.is_finite()) {
                     return Err("the azimuth and elevation must be finite".into());
                 }
