@@ -32,6 +32,7 @@ mod check;
 mod figure;
 mod render;
 mod render_out;
+mod scene_args;
 mod uv_layout;
 
 use bench::{bench, BenchArgs};
