@@ -34,12 +34,14 @@ mod render;
 mod render_out;
 mod scene_args;
 mod uv_layout;
+mod view;
 
 use bench::{bench, BenchArgs};
 use check::{check, repair, CheckArgs, RepairArgs};
 use figure::{figure, FigureArgs};
 use render::{render, RenderArgs};
 use uv_layout::{uv_layout, UvLayoutArgs};
+use view::{view, ViewArgs};
 
 #[derive(Parser)]
 #[command(
@@ -134,6 +136,12 @@ enum Command {
     /// Render a scene file or a model to an image (with no input: the built-in demo scene).
     #[command(allow_negative_numbers = true)]
     Render(Box<RenderArgs>),
+    /// Show a scene file or a model (with no input: the built-in demo) in a window: drag to
+    /// turn, right-drag to pan, wheel to zoom, keys for the settings (h lists them), p to
+    /// save a PNG. While the camera rests the picture is refined to --spp samples [default:
+    /// 16].
+    #[command(allow_negative_numbers = true)]
+    View(Box<ViewArgs>),
     /// Reproduce one of the text's figures and measure it.
     #[command(allow_negative_numbers = true)]
     Figure(FigureArgs),
@@ -207,6 +215,7 @@ fn main() -> ExitCode {
         Command::Render(args) => g
             .check_output(Some(&args.output))
             .and_then(|()| render(*args, &ctx)),
+        Command::View(args) => view(*args, &ctx),
         Command::Figure(args) => figure(args, &ctx),
         Command::UvLayout(args) => g
             .check_output(Some(&args.output))

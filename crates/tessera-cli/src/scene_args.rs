@@ -198,33 +198,16 @@ fn parse_spp(s: &str) -> Result<u32, String> {
 
 pub(crate) fn load(args: &SceneArgs, limits: &Limits) -> Result<SceneDescription> {
     let Some(input) = &args.input else {
-        return Ok(tessera::demo::demo_scene()?);
+        let mut scene = tessera::demo::demo_scene()?;
+        place_camera(&mut scene, args, "the demo")?;
+        return Ok(scene);
     };
     let is_toml = input
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_toml {
         let mut scene = load_scene_file(input, limits)?;
-        // Camera options replace the scene's camera (framed as for a model) or, a field of
-        // view alone, change it; the scene's lights stay as they are.
-        let controls = camera_controls(args);
-        if args.camera.is_some() || controls.places() || controls.yfov_deg.is_some() {
-            let mut s = scene.settings.clone();
-            apply_size(&mut s, args, scene.camera.camera.aspect());
-            let aspect = s.width as f32 / s.height as f32;
-            let choice = CameraChoice {
-                auto: true,
-                index: args.camera,
-                controls,
-            };
-            let picked = if args.camera.is_some() || controls.places() {
-                pick_camera(&scene.draw, aspect, &choice)
-            } else {
-                controls.with_fov(scene.camera.clone())
-            };
-            scene.camera =
-                picked.map_err(|e| anyhow::anyhow!("{}: camera: {e}", input.display()))?;
-        }
+        place_camera(&mut scene, args, &input.display().to_string())?;
         Ok(scene)
     } else if tessera::io::is_model_file(input) {
         let mut s = tessera::render::RenderSettings::default();
@@ -252,6 +235,30 @@ pub(crate) fn load(args: &SceneArgs, limits: &Limits) -> Result<SceneDescription
             tessera::io::MODEL_EXTENSIONS.join(", ")
         )
     }
+}
+
+/// Camera options on a scene that has its camera (a scene file, the demo) replace it
+/// (framed as for a model) or, a field of view alone, change it; the scene's lights stay as
+/// they are.
+fn place_camera(scene: &mut SceneDescription, args: &SceneArgs, name: &str) -> Result<()> {
+    let controls = camera_controls(args);
+    if args.camera.is_some() || controls.places() || controls.yfov_deg.is_some() {
+        let mut s = scene.settings.clone();
+        apply_size(&mut s, args, scene.camera.camera.aspect());
+        let aspect = s.width as f32 / s.height as f32;
+        let choice = CameraChoice {
+            auto: true,
+            index: args.camera,
+            controls,
+        };
+        let picked = if args.camera.is_some() || controls.places() {
+            pick_camera(&scene.draw, aspect, &choice)
+        } else {
+            controls.with_fov(scene.camera.clone())
+        };
+        scene.camera = picked.map_err(|e| anyhow::anyhow!("{name}: camera: {e}"))?;
+    }
+    Ok(())
 }
 
 /// The camera options as the library's controls.
@@ -400,22 +407,36 @@ pub(crate) fn prepare(args: &SceneArgs, ctx: &Ctx, quiet: bool) -> Result<SceneD
             eprintln!("warning: {w}");
         }
     }
-    if args.grid || args.axes {
-        let up = args.up_axis.unwrap_or_default().up();
-        let mut guides = Vec::new();
-        if args.grid {
-            guides.extend(tessera::scene::guides::ground_grid(&scene.draw, up));
-        }
-        if args.axes {
-            let b = scene.draw.bounds();
-            let length = if b.is_empty() {
-                1.0
-            } else {
-                (b.max - b.min).max_element().max(1e-6)
-            };
-            guides.extend(tessera::scene::guides::axes(length));
-        }
-        scene.draw.lines.extend(guides.iter().copied());
-    }
+    let guides = guides(
+        &scene.draw,
+        args.up_axis.unwrap_or_default(),
+        args.grid,
+        args.axes,
+    );
+    scene.draw.lines.extend(guides);
     Ok(scene)
+}
+
+/// The guide lines asked for: a ground grid under what is drawn (across the up axis) and the
+/// world's axes as long as the scene is wide.
+pub(crate) fn guides(
+    draw: &tessera::scene::DrawList,
+    up_axis: UpAxis,
+    grid: bool,
+    axes: bool,
+) -> Vec<(Vec3, Vec3, tessera::math::Color)> {
+    let mut guides = Vec::new();
+    if grid {
+        guides.extend(tessera::scene::guides::ground_grid(draw, up_axis.up()));
+    }
+    if axes {
+        let b = draw.bounds();
+        let length = if b.is_empty() {
+            1.0
+        } else {
+            (b.max - b.min).max_element().max(1e-6)
+        };
+        guides.extend(tessera::scene::guides::axes(length));
+    }
+    guides
 }
