@@ -281,6 +281,7 @@ pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
                         scene = s;
                         look.has_own_env = scene.draw.environment.is_some();
                         look_changed = true;
+                        eprintln!("reloaded {name}");
                         note = Some((format!("reloaded {name}"), WHITE, Some(Instant::now())));
                     }
                     Err(e) => {
