@@ -1,9 +1,9 @@
 //! `tessera render`: a scene file or a model (or the built-in demo) to an image.
 
 use crate::render_out::{numbered, write_with_aovs};
-use crate::scene_args::{camera_controls, prepare, SceneArgs};
+use crate::scene_args::{merged_controls, prepare, SceneArgs};
 use crate::{args, display, Ctx};
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -57,19 +57,40 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         .exit();
     }
     let t0 = Instant::now();
-    let mut scene = prepare(&args.scene, ctx, args.quiet)?;
+    let mut scene = prepare(&args.scene, ctx, args.quiet, true)?;
     let load_time = t0.elapsed();
+    // The file's output keys, under the command line's options.
+    let want = &scene.output;
+    let transparent = args.transparent || want.transparent;
+    if transparent && format == tessera::output::Format::Jpeg {
+        bail!(
+            "{}: render.transparent needs a PNG or EXR output: JPEG has no alpha channel",
+            display(
+                args.scene
+                    .input
+                    .as_deref()
+                    .unwrap_or(std::path::Path::new("scene"))
+            )
+        );
+    }
+    let turntable = args.turntable.or(want.turntable);
+    let aovs: Vec<Aov> = args.aov.clone().map_or_else(|| want.aovs.clone(), |l| l.0);
+    let quality = args
+        .quality
+        .or(want.quality)
+        .unwrap_or(tessera::output::JPEG_QUALITY);
+    let guided = want.grid || want.axes;
 
     // The views: one, or a turntable's (each with the default lights remade for it, when the
     // scene's lights are the default ones).
-    let views: Vec<(tessera::scene::PlacedCamera, PathBuf)> = match args.turntable {
+    let views: Vec<(tessera::scene::PlacedCamera, PathBuf)> = match turntable {
         None => vec![(scene.camera.clone(), args.output.clone())],
         Some(n) => {
             let aspect = scene.settings.width as f32 / scene.settings.height as f32;
             let cams = tessera::io::scene::turntable(
                 &scene.draw,
                 aspect,
-                &camera_controls(&args.scene),
+                &merged_controls(&scene.controls, &args.scene),
                 n,
             )
             .map_err(|e| anyhow::anyhow!("--turntable: {e}"))?;
@@ -108,8 +129,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         // Only the first render of a process can install it (the CLI renders once).
         let _ = ctrlc::set_handler(handler);
     }
-    let aovs: Vec<Aov> = args.aov.clone().map(|l| l.0).unwrap_or_default();
-    if args.transparent {
+    if transparent {
         // Rendered over black, so that a pixel holds coverage × colour (see write_rgba8_with).
         scene.settings.background = Vec3::ZERO;
         if let Some(env) = &scene.draw.environment {
@@ -118,7 +138,6 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
             scene.draw.environment = Some(std::sync::Arc::new(e));
         }
     }
-    let quality = args.quality.unwrap_or(tessera::output::JPEG_QUALITY);
     let count = views.len();
     for (k, (camera, output)) in views.into_iter().enumerate() {
         if let Ok(mut c) = CURRENT.lock() {
@@ -126,11 +145,11 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         }
         // Guides were added after the camera was fitted to the model: take them in too.
         let mut camera = camera;
-        if args.scene.grid || args.scene.axes {
+        if guided {
             let ends = scene.draw.lines.iter().flat_map(|&(a, b, _)| [a, b]);
             tessera::scene::guides::fit_depth_range(&mut camera, ends);
         }
-        if args.turntable.is_some() && scene.default_lights {
+        if turntable.is_some() && scene.default_lights {
             scene.draw.lights = tessera::io::scene::default_lights(&camera);
         }
         // Progress in samples' worth (see `tessera::render::render`), so the ETA follows the
@@ -143,11 +162,11 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
         let format = tessera::output::Format::from_path(&output)?;
         // PNG and JPEG get their bytes straight from the tiles; EXR keeps the float frame, and
         // so do alpha and AOVs, which are written beside it.
-        let stats = if args.transparent || !aovs.is_empty() {
+        let stats = if transparent || !aovs.is_empty() {
             let (frame, stats) =
                 tessera::render::render(&scene.draw, &camera, &scene.settings, Some(&progress))?;
             let mut wanted = aovs.clone();
-            if args.transparent && !wanted.contains(&Aov::Coverage) {
+            if transparent && !wanted.contains(&Aov::Coverage) {
                 wanted.push(Aov::Coverage);
             }
             let image = tessera::raytrace::aov::render_aovs(
@@ -164,7 +183,7 @@ pub(crate) fn render(args: RenderArgs, ctx: &Ctx) -> Result<()> {
                 &frame,
                 &image,
                 &aovs,
-                args.transparent,
+                transparent,
                 &output,
                 format,
                 scene.color_space,

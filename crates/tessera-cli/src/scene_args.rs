@@ -261,6 +261,21 @@ fn place_camera(scene: &mut SceneDescription, args: &SceneArgs, name: &str) -> R
     Ok(())
 }
 
+/// The scene's own orbit controls with the command line's on top, field by field.
+pub(crate) fn merged_controls(scene: &CameraControls, args: &SceneArgs) -> CameraControls {
+    let a = camera_controls(args);
+    CameraControls {
+        eye: a.eye.or(scene.eye),
+        target: a.target.or(scene.target),
+        up: a.up.or(scene.up),
+        yfov_deg: a.yfov_deg.or(scene.yfov_deg),
+        azimuth_deg: a.azimuth_deg.or(scene.azimuth_deg),
+        elevation_deg: a.elevation_deg.or(scene.elevation_deg),
+        distance: a.distance.or(scene.distance),
+        up_axis: a.up_axis.or(scene.up_axis),
+    }
+}
+
 /// The camera options as the library's controls.
 pub(crate) fn camera_controls(args: &SceneArgs) -> CameraControls {
     CameraControls {
@@ -292,8 +307,14 @@ fn apply_size(
 }
 
 /// Loads the scene and applies every option to it; warnings are printed unless `quiet`
-/// (and are errors with `--strict`).
-pub(crate) fn prepare(args: &SceneArgs, ctx: &Ctx, quiet: bool) -> Result<SceneDescription> {
+/// (and are errors with `--strict`). The guides (`--grid`, `--axes` or the file's `grid`,
+/// `axes`) are recorded in `output` and, `with_guides`, added to the lines drawn.
+pub(crate) fn prepare(
+    args: &SceneArgs,
+    ctx: &Ctx,
+    quiet: bool,
+    with_guides: bool,
+) -> Result<SceneDescription> {
     let mut limits = ctx.limits;
     if let Some(a) = args.crease_angle {
         limits.crease_angle_deg = a;
@@ -407,13 +428,13 @@ pub(crate) fn prepare(args: &SceneArgs, ctx: &Ctx, quiet: bool) -> Result<SceneD
             eprintln!("warning: {w}");
         }
     }
-    let guides = guides(
-        &scene.draw,
-        args.up_axis.unwrap_or_default(),
-        args.grid,
-        args.axes,
-    );
-    scene.draw.lines.extend(guides);
+    scene.output.grid |= args.grid;
+    scene.output.axes |= args.axes;
+    if with_guides {
+        let up = args.up_axis.or(scene.controls.up_axis).unwrap_or_default();
+        let guides = guides(&scene.draw, up, scene.output.grid, scene.output.axes);
+        scene.draw.lines.extend(guides);
+    }
     Ok(scene)
 }
 

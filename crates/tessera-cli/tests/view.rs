@@ -364,3 +364,125 @@ fn jpeg_quality_trades_size_for_fidelity() {
         assert_eq!(o.status.code(), Some(2), "{bad}");
     }
 }
+
+#[test]
+fn output_options_are_scene_file_keys_too() {
+    let d = scratch("output-keys");
+    let f = d.join("s.toml");
+    let scene = |render: &str| {
+        format!(
+            "[render]\nwidth = 40\nheight = 30\n{render}\n\
+             [[object]]\nshape = \"sphere\"\nradius = 0.5\n"
+        )
+    };
+    // turntable, transparent and aov, as --turntable 3 --transparent --aov depth would.
+    std::fs::write(
+        &f,
+        scene("turntable = 3\ntransparent = true\naov = [\"depth\"]"),
+    )
+    .unwrap();
+    let o = render_to(&f, &d.join("t.png"), &["-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        files_in(&d),
+        vec![
+            "s.toml",
+            "t_000.depth.exr",
+            "t_000.png",
+            "t_001.depth.exr",
+            "t_001.png",
+            "t_002.depth.exr",
+            "t_002.png"
+        ]
+    );
+    let img = image::open(d.join("t_001.png")).unwrap();
+    assert!(img.color().has_alpha());
+    assert_eq!(
+        img.to_rgba8().get_pixel(0, 0).0[3],
+        0,
+        "no surface: alpha 0"
+    );
+
+    // grid and axes draw what --grid and --axes draw.
+    std::fs::write(&f, scene("grid = true\naxes = true")).unwrap();
+    let keys = d.join("keys.png");
+    assert!(render_to(&f, &keys, &["-q"]).status.success());
+    std::fs::write(&f, scene("")).unwrap();
+    let flags = d.join("flags.png");
+    let plain = d.join("plain.png");
+    assert!(render_to(&f, &flags, &["-q", "--grid", "--axes"])
+        .status
+        .success());
+    assert!(render_to(&f, &plain, &["-q"]).status.success());
+    let px = |p: &Path| image::open(p).unwrap().to_rgb8().into_raw();
+    assert_eq!(px(&keys), px(&flags));
+    assert_ne!(px(&keys), px(&plain));
+
+    // quality: the file's is used for JPEG, and the flag overrides it.
+    std::fs::write(&f, scene("quality = 5")).unwrap();
+    let low = d.join("low.jpg");
+    let high = d.join("high.jpg");
+    assert!(render_to(&f, &low, &["-q"]).status.success());
+    assert!(render_to(&f, &high, &["-q", "--quality", "100"])
+        .status
+        .success());
+    let size = |p: &Path| std::fs::metadata(p).unwrap().len();
+    assert!(
+        size(&low) * 2 < size(&high),
+        "{} vs {}",
+        size(&low),
+        size(&high)
+    );
+
+    // Values out of range, unknown AOVs and alpha in a JPEG are errors naming the key.
+    for (text, key) in [
+        ("turntable = 0", "render.turntable"),
+        ("quality = 101", "render.quality"),
+        ("aov = [\"depth\", \"bogus\"]", "render.aov[1]"),
+        ("transparent = true", "render.transparent"),
+    ] {
+        std::fs::write(&f, scene(text)).unwrap();
+        let o = render_to(&f, &d.join("bad.jpg"), &["-q"]);
+        assert_eq!(o.status.code(), Some(1), "{text}: {}", stderr(&o));
+        assert!(stderr(&o).contains(key), "{text}: {}", stderr(&o));
+        assert!(!d.join("bad.jpg").exists());
+    }
+}
+
+#[test]
+fn a_scene_turntable_starts_from_the_scenes_camera() {
+    let d = scratch("turntable-camera");
+    let f = d.join("s.toml");
+    let text = |extra: &str| {
+        format!(
+            "{}[camera]\neye = [3.0, 1.0, 2.0]\ntarget = [0.0, 0.0, 0.0]\nyfov_deg = 40\n",
+            two_spheres("[0, 1, 0]").replace("[render]\n", &format!("[render]\n{extra}"))
+        )
+    };
+    std::fs::write(&f, text("")).unwrap();
+    let single = d.join("one.png");
+    assert!(render_to(&f, &single, &["-q"]).status.success());
+    std::fs::write(&f, text("turntable = 4\n")).unwrap();
+    let o = render_to(&f, &d.join("t.png"), &["-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = image::open(&single).unwrap().to_rgb8().into_raw();
+    let b = image::open(d.join("t_000.png"))
+        .unwrap()
+        .to_rgb8()
+        .into_raw();
+    let same = a
+        .iter()
+        .zip(&b)
+        .filter(|(x, y)| x.abs_diff(**y) <= 2)
+        .count();
+    assert!(
+        same as f64 > 0.99 * a.len() as f64,
+        "the first view is the scene's camera: {same} of {} values agree",
+        a.len()
+    );
+    let c = image::open(d.join("t_002.png"))
+        .unwrap()
+        .to_rgb8()
+        .into_raw();
+    assert_ne!(a, c, "the third view is from the other side");
+}

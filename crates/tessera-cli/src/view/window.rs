@@ -102,10 +102,9 @@ fn modified(path: Option<&std::path::Path>) -> Option<SystemTime> {
 
 pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
     // The guides are the viewer's to draw (keys g and a), on top of the scene as loaded.
-    let mut scene_args = args.scene.clone();
-    let (grid, axes) = (scene_args.grid, scene_args.axes);
-    (scene_args.grid, scene_args.axes) = (false, false);
-    let mut scene = prepare(&scene_args, ctx, false)?;
+    let scene_args = &args.scene;
+    let mut scene = prepare(scene_args, ctx, false, false)?;
+    let (grid, axes) = (scene.output.grid, scene.output.axes);
     let target_spp = scene_args
         .spp
         .unwrap_or(DEFAULT_SPP.max(scene.settings.spp));
@@ -181,7 +180,10 @@ pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
         axes,
     );
     let mut sky: Option<Arc<Environment>> = None;
-    let up_axis = scene_args.up_axis.unwrap_or_default();
+    let up_axis = scene_args
+        .up_axis
+        .or(scene.controls.up_axis)
+        .unwrap_or_default();
     let mut draw = Arc::new(draw_for(&scene, &look, sky.as_ref(), up_axis));
     let start_camera = scene.camera.clone();
     let mut orbit = Orbit::from_camera(&start_camera, draw.bounds(), up_axis);
@@ -276,7 +278,7 @@ pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
             let now = modified(args.scene.input.as_deref());
             if now != watched {
                 watched = now;
-                match prepare(&scene_args, ctx, false) {
+                match prepare(scene_args, ctx, false, false) {
                     Ok(s) => {
                         scene = s;
                         look.has_own_env = scene.draw.environment.is_some();

@@ -9,6 +9,35 @@ use crate::scene::{Camera, DrawList, PlacedCamera, Projection};
 use crate::{Error, Result};
 use std::path::Path;
 
+/// The section's camera as orbit controls about its target, without an eye (an eye and
+/// target given become the azimuth, elevation and distance that place the same eye): where a
+/// turntable of the scene starts.
+pub(super) fn controls(c: &CameraSection, name: &Path) -> Result<CameraControls> {
+    let up_axis = parse_enum::<UpAxis>(&c.up_axis, "camera.up_axis", name)?;
+    let mut k = CameraControls {
+        eye: None,
+        target: c.target.map(Vec3::from_array),
+        up: c.up.map(Vec3::from_array),
+        yfov_deg: c.yfov_deg,
+        azimuth_deg: c.azimuth_deg,
+        elevation_deg: c.elevation_deg,
+        distance: c.distance,
+        up_axis,
+    };
+    if let (Some(eye), Some(target)) = (c.eye, c.target) {
+        let d = Vec3::from_array(eye) - Vec3::from_array(target);
+        if d.length_squared() > 0.0 && d.is_finite() {
+            let axis = up_axis.unwrap_or_default();
+            let (u, f) = (axis.up(), axis.front());
+            let b = d.normalize();
+            k.azimuth_deg = Some(b.dot(u.cross(f)).atan2(b.dot(f)).to_degrees());
+            k.elevation_deg = Some(b.dot(u).clamp(-1.0, 1.0).asin().to_degrees());
+            k.distance = Some(d.length());
+        }
+    }
+    Ok(k)
+}
+
 pub(super) fn camera(
     c: &CameraSection,
     draw: &DrawList,
@@ -33,13 +62,7 @@ pub(super) fn camera(
         }
         let controls = CameraControls {
             eye: c.eye.map(Vec3::from_array),
-            target: c.target.map(Vec3::from_array),
-            up: c.up.map(Vec3::from_array),
-            yfov_deg: c.yfov_deg,
-            azimuth_deg: c.azimuth_deg,
-            elevation_deg: c.elevation_deg,
-            distance: c.distance,
-            up_axis: parse_enum::<UpAxis>(&c.up_axis, "camera.up_axis", name)?,
+            ..controls(c, name)?
         };
         return frame_camera(draw, aspect, &controls)
             .map_err(|e| Error::invalid(name, "camera", e));

@@ -40,6 +40,31 @@ pub struct SceneDescription {
     /// The lights are the default key and fill light made for `camera` (none were given):
     /// a front end that moves the camera makes them again for the new one.
     pub default_lights: bool,
+    /// What the file asks a front end for besides the image (guides, alpha, a turntable,
+    /// AOVs, JPEG quality); the command line's options add to it.
+    pub output: OutputRequest,
+    /// The orbit the file's camera was framed with (empty when it gives eye and target or
+    /// names a model's camera): a turntable starts from it.
+    pub controls: CameraControls,
+}
+
+/// The `[render]` keys that ask a front end for more than the frame: each is the command
+/// line's option of the same name (`grid = true` is `--grid`, `aov = ["depth"]` is
+/// `--aov depth`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OutputRequest {
+    /// A ground grid under the scene.
+    pub grid: bool,
+    /// The world's axes.
+    pub axes: bool,
+    /// Alpha where no surface is.
+    pub transparent: bool,
+    /// Views around the target: 1 to 3600.
+    pub turntable: Option<u32>,
+    /// Output variables besides the colour.
+    pub aovs: Vec<crate::raytrace::aov::Aov>,
+    /// JPEG quality, 1 to 100.
+    pub quality: Option<u8>,
 }
 
 /// The largest scene file read (it is text: 64 MiB is far more than any scene needs).
@@ -126,6 +151,11 @@ pub fn parse_scene(
         color_space,
         warnings,
         default_lights: defaulted,
+        output: settings::output_request(r, name)?,
+        controls: match &f.camera {
+            Some(c) => camera::controls(c, name)?,
+            None => CameraControls::default(),
+        },
     })
 }
 
@@ -231,6 +261,8 @@ pub fn scene_from_model_with(
         color_space: ColorSpace::Srgb,
         warnings,
         default_lights: defaulted,
+        output: OutputRequest::default(),
+        controls: choice.controls,
     })
 }
 

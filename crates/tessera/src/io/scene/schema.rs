@@ -71,6 +71,13 @@ pub(super) struct RenderSection {
     /// Exposure in stops (pixels × 2^EV) and the tone map ("none", "aces", "khronos-neutral").
     pub(super) exposure: Option<f32>,
     pub(super) tonemap: Option<String>,
+    /// What a front end draws besides the scene and how it writes it (`OutputRequest`).
+    pub(super) grid: Option<bool>,
+    pub(super) axes: Option<bool>,
+    pub(super) transparent: Option<bool>,
+    pub(super) turntable: Option<u32>,
+    pub(super) aov: Option<Vec<String>>,
+    pub(super) quality: Option<u8>,
 }
 
 /// `shadow = true` (defaults) or a table of settings.

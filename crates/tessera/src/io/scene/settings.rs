@@ -195,3 +195,42 @@ pub(super) fn shadow_settings(
         .map_err(|e| Error::invalid(name, &el, e.to_string()))?;
     Ok(Some(st))
 }
+
+/// The `[render]` keys for the front end (see [`super::OutputRequest`]), range-checked.
+pub(super) fn output_request(r: &RenderSection, name: &Path) -> Result<super::OutputRequest> {
+    if let Some(n) = r.turntable {
+        if !(1..=3600).contains(&n) {
+            return Err(Error::invalid(
+                name,
+                "render.turntable",
+                format!("is {n}; a turntable has 1 to 3600 views"),
+            ));
+        }
+    }
+    if let Some(q) = r.quality {
+        if !(1..=100).contains(&q) {
+            return Err(Error::invalid(
+                name,
+                "render.quality",
+                format!("is {q}; JPEG quality is 1 to 100"),
+            ));
+        }
+    }
+    let mut aovs = Vec::new();
+    for (i, word) in r.aov.iter().flatten().enumerate() {
+        let a: crate::raytrace::aov::Aov = word.parse().map_err(|e: crate::mode::ModeError| {
+            Error::invalid(name, &format!("render.aov[{i}]"), e.to_string())
+        })?;
+        if !aovs.contains(&a) {
+            aovs.push(a);
+        }
+    }
+    Ok(super::OutputRequest {
+        grid: r.grid.unwrap_or(false),
+        axes: r.axes.unwrap_or(false),
+        transparent: r.transparent.unwrap_or(false),
+        turntable: r.turntable,
+        aovs,
+        quality: r.quality,
+    })
+}
