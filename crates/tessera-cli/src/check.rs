@@ -405,10 +405,44 @@ fn render_problems(
     out: &Path,
     clobber: Clobber,
 ) -> Result<()> {
-    use std::sync::Arc;
-    use tessera::math::{Mat4, Vec3, Vec4};
-    use tessera::scene::{DrawList, Instance, Material, ShadingModel};
     tessera::output::Format::from_path(out)?;
+    let (frame, counts) = problems_frame(mesh, weld, crossing, 960, 720)?;
+    tessera::output::write_frame_with(&frame, out, ColorSpace::Srgb, clobber)
+        .context("cannot write")?;
+    eprintln!(
+        "wrote {}: boundary edges (red) {}, non-manifold edges (magenta) {}, non-manifold vertices (yellow) {}, inconsistently oriented faces (orange) {}, self-intersecting pairs (cyan faces) {}",
+        out.display(), counts[0], counts[1], counts[2], counts[3], counts[4]
+    );
+    Ok(())
+}
+
+/// `check --weld --render`'s picture of a model file, for figures: the topology of its
+/// positions (an OBJ without normals gets creased ones, which split vertices).
+pub(crate) fn problems_picture(
+    path: &Path,
+    ctx: &Ctx,
+    width: u32,
+    height: u32,
+) -> Result<tessera::render::Frame> {
+    let (all, _, _, _) = whole_mesh_and_memory(path, &ctx.limits)?;
+    let weld = true;
+    let crossing = tessera::mesh::intersect::self_intersections(&all)?;
+    Ok(problems_frame(&all, weld, &crossing, width, height)?.0)
+}
+
+/// The mesh drawn with its problems marked (boundary edges red, non-manifold edges magenta,
+/// non-manifold vertices yellow, inconsistently oriented faces orange, self-intersecting
+/// faces cyan) and a legend of their counts, which are returned too.
+fn problems_frame(
+    mesh: &tessera::mesh::Mesh,
+    weld: bool,
+    crossing: &[[u32; 2]],
+    width: u32,
+    height: u32,
+) -> Result<(tessera::render::Frame, [usize; 5])> {
+    use std::sync::Arc;
+    use tessera::math::{Mat4, Vec3};
+    use tessera::scene::{DrawList, Instance, Material, ShadingModel};
     let p = tessera::mesh::topology::problems(mesh, weld);
     let bad: std::collections::HashSet<usize> = p.inconsistent_faces.iter().copied().collect();
     let meeting: std::collections::HashSet<usize> =
@@ -477,8 +511,8 @@ fn render_problems(
         }
     }
     let mut s = tessera::render::RenderSettings {
-        width: 960,
-        height: 720,
+        width,
+        height,
         spp: 4,
         background: Vec3::splat(0.95),
         ..Default::default()
@@ -504,12 +538,5 @@ fn render_problems(
         tessera::figures::fill_rect(&mut frame, 12, y, 20, 20, c);
         tessera::figures::draw_number(&mut frame, 42, y + 2, n, 3, Vec3::splat(0.1));
     }
-    tessera::output::write_frame_with(&frame, out, ColorSpace::Srgb, clobber)
-        .context("cannot write")?;
-    eprintln!(
-        "wrote {}: boundary edges (red) {}, non-manifold edges (magenta) {}, non-manifold vertices (yellow) {}, inconsistently oriented faces (orange) {}, self-intersecting pairs (cyan faces) {}",
-        out.display(), counts[0], counts[1], counts[2], counts[3], counts[4]
-    );
-    let _ = Vec4::ZERO;
-    Ok(())
+    Ok((frame, counts))
 }

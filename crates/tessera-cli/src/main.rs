@@ -30,6 +30,7 @@ mod args;
 mod bench;
 mod check;
 mod figure;
+mod overlay;
 mod render;
 mod render_out;
 mod scene_args;

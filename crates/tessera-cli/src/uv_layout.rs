@@ -40,6 +40,21 @@ pub(crate) struct UvLayoutArgs {
     json: bool,
 }
 
+impl UvLayoutArgs {
+    /// The model's own UVs, drawn `size` pixels square.
+    fn for_figure(mesh: &Path, size: u32) -> UvLayoutArgs {
+        UvLayoutArgs {
+            mesh: mesh.to_path_buf(),
+            output: PathBuf::from("layout.png"),
+            size,
+            uv: None,
+            weld: None,
+            seams: Seams::Fixed,
+            json: false,
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum CoordFn {
     Spherical,
@@ -207,6 +222,32 @@ fn draw(part: &Part, size: u32) -> LayoutCanvas {
         }
     }
     canvas
+}
+
+/// `uv-layout`'s picture of a model's first material part, `size` pixels square, for
+/// figures.
+pub(crate) fn layout_picture(path: &Path, ctx: &Ctx, size: u32) -> Result<tessera::render::Frame> {
+    let args = UvLayoutArgs::for_figure(path, size);
+    let meshes = meshes(&args, ctx)?;
+    let Some((m, mat)) = meshes.iter().find(|(m, _)| !m.uvs.is_empty()) else {
+        bail!("{}: has no texture coordinates", path.display());
+    };
+    let Some(r) = tessera::mesh::uv_layout::report(m) else {
+        bail!(
+            "{}: has no triangles with texture coordinates",
+            path.display()
+        );
+    };
+    let part = Part {
+        material: mat,
+        meshes: vec![(0, m, r)],
+    };
+    let canvas = draw(&part, size);
+    Ok(tessera::render::Frame {
+        width: canvas.size,
+        height: canvas.size,
+        pixels: canvas.pixels,
+    })
 }
 
 pub(crate) fn uv_layout(args: UvLayoutArgs, ctx: &Ctx) -> Result<()> {

@@ -8,7 +8,6 @@
 
 mod look;
 mod orbit;
-mod overlay;
 #[cfg(feature = "window")]
 mod window;
 

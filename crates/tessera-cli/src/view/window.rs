@@ -5,8 +5,8 @@
 
 use super::look::{Action, EnvChoice, Look, HELP};
 use super::orbit::{sphere, Orbit};
-use super::overlay::{draw_lines_bottom, pack, upscale, RED, WHITE};
 use super::{free_name, ladder, ViewArgs, DEFAULT_SPP};
+use crate::overlay::{draw_lines_bottom, pack, upscale, RED, WHITE};
 use crate::scene_args::{guides, prepare};
 use crate::{display, Ctx};
 use anyhow::{anyhow, Context, Result};

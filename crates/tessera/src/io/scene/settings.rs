@@ -219,7 +219,7 @@ pub(super) fn output_request(r: &RenderSection, name: &Path) -> Result<super::Ou
     let mut aovs = Vec::new();
     for (i, word) in r.aov.iter().flatten().enumerate() {
         let a: crate::raytrace::aov::Aov = word.parse().map_err(|e: crate::mode::ModeError| {
-            Error::invalid(name, &format!("render.aov[{i}]"), e.to_string())
+            Error::invalid(name, format!("render.aov[{i}]"), e.to_string())
         })?;
         if !aovs.contains(&a) {
             aovs.push(a);

@@ -1,4 +1,4 @@
-//! Text over the picture: the status line and the key list, in an 8×8 bitmap font (the
+//! Text over pictures (the viewer's status line and key list, the figures' panel labels), in an 8×8 bitmap font (the
 //! public-domain font8x8 glyphs, Basic Latin and Latin-1), on darkened strips so that it
 //! reads over any image. Pixels are 0RGB `u32`s, as the window takes them.
 

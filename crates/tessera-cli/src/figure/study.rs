@@ -1,47 +1,21 @@
-//! `tessera figure`: the text's figures reproduced and measured.
+//! `tessera figure grazing-plane`: Figures 11.3 and 11.21 as a measurement: every texture
+//! filter on the grazing plane against the exact per-pixel average, with PSNR, texels read
+//! per pixel and frame times.
 
+use super::FigureArgs;
 use crate::Ctx;
 use anyhow::{bail, Context, Result};
-use clap::Args;
-use std::path::PathBuf;
 use tessera::output::ColorSpace;
 
-#[derive(Args)]
-pub(crate) struct FigureArgs {
-    /// Which figure: `grazing-plane` (Figures 11.3 and 11.21: every texture filter on the
-    /// grazing plane, against the exact per-pixel average; prints PSNR, texels read per pixel
-    /// and frame times, and writes each image, the reference and a contact sheet).
-    #[arg(value_parser = ["grazing-plane"])]
-    name: String,
-    /// Folder for the images (created if missing).
-    #[arg(short, long, default_value = "figures")]
-    output: PathBuf,
-    /// Timed frames per filter (after one warm-up frame).
-    #[arg(long, default_value_t = 5)]
-    frames: usize,
-    /// Maximum anisotropy of the aniso and EWA filters.
-    #[arg(long, default_value_t = 16.0)]
-    max_aniso: f32,
-    /// Renderer: raster or raytrace (footprints from ray differentials) [default: raster].
-    #[arg(long, ignore_case = true, value_parser = mode_parser!(tessera::render::Backend))]
-    backend: Option<tessera::render::Backend>,
-    /// Also time trilinear and aniso with tiled texel storage against the row-major default.
-    #[arg(long)]
-    layouts: bool,
-    /// Also score these images (8-bit PNGs of the same scene from another renderer, e.g. the
-    /// llvmpipe peer's) against the exact reference.
-    #[arg(long, value_name = "PNG")]
-    compare: Vec<PathBuf>,
-}
-
-pub(crate) fn figure(args: FigureArgs, ctx: &Ctx) -> Result<()> {
+pub(crate) fn grazing_plane(args: &FigureArgs, ctx: &Ctx) -> Result<()> {
     use tessera::figures::grazing;
     use tessera::texture::{Filter, Layout};
-    if args.name != "grazing-plane" {
-        bail!("unknown figure '{}' (available: grazing-plane)", args.name);
-    }
-    std::fs::create_dir_all(&args.output)
-        .with_context(|| format!("cannot create {}", args.output.display()))?;
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| std::path::PathBuf::from("figures"));
+    std::fs::create_dir_all(&output)
+        .with_context(|| format!("cannot create {}", output.display()))?;
     eprintln!("computing the exact reference ...");
     let reference = grazing::exact_reference(grazing::WIDTH, grazing::HEIGHT);
     let filters = [
@@ -74,7 +48,7 @@ pub(crate) fn figure(args: FigureArgs, ctx: &Ctx) -> Result<()> {
             .collect(),
     };
     let write = |name: &str, f: &tessera::render::Frame| -> Result<()> {
-        let p = args.output.join(name);
+        let p = output.join(name);
         tessera::output::write_frame_with(f, &p, ColorSpace::Linear, ctx.clobber)
             .context("cannot write")
     };
@@ -152,6 +126,6 @@ pub(crate) fn figure(args: FigureArgs, ctx: &Ctx) -> Result<()> {
             println!("| {f} | {a:.1} | {b:.1} | {:.3} |", b / a);
         }
     }
-    eprintln!("wrote the images to {}", args.output.display());
+    eprintln!("wrote the images to {}", output.display());
     Ok(())
 }
