@@ -1,6 +1,6 @@
 //! tessera: a CPU renderer and graphics library.
 //!
-//! The modules follow the data through a frame (see the README's ARCHITECTURE section):
+//! The modules follow the data through a frame (see docs/ARCHITECTURE.md):
 //! [`math`] → [`mesh`] → [`scene`] (graph, camera, lights, materials; [`io`] loads files into it)
 //! → [`raster`] (vertex stage, clipping, setup, rasterization, depth) → [`texture`] and
 //! [`shading`] (per sample) → [`render`] (the frame) → [`output`] (PNG / EXR, written atomically).
@@ -62,3 +62,8 @@ pub mod shading;
 pub mod texture;
 
 pub use error::{Error, Result};
+
+/// The README's library example, compiled and run with the doctests so that it stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
