@@ -95,7 +95,7 @@ struct NotFaces {
     points: usize,
 }
 
-/// [`whole_mesh`], and the bytes the model's meshes (with their attributes) take as indexed
+/// [`whole_mesh_with_attributes`], and the bytes the model's meshes (with their attributes) take as indexed
 /// meshes and as separate triangles (§12.1.2).
 fn whole_mesh_and_memory(
     path: &Path,

@@ -198,6 +198,26 @@ fn encode_8bit(
 }
 
 /// Writes the frame to `path` (PNG or EXR by extension), atomically, replacing what was there.
+///
+/// # Example
+///
+/// ```
+/// use tessera::math::Vec3;
+/// use tessera::output::{write_frame, ColorSpace, Frame};
+///
+/// let frame = Frame { width: 2, height: 1, pixels: vec![Vec3::new(0.5, 0.0, 1.0), Vec3::ONE] };
+/// let dir = std::env::temp_dir().join(format!("tessera-doc-write-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// // 8-bit sRGB PNG: linear 0.5 is encoded as 188.
+/// write_frame(&frame, &dir.join("a.png"), ColorSpace::Srgb)?;
+/// let png = image::open(dir.join("a.png")).unwrap().to_rgb8();
+/// assert_eq!(png.get_pixel(0, 0).0, [188, 0, 255]);
+/// // 32-bit float EXR keeps the linear values as they are.
+/// write_frame(&frame, &dir.join("a.exr"), ColorSpace::Srgb)?;
+/// assert!(std::fs::metadata(dir.join("a.exr")).unwrap().len() > 0);
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// # Ok::<(), tessera::Error>(())
+/// ```
 pub fn write_frame(frame: &Frame, path: &Path, cs: ColorSpace) -> Result<()> {
     write_frame_with(frame, path, cs, Clobber::Replace)
 }

@@ -126,6 +126,33 @@ fn extension(path: &Path) -> Option<String> {
 /// Loads a model file, choosing the reader by extension. Any panic inside a third-party parser
 /// is caught and reported as an error naming the file (a last guard, not the way errors are
 /// handled: every reader checks its input).
+///
+/// # Example
+///
+/// A glTF 2.0 file with one triangle (its buffer inline as a data URI), loaded and flattened:
+///
+/// ```
+/// let gltf = r#"{
+///   "asset": {"version": "2.0"},
+///   "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],
+///   "bufferViews": [{"buffer": 0, "byteLength": 36}],
+///   "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+///                  "min": [0, 0, 0], "max": [1, 1, 0]}],
+///   "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+///   "nodes": [{"mesh": 0, "translation": [0, 0, -2]}],
+///   "scenes": [{"nodes": [0]}], "scene": 0
+/// }"#;
+/// let dir = std::env::temp_dir().join(format!("tessera-doc-gltf-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let path = dir.join("triangle.gltf");
+/// std::fs::write(&path, gltf).unwrap();
+/// let loaded = tessera::io::load_model(&path, &tessera::io::Limits::default())?;
+/// let draw = loaded.scene.flatten()?;
+/// assert_eq!(draw.triangle_count(), 1);
+/// assert_eq!(draw.bounds().max.z, -2.0, "the node's transform is applied");
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// # Ok::<(), tessera::Error>(())
+/// ```
 pub fn load_model(path: &Path, limits: &Limits) -> Result<Loaded> {
     let ext = extension(path).unwrap_or_default();
     let run = || -> Result<Loaded> {

@@ -11,6 +11,28 @@ use super::Mesh;
 /// No half-edge (boundary, or not connected).
 pub const NONE: u32 = u32::MAX;
 
+/// # Example
+///
+/// The one-ring of the apex of a square pyramid (§12.1.3): its four neighbours and four faces,
+/// walked from half-edge to twin.
+///
+/// ```
+/// use tessera::math::Vec3;
+/// use tessera::mesh::{halfedge::HalfEdgeMesh, Mesh};
+///
+/// let m = Mesh {
+///     positions: vec![Vec3::Y, Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(-1.0, 0.0, 1.0)],
+///     indices: vec![[0, 2, 1], [0, 3, 2], [0, 4, 3], [0, 1, 4], [1, 2, 3], [1, 3, 4]],
+///     ..Default::default()
+/// };
+/// let he = HalfEdgeMesh::new(&m);
+/// assert_eq!(he.unpaired_edges, 0);
+/// let (mut neighbours, mut faces) = he.one_ring(0);
+/// neighbours.sort();
+/// faces.sort();
+/// assert_eq!(neighbours, vec![1, 2, 3, 4]);
+/// assert_eq!(faces, vec![0, 1, 2, 3]);
+/// ```
 #[derive(Clone, Debug)]
 pub struct HalfEdgeMesh {
     /// Half-edge h = 3f + k runs from `vertex[h]` to `vertex[next[h]]` along face f.

@@ -209,6 +209,29 @@ pub(crate) fn fans(
 
 /// Computes the report for `mesh` (its positions and triangles; other attributes are ignored).
 /// Edges are found by sorting triangle sides, so the cost is O(n log n) with small constants.
+///
+/// # Example
+///
+/// A tetrahedron is watertight with genus 0 (χ = V − E + F = 4 − 6 + 4 = 2); without a face it
+/// has one boundary loop.
+///
+/// ```
+/// use tessera::math::Vec3;
+/// use tessera::mesh::{topology, Mesh};
+///
+/// let mut m = Mesh {
+///     positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
+///     indices: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
+///     ..Default::default()
+/// };
+/// let r = topology::report(&m, false);
+/// assert!(r.is_watertight && r.is_consistently_oriented);
+/// assert_eq!((r.euler_characteristic, r.genus), (2, Some(0)));
+/// m.indices.pop();
+/// let r = topology::report(&m, false);
+/// assert_eq!((r.boundary_edges, r.boundary_loops), (3, Some(1)));
+/// assert!(r.is_manifold_with_boundary && !r.is_watertight);
+/// ```
 pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
     // Vertex identity: index, or exact position with −0 folded onto +0.
     let (id, nv): (Vec<u32>, usize) = if weld {

@@ -49,6 +49,25 @@ pub fn drop_unused_vertices(mesh: &Mesh) -> (Mesh, usize) {
 /// Merges vertices whose positions lie within `eps` of one another (all attributes of the
 /// first one kept), drops attributes' later copies, and remaps the triangles. Returns the
 /// number of vertices merged away. With `eps` = 0 only identical positions merge (−0 = +0).
+///
+/// # Example
+///
+/// Two triangles that share an edge but not its vertices (as an STL file stores them) become
+/// one connected piece:
+///
+/// ```
+/// use tessera::math::Vec3;
+/// use tessera::mesh::{weld, Mesh};
+///
+/// let m = Mesh {
+///     positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+///     indices: vec![[0, 1, 2], [3, 4, 5]],
+///     ..Default::default()
+/// };
+/// let (welded, merged) = weld::weld_positions(&m, 1e-6);
+/// assert_eq!((merged, welded.positions.len()), (2, 4));
+/// assert_eq!(tessera::mesh::topology::report(&welded, false).components, 1);
+/// ```
 pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
     let (remap, kept) = position_classes(&mesh.positions, eps);
     rebuild(mesh, &kept, &remap)

@@ -12,7 +12,7 @@
 //!
 //! Environment light: by default the SH irradiance the rasterizer uses; with
 //! [`RenderSettings::env_samples`] above 0, Monte Carlo integration with shadow rays
-//! ([`environment`]), so the scene's own shadowing of the sky is seen.
+//! (the `environment` module), so the scene's own shadowing of the sky is seen.
 //!
 //! Not yet in this backend: lines (silhouettes, creases; the rasterizer draws them), face
 //! culling and screen-space (affine) interpolation, which are the rasterizer's own.

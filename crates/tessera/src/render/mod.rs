@@ -160,6 +160,30 @@ fn painter_order(
 /// of the samples' worth a tile costs (from its triangles and their boxes: `setup::tile_work`),
 /// for the ray tracer its pixels times the samples per pixel. A rate, and an ETA, from these follow the
 /// samples shaded rather than the count of tiles.
+///
+/// # Example
+///
+/// A sphere under one light, framed by the automatic camera, written as a PNG:
+///
+/// ```
+/// use std::sync::Arc;
+/// use tessera::math::{Mat4, Vec3};
+/// use tessera::scene::{DrawList, Instance, Light, Material};
+///
+/// let mut draw = DrawList::default();
+/// let sphere = tessera::mesh::generate::uv_sphere(1.0, 32, 16);
+/// draw.instances.push(Instance::new(Arc::new(sphere), Arc::new(Material::default()), Mat4::IDENTITY));
+/// draw.lights.push(Light::directional(Vec3::NEG_Z, Vec3::ONE, 1.0));
+/// let settings = tessera::render::RenderSettings { width: 64, height: 48, ..Default::default() };
+/// let camera = tessera::io::scene::auto_camera(&draw, 64.0 / 48.0);
+/// let (frame, stats) = tessera::render::render(&draw, &camera, &settings, None)?;
+/// assert_eq!((frame.width, frame.height), (64, 48));
+/// assert!(stats.triangles > 0);
+/// // The sphere covers the centre; the corner is the background.
+/// assert_ne!(frame.pixel(32, 24), settings.background);
+/// assert_eq!(frame.pixel(0, 0), settings.background);
+/// # Ok::<(), tessera::Error>(())
+/// ```
 pub fn render(
     dl: &DrawList,
     camera: &PlacedCamera,

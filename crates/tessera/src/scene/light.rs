@@ -145,6 +145,22 @@ pub enum ShadowFit {
 }
 
 /// A light's shadow-map set-up.
+///
+/// # Example
+///
+/// A directional light with a 1024² shadow map and 5×5 percentage-closer filtering, given to
+/// every light that has none of its own (`RenderSettings::shadows`, or the scene's `shadows`).
+///
+/// ```
+/// use tessera::scene::light::{Pcf, ShadowSettings};
+///
+/// let mut s = ShadowSettings { resolution: 1024, pcf: Pcf::Box(5), ..Default::default() };
+/// assert!(s.validate().is_ok());
+/// s.pcf = Pcf::Box(4); // an even kernel has no centre texel
+/// assert!(s.validate().is_err());
+/// let settings = tessera::render::RenderSettings { shadows: Some(ShadowSettings::default()), ..Default::default() };
+/// assert_eq!(settings.shadows.map(|s| s.resolution), Some(2048));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowSettings {
     /// Texels on a side (per cube face for point lights).

@@ -92,6 +92,31 @@ pub struct PlacedCamera {
 }
 
 /// What one frame draws: everything in world space.
+///
+/// # Example
+///
+/// A scene built in code: a ground plane and a cube, each an instance of a shared mesh with its
+/// own material and transform, and a point light.
+///
+/// ```
+/// use std::sync::Arc;
+/// use tessera::math::{Mat4, Vec3, Vec4};
+/// use tessera::scene::{DrawList, Instance, Light, Material};
+///
+/// let red = Arc::new(Material { base_color: Vec4::new(0.8, 0.1, 0.1, 1.0), ..Default::default() });
+/// let grey = Arc::new(Material::default());
+/// let mut draw = DrawList::default();
+/// draw.instances.push(Instance::new(Arc::new(tessera::mesh::generate::plane(4.0, 1, 1.0)), grey, Mat4::IDENTITY));
+/// draw.instances.push(Instance::new(
+///     Arc::new(tessera::mesh::generate::cube(1.0)),
+///     red,
+///     Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)),
+/// ));
+/// draw.lights.push(Light::point(Vec3::new(2.0, 3.0, 2.0), Vec3::ONE, 10.0));
+/// assert_eq!(draw.triangle_count(), 2 + 12);
+/// let b = draw.bounds();
+/// assert_eq!((b.min.y, b.max.y), (0.0, 1.0));
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct DrawList {
     pub instances: Vec<Instance>,

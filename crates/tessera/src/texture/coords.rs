@@ -23,6 +23,25 @@ modes! {
     }
 }
 
+/// # Example
+///
+/// Coordinate functions of §11.2.1: a planar map that reads (x, z) of a floor, and spherical
+/// coordinates (u from the longitude, v from the latitude).
+///
+/// ```
+/// use tessera::math::{Mat4, Vec2, Vec3};
+/// use tessera::texture::TexCoordFn;
+///
+/// // u = x/4, v = z/4, as the floor of Figure 11.2.
+/// let floor = TexCoordFn::Planar(Mat4::from_cols_array_2d(&[
+///     [0.25, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.25, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0],
+/// ]));
+/// let (uv, _) = floor.eval(Vec3::new(2.0, 0.0, -1.0), Vec3::ZERO, Vec3::ZERO);
+/// assert_eq!(uv, Vec2::new(0.5, -0.25));
+/// // On the sphere's equator (z = 0 in the map's frame) v is one half.
+/// let (uv, _) = TexCoordFn::Spherical(Mat4::IDENTITY).eval(Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO, Vec3::ZERO);
+/// assert!((uv.y - 0.5).abs() < 1e-6);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TexCoordFn {
     /// Per-vertex texture coordinates, interpolated (§11.2.2): set 0 or 1 (TEXCOORD_n).

@@ -37,6 +37,20 @@ pub struct MipMap {
 impl MipMap {
     /// Builds the full pyramid down to 1×1. `wrap` gives the boundary rule for filters whose
     /// taps reach past the edge.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tessera::math::Vec4;
+    /// use tessera::texture::{DownsampleFilter, MipMap, Texture, Wrap};
+    ///
+    /// // A 4×2 texture: its pyramid is 4×2, 2×1, 1×1, each level the exact box average.
+    /// let texels = vec![Vec4::ONE, Vec4::ZERO, Vec4::ONE, Vec4::ZERO, Vec4::ZERO, Vec4::ONE, Vec4::ZERO, Vec4::ONE];
+    /// let mip = MipMap::new(Texture::new(4, 2, texels), DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat));
+    /// assert_eq!(mip.levels(), 3);
+    /// assert_eq!((mip.level(1).width(), mip.level(1).height()), (2, 1));
+    /// assert_eq!(mip.level(2).texel(0, 0), Vec4::splat(0.5));
+    /// ```
     pub fn new(base: Texture, filter: DownsampleFilter, wrap: (Wrap, Wrap)) -> MipMap {
         let mut levels = vec![base];
         while let Some(last) = levels.last() {

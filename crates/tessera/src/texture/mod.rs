@@ -31,7 +31,8 @@ modes! {
     /// How texels are laid out in memory (chapter 12's tiled multidimensional arrays).
     #[derive(Default)]
     pub enum Layout ("texel layout") {
-        /// Row after row (the default: measured faster here, see the README).
+        /// Row after row (the default: tiles do not pay for these filters, as `tessera figure
+        /// grazing-plane --layouts` measures; docs/filters.md).
         #[default]
         RowMajor = "row-major" | "rows",
         /// 8×8-texel tiles, tile after tile, rows inside a tile: a bilinear or EWA footprint

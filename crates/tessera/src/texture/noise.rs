@@ -33,6 +33,24 @@ fn perm(i: usize) -> usize {
 }
 
 /// Perlin's 2002 improved noise at (x, y, z); zero at every lattice point, range about ±1.
+///
+/// # Example
+///
+/// ```
+/// use std::sync::Arc;
+/// use tessera::texture::noise::{improved_noise, Noise, SolidNoise};
+///
+/// // Zero on the integer lattice, smooth and bounded in between.
+/// assert_eq!(improved_noise(3.0, -2.0, 7.0), 0.0);
+/// let n = improved_noise(0.3, 0.6, 0.1);
+/// assert!(n.abs() <= 1.0 && n != 0.0);
+/// // The text's solid noise (§11.5.2), its turbulence (§11.5.3) of several octaves.
+/// let solid = SolidNoise::new(1);
+/// let (a, b) = (solid.noise(0.25, 0.5, 0.75), solid.noise(0.25, 0.5, 0.7501));
+/// assert!((a - b).abs() < 1e-3, "continuous");
+/// let turbulence = Noise::Solid(Arc::new(solid)).turbulence(0.25, 0.5, 0.75, 4);
+/// assert!(turbulence >= 0.0);
+/// ```
 pub fn improved_noise(x: f64, y: f64, z: f64) -> f64 {
     fn fade(t: f64) -> f64 {
         t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
@@ -276,7 +294,7 @@ mod tests {
     }
 
     /// Bounded range, measured: over a million points the text's noise stays within ±0.75 and
-    /// the improved noise within ±1 (both documented in the README).
+    /// the improved noise within ±1 (docs/features.md gives the measured range).
     #[test]
     fn measured_range() {
         let s = SolidNoise::new(0);

@@ -60,6 +60,29 @@ pub struct Footprint {
 }
 
 /// One description of how to read a texture, shared by every caller.
+///
+/// # Example
+///
+/// One checkerboard read with each filter through a footprint 1 texel wide and 32 long (a
+/// pixel of a floor seen at a grazing angle, §11.3.1): the filters that read level 0 alone
+/// return the square under the centre, the others the average of what the footprint covers.
+///
+/// ```
+/// use tessera::math::{Vec2, Vec4};
+/// use tessera::texture::{DownsampleFilter, Filter, Footprint, MipMap, Sampler, Wrap};
+///
+/// let checker = tessera::texture::test_image::checkerboard(256, 32, Vec4::ONE, Vec4::ZERO);
+/// let mip = MipMap::new(checker, DownsampleFilter::Box, (Wrap::Repeat, Wrap::Repeat));
+/// let fp = Footprint { dx: Vec2::new(1.0 / 256.0, 0.0), dy: Vec2::new(0.0, 32.0 / 256.0) };
+/// let uv = Vec2::new(0.51, 0.49);
+/// for filter in Filter::ALL.iter().copied() {
+///     let v = Sampler::new(filter, Wrap::Repeat).sample(&mip, uv, &fp).x;
+///     match filter {
+///         Filter::Nearest | Filter::Bilinear => assert!(v == 0.0 || v == 1.0, "{filter}: {v}"),
+///         _ => assert!((v - 0.5).abs() < 0.05, "{filter}: {v}"),
+///     }
+/// }
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sampler {
     pub filter: Filter,

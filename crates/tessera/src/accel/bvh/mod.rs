@@ -7,7 +7,7 @@
 //! different ways after the first bounce), a four-wide box test fills a 128-bit lane set that
 //! every x86-64 CPU has, and a four-way node roughly halves the tree's depth and the number of
 //! stack operations of a binary one. A leaf's triangles (up to eight) are tested at once in
-//! eight lanes by the watertight test of [`super::triangle`] (see [`leaf`]), and box tests widen their far distance by a few ulps (Ize's
+//! eight lanes by the watertight test of [`super::triangle`] (see the `leaf` module), and box tests widen their far distance by a few ulps (Ize's
 //! conservative traversal) so that a hit on a box's face is never lost to rounding.
 
 mod build;

@@ -1,5 +1,5 @@
 //! The TOML scene file: places models and generated shapes, the camera, lights and materials,
-//! and the render settings. The README documents every key with a complete example; the
+//! and the render settings. docs/scene-file.md documents every key with a complete example; the
 //! built-in demo ([`crate::demo`]) is itself a scene file.
 //!
 //! Unknown keys are errors (a misspelt key should not be silently ignored). Relative paths are
@@ -80,6 +80,35 @@ pub fn load_scene_file(path: &Path, limits: &Limits) -> Result<SceneDescription>
 }
 
 /// Parses scene-file text; `name` names it in errors, `base` resolves relative paths.
+///
+/// # Example
+///
+/// ```
+/// use std::path::Path;
+///
+/// let text = r#"
+/// [render]
+/// width = 64
+/// height = 48
+/// [[material]]
+/// name = "red"
+/// model = "blinn-phong"
+/// base_color = [0.8, 0.1, 0.1]
+/// [[object]]
+/// shape = "sphere"
+/// material = "red"
+/// "#;
+/// let limits = tessera::io::Limits::default();
+/// let scene = tessera::io::scene::parse_scene(text, Path::new("inline.toml"), Path::new("."), &limits)?;
+/// assert_eq!(scene.settings.width, 64);
+/// assert!(scene.default_lights, "no light was given: a key and a fill light");
+/// let (frame, _) = tessera::render::render(&scene.draw, &scene.camera, &scene.settings, None)?;
+/// assert_eq!(frame.pixels.len(), 64 * 48);
+/// // A misspelt key is an error that names it.
+/// let bad = tessera::io::scene::parse_scene("[render]\nwidht = 3\n", Path::new("bad.toml"), Path::new("."), &limits);
+/// assert!(bad.unwrap_err().to_string().contains("widht"));
+/// # Ok::<(), tessera::Error>(())
+/// ```
 pub fn parse_scene(
     text: &str,
     name: &Path,

@@ -7,7 +7,7 @@ use super::*;
 /// values either way): off unless the environment variable `TESSERA_GATHER=1` asks for it.
 /// Eight loads from L1 inserted into a vector take fewer cycles than one `vpgatherdd` on the
 /// CPUs measured (AMD Zen 3), and CPUs patched against Intel's Gather Data Sampling run
-/// gathers several times slower still; the README's performance section has the figures.
+/// gathers several times slower still; docs/performance.md has the figures.
 pub fn hardware_gather() -> bool {
     static G: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *G.get_or_init(|| {
