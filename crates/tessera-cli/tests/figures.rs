@@ -121,7 +121,11 @@ fn one_figure_by_number_at_its_own_size_and_unknown_ones_refused() {
         "the figure's 800×400, scaled"
     );
     let o = tessera(&["figure", "99.9"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "an unknown figure is a usage error"
+    );
     assert!(stderr(&o).contains("figure list"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&d);
 }

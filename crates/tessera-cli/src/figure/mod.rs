@@ -6,7 +6,7 @@ mod spec;
 mod study;
 
 use crate::{display, Ctx};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -18,8 +18,8 @@ pub(crate) struct FigureArgs {
     /// texels read per pixel and frame times, and each image, the reference and a contact
     /// sheet written).
     id: String,
-    /// The picture (.png or .jpg) [default: figure-NUMBER.png]; for `all` and
-    /// `grazing-plane`, a folder [default: figures].
+    /// The picture (.png or .jpg; figure-NUMBER.png when not given); for `all` and
+    /// `grazing-plane`, a folder (figures when not given).
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// The whole picture's width in pixels (its panels share it) [default: the figure's].
@@ -168,10 +168,14 @@ pub(crate) fn figure(args: FigureArgs, ctx: &Ctx) -> Result<()> {
         }
         id => {
             let Some(fig) = figures.iter().find(|f| f.is(id)) else {
-                bail!(
-                    "no figure '{id}' in {} (`tessera figure list` lists them)",
-                    display(&dir)
-                );
+                clap::Error::raw(
+                    clap::error::ErrorKind::InvalidValue,
+                    format!(
+                        "no figure '{id}' in {} (`tessera figure list` lists them)\n",
+                        display(&dir)
+                    ),
+                )
+                .exit();
             };
             let out = args.output.clone().unwrap_or_else(|| {
                 PathBuf::from(format!("figure-{}.png", fig.number.trim_start_matches('§')))

@@ -236,7 +236,7 @@ pub(crate) fn folder(dir: Option<&Path>) -> Result<PathBuf> {
     }
     let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/figures");
     if built.is_dir() {
-        return Ok(built);
+        return Ok(built.canonicalize().unwrap_or(built));
     }
     bail!("no scenes/figures folder here or in the source tree: give --dir")
 }

@@ -43,6 +43,7 @@ impl Orbit {
         let target = eye + forward * along;
         let yfov = match camera.camera.projection {
             Projection::Perspective { yfov, .. } => yfov,
+            Projection::Intrinsics { fy, height, .. } => 2.0 * (height / (2.0 * fy)).atan(),
             Projection::Orthographic { .. } => 40f32.to_radians(),
         };
         let back = -forward;

@@ -62,7 +62,7 @@ impl View {
     pub(crate) fn distance(&self, z: f32) -> f32 {
         match self.projection {
             // The key is −1/w, and w the distance along the view axis.
-            Projection::Perspective { .. } => -1.0 / z,
+            Projection::Perspective { .. } | Projection::Intrinsics { .. } => -1.0 / z,
             Projection::Orthographic { znear, zfar, .. } => znear + z * (zfar - znear),
         }
     }

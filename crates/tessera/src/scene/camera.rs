@@ -20,6 +20,21 @@ pub enum Projection {
         znear: f32,
         zfar: f32,
     },
+    /// A pinhole camera given by its intrinsics in OpenCV's pixel convention, for an image of
+    /// `width` × `height` pixels: a point at camera-space (x, y, z), in front of the camera
+    /// (z < 0, looking down −Z with +Y up), lands on the pixel (u, v) = (fx·x/(−z) + cx,
+    /// fy·(−y)/(−z) + cy), with pixel centres at integers, u to the right and v down. The
+    /// principal point need not be the centre and fx need not be fy.
+    Intrinsics {
+        fx: f32,
+        fy: f32,
+        cx: f32,
+        cy: f32,
+        width: f32,
+        height: f32,
+        znear: f32,
+        zfar: Option<f32>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -46,6 +61,7 @@ impl Camera {
         match self.projection {
             Projection::Perspective { aspect, .. } => aspect,
             Projection::Orthographic { xmag, ymag, .. } => Some(xmag / ymag),
+            Projection::Intrinsics { width, height, .. } => Some(width / height),
         }
     }
 
@@ -74,12 +90,46 @@ impl Camera {
                 let xmag = ymag * image_aspect;
                 Mat4::orthographic_rh(-xmag, xmag, -ymag, ymag, znear, zfar)
             }
+            Projection::Intrinsics {
+                fx,
+                fy,
+                cx,
+                cy,
+                width,
+                height,
+                znear,
+                zfar,
+            } => intrinsics_matrix([fx, fy, cx, cy], width, height, znear, zfar),
         }
     }
 
     pub fn is_orthographic(&self) -> bool {
         matches!(self.projection, Projection::Orthographic { .. })
     }
+}
+
+/// The projection of [`Projection::Intrinsics`]: the pixel (u, v) with centres at integers is
+/// the continuous image point (u + ½, v + ½), so x_ndc = 2(u + ½)/W − 1 and y_ndc = 1 −
+/// 2(v + ½)/H (NDC y up, image rows down); with w = −z the rows for x and y follow by
+/// multiplying through, and z maps [znear, zfar] to [0, 1] as `Mat4::perspective_rh` does
+/// (its infinite-far limit without a far plane).
+fn intrinsics_matrix(k: [f32; 4], w: f32, h: f32, n: f32, far: Option<f32>) -> Mat4 {
+    let [fx, fy, cx, cy] = k;
+    let (a, b) = match far {
+        Some(f) => (f / (n - f), n * f / (n - f)),
+        None => (-1.0, -n),
+    };
+    Mat4::from_cols_array_2d(&[
+        [2.0 * fx / w, 0.0, 0.0, 0.0],
+        [0.0, 2.0 * fy / h, 0.0, 0.0],
+        [
+            1.0 - 2.0 * (cx + 0.5) / w,
+            2.0 * (cy + 0.5) / h - 1.0,
+            a,
+            -1.0,
+        ],
+        [0.0, 0.0, b, 0.0],
+    ])
 }
 
 /// The camera → world transform of a camera at `eye` looking at `target` with `up` roughly up
@@ -107,6 +157,36 @@ mod tests {
         // Aspect: x = aspect · tan(yfov/2) · d is the right edge.
         let right = p * Vec4::new(1.5 * 3.0 * (0.5f32).tan(), 0.0, -3.0, 1.0);
         assert!((right.x / right.w - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn intrinsics_put_a_point_on_its_pixel() {
+        // fx ≠ fy and an off-centre principal point: a point 4 in front, 1 right and 0.5 up
+        // lands on u = 400·1/4 + 310 = 410, v = 300·(−0.5)/4 + 250 = 212.5.
+        let c = Camera {
+            name: String::new(),
+            projection: Projection::Intrinsics {
+                fx: 400.0,
+                fy: 300.0,
+                cx: 310.0,
+                cy: 250.0,
+                width: 640.0,
+                height: 480.0,
+                znear: 0.1,
+                zfar: Some(100.0),
+            },
+        };
+        let q = c.projection_matrix(640.0 / 480.0) * Vec4::new(1.0, 0.5, -4.0, 1.0);
+        let (x, y) = (q.x / q.w, q.y / q.w);
+        let u = (x + 1.0) / 2.0 * 640.0 - 0.5;
+        let v = (1.0 - y) / 2.0 * 480.0 - 0.5;
+        assert!(
+            (u - 410.0).abs() < 1e-3 && (v - 212.5).abs() < 1e-3,
+            "({u}, {v})"
+        );
+        let near = c.projection_matrix(1.0) * Vec4::new(0.0, 0.0, -0.1, 1.0);
+        let far = c.projection_matrix(1.0) * Vec4::new(0.0, 0.0, -100.0, 1.0);
+        assert!((near.z / near.w).abs() < 1e-5 && (far.z / far.w - 1.0).abs() < 1e-5);
     }
 
     #[test]

@@ -134,6 +134,8 @@ pub(super) fn camera(
             znear,
             zfar,
         } => xmag > 0.0 && ymag > 0.0 && zfar > znear,
+        // The scene file makes no intrinsics camera.
+        Projection::Intrinsics { .. } => true,
     };
     if !valid {
         return Err(Error::invalid(
