@@ -143,53 +143,77 @@ fn creased_corner_normals(m: &Mesh, crease_angle_deg: f32) -> Vec<Vec3> {
     // triangles there, in one plane); past MAX_PLANES distinct planes at one position, the
     // corners there keep their own plane's normal, which bounds the work by a constant per
     // corner.
-    let mut corner = vec![Vec3::Z; 3 * m.indices.len()];
-    let per_position: Vec<Vec<(u32, Vec3)>> = (0..ids.len())
-        .into_par_iter()
-        .map(|p| {
-            let faces = &around[start[p] as usize..start[p + 1] as usize];
-            let mut order: Vec<(u32, u8)> = faces.to_vec();
-            let bits = |g: u32| unit[g as usize].to_array().map(f32::to_bits);
-            order.sort_unstable_by_key(|&(g, _)| bits(g));
-            // Groups: (plane normal, Σ angle·normal), and each corner's group.
-            let mut groups: Vec<(Vec3, Vec3)> = Vec::new();
-            let mut of_corner: Vec<(u32, usize)> = Vec::with_capacity(order.len());
-            for (i, &(g, k)) in order.iter().enumerate() {
-                if i == 0 || bits(g) != bits(order[i - 1].0) {
+    //
+    // Positions are taken in blocks, in parallel, each block writing the normals of its
+    // corners into its own stretch of `out` (laid out as `around`), with one set of scratch
+    // buffers per block rather than per position.
+    let mut out = vec![Vec3::Z; around.len()];
+    let positions = ids.len();
+    let mut blocks = Vec::with_capacity(positions / POSITIONS_PER_BLOCK + 1);
+    let mut rest: &mut [Vec3] = &mut out;
+    let mut p0 = 0;
+    while p0 < positions {
+        let p1 = (p0 + POSITIONS_PER_BLOCK).min(positions);
+        let (head, tail) = rest.split_at_mut((start[p1] - start[p0]) as usize);
+        blocks.push((p0, p1, head));
+        rest = tail;
+        p0 = p1;
+    }
+    let bits = |g: u32| unit[g as usize].to_array().map(f32::to_bits);
+    blocks.into_par_iter().for_each(|(p0, p1, dst)| {
+        let base = start[p0] as usize;
+        // (triangle, corner, entry in `around`), sorted by the triangle's plane.
+        let mut order: Vec<(u32, u8, usize)> = Vec::new();
+        // Groups: (plane normal, Σ angle·normal), and each entry's group.
+        let mut groups: Vec<(Vec3, Vec3)> = Vec::new();
+        let mut of_entry: Vec<(usize, usize)> = Vec::new();
+        let mut sums: Vec<Vec3> = Vec::new();
+        for p in p0..p1 {
+            let (s, e) = (start[p] as usize, start[p + 1] as usize);
+            order.clear();
+            order.extend((s..e).map(|i| (around[i].0, around[i].1, i)));
+            order.sort_unstable_by_key(|&(g, _, _)| bits(g));
+            groups.clear();
+            of_entry.clear();
+            for (j, &(g, k, i)) in order.iter().enumerate() {
+                if j == 0 || bits(g) != bits(order[j - 1].0) {
                     groups.push((unit[g as usize], Vec3::ZERO));
                 }
                 let last = groups.len() - 1;
                 groups[last].1 += unit[g as usize] * angles[g as usize][k as usize];
-                of_corner.push((3 * g + k as u32, last));
+                of_entry.push((i, last));
             }
-            let sums: Vec<Vec3> = groups
-                .iter()
-                .map(|&(nf, _)| {
-                    if groups.len() > MAX_PLANES && nf != Vec3::ZERO {
-                        return nf;
-                    }
-                    let sum: Vec3 = groups
-                        .iter()
-                        .filter(|(ng, _)| nf == Vec3::ZERO || nf.dot(*ng) >= cos_crease)
-                        .map(|g| g.1)
-                        .sum();
-                    sum.try_normalize()
-                        .unwrap_or(if nf == Vec3::ZERO { Vec3::Z } else { nf })
-                })
-                .collect();
-            of_corner.into_iter().map(|(c, g)| (c, sums[g])).collect()
-        })
-        .collect();
-    for list in per_position {
-        for (c, n) in list {
-            corner[c as usize] = n;
+            sums.clear();
+            sums.extend(groups.iter().map(|&(nf, _)| {
+                if groups.len() > MAX_PLANES && nf != Vec3::ZERO {
+                    return nf;
+                }
+                let sum: Vec3 = groups
+                    .iter()
+                    .filter(|(ng, _)| nf == Vec3::ZERO || nf.dot(*ng) >= cos_crease)
+                    .map(|g| g.1)
+                    .sum();
+                sum.try_normalize()
+                    .unwrap_or(if nf == Vec3::ZERO { Vec3::Z } else { nf })
+            }));
+            for &(i, g) in &of_entry {
+                dst[i - base] = sums[g];
+            }
         }
+    });
+    let mut corner = vec![Vec3::Z; 3 * m.indices.len()];
+    for (&(f, k), &n) in around.iter().zip(&out) {
+        corner[3 * f as usize + k as usize] = n;
     }
     corner
 }
 
 /// Distinct planes around one position past which its corners keep their own plane's normal.
 const MAX_PLANES: usize = 512;
+
+/// Positions a parallel task takes at once (enough to amortise the task, few enough to
+/// balance the threads).
+const POSITIONS_PER_BLOCK: usize = 4096;
 
 #[cfg(test)]
 mod tests {
