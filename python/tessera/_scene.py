@@ -222,8 +222,9 @@ class Scene:
         s._steps.append(("load", dict(path=os.path.abspath(path), sha256=_digest(path),
                                       allow_outside_paths=bool(allow_outside_paths),
                                       crease_angle_deg=crease_angle_deg)))
-        s._native = None
-        s._build()  # load now, so a bad file raises here
+        # Load now, so that a bad file raises here (the digest was just taken).
+        s._native = _tessera.NativeScene.load(os.path.abspath(path), bool(allow_outside_paths),
+                                              crease_angle_deg)
         return s
 
     @classmethod

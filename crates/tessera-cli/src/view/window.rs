@@ -51,6 +51,17 @@ struct Done {
     scale: u32,
 }
 
+/// The frame on screen and what it is.
+struct Shown {
+    frame: Rgb8Frame,
+    /// The view it shows (older views stay up while a newer one is made).
+    view: u64,
+    spp: u32,
+    /// 1: full resolution; k: a preview of k × k window pixels per frame pixel.
+    scale: u32,
+    ms: f64,
+}
+
 /// The scene with the look's environment and guides, and its bounds.
 fn draw_for(
     scene: &SceneDescription,
@@ -195,7 +206,7 @@ pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
     let mut in_flight = false;
     let mut failed: Option<u64> = None;
     let mut full_ms: Option<f64> = None;
-    let mut shown: Option<(Rgb8Frame, u64, u32, u32, f64)> = None; // frame, view, spp, scale, ms
+    let mut shown: Option<Shown> = None;
     let mut pixels: Vec<u32> = Vec::new();
     let mut note: Option<(String, u32, Option<Instant>)> = None;
     let mut save_pending = false;
@@ -328,8 +339,14 @@ pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
                     }
                     // A frame of a view already left is still shown while the view moves,
                     // unless a newer one is up.
-                    if shown.as_ref().is_none_or(|s| done.view >= s.1) {
-                        shown = Some((frame, done.view, done.spp, done.scale, done.ms));
+                    if shown.as_ref().is_none_or(|s| done.view >= s.view) {
+                        shown = Some(Shown {
+                            frame,
+                            view: done.view,
+                            spp: done.spp,
+                            scale: done.scale,
+                            ms: done.ms,
+                        });
                         dirty_overlay = true;
                     }
                 }
@@ -348,7 +365,7 @@ pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
             let request = if moving {
                 let scale =
                     full_ms.map_or(1, |ms| ((ms / PREVIEW_MS).sqrt().ceil() as u32).clamp(1, 8));
-                let fresh = shown.as_ref().is_some_and(|s| s.1 == view);
+                let fresh = shown.as_ref().is_some_and(|s| s.view == view);
                 (!fresh).then_some((1, scale))
             } else {
                 levels.get(level).map(|&spp| (spp, 1))
@@ -376,7 +393,14 @@ pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
         }
         // A save waits for the view as it is, refined to the ladder's top.
         if save_pending {
-            if let Some((frame, v, spp, 1, _)) = &shown {
+            if let Some(Shown {
+                frame,
+                view: v,
+                spp,
+                scale: 1,
+                ..
+            }) = &shown
+            {
                 if *v == view && level >= levels.len() {
                     save_pending = false;
                     let path = free_name(&args.output);
@@ -416,7 +440,14 @@ pub(super) fn run(args: ViewArgs, ctx: &Ctx) -> Result<()> {
         }
         // Show the frame with the text over it, or just keep the window answering.
         if dirty_overlay {
-            if let Some((frame, _, spp, scale, ms)) = &shown {
+            if let Some(Shown {
+                frame,
+                spp,
+                scale,
+                ms,
+                ..
+            }) = &shown
+            {
                 pack(&frame.rgb, &mut pixels);
                 let (fw, fh) = (frame.width as usize, frame.height as usize);
                 let (ow, oh) = (
