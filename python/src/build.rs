@@ -2,7 +2,7 @@
 
 use crate::{py_err, value_err};
 use pyo3::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tessera::io::scene::{self, CameraChoice, SceneDescription};
 use tessera::io::Limits;
@@ -28,6 +28,35 @@ pub struct NativeScene {
     pub(crate) given: Vec<(Mesh, Mat4)>,
     /// How many of the draw list's instances came from the file.
     pub(crate) loaded_instances: usize,
+    /// The file they came from.
+    pub(crate) source: Option<PathBuf>,
+}
+
+/// A scene file or a model file as a scene, and whether its camera came with it.
+pub(crate) fn read(path: &Path, limits: &Limits) -> PyResult<(SceneDescription, bool)> {
+    let is_toml = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_toml {
+        let scene = scene::load_scene_file(path, limits).map_err(py_err)?;
+        Ok((scene, true))
+    } else if tessera::io::is_model_file(path) {
+        let scene = scene::scene_from_model_with(
+            path,
+            RenderSettings::default(),
+            limits,
+            &CameraChoice::default(),
+        )
+        .map_err(py_err)?;
+        let own_camera = !scene.draw.cameras.is_empty();
+        Ok((scene, own_camera))
+    } else {
+        Err(value_err(format!(
+            "{}: not a scene file (.toml) or a model ({})",
+            path.display(),
+            tessera::io::MODEL_EXTENSIONS.join(", ")
+        )))
+    }
 }
 
 /// The little-endian f32s of a buffer, `width` to a row, checked against the expected count.
@@ -139,42 +168,16 @@ impl NativeScene {
         if let Some(a) = crease_angle_deg {
             limits.crease_angle_deg = a;
         }
-        let is_toml = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-        py.detach(|| -> PyResult<NativeScene> {
-            if is_toml {
-                let scene = scene::load_scene_file(&path, &limits).map_err(py_err)?;
-                Ok(NativeScene {
-                    loaded_instances: scene.draw.instances.len(),
-                    scene,
-                    own_camera: true,
-                    limits,
-                    given: Vec::new(),
-                })
-            } else if tessera::io::is_model_file(&path) {
-                let scene = scene::scene_from_model_with(
-                    &path,
-                    RenderSettings::default(),
-                    &limits,
-                    &CameraChoice::default(),
-                )
-                .map_err(py_err)?;
-                let own_camera = !scene.draw.cameras.is_empty();
-                Ok(NativeScene {
-                    loaded_instances: scene.draw.instances.len(),
-                    scene,
-                    own_camera,
-                    limits,
-                    given: Vec::new(),
-                })
-            } else {
-                Err(value_err(format!(
-                    "{}: not a scene file (.toml) or a model ({})",
-                    path.display(),
-                    tessera::io::MODEL_EXTENSIONS.join(", ")
-                )))
-            }
+        py.detach(|| {
+            let (scene, own_camera) = read(&path, &limits)?;
+            Ok(NativeScene {
+                loaded_instances: scene.draw.instances.len(),
+                scene,
+                own_camera,
+                limits,
+                given: Vec::new(),
+                source: Some(path),
+            })
         })
     }
 
@@ -187,6 +190,7 @@ impl NativeScene {
             limits: Limits::default(),
             given: Vec::new(),
             loaded_instances: 0,
+            source: None,
         }
     }
 

@@ -5,16 +5,30 @@ use crate::build::NativeScene;
 use crate::py_err;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
+use tessera::io::Limits;
 use tessera::math::Vec3;
 use tessera::mesh::{topology, Mesh};
 
-/// Every mesh's triangles in world space, as one mesh: a file's instances (as `tessera check`
-/// sees the file), then the meshes added from arrays as they were given.
-fn whole(scene: &NativeScene) -> Mesh {
+/// Every mesh's triangles in world space, as one mesh: a file's instances with the file's own
+/// vertices (read again without the normals a render makes, which split vertices at creases,
+/// as `tessera check` reads it), then the meshes added from arrays as they were given.
+fn whole(scene: &NativeScene) -> PyResult<Mesh> {
     let mut all = Mesh::default();
-    let loaded = scene.scene.draw.instances[..scene.loaded_instances]
-        .iter()
-        .map(|inst| (&*inst.mesh, inst.model));
+    let reread = match &scene.source {
+        Some(path) => {
+            let limits = Limits {
+                make_normals: false,
+                ..scene.limits
+            };
+            Some(crate::build::read(path, &limits)?.0)
+        }
+        None => None,
+    };
+    let instances = match &reread {
+        Some(s) => &s.draw.instances[..],
+        None => &scene.scene.draw.instances[..scene.loaded_instances],
+    };
+    let loaded = instances.iter().map(|inst| (&*inst.mesh, inst.model));
     let given = scene.given.iter().map(|(m, t)| (m, *t));
     for (mesh, model) in loaded.chain(given) {
         let base = all.positions.len() as u32;
@@ -23,7 +37,7 @@ fn whole(scene: &NativeScene) -> Mesh {
         all.indices
             .extend(mesh.indices.iter().map(|t| t.map(|i| i + base)));
     }
-    all
+    Ok(all)
 }
 
 fn surface_area(m: &Mesh) -> f64 {
@@ -40,7 +54,7 @@ fn surface_area(m: &Mesh) -> f64 {
 #[pyfunction]
 #[pyo3(signature = (scene, weld=false))]
 pub(crate) fn check(py: Python<'_>, scene: PyRef<'_, NativeScene>, weld: bool) -> PyResult<String> {
-    let all = whole(&scene);
+    let all = whole(&scene)?;
     py.detach(|| -> Result<String, tessera::Error> {
         let r = topology::report(&all, weld);
         let crossing = tessera::mesh::intersect::self_intersections(&all)?;
@@ -75,7 +89,7 @@ pub(crate) fn repair(
     fill_holes: bool,
     max_hole_edges: Option<usize>,
 ) -> PyResult<(Py<PyBytes>, Py<PyBytes>, String)> {
-    let all = whole(&scene);
+    let all = whole(&scene)?;
     let options = tessera::mesh::repair::RepairOptions {
         weld,
         split_nonmanifold,

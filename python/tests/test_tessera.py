@@ -117,8 +117,9 @@ def test_an_intrinsics_camera_puts_a_known_point_on_its_pixel():
         tessera.render(scene, 200, 100, camera=cam)
 
 
-@pytest.mark.parametrize("model", [MODELS / "PLY/Wuson.ply", MODELS / "OBJ/spider.obj", BOX],
-                         ids=["Wuson", "spider", "BoxTextured"])
+@pytest.mark.parametrize("model", [MODELS / "PLY/Wuson.ply", MODELS / "OBJ/spider.obj", BOX,
+                                   MODELS / "PLY/cube.ply"],
+                         ids=["Wuson", "spider", "BoxTextured", "cube without normals"])
 def test_check_agrees_with_the_command_line(model):
     cli_report = json.loads(subprocess.run([cli(), "check", "--json", str(model)], check=True,
                                            capture_output=True, text=True).stdout)
@@ -129,6 +130,10 @@ def test_check_agrees_with_the_command_line(model):
                 "is_orientable", "self_intersections"]:
         assert report[key] == cli_report[key], key
     assert abs(report["surface_area"] - cli_report["surface_area"]) < 1e-6 * cli_report["surface_area"]
+    if model.name == "cube.ply":
+        # Eight shared vertices, no normals: one closed surface (the normals a render makes
+        # would split each vertex at the cube's creases).
+        assert (report["vertices"], report["euler_characteristic"], report["is_watertight"]) == (8, 2, True)
 
 
 def test_arrays_any_dtype_and_order_and_repair():

@@ -89,6 +89,15 @@ fn check_whole_mesh_budget(
     Ok(())
 }
 
+/// A file's own vertices: no normals made for meshes without them (making them would split
+/// vertices at creases, and cut the mesh apart along them).
+fn own_vertices(limits: &Limits) -> Limits {
+    Limits {
+        make_normals: false,
+        ..*limits
+    }
+}
+
 /// What a model holds besides its triangles: polylines and points (OBJ `l` and `p`).
 struct NotFaces {
     lines: usize,
@@ -101,7 +110,7 @@ fn whole_mesh_and_memory(
     path: &Path,
     limits: &Limits,
 ) -> Result<(tessera::mesh::Mesh, usize, usize, NotFaces)> {
-    let loaded = tessera::io::load_model(path, limits)?;
+    let loaded = tessera::io::load_model(path, &own_vertices(limits))?;
     let other = NotFaces {
         lines: loaded.scene.polylines.len(),
         points: loaded.scene.points.len(),
@@ -143,7 +152,7 @@ struct Whole {
 /// group, and notes on what could not be kept.
 fn whole_mesh_with_attributes(path: &Path, limits: &Limits) -> Result<Whole> {
     use tessera::math::Vec4;
-    let loaded = tessera::io::load_model(path, limits)?;
+    let loaded = tessera::io::load_model(path, &own_vertices(limits))?;
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
@@ -417,7 +426,7 @@ fn render_problems(
 }
 
 /// `check --weld --render`'s picture of a model file, for figures: the topology of its
-/// positions (an OBJ without normals gets creased ones, which split vertices).
+/// positions.
 pub(crate) fn problems_picture(
     path: &Path,
     ctx: &Ctx,

@@ -111,6 +111,7 @@ impl GlobalArgs {
                 max_elements: self.max_elements.unwrap_or(d.max_elements),
                 allow_outside_paths: self.allow_outside_paths,
                 crease_angle_deg: d.crease_angle_deg,
+                make_normals: d.make_normals,
                 max_memory: self.max_memory.unwrap_or(d.max_memory),
             },
             clobber: if self.no_clobber {

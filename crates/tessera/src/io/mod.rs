@@ -44,6 +44,10 @@ pub struct Limits {
     /// others (default 30; see [`crate::mesh::normals`]). glTF primitives without normals are
     /// flat, as glTF requires.
     pub crease_angle_deg: f32,
+    /// Whether those normals are made at all (default true, for drawing). Making them splits
+    /// a vertex where a crease passes through it, which cuts the mesh apart along its creases:
+    /// `tessera check` and `repair` read a file's own vertices, without them.
+    pub make_normals: bool,
     /// The most memory a whole model may take once read as one mesh (`tessera check`,
     /// `repair`): what a file becomes, not its size (default [`crate::render::MAX_MEMORY`]).
     pub max_memory: u64,
@@ -84,6 +88,7 @@ impl Default for Limits {
             max_elements: 1 << 28,
             allow_outside_paths: false,
             crease_angle_deg: crate::mesh::normals::DEFAULT_CREASE_ANGLE_DEG,
+            make_normals: true,
             max_memory: crate::render::MAX_MEMORY,
         }
     }

@@ -218,7 +218,9 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
         };
         m.validate()
             .map_err(|p| Error::invalid(path, &element, p.to_string()))?;
-        m.ensure_creased_normals(limits.crease_angle_deg);
+        if limits.make_normals {
+            m.ensure_creased_normals(limits.crease_angle_deg);
+        }
         let material = mesh
             .material_id
             .and_then(|i| materials.get(i).cloned())

@@ -175,7 +175,9 @@ fn parse(text: &str, path: &Path, limits: &Limits) -> Result<Mesh> {
     };
     m.validate()
         .map_err(|p| Error::invalid(path, "faces", p.to_string()))?;
-    m.ensure_creased_normals(limits.crease_angle_deg);
+    if limits.make_normals {
+        m.ensure_creased_normals(limits.crease_angle_deg);
+    }
     Ok(m)
 }
 

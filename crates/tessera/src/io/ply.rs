@@ -434,7 +434,9 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
     };
     m.validate()
         .map_err(|p| Error::invalid(path, "faces", p.to_string()))?;
-    m.ensure_creased_normals(limits.crease_angle_deg);
+    if limits.make_normals {
+        m.ensure_creased_normals(limits.crease_angle_deg);
+    }
     Ok(Loaded {
         scene: super::single_scene(super::named(m, path, "ply")),
         warnings,

@@ -91,7 +91,9 @@ pub fn parse(bytes: &[u8], path: &Path, limits: &Limits) -> Result<Mesh> {
     };
     m.validate()
         .map_err(|p| Error::invalid(path, "facets", p.to_string()))?;
-    m.ensure_creased_normals(limits.crease_angle_deg);
+    if limits.make_normals {
+        m.ensure_creased_normals(limits.crease_angle_deg);
+    }
     Ok(m)
 }
 
