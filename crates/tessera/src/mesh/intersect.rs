@@ -14,22 +14,12 @@ use crate::accel::Bvh;
 use crate::math::{Aabb, Vec3};
 use glam::DVec3;
 use rayon::prelude::*;
-use std::collections::HashMap;
 
 /// The pairs (i, j), i < j, of triangles that meet without sharing a corner, in order.
 /// Degenerate triangles (zero area) are left out.
 pub fn self_intersections(mesh: &Mesh) -> crate::Result<Vec<[u32; 2]>> {
     // The same corner position is the same corner, whatever the index.
-    let mut canon: HashMap<[u32; 3], u32> = HashMap::with_capacity(mesh.positions.len());
-    let corner: Vec<u32> = mesh
-        .positions
-        .iter()
-        .map(|p| {
-            let key = (*p + Vec3::ZERO).to_array().map(f32::to_bits); // −0 as +0
-            let next = canon.len() as u32;
-            *canon.entry(key).or_insert(next)
-        })
-        .collect();
+    let (corner, _) = super::weld::position_classes(&mesh.positions, 0.0);
     let tris: Vec<[Vec3; 3]> = mesh
         .indices
         .iter()

@@ -3,6 +3,7 @@
 
 use super::Mesh;
 use crate::math::Vec3;
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// The mesh keeping vertices `kept` (with all their attributes), triangles remapped by `remap`,
@@ -76,6 +77,9 @@ pub fn weld_positions(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
 /// The classes [`weld_positions`] merges: for each position, the index of its class, and for
 /// each class, its first position (the one whose attributes a weld keeps).
 pub fn position_classes(positions: &[Vec3], eps: f32) -> (Vec<u32>, Vec<u32>) {
+    if eps <= 0.0 {
+        return exact_classes(positions);
+    }
     let cell = if eps > 0.0 { eps * 2.0 } else { 1.0 };
     let key = |p: Vec3| -> [i64; 3] {
         if eps > 0.0 {
@@ -126,6 +130,42 @@ pub fn position_classes(positions: &[Vec3], eps: f32) -> (Vec<u32>, Vec<u32>) {
         remap[i] = id;
     }
     (remap, kept)
+}
+
+/// [`position_classes`] for equal bits (−0 as +0): each position's bits and index in one
+/// 128-bit key, the keys sorted in parallel (on a big mesh a hash table's inserts are each a
+/// cache miss; the sort's passes are not), each run of equal bits led by its smallest index;
+/// then the classes numbered in the order their first positions come.
+fn exact_classes(positions: &[Vec3]) -> (Vec<u32>, Vec<u32>) {
+    let mut keyed: Vec<u128> = positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            let [x, y, z] = (p + Vec3::ZERO).to_array().map(f32::to_bits);
+            (x as u128) << 96 | (y as u128) << 64 | (z as u128) << 32 | i as u128
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    let mut lead = vec![0u32; positions.len()];
+    let mut first = 0u32;
+    for (j, &k) in keyed.iter().enumerate() {
+        if j == 0 || k >> 32 != keyed[j - 1] >> 32 {
+            first = k as u32;
+        }
+        lead[k as u32 as usize] = first;
+    }
+    drop(keyed);
+    // A position's lead comes no later than it, so its class is numbered by then.
+    let mut kept: Vec<u32> = Vec::new();
+    for i in 0..lead.len() {
+        lead[i] = if lead[i] as usize == i {
+            kept.push(i as u32);
+            kept.len() as u32 - 1
+        } else {
+            lead[lead[i] as usize]
+        };
+    }
+    (lead, kept)
 }
 
 /// Like [`weld_positions`], but a vertex merges only with one whose normal, texture

@@ -176,33 +176,11 @@ impl Ids {
     }
 }
 
-/// For each vertex, the first vertex with its position (−0 and +0 alike), the position's id:
-/// each position's bits and index in one 128-bit key, the keys sorted in parallel (a hash
-/// table's inserts are each a cache miss on a big mesh; the sort's passes are not), each run
-/// of equal bits led by its smallest index. A mesh without repeated positions gets the
-/// identity (`None`), and its vertex indices serve as the ids.
+/// The id of each vertex's position: its class in [`super::weld::position_classes`] (exact),
+/// or, where no position repeats, the vertex index itself (`None`).
 fn position_ids(positions: &[Vec3]) -> Option<Vec<u32>> {
-    let mut keyed: Vec<u128> = positions
-        .par_iter()
-        .enumerate()
-        .map(|(i, &p)| {
-            let [x, y, z] = (p + Vec3::ZERO).to_array().map(f32::to_bits);
-            (x as u128) << 96 | (y as u128) << 64 | (z as u128) << 32 | i as u128
-        })
-        .collect();
-    keyed.par_sort_unstable();
-    if keyed.par_windows(2).all(|w| w[0] >> 32 != w[1] >> 32) {
-        return None;
-    }
-    let mut same = vec![0u32; positions.len()];
-    let mut lead = 0u32;
-    for (j, &k) in keyed.iter().enumerate() {
-        if j == 0 || k >> 32 != keyed[j - 1] >> 32 {
-            lead = k as u32;
-        }
-        same[k as u32 as usize] = lead;
-    }
-    Some(same)
+    let (class, kept) = super::weld::position_classes(positions, 0.0);
+    (kept.len() < positions.len()).then_some(class)
 }
 
 /// The creased normal at each corner of the hard positions, as (triangle, corner, normal), the
