@@ -60,8 +60,8 @@ pub(crate) struct RepairArgs {
 }
 
 /// Bytes per triangle `check` and `repair` take for a model read as one mesh: the mesh, its
-/// edge tables, the self-intersection BVH (about 260 MB in all for a 1,000,000-triangle torus,
-/// measured as peak resident memory).
+/// edge tables, the self-intersection search (peak resident memory for a 1,000,000-triangle
+/// torus: about 150 MB checked, 255 MB repaired).
 const WHOLE_MESH_BYTES_PER_TRIANGLE: u64 = 256;
 
 /// Refuses a model whose meshes, each drawn by every instance, would pass the memory budget as
@@ -121,7 +121,7 @@ fn whole_mesh_and_memory(
     let separate: usize = dl
         .instances
         .iter()
-        .map(|i| tessera::mesh::separate::TriangleSoup::from_indexed(&i.mesh).memory_bytes())
+        .map(|i| i.mesh.separate_memory_bytes())
         .sum();
     let mut all = tessera::mesh::Mesh::default();
     for inst in &dl.instances {

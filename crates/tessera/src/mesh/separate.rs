@@ -107,6 +107,16 @@ impl Mesh {
         ) + 8 * self.uvs.len().saturating_sub(1);
         self.positions.len() * per + self.indices.len() * 12
     }
+
+    /// The bytes [`TriangleSoup::from_indexed`] of this mesh would use (counted, not built).
+    pub fn separate_memory_bytes(&self) -> usize {
+        let per = vertex_bytes(
+            self.normals.is_some(),
+            !self.uvs.is_empty(),
+            self.colors.is_some(),
+        );
+        self.indices.len() * 3 * per
+    }
 }
 
 #[cfg(test)]
@@ -136,6 +146,7 @@ mod tests {
         // The text's comparison: a closed mesh has about twice as many triangles as vertices, so
         // separate triangles take about 6 vertex records per vertex against 1 plus 6 indices.
         let (ix, sep) = (m.memory_bytes(), soup.memory_bytes());
+        assert_eq!(m.separate_memory_bytes(), sep);
         assert_eq!(sep, m.indices.len() * 3 * (12 + 12 + 8));
         assert!(sep > 2 * ix, "indexed {ix} B vs separate {sep} B");
     }

@@ -1,71 +1,10 @@
-//! Self-intersections: pairs of triangles of a mesh that share no corner and yet meet (cross,
-//! touch or overlap), found with a BVH (§12.3's other use, collision detection): each
-//! triangle asks the hierarchy for the triangles whose boxes meet its own, and each such pair
-//! is tested exactly. Triangles sharing a corner position (even through different vertex
-//! indices, as in an unwelded STL) are neighbours and not tested.
-//!
-//! The pair test, in double precision: two triangles are apart if one lies strictly on one
-//! side of the other's plane; otherwise, if they are not coplanar, they meet exactly when an
-//! edge of one crosses the other (the ends of their common segment lie on edges); if
-//! coplanar, when two edges cross or a corner of one lies inside the other.
+//! The narrow phase of the self-intersection search: whether two triangles meet, in double
+//! precision. Two triangles are apart if one lies strictly on one side of the other's plane;
+//! otherwise, if they are not coplanar, they meet exactly when an edge of one crosses the
+//! other (the ends of their common segment lie on edges); if coplanar, when two edges cross or
+//! a corner of one lies inside the other.
 
-use super::Mesh;
-use crate::accel::Bvh;
-use crate::math::{Aabb, Vec3};
 use glam::DVec3;
-use rayon::prelude::*;
-
-/// The pairs (i, j), i < j, of triangles that meet without sharing a corner, in order.
-/// Degenerate triangles (zero area) are left out.
-pub fn self_intersections(mesh: &Mesh) -> crate::Result<Vec<[u32; 2]>> {
-    // The same corner position is the same corner, whatever the index.
-    let (corner, _) = super::weld::position_classes(&mesh.positions, 0.0);
-    let tris: Vec<[Vec3; 3]> = mesh
-        .indices
-        .iter()
-        .map(|t| t.map(|i| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::NAN)))
-        .collect();
-    let bvh = Bvh::build(&tris)?;
-    let d = |p: Vec3| DVec3::new(p.x as f64, p.y as f64, p.z as f64);
-    let mut pairs: Vec<[u32; 2]> = (0..tris.len())
-        .into_par_iter()
-        .flat_map_iter(|i| {
-            let t = &tris[i];
-            let mut found = Vec::new();
-            let area = (t[1] - t[0]).cross(t[2] - t[0]).length_squared();
-            if !(area > 0.0) || !t.iter().all(|p| p.is_finite()) {
-                return found;
-            }
-            let ci = mesh.indices[i].map(|v| corner.get(v as usize).copied().unwrap_or(u32::MAX));
-            let b = Aabb {
-                min: t[0].min(t[1]).min(t[2]),
-                max: t[0].max(t[1]).max(t[2]),
-            };
-            let a = t.map(d);
-            bvh.overlapping(&b, |j| {
-                let j = j as usize;
-                if j <= i {
-                    return;
-                }
-                let cj =
-                    mesh.indices[j].map(|v| corner.get(v as usize).copied().unwrap_or(u32::MAX));
-                if ci.iter().any(|c| cj.contains(c)) {
-                    return;
-                }
-                let u = &tris[j];
-                if !((u[1] - u[0]).cross(u[2] - u[0]).length_squared() > 0.0) {
-                    return;
-                }
-                if triangles_meet(&a, &u.map(d)) {
-                    found.push([i as u32, j as u32]);
-                }
-            });
-            found
-        })
-        .collect();
-    pairs.sort_unstable();
-    Ok(pairs)
-}
 
 /// Whether two triangles meet (cross, touch or overlap).
 pub fn triangles_meet(a: &[DVec3; 3], b: &[DVec3; 3]) -> bool {
@@ -172,59 +111,6 @@ fn coplanar_meet(a: &[DVec3; 3], b: &[DVec3; 3], n: DVec3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::generate;
-
-    fn join(a: &Mesh, b: &Mesh, shift: Vec3) -> Mesh {
-        let mut m = a.clone();
-        let base = m.positions.len() as u32;
-        m.positions.extend(b.positions.iter().map(|&p| p + shift));
-        m.indices
-            .extend(b.indices.iter().map(|t| t.map(|i| i + base)));
-        m.normals = None;
-        m.uvs.clear();
-        m
-    }
-
-    #[test]
-    fn closed_meshes_do_not_intersect_themselves() {
-        for m in [
-            generate::uv_sphere(1.0, 32, 16),
-            generate::torus(1.0, 0.3, 40, 20),
-            generate::cube(1.0),
-        ] {
-            assert_eq!(
-                self_intersections(&m).unwrap(),
-                Vec::<[u32; 2]>::new(),
-                "{}",
-                m.name
-            );
-        }
-    }
-
-    #[test]
-    fn interpenetrating_spheres_intersect_along_their_circle() {
-        let s = generate::uv_sphere(1.0, 24, 12);
-        let m = join(&s, &s, Vec3::new(1.0, 0.1, 0.05));
-        let pairs = self_intersections(&m).unwrap();
-        // Against testing every pair of non-neighbouring triangles.
-        let n = s.indices.len();
-        let d = |p: Vec3| DVec3::new(p.x as f64, p.y as f64, p.z as f64);
-        let tri = |k: usize| m.indices[k].map(|i| d(m.positions[i as usize]));
-        let mut brute = Vec::new();
-        for i in 0..n {
-            for j in n..2 * n {
-                if triangles_meet(&tri(i), &tri(j)) {
-                    brute.push([i as u32, j as u32]);
-                }
-            }
-        }
-        assert!(!brute.is_empty());
-        assert_eq!(pairs, brute);
-        // Moved apart, they do not meet.
-        assert!(self_intersections(&join(&s, &s, Vec3::new(2.5, 0.0, 0.0)))
-            .unwrap()
-            .is_empty());
-    }
 
     #[test]
     fn the_pair_test_knows_crossing_touching_and_coplanar_cases() {

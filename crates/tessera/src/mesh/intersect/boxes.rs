@@ -1,0 +1,341 @@
+//! The broad phase of the self-intersection search: every pair of boxes (one per triangle) that
+//! meet, from a linear bounding volume hierarchy (§12.3) with eight children a node.
+//!
+//! The boxes are put in the order of their centres' Morton codes (a Z-order curve through the
+//! mesh's bounds), so boxes near in that order are near in space. The hierarchy is implicit:
+//! level 0 is the boxes in that order, in chunks of eight held lane by lane, and each box of
+//! level l + 1 is the union of a chunk of level l; the top level is one chunk. Nothing is
+//! chosen, so building is two passes over the boxes after the sort, and a query tests eight
+//! children with one comparison per axis and side.
+//!
+//! Each pair is found once: a chunk of level 0 (a cluster of eight boxes) asks the hierarchy
+//! for the clusters at or after it in the order whose boxes meet its own, and then its boxes are
+//! tested against theirs, eight at a time.
+//!
+//! Every box carries three tags (a triangle's corners), and pairs that share a tag are not
+//! reported: on a surface most meeting boxes are neighbours sharing a corner, and comparing
+//! the tags in the same lanes as the boxes drops them before anything is called for them.
+
+use crate::math::Vec3;
+use rayon::prelude::*;
+use wide::{f32x8, i32x8};
+
+/// Eight boxes, lane by lane: `lo[axis]`, `hi[axis]`. A lane with no box holds the empty box
+/// (lo = +∞, hi = −∞), which meets nothing.
+#[derive(Clone, Copy)]
+struct Chunk {
+    lo: [f32x8; 3],
+    hi: [f32x8; 3],
+}
+
+impl Chunk {
+    /// The union of the eight boxes (no lane holds a NaN).
+    fn union(&self) -> ([f32; 3], [f32; 3]) {
+        let min8 = |v: &f32x8| {
+            let a = v.as_array();
+            let m4 = [
+                a[0].min(a[4]),
+                a[1].min(a[5]),
+                a[2].min(a[6]),
+                a[3].min(a[7]),
+            ];
+            m4[0].min(m4[2]).min(m4[1].min(m4[3]))
+        };
+        let max8 = |v: &f32x8| {
+            let a = v.as_array();
+            let m4 = [
+                a[0].max(a[4]),
+                a[1].max(a[5]),
+                a[2].max(a[6]),
+                a[3].max(a[7]),
+            ];
+            m4[0].max(m4[2]).max(m4[1].max(m4[3]))
+        };
+        (
+            [min8(&self.lo[0]), min8(&self.lo[1]), min8(&self.lo[2])],
+            [max8(&self.hi[0]), max8(&self.hi[1]), max8(&self.hi[2])],
+        )
+    }
+
+    /// Lane `k`'s box.
+    fn lane(&self, k: usize) -> ([f32; 3], [f32; 3]) {
+        (
+            self.lo.map(|l| l.as_array()[k]),
+            self.hi.map(|h| h.as_array()[k]),
+        )
+    }
+
+    /// A bit for each lane whose box meets the box `lo`–`hi` (touching counts).
+    #[inline(always)]
+    fn meets(&self, lo: &[f32x8; 3], hi: &[f32x8; 3]) -> u32 {
+        let mut m = 0xFF;
+        for a in 0..3 {
+            m &= self.lo[a].simd_le(hi[a]).to_bitmask() & self.hi[a].simd_ge(lo[a]).to_bitmask();
+        }
+        m
+    }
+}
+
+/// The hierarchy over a set of boxes.
+pub(crate) struct BoxTree {
+    /// `levels[0]` holds the boxes in Morton order; `levels[l + 1]` the unions of the chunks of
+    /// `levels[l]`; the last level is one chunk.
+    levels: Vec<Vec<Chunk>>,
+    /// `order[k]`: the index (in the caller's numbering) of the k-th box in Morton order.
+    order: Vec<u32>,
+    /// The tags of `levels[0]`'s boxes, chunk by chunk, lane by lane.
+    tags: Vec<[i32x8; 3]>,
+}
+
+/// Spreads the low ten bits of `x` to every third bit.
+fn spread(x: u32) -> u32 {
+    let mut x = x & 0x3FF;
+    x = (x | x << 16) & 0x030000FF;
+    x = (x | x << 8) & 0x0300F00F;
+    x = (x | x << 4) & 0x030C30C3;
+    (x | x << 2) & 0x09249249
+}
+
+impl BoxTree {
+    /// Builds the hierarchy over `boxes` (lo, hi) with their `tags` (one triple a box). Boxes
+    /// that are not finite (or have lo > hi) are kept as empty boxes: they meet nothing.
+    pub(crate) fn build(boxes: &[(Vec3, Vec3)], tags: &[[u32; 3]]) -> BoxTree {
+        let valid = |b: &(Vec3, Vec3)| b.0.is_finite() && b.1.is_finite() && b.0.cmple(b.1).all();
+        let (lo, hi) = boxes
+            .par_iter()
+            .filter(|b| valid(b))
+            .map(|b| (b.0 + b.1, b.0 + b.1))
+            .reduce(
+                || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
+        // Centres (times two) to cells of a 1024³ grid over their bounds.
+        let scale = Vec3::splat(1023.0) / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
+        let mut keys: Vec<u64> = boxes
+            .par_iter()
+            .enumerate()
+            .map(|(i, b)| {
+                let code = if valid(b) {
+                    let c = ((b.0 + b.1 - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0));
+                    spread(c.x as u32) | spread(c.y as u32) << 1 | spread(c.z as u32) << 2
+                } else {
+                    u32::MAX // after every valid code (they have 30 bits)
+                };
+                (code as u64) << 32 | i as u64
+            })
+            .collect();
+        keys.par_sort_unstable();
+        let order: Vec<u32> = keys.into_iter().map(|k| k as u32).collect();
+
+        // The boxes and tags in that order, eight to a chunk (one pass of scattered reads).
+        let (base, tags): (Vec<Chunk>, Vec<[i32x8; 3]>) = order
+            .par_chunks(8)
+            .map(|c| {
+                let (mut l, mut h) = ([[f32::INFINITY; 8]; 3], [[f32::NEG_INFINITY; 8]; 3]);
+                // Lanes without a box get tags of their own (−1 − lane).
+                let mut t: [[i32; 8]; 3] = [std::array::from_fn(|lane| -1 - lane as i32); 3];
+                for (lane, &i) in c.iter().enumerate() {
+                    let b = &boxes[i as usize];
+                    if valid(b) {
+                        for a in 0..3 {
+                            l[a][lane] = b.0[a];
+                            h[a][lane] = b.1[a];
+                        }
+                    }
+                    for a in 0..3 {
+                        t[a][lane] = tags[i as usize][a] as i32;
+                    }
+                }
+                let chunk = Chunk {
+                    lo: l.map(f32x8::from),
+                    hi: h.map(f32x8::from),
+                };
+                (chunk, t.map(i32x8::from))
+            })
+            .unzip();
+        let mut levels = vec![base];
+        // Always a level above the clusters, so every cluster has its own box.
+        while levels.len() < 2 || levels[levels.len() - 1].len() > 1 {
+            let below = &levels[levels.len() - 1];
+            let up: Vec<Chunk> = below
+                .par_chunks(8)
+                .map(|c| {
+                    let (mut l, mut h) = ([[f32::INFINITY; 8]; 3], [[f32::NEG_INFINITY; 8]; 3]);
+                    for (lane, ch) in c.iter().enumerate() {
+                        let (bl, bh) = ch.union();
+                        for a in 0..3 {
+                            l[a][lane] = bl[a];
+                            h[a][lane] = bh[a];
+                        }
+                    }
+                    Chunk {
+                        lo: l.map(f32x8::from),
+                        hi: h.map(f32x8::from),
+                    }
+                })
+                .collect();
+            levels.push(up);
+        }
+        BoxTree {
+            levels,
+            order,
+            tags,
+        }
+    }
+
+    /// The number of clusters (chunks of eight boxes in Morton order).
+    pub(crate) fn clusters(&self) -> usize {
+        self.levels[0].len()
+    }
+
+    /// Calls `visit(a, b)` for every pair of boxes that meet and share no tag, `a` of cluster
+    /// `i` and `b` of cluster `i` or a later one (each unordered pair from exactly one cluster, once), with
+    /// `a`, `b` in the caller's numbering.
+    pub(crate) fn pairs_from(&self, i: usize, mut visit: impl FnMut(u32, u32)) {
+        let (ql, qh) = self.levels[1][i / 8].lane(i % 8);
+        if !(ql[0] <= qh[0]) {
+            return; // no box in the cluster
+        }
+        let (ql, qh) = (ql.map(f32x8::splat), qh.map(f32x8::splat));
+        // Depth first, each level adding at most eight entries for the one it takes: with at
+        // most eleven levels above the boxes (8^11 clusters) the stack holds at most 78.
+        let mut stack = [(0usize, 0usize); 96];
+        stack[0] = (self.levels.len() - 1, 0);
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let (l, c) = stack[sp];
+            let mut m = self.levels[l][c].meets(&ql, &qh);
+            if l == 0 {
+                // Cluster c's boxes that meet cluster i's box.
+                self.cluster_pairs(i, c, m, &mut visit);
+                continue;
+            }
+            // Lane k of level l's chunk c is level l's box e = 8c + k, the union of chunk e
+            // of level l − 1, which covers clusters [e · 8^(l−1), (e + 1) · 8^(l−1)).
+            let span = 8u64.pow(l as u32 - 1);
+            while m != 0 {
+                let k = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let e = 8 * c + k;
+                if (e as u64 + 1) * span > i as u64 {
+                    stack[sp] = (l - 1, e);
+                    sp += 1;
+                }
+            }
+        }
+    }
+
+    /// The meeting pairs between the boxes of clusters `i` and `j` ≥ i; `near` marks the
+    /// lanes of cluster j that meet cluster i's whole box.
+    #[inline]
+    fn cluster_pairs(&self, i: usize, j: usize, near: u32, visit: &mut impl FnMut(u32, u32)) {
+        if j < i || near == 0 {
+            return;
+        }
+        let (a, b) = (&self.levels[0][i], &self.levels[0][j]);
+        // Cluster i's lanes that meet cluster j's whole box.
+        let (jl, jh) = self.levels[1][j / 8].lane(j % 8);
+        let mut lanes = a.meets(&jl.map(f32x8::splat), &jh.map(f32x8::splat));
+        let (ta, tb) = (&self.tags[i], &self.tags[j]);
+        while lanes != 0 {
+            let lane = lanes.trailing_zeros() as usize;
+            lanes &= lanes - 1;
+            let (lo, hi) = a.lane(lane);
+            let mut m = b.meets(&lo.map(f32x8::splat), &hi.map(f32x8::splat)) & near;
+            if m == 0 {
+                continue;
+            }
+            let mut shared = 0;
+            for t in ta {
+                let x = i32x8::splat(t.as_array()[lane]);
+                shared |= (x.simd_eq(tb[0]) | x.simd_eq(tb[1]) | x.simd_eq(tb[2])).to_bitmask();
+            }
+            m &= !(shared as u32);
+            if j == i {
+                m &= !((2u32 << lane) - 1); // only later lanes
+            }
+            while m != 0 {
+                let k = m.trailing_zeros() as usize;
+                m &= m - 1;
+                visit(self.order[8 * i + lane], self.order[8 * j + k]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (xorshift).
+    fn boxes(n: usize, seed: u64) -> Vec<(Vec3, Vec3)> {
+        let mut s = seed;
+        let mut r = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        (0..n)
+            .map(|_| {
+                let c = Vec3::new(r(), r(), r()) * 10.0;
+                let e = Vec3::new(r(), r(), r()) * 0.6;
+                (c - e, c + e)
+            })
+            .collect()
+    }
+
+    fn all_pairs(tree: &BoxTree) -> Vec<[u32; 2]> {
+        let mut got = Vec::new();
+        for i in 0..tree.clusters() {
+            tree.pairs_from(i, |a, b| got.push([a.min(b), a.max(b)]));
+        }
+        got.sort_unstable();
+        got
+    }
+
+    #[test]
+    fn every_meeting_pair_is_found_once() {
+        for (n, seed) in [
+            (1, 1),
+            (7, 2),
+            (8, 3),
+            (9, 4),
+            (64, 5),
+            (65, 6),
+            (700, 7),
+            (3000, 8),
+        ] {
+            let mut b = boxes(n, seed);
+            if n > 5 {
+                // Touching boxes count; an empty and a non-finite box meet nothing.
+                b[1] = (b[0].1, b[0].1 + Vec3::ONE);
+                b[2] = (Vec3::ONE, Vec3::ZERO);
+                b[3] = (Vec3::NAN, Vec3::ONE);
+            }
+            // Tags: box k has k, k + 1 and 5000 + k / 3, so boxes k, k + 1 and those of one
+            // triple share a tag.
+            let tags: Vec<[u32; 3]> = (0..n as u32).map(|k| [k, k + 1, 5000 + k / 3]).collect();
+            let tree = BoxTree::build(&b, &tags);
+            let got = all_pairs(&tree);
+            let mut want = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    let (p, q) = (b[i], b[j]);
+                    let ok = |b: (Vec3, Vec3)| b.0.is_finite() && b.0.cmple(b.1).all();
+                    let apart = j > i + 1 && i / 3 != j / 3;
+                    if apart && ok(p) && ok(q) && p.0.cmple(q.1).all() && q.0.cmple(p.1).all() {
+                        want.push([i as u32, j as u32]);
+                    }
+                }
+            }
+            assert_eq!(got, want, "{n} boxes");
+            if n > 5 {
+                b[4] = (b[0].1, b[0].1 + Vec3::ONE); // touches box 0, sharing no tag
+                let tree = BoxTree::build(&b, &tags);
+                assert!(all_pairs(&tree).contains(&[0, 4]));
+            }
+        }
+    }
+}

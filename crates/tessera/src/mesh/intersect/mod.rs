@@ -1,0 +1,164 @@
+//! Self-intersections: pairs of triangles of a mesh that share no corner and yet meet (cross,
+//! touch or overlap), found as collision detection finds them (§12.3's other use of bounding
+//! volumes): a broad phase lists the pairs whose bounding boxes meet ([`boxes`], a linear BVH
+//! over the triangles' boxes), and a narrow phase tests each such pair exactly ([`pair`]).
+//! Triangles sharing a corner position (even through different vertex indices, as in an
+//! unwelded STL) are neighbours and not tested.
+
+mod boxes;
+mod pair;
+
+pub use pair::triangles_meet;
+
+use super::Mesh;
+use crate::math::Vec3;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// The pairs (i, j), i < j, of triangles that meet without sharing a corner, in order.
+/// Degenerate triangles (zero area) and triangles with a corner that is not finite (or an
+/// index out of range) are left out.
+pub fn self_intersections(mesh: &Mesh) -> crate::Result<Vec<[u32; 2]>> {
+    // The same corner position is the same corner, whatever the index.
+    let (class, _) = super::weld::position_classes(&mesh.positions, 0.0);
+    let pos = |i: u32| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::NAN);
+    let boxes: Vec<(Vec3, Vec3)> = mesh
+        .indices
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(pos);
+            let area = (b - a).cross(c - a).length_squared();
+            if area > 0.0 && a.is_finite() && b.is_finite() && c.is_finite() {
+                (a.min(b).min(c), a.max(b).max(c))
+            } else {
+                (Vec3::INFINITY, Vec3::NEG_INFINITY) // meets nothing
+            }
+        })
+        .collect();
+    let corners: Vec<[u32; 3]> = mesh
+        .indices
+        .par_iter()
+        .map(|t| t.map(|v| class.get(v as usize).copied().unwrap_or(u32::MAX)))
+        .collect();
+    drop(class);
+    let tree = boxes::BoxTree::build(&boxes, &corners);
+    drop((boxes, corners));
+    let d = |i: u32| pos(i).as_dvec3();
+    let tri = |t: u32| -> [DVec3; 3] { mesh.indices[t as usize].map(d) };
+    let mut pairs: Vec<[u32; 2]> = (0..tree.clusters())
+        .into_par_iter()
+        .with_min_len(256)
+        .flat_map_iter(|i| {
+            let mut found = Vec::new();
+            tree.pairs_from(i, |a, b| {
+                if triangles_meet(&tri(a), &tri(b)) {
+                    found.push([a.min(b), a.max(b)]);
+                }
+            });
+            found
+        })
+        .collect();
+    pairs.sort_unstable();
+    Ok(pairs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::generate;
+
+    fn join(a: &Mesh, b: &Mesh, shift: Vec3) -> Mesh {
+        let mut m = a.clone();
+        let base = m.positions.len() as u32;
+        m.positions.extend(b.positions.iter().map(|&p| p + shift));
+        m.indices
+            .extend(b.indices.iter().map(|t| t.map(|i| i + base)));
+        m.normals = None;
+        m.uvs.clear();
+        m
+    }
+
+    #[test]
+    fn closed_meshes_do_not_intersect_themselves() {
+        for m in [
+            generate::uv_sphere(1.0, 32, 16),
+            generate::torus(1.0, 0.3, 40, 20),
+            generate::cube(1.0),
+        ] {
+            assert_eq!(
+                self_intersections(&m).unwrap(),
+                Vec::<[u32; 2]>::new(),
+                "{}",
+                m.name
+            );
+        }
+    }
+
+    #[test]
+    fn interpenetrating_spheres_intersect_along_their_circle() {
+        let s = generate::uv_sphere(1.0, 24, 12);
+        let m = join(&s, &s, Vec3::new(1.0, 0.1, 0.05));
+        let pairs = self_intersections(&m).unwrap();
+        // Against testing every pair of non-neighbouring triangles.
+        let n = s.indices.len();
+        let d = |p: Vec3| DVec3::new(p.x as f64, p.y as f64, p.z as f64);
+        let tri = |k: usize| m.indices[k].map(|i| d(m.positions[i as usize]));
+        let mut brute = Vec::new();
+        for i in 0..n {
+            for j in n..2 * n {
+                if triangles_meet(&tri(i), &tri(j)) {
+                    brute.push([i as u32, j as u32]);
+                }
+            }
+        }
+        assert!(!brute.is_empty());
+        assert_eq!(pairs, brute);
+        // Moved apart, they do not meet.
+        assert!(self_intersections(&join(&s, &s, Vec3::new(2.5, 0.0, 0.0)))
+            .unwrap()
+            .is_empty());
+    }
+
+    #[test]
+    fn a_soup_of_triangles_gives_what_testing_every_pair_gives() {
+        // Small random triangles in a box, some sharing corner positions through their own
+        // vertices (as an unwelded STL does), some degenerate.
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut r = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut m = Mesh::default();
+        for k in 0..600u32 {
+            let c = Vec3::new(r(), r(), r()) * 4.0;
+            for _ in 0..3 {
+                m.positions.push(c + (Vec3::new(r(), r(), r()) - 0.5) * 0.8);
+            }
+            m.indices.push([3 * k, 3 * k + 1, 3 * k + 2]);
+        }
+        for k in 0..40 {
+            let (a, b) = (m.indices[2 * k][0], m.indices[2 * k + 1][1]);
+            m.positions[b as usize] = m.positions[a as usize]; // a shared corner position
+        }
+        m.positions[m.indices[100][1] as usize] = m.positions[m.indices[100][0] as usize];
+        let got = self_intersections(&m).unwrap();
+        let d = |p: Vec3| DVec3::new(p.x as f64, p.y as f64, p.z as f64);
+        let tri = |k: usize| m.indices[k].map(|i| m.positions[i as usize]);
+        let mut want = Vec::new();
+        for i in 0..m.indices.len() {
+            for j in i + 1..m.indices.len() {
+                let (a, b) = (tri(i), tri(j));
+                let area = |t: [Vec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).length_squared();
+                if area(a) > 0.0 && area(b) > 0.0 && !a.iter().any(|p| b.contains(p)) {
+                    if triangles_meet(&a.map(d), &b.map(d)) {
+                        want.push([i as u32, j as u32]);
+                    }
+                }
+            }
+        }
+        assert!(want.len() > 100, "{}", want.len());
+        assert_eq!(got, want);
+    }
+}
