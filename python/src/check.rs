@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 use tessera::io::Limits;
 use tessera::math::Vec3;
-use tessera::mesh::{topology, Mesh};
+use tessera::mesh::Mesh;
 
 /// Every mesh's triangles in world space, as one mesh: a file's instances with the file's own
 /// vertices (read again without the normals a render makes, which split vertices at creases,
@@ -56,8 +56,7 @@ fn surface_area(m: &Mesh) -> f64 {
 pub(crate) fn check(py: Python<'_>, scene: PyRef<'_, NativeScene>, weld: bool) -> PyResult<String> {
     let all = whole(&scene)?;
     py.detach(|| -> Result<String, tessera::Error> {
-        let r = topology::report(&all, weld);
-        let crossing = tessera::mesh::intersect::self_intersections(&all)?;
+        let (r, crossing) = tessera::mesh::check(&all, weld)?;
         let mut j =
             serde_json::to_value(&r).map_err(|e| tessera::Error::Parameter(e.to_string()))?;
         j["welded"] = weld.into();

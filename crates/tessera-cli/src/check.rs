@@ -251,7 +251,6 @@ fn surface_area(m: &tessera::mesh::Mesh) -> f64 {
 }
 
 pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
-    use tessera::mesh::topology;
     let (all, indexed, separate, other) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
     // STL shares no vertices: its topology means something only welded.
     let unindexed = args
@@ -259,8 +258,7 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("stl"));
     let weld = args.weld || (unindexed && !args.no_weld);
-    let r = topology::report(&all, weld);
-    let crossing = tessera::mesh::intersect::self_intersections(&all)?;
+    let (r, crossing) = tessera::mesh::check(&all, weld)?;
     if let Some(out) = &args.render {
         render_problems(&all, weld, &crossing, out, ctx.clobber)?;
     }

@@ -36,6 +36,17 @@ pub struct Mesh {
     pub indices: Vec<[u32; 3]>,
 }
 
+/// A mesh's topology report ([`topology::report`]) and its self-intersections
+/// ([`intersect::self_intersections`]), computed side by side: the report's serial steps (the
+/// incidence count, the union–finds) overlap the search's parallel ones.
+pub fn check(mesh: &Mesh, weld: bool) -> crate::Result<(topology::TopologyReport, Vec<[u32; 2]>)> {
+    let (report, crossing) = rayon::join(
+        || topology::report(mesh, weld),
+        || intersect::self_intersections(mesh),
+    );
+    Ok((report, crossing?))
+}
+
 /// What [`Mesh::validate`] found wrong.
 #[derive(Clone, Debug, PartialEq)]
 pub enum MeshProblem {

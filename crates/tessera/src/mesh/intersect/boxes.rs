@@ -251,7 +251,7 @@ impl BoxTree {
                 let x = i32x8::splat(t.as_array()[lane]);
                 shared |= (x.simd_eq(tb[0]) | x.simd_eq(tb[1]) | x.simd_eq(tb[2])).to_bitmask();
             }
-            m &= !(shared as u32);
+            m &= !shared;
             if j == i {
                 m &= !((2u32 << lane) - 1); // only later lanes
             }

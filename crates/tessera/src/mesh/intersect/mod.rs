@@ -151,10 +151,12 @@ mod tests {
             for j in i + 1..m.indices.len() {
                 let (a, b) = (tri(i), tri(j));
                 let area = |t: [Vec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).length_squared();
-                if area(a) > 0.0 && area(b) > 0.0 && !a.iter().any(|p| b.contains(p)) {
-                    if triangles_meet(&a.map(d), &b.map(d)) {
-                        want.push([i as u32, j as u32]);
-                    }
+                if area(a) > 0.0
+                    && area(b) > 0.0
+                    && !a.iter().any(|p| b.contains(p))
+                    && triangles_meet(&a.map(d), &b.map(d))
+                {
+                    want.push([i as u32, j as u32]);
                 }
             }
         }

@@ -1,4 +1,3 @@
-
 use super::*;
 use crate::math::Vec3;
 use crate::mesh::generate;
