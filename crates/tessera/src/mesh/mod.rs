@@ -8,6 +8,7 @@ pub mod halfedge;
 pub mod holes;
 pub mod intersect;
 pub mod normals;
+mod radix;
 pub mod repair;
 pub mod separate;
 pub mod tangents;

@@ -132,29 +132,80 @@ pub fn position_classes(positions: &[Vec3], eps: f32) -> (Vec<u32>, Vec<u32>) {
     (remap, kept)
 }
 
-/// [`position_classes`] for equal bits (−0 as +0): each position's bits and index in one
-/// 128-bit key, the keys sorted in parallel (on a big mesh a hash table's inserts are each a
-/// cache miss; the sort's passes are not), each run of equal bits led by its smallest index;
-/// then the classes numbered in the order their first positions come.
+/// [`position_classes`] for equal bits (−0 as +0): each position's index keyed by a 32-bit
+/// hash of its bits, the keys radix-sorted (on a big mesh a hash table's inserts are each a
+/// cache miss; the sort's passes are not), so equal positions come together with their indices
+/// in order; a run of equal hashes is split by the bits themselves where hashes collide. Then
+/// the classes are numbered in the order their first positions come.
 fn exact_classes(positions: &[Vec3]) -> (Vec<u32>, Vec<u32>) {
-    let mut keyed: Vec<u128> = positions
+    classes_by_hash(positions, hash_bits)
+}
+
+/// The bits of a position, −0 folded onto +0.
+fn bits(p: Vec3) -> [u32; 3] {
+    (p + Vec3::ZERO).to_array().map(f32::to_bits)
+}
+
+/// A 32-bit hash of a position's bits (multiply–xorshift mixing).
+fn hash_bits(b: [u32; 3]) -> u32 {
+    let mut h = (b[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (b[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (b[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+    h ^= h >> 29;
+    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    (h >> 32) as u32
+}
+
+/// [`exact_classes`] with the hash given (tests give a poor one, to make every run collide).
+fn classes_by_hash(
+    positions: &[Vec3],
+    hash: impl Fn([u32; 3]) -> u32 + Sync,
+) -> (Vec<u32>, Vec<u32>) {
+    let mut keys: Vec<u64> = positions
         .par_iter()
         .enumerate()
-        .map(|(i, &p)| {
-            let [x, y, z] = (p + Vec3::ZERO).to_array().map(f32::to_bits);
-            (x as u128) << 96 | (y as u128) << 64 | (z as u128) << 32 | i as u128
-        })
+        .map(|(i, &p)| (hash(bits(p)) as u64) << 32 | i as u64)
         .collect();
-    keyed.par_sort_unstable();
+    super::radix::sort_by_high32(&mut keys);
+    // lead[i]: the smallest index with position i's bits.
     let mut lead = vec![0u32; positions.len()];
-    let mut first = 0u32;
-    for (j, &k) in keyed.iter().enumerate() {
-        if j == 0 || k >> 32 != keyed[j - 1] >> 32 {
-            first = k as u32;
+    let mut run: Vec<([u32; 3], u32)> = Vec::new();
+    let mut a = 0;
+    while a < keys.len() {
+        let h = keys[a] >> 32;
+        let mut b = a + 1;
+        while b < keys.len() && keys[b] >> 32 == h {
+            b += 1;
         }
-        lead[k as u32 as usize] = first;
+        let first = keys[a] as u32;
+        let fb = bits(positions[first as usize]);
+        if keys[a + 1..b]
+            .iter()
+            .all(|&k| bits(positions[k as u32 as usize]) == fb)
+        {
+            for &k in &keys[a..b] {
+                lead[k as u32 as usize] = first;
+            }
+        } else {
+            // Colliding hashes: group the run by bits, each group led by its smallest index.
+            run.clear();
+            run.extend(
+                keys[a..b]
+                    .iter()
+                    .map(|&k| (bits(positions[k as u32 as usize]), k as u32)),
+            );
+            run.sort_unstable();
+            let mut g = 0;
+            for m in 0..run.len() {
+                if run[m].0 != run[g].0 {
+                    g = m;
+                }
+                lead[run[m].1 as usize] = run[g].1;
+            }
+        }
+        a = b;
     }
-    drop(keyed);
+    drop(keys);
     // A position's lead comes no later than it, so its class is numbered by then.
     let mut kept: Vec<u32> = Vec::new();
     for i in 0..lead.len() {
@@ -206,6 +257,45 @@ pub fn weld_with_attributes(mesh: &Mesh, eps: f32) -> (Mesh, usize) {
 mod tests {
     use super::*;
     use crate::mesh::generate;
+
+    #[test]
+    fn exact_classes_are_equal_bits_numbered_by_first_position() {
+        // Positions from a few values (so many repeat), −0 beside +0.
+        let vals = [0.0f32, -0.0, 1.0, 2.5, -3.0];
+        let mut s = 0x1234_5678_9ABC_DEF1u64;
+        let positions: Vec<Vec3> = (0..3000)
+            .map(|_| {
+                let mut v = [0.0f32; 3];
+                for x in &mut v {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    *x = vals[(s % 5) as usize];
+                }
+                Vec3::from_array(v)
+            })
+            .collect();
+        let mut map: HashMap<[u32; 3], u32> = HashMap::new();
+        let mut kept = Vec::new();
+        let want: Vec<u32> = positions
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                *map.entry(bits(p)).or_insert_with(|| {
+                    kept.push(i as u32);
+                    kept.len() as u32 - 1
+                })
+            })
+            .collect();
+        assert_eq!(kept.len(), 4 * 4 * 4);
+        // The real hash, one that makes every position collide, and one with two values.
+        assert_eq!(exact_classes(&positions), (want.clone(), kept.clone()));
+        assert_eq!(
+            classes_by_hash(&positions, |_| 7),
+            (want.clone(), kept.clone())
+        );
+        assert_eq!(classes_by_hash(&positions, |b| b[0] & 1), (want, kept));
+    }
 
     #[test]
     fn welding_a_cube_leaves_eight_corners() {

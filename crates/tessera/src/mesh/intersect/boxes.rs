@@ -124,7 +124,7 @@ impl BoxTree {
                 (code as u64) << 32 | i as u64
             })
             .collect();
-        keys.par_sort_unstable();
+        crate::mesh::radix::sort_by_high32(&mut keys);
         let order: Vec<u32> = keys.into_iter().map(|k| k as u32).collect();
 
         // The boxes and tags in that order, eight to a chunk (one pass of scattered reads).
