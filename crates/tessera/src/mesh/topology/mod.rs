@@ -119,13 +119,17 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
     let f = tris.len();
     let incident = Csr::incidence(nv, &tris);
     let mut led = vec![0u32; nv];
-    let stars = star::stars(&tris, &incident, &mut led);
+    let parts = star::stars(&tris, &incident, &mut led);
+    let stars = star::Stars::total(&parts);
     let e = stars.edges;
     let v = (0..nv as u32)
         .into_par_iter()
         .filter(|&x| !incident.of(x).is_empty())
         .count();
-    let mut marks = stars.nonmanifold_marks;
+    let mut marks: Vec<u32> = parts
+        .iter()
+        .flat_map(|p| p.nonmanifold_marks.iter().copied())
+        .collect();
     marks.sort_unstable();
     marks.dedup();
     let nonmanifold_vertices = marks.len();
@@ -134,13 +138,13 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
     // classes, joined further over the edges of valence ≥ 3.
     let mut flips = ParityDsu::new(f);
     let mut contradicted = Vec::new();
-    for &(a, b, differ) in &stars.flips {
+    for &(a, b, differ) in parts.iter().flat_map(|p| &p.flips) {
         if !flips.union(a, b, differ) {
             contradicted.push(a);
         }
     }
     let mut joined = Dsu::new(f);
-    for &(a, b) in &stars.links {
+    for &(a, b) in parts.iter().flat_map(|p| &p.links) {
         let (ra, rb) = (flips.find(a).0, flips.find(b).0);
         joined.union(ra, rb);
     }
@@ -176,13 +180,13 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
     // in its first triangle's component.
     let (boundary_loops, genus) = if is_manifold_with_boundary {
         let mut d = Dsu::new(nv);
-        for &(a, b, _) in &stars.boundary {
+        for &(a, b, _) in parts.iter().flat_map(|p| &p.boundary) {
             d.union(a, b);
         }
         let mut loop_comp = vec![u32::MAX; nv];
         let mut cb = vec![0i64; components];
         let mut loops = 0;
-        for &(a, _, t) in &stars.boundary {
+        for &(a, _, t) in parts.iter().flat_map(|p| &p.boundary) {
             let r = d.find(a) as usize;
             if loop_comp[r] == u32::MAX {
                 loop_comp[r] = comp_of(t) as u32;

@@ -33,18 +33,19 @@ pub(super) struct Stars {
 }
 
 impl Stars {
-    fn merge(mut self, mut o: Stars) -> Stars {
-        self.edges += o.edges;
-        self.boundary_edges += o.boundary_edges;
-        self.nonmanifold_edges += o.nonmanifold_edges;
-        self.duplicates += o.duplicates;
-        self.inconsistent |= o.inconsistent;
-        self.multi_fan |= o.multi_fan;
-        self.nonmanifold_marks.append(&mut o.nonmanifold_marks);
-        self.flips.append(&mut o.flips);
-        self.links.append(&mut o.links);
-        self.boundary.append(&mut o.boundary);
-        self
+    /// The counts and flags of `parts` together (their lists are left apart, to be read in
+    /// order, rather than copied into one).
+    pub fn total(parts: &[Stars]) -> Stars {
+        let mut t = Stars::default();
+        for o in parts {
+            t.edges += o.edges;
+            t.boundary_edges += o.boundary_edges;
+            t.nonmanifold_edges += o.nonmanifold_edges;
+            t.duplicates += o.duplicates;
+            t.inconsistent |= o.inconsistent;
+            t.multi_fan |= o.multi_fan;
+        }
+        t
     }
 }
 
@@ -155,8 +156,9 @@ fn star(v: u32, list: &[u32], tris: &[[u32; 3]], s: &mut Scratch, out: &mut Star
     led
 }
 
-/// Walks every vertex's star; `led[v]` is set to the number of edges v leads.
-pub(super) fn stars(tris: &[[u32; 3]], incident: &Csr<u32>, led: &mut [u32]) -> Stars {
+/// Walks every vertex's star, a block of vertices at a time (what each block found, in vertex
+/// order); `led[v]` is set to the number of edges v leads.
+pub(super) fn stars(tris: &[[u32; 3]], incident: &Csr<u32>, led: &mut [u32]) -> Vec<Stars> {
     const CHUNK: usize = 2048;
     led.par_chunks_mut(CHUNK)
         .enumerate()
@@ -173,5 +175,5 @@ pub(super) fn stars(tris: &[[u32; 3]], incident: &Csr<u32>, led: &mut [u32]) -> 
             }
             out
         })
-        .reduce(Stars::default, Stars::merge)
+        .collect()
 }
