@@ -9,6 +9,7 @@ use super::{Limits, Loaded};
 use crate::math::{srgb_to_linear, Vec2, Vec3, Vec4};
 use crate::mesh::Mesh;
 use crate::{Error, Result};
+use rayon::prelude::*;
 use std::path::Path;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -263,23 +264,39 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                     .iter()
                     .all(|p| p.list.is_none() && p.ty == Scalar::F32);
             let rec = el.props.len() * 4;
+            if all_f32 {
+                // The whole block at once, record by record in parallel.
+                let len = el.count.checked_mul(rec).unwrap_or(usize::MAX);
+                let block = bytes
+                    .get(r.at..r.at.saturating_add(len))
+                    .ok_or_else(|| short(bytes.len().saturating_sub(r.at) / rec.max(1)))?;
+                let f = |b: &[u8], k: usize| {
+                    f32::from_le_bytes(b[4 * k..4 * k + 4].try_into().unwrap_or([0; 4]))
+                };
+                let recs = || block.par_chunks_exact(rec.max(1));
+                positions.par_extend(recs().map(|b| Vec3::new(f(b, ix), f(b, iy), f(b, iz))));
+                if let (Some(a), Some(b), Some(c)) = nrm {
+                    normals.par_extend(recs().map(|r| Vec3::new(f(r, a), f(r, b), f(r, c))));
+                }
+                if let Some((a, b)) = uv {
+                    uvs.par_extend(recs().map(|r| Vec2::new(f(r, a), f(r, b))));
+                }
+                if let (Some(a), Some(b), Some(c)) = rgb {
+                    colors.par_extend(recs().map(|r| {
+                        Vec4::new(f(r, a), f(r, b), f(r, c), alpha.map_or(1.0, |k| f(r, k)))
+                    }));
+                }
+                r.at += len;
+                continue;
+            }
             for i in 0..el.count {
-                if all_f32 {
-                    let b = bytes.get(r.at..r.at + rec).ok_or_else(|| short(i))?;
-                    for (k, v) in vals.iter_mut().enumerate() {
-                        let w: [u8; 4] = b[4 * k..4 * k + 4].try_into().unwrap_or([0; 4]);
-                        *v = f32::from_le_bytes(w) as f64;
-                    }
-                    r.at += rec;
-                } else {
-                    for (k, p) in el.props.iter().enumerate() {
-                        match p.list {
-                            None => vals[k] = r.next(p.ty).ok_or_else(|| short(i))?,
-                            Some(ct) => {
-                                let c = r.next(ct).ok_or_else(|| short(i))?;
-                                for _ in 0..(c.clamp(0.0, 1e9) as usize) {
-                                    r.next(p.ty).ok_or_else(|| short(i))?;
-                                }
+                for (k, p) in el.props.iter().enumerate() {
+                    match p.list {
+                        None => vals[k] = r.next(p.ty).ok_or_else(|| short(i))?,
+                        Some(ct) => {
+                            let c = r.next(ct).ok_or_else(|| short(i))?;
+                            for _ in 0..(c.clamp(0.0, 1e9) as usize) {
+                                r.next(p.ty).ok_or_else(|| short(i))?;
                             }
                         }
                     }
@@ -322,6 +339,41 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                 && el.props.len() == 1
                 && el.props[0].list == Some(Scalar::U8)
                 && matches!(el.props[0].ty, Scalar::I32 | Scalar::U32);
+            // All of them triangles (every count byte 3): the whole block in parallel.
+            let block = bytes.get(r.at..r.at.saturating_add(el.count.saturating_mul(13)));
+            if let Some(block) =
+                block.filter(|b| tri_fast && b.par_chunks_exact(13).all(|f| f[0] == 3))
+            {
+                if (indices.len() + el.count) as u64 > limits.element_cap() {
+                    return Err(Error::limit(
+                        path,
+                        format!("more than {} triangles", limits.element_cap()),
+                        limits.element_limit(),
+                    ));
+                }
+                let idx = |b: &[u8], k: usize| {
+                    u32::from_le_bytes(b[1 + 4 * k..5 + 4 * k].try_into().unwrap_or([0; 4]))
+                };
+                let tris: Vec<[u32; 3]> = block
+                    .par_chunks_exact(13)
+                    .map(|b| [idx(b, 0), idx(b, 1), idx(b, 2)])
+                    .collect();
+                if el.props[0].ty == Scalar::I32 {
+                    if let Some(i) = tris
+                        .par_iter()
+                        .position_first(|t| t.iter().any(|&v| v > i32::MAX as u32))
+                    {
+                        return Err(Error::invalid(
+                            path,
+                            format!("face {i}"),
+                            "negative vertex index",
+                        ));
+                    }
+                }
+                indices.extend(tris);
+                r.at += block.len();
+                continue;
+            }
             for i in 0..el.count {
                 if tri_fast && bytes.get(r.at) == Some(&3) {
                     let b = bytes.get(r.at + 1..r.at + 13).ok_or_else(|| short(i))?;
