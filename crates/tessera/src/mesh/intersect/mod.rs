@@ -1,7 +1,7 @@
 //! Self-intersections: pairs of triangles of a mesh that share no corner and yet meet (cross,
 //! touch or overlap), found as collision detection finds them (§12.3's other use of bounding
-//! volumes): a broad phase lists the pairs whose bounding boxes meet ([`boxes`], a linear BVH
-//! over the triangles' boxes), and a narrow phase tests each such pair exactly ([`pair`]).
+//! volumes): a broad phase lists the pairs whose bounding boxes meet (`boxes`, a linear BVH
+//! over the triangles' boxes), and a narrow phase tests each such pair exactly (`pair`).
 //! Triangles sharing a corner position (even through different vertex indices, as in an
 //! unwelded STL) are neighbours and not tested.
 

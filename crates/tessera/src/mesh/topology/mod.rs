@@ -65,9 +65,9 @@ pub struct TopologyReport {
 }
 
 /// Computes the report for `mesh` (its positions and triangles; other attributes are ignored).
-/// Each vertex's triangles are listed by counting, and each vertex's star is walked on its own
-/// ([`star`]), in parallel; components and orientability come from a union–find with parity
-/// over the edges the stars found. The cost is linear in the triangles but for the small sort
+/// Each vertex's triangles are listed by counting, and each vertex's star (its triangles) is
+/// walked on its own, in parallel; components and orientability come from a union–find with
+/// parity over the edges the stars found. The cost is linear in the triangles but for the small sort
 /// within each star.
 ///
 /// # Example

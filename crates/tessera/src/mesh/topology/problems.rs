@@ -16,7 +16,7 @@ pub struct Problems {
     pub inconsistent_faces: Vec<usize>,
 }
 
-/// Locates the problems the report counts (same definitions; `weld` as in [`report`]).
+/// Locates the problems the report counts (same definitions; `weld` as in [`super::report`]).
 pub fn problems(mesh: &Mesh, weld: bool) -> Problems {
     let b = |x: f32| (if x == 0.0 { 0.0f32 } else { x }).to_bits();
     let mut map: HashMap<[u32; 3], u32> = HashMap::new();
