@@ -59,6 +59,8 @@ pub mod raytrace;
 pub mod render;
 pub mod scene;
 pub mod shading;
+#[cfg(test)]
+mod test_rng;
 pub mod texture;
 
 pub use error::{Error, Result};

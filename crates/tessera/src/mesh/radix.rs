@@ -45,7 +45,7 @@ mod tests {
 
     #[test]
     fn sorts_like_a_stable_sort_by_the_high_half() {
-        let mut s = 0x853C_49E6_748F_EA9Bu64;
+        let mut r = crate::test_rng::Rng(0x853C_49E6_748F_EA9B);
         for (n, spread) in [
             (0, 1u64),
             (1, 1),
@@ -55,12 +55,7 @@ mod tests {
             (50_000, 1 << 20),
         ] {
             let keys: Vec<u64> = (0..n as u64)
-                .map(|i| {
-                    s ^= s << 13;
-                    s ^= s >> 7;
-                    s ^= s << 17;
-                    (s % spread) << 32 | i
-                })
+                .map(|i| (r.next_u64() % spread) << 32 | i)
                 .collect();
             let mut want = keys.clone();
             want.sort_by_key(|k| k >> 32);

@@ -262,15 +262,12 @@ mod tests {
     fn exact_classes_are_equal_bits_numbered_by_first_position() {
         // Positions from a few values (so many repeat), −0 beside +0.
         let vals = [0.0f32, -0.0, 1.0, 2.5, -3.0];
-        let mut s = 0x1234_5678_9ABC_DEF1u64;
+        let mut r = crate::test_rng::Rng(0x1234_5678_9ABC_DEF1);
         let positions: Vec<Vec3> = (0..3000)
             .map(|_| {
                 let mut v = [0.0f32; 3];
                 for x in &mut v {
-                    s ^= s << 13;
-                    s ^= s >> 7;
-                    s ^= s << 17;
-                    *x = vals[(s % 5) as usize];
+                    *x = vals[(r.next_u64() % 5) as usize];
                 }
                 Vec3::from_array(v)
             })

@@ -268,15 +268,9 @@ impl BoxTree {
 mod tests {
     use super::*;
 
-    /// A small deterministic generator (xorshift).
     fn boxes(n: usize, seed: u64) -> Vec<(Vec3, Vec3)> {
-        let mut s = seed;
-        let mut r = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut g = crate::test_rng::Rng(seed);
+        let mut r = move || g.unit();
         (0..n)
             .map(|_| {
                 let c = Vec3::new(r(), r(), r()) * 10.0;

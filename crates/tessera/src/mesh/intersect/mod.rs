@@ -123,13 +123,8 @@ mod tests {
     fn a_soup_of_triangles_gives_what_testing_every_pair_gives() {
         // Small random triangles in a box, some sharing corner positions through their own
         // vertices (as an unwelded STL does), some degenerate.
-        let mut s = 0x9E37_79B9_7F4A_7C15u64;
-        let mut r = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut g = crate::test_rng::Rng(0x9E37_79B9_7F4A_7C15);
+        let mut r = move || g.unit();
         let mut m = Mesh::default();
         for k in 0..600u32 {
             let c = Vec3::new(r(), r(), r()) * 4.0;

@@ -194,20 +194,9 @@ fn degenerate_zero_area_and_duplicates_are_counted() {
     assert!(j["degenerate_faces"] == 1 && j["genus"].is_null(), "{j}");
 }
 
-/// A small deterministic generator (xorshift).
-struct Rng(u64);
-impl Rng {
-    fn below(&mut self, n: u32) -> u32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        ((self.0 >> 32) % n as u64) as u32
-    }
-}
-
 #[test]
 fn the_report_agrees_with_the_plain_one_on_random_meshes() {
-    let mut r = Rng(0x2545_F491_4F6C_DD1D);
+    let mut r = crate::test_rng::Rng(0x2545_F491_4F6C_DD1D);
     let mut cases = 0;
     // Random triangles over a few vertices: fins, bowties, duplicates, degenerate
     // triangles and mixed orientations, with some positions repeated for welding.
