@@ -266,7 +266,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
             let rec = el.props.len() * 4;
             if all_f32 {
                 // The whole block at once, record by record in parallel.
-                let len = el.count.checked_mul(rec).unwrap_or(usize::MAX);
+                let len = el.count.saturating_mul(rec);
                 let block = bytes
                     .get(r.at..r.at.saturating_add(len))
                     .ok_or_else(|| short(bytes.len().saturating_sub(r.at) / rec.max(1)))?;

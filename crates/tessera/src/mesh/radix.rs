@@ -21,7 +21,7 @@ pub(crate) fn sort_by_high32(keys: &mut Vec<u64>) {
     }
     let mut tmp = vec![0u64; n];
     for (pass, c) in count.iter().enumerate() {
-        if c.iter().any(|&x| x == n) {
+        if c.contains(&n) {
             continue; // every key has the same digit: the pass would change nothing
         }
         let mut start = [0usize; BUCKETS];
