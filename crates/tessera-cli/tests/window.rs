@@ -29,23 +29,35 @@ struct Xvfb {
 
 impl Xvfb {
     fn start() -> Xvfb {
-        // A display of its own for each server the process starts.
-        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-        let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let n = 100 + (std::process::id() % 400) * 4 + k;
-        let display = format!(":{n}");
-        let child = Command::new("Xvfb")
-            .args([&display, "-screen", "0", "640x480x24", "-nolisten", "tcp"])
-            .stdout(Stdio::null())
+        // The server picks a free display itself and writes its number once it listens
+        // (-displayfd), so servers of other runs, or the lock files of killed ones, are no
+        // obstacle.
+        let mut child = Command::new("Xvfb")
+            .args([
+                "-displayfd",
+                "1",
+                "-screen",
+                "0",
+                "640x480x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("start Xvfb");
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
-        let t = Instant::now();
-        while !socket.exists() {
-            assert!(t.elapsed() < WAIT, "Xvfb did not start on {display}");
-            std::thread::sleep(Duration::from_millis(50));
-        }
+        let stdout = child.stdout.take().unwrap();
+        let (tx, rx) = mpsc::channel::<String>();
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            let _ = BufReader::new(stdout).read_line(&mut line);
+            let _ = tx.send(line);
+        });
+        let n = rx
+            .recv_timeout(WAIT)
+            .expect("Xvfb did not report its display");
+        let display = format!(":{}", n.trim());
+        assert!(display.len() > 1, "Xvfb did not start");
         Xvfb { child, display }
     }
 
@@ -95,7 +107,13 @@ impl Xvfb {
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
-        let _ = self.child.kill();
+        // SIGTERM, so the server removes its lock file and socket (SIGKILL leaves them).
+        let term = Command::new("kill")
+            .arg(self.child.id().to_string())
+            .status();
+        if !term.is_ok_and(|s| s.success()) {
+            let _ = self.child.kill();
+        }
         let _ = self.child.wait();
     }
 }
