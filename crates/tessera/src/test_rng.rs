@@ -20,4 +20,9 @@ impl Rng {
     pub(crate) fn below(&mut self, n: u32) -> u32 {
         ((self.next_u64() >> 32) % n as u64) as u32
     }
+
+    /// A vector with coordinates uniform in [−s/2, s/2).
+    pub(crate) fn vec(&mut self, s: f32) -> crate::math::Vec3 {
+        crate::math::Vec3::new(self.unit() - 0.5, self.unit() - 0.5, self.unit() - 0.5) * s
+    }
 }

@@ -4,19 +4,7 @@ use super::triangle::ShearedRay;
 use super::*;
 use crate::mesh::generate;
 
-/// A small deterministic generator (xorshift), so the tests need no seed crate.
-pub(super) struct Rng(pub(super) u64);
-impl Rng {
-    pub(super) fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-    pub(super) fn vec(&mut self, s: f32) -> Vec3 {
-        Vec3::new(self.next() - 0.5, self.next() - 0.5, self.next() - 0.5) * s
-    }
-}
+pub(super) use crate::test_rng::Rng;
 
 /// The closest hit by testing every triangle: (t, triangle).
 pub(super) fn brute_closest(tris: &[[Vec3; 3]], ray: &Ray) -> Option<(f32, u32)> {
@@ -40,7 +28,7 @@ fn soup(n: usize, seed: u64, spread: f32, huge: usize) -> Vec<[Vec3; 3]> {
     let mut t: Vec<[Vec3; 3]> = (0..n)
         .map(|_| {
             let c = r.vec(10.0);
-            let size = 0.05 + r.next() * spread;
+            let size = 0.05 + r.unit() * spread;
             [c + r.vec(size), c + r.vec(size), c + r.vec(size)]
         })
         .collect();
@@ -59,9 +47,9 @@ fn every_structure_finds_the_closest_hit_of_testing_every_triangle() {
             let mut r = Rng(seed + 100);
             for _ in 0..600 {
                 let o = r.vec(30.0);
-                let mut ray = Ray::new(o, (r.vec(8.0) - o) * (0.2 + r.next()));
-                if r.next() < 0.3 {
-                    ray.tmax = 0.5 + r.next();
+                let mut ray = Ray::new(o, (r.vec(8.0) - o) * (0.2 + r.unit()));
+                if r.unit() < 0.3 {
+                    ray.tmax = 0.5 + r.unit();
                 }
                 let want = brute_closest(&tris, &ray);
                 let got = q.closest(&ray).map(|h| (h.t, h.triangle));

@@ -7,7 +7,7 @@ fn soup(n: usize, seed: u64) -> Vec<[Vec3; 3]> {
     (0..n)
         .map(|_| {
             let c = r.vec(10.0);
-            let size = 0.05 + r.next() * 1.5;
+            let size = 0.05 + r.unit() * 1.5;
             [c + r.vec(size), c + r.vec(size), c + r.vec(size)]
         })
         .collect()
@@ -19,9 +19,9 @@ fn random_rays(n: usize, seed: u64) -> Vec<Ray> {
         .map(|_| {
             let o = r.vec(30.0);
             let target = r.vec(8.0);
-            let mut ray = Ray::new(o, (target - o) * (0.2 + r.next()));
-            if r.next() < 0.3 {
-                ray.tmax = 0.5 + r.next();
+            let mut ray = Ray::new(o, (target - o) * (0.2 + r.unit()));
+            if r.unit() < 0.3 {
+                ray.tmax = 0.5 + r.unit();
             }
             ray
         })

@@ -31,29 +31,15 @@ struct Chunk {
 impl Chunk {
     /// The union of the eight boxes (no lane holds a NaN).
     fn union(&self) -> ([f32; 3], [f32; 3]) {
-        let min8 = |v: &f32x8| {
+        // A reduction in halves (wide's own reductions are many times slower here).
+        let fold8 = |v: &f32x8, f: fn(f32, f32) -> f32| {
             let a = v.as_array();
-            let m4 = [
-                a[0].min(a[4]),
-                a[1].min(a[5]),
-                a[2].min(a[6]),
-                a[3].min(a[7]),
-            ];
-            m4[0].min(m4[2]).min(m4[1].min(m4[3]))
-        };
-        let max8 = |v: &f32x8| {
-            let a = v.as_array();
-            let m4 = [
-                a[0].max(a[4]),
-                a[1].max(a[5]),
-                a[2].max(a[6]),
-                a[3].max(a[7]),
-            ];
-            m4[0].max(m4[2]).max(m4[1].max(m4[3]))
+            let h = [f(a[0], a[4]), f(a[1], a[5]), f(a[2], a[6]), f(a[3], a[7])];
+            f(f(h[0], h[2]), f(h[1], h[3]))
         };
         (
-            [min8(&self.lo[0]), min8(&self.lo[1]), min8(&self.lo[2])],
-            [max8(&self.hi[0]), max8(&self.hi[1]), max8(&self.hi[2])],
+            self.lo.each_ref().map(|v| fold8(v, f32::min)),
+            self.hi.each_ref().map(|v| fold8(v, f32::max)),
         )
     }
 
