@@ -16,18 +16,22 @@ pub const ONE: i64 = 1 << SUBPIXEL_BITS;
 const HALF: i64 = ONE / 2;
 
 /// A triangle ready for rasterization, oriented so that its doubled signed area is positive.
+///
+/// Kept small (104 bytes): a frame of a million triangles writes and reads back one of these
+/// per triangle, so its size is memory traffic. Fixed-point positions inside the clip volume's
+/// guard band fit an i32 (edge products are taken in i64); the barycentrics' steps are derived
+/// when asked for ([`SetupTri::barycentric_steps`]).
 #[derive(Clone, Copy, Debug)]
 pub struct SetupTri {
+    /// 1 / area (so that the screen-space barycentrics are E_k · inv_area).
+    pub inv_area: f64,
+    /// Twice the signed area in fixed point squared; > 0.
+    pub area: i64,
     /// Indices of its vertices in the frame's vertex pool.
     pub v: [u32; 3],
     /// Fixed-point sample-space positions.
-    pub x: [i64; 3],
-    pub y: [i64; 3],
-    /// Twice the signed area in fixed point squared; > 0.
-    pub area: i64,
-    /// Per edge (edge k is opposite vertex k): 0 if it is a top or left edge, −1 otherwise, so
-    /// that `E_k + bias_k ≥ 0` is the inclusion test.
-    pub bias: [i64; 3],
+    pub x: [i32; 3],
+    pub y: [i32; 3],
     /// Inclusive sample bounding box, clipped to the screen: x0, y0, x1, y1.
     pub bbox: [i32; 4],
     /// The depth test's key at each vertex (affine in screen space, smaller nearer; see
@@ -37,14 +41,14 @@ pub struct SetupTri {
     pub inv_w: [f32; 3],
     /// The instance the triangle belongs to.
     pub instance: u32,
+    /// Per edge (edge k is opposite vertex k): 0 if it is a top or left edge, −1 otherwise, so
+    /// that `E_k + bias_k ≥ 0` is the inclusion test.
+    pub bias: [i8; 3],
     /// Seen from the front (counter-clockwise in the y-up image plane).
     pub front: bool,
-    /// 1 / area, and the screen-space barycentrics' change per sample step in x and in y
-    /// (constant over the triangle; computed once here rather than per sample).
-    pub inv_area: f64,
-    pub dl_dx: [f32; 3],
-    pub dl_dy: [f32; 3],
 }
+
+const _: () = assert!(std::mem::size_of::<SetupTri>() == 104);
 
 /// What the depth test compares, per sample: a quantity affine in screen space (so it can
 /// be interpolated by the screen-space barycentrics) that grows with the distance from the
@@ -124,6 +128,53 @@ pub fn sample_center(i: i32) -> i64 {
     i as i64 * ONE + HALF
 }
 
+/// A vertex after the homogeneous divide and the viewport transform, as triangle setup reads
+/// it: computed once per vertex of the frame's pool (a vertex is shared by about six triangles
+/// of a closed mesh) into a compact array, so that setup reads 20 bytes a corner instead of a
+/// whole [`ClipVertex`] and does not repeat the divide and the snap.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScreenVertex {
+    /// Fixed-point sample-space position ([`Viewport::to_fixed`]); meaningful only when
+    /// `code` is 0 (inside the clip volume, where it fits an i32 with room to spare).
+    pub x: i32,
+    pub y: i32,
+    /// The depth key ([`DepthKey::of`]).
+    pub z: f32,
+    /// 1/w.
+    pub inv_w: f32,
+    /// The clip volume's outcode (bit k: outside plane k), or [`ScreenVertex::NON_FINITE`].
+    pub code: u8,
+}
+
+impl ScreenVertex {
+    /// The code of a vertex with a coordinate that is not finite.
+    pub const NON_FINITE: u8 = 0x80;
+
+    /// The screen vertex of `v`, with its outcode against `vol`.
+    #[inline]
+    pub fn new(vp: &Viewport, vol: &super::clip::ClipVolume, v: &ClipVertex) -> ScreenVertex {
+        let c = v.clip;
+        if !c.is_finite() {
+            return ScreenVertex {
+                x: 0,
+                y: 0,
+                z: 0.0,
+                inv_w: 0.0,
+                code: Self::NON_FINITE,
+            };
+        }
+        let code = vol.outcode(v);
+        let (x, y) = if code == 0 { vp.to_fixed(c) } else { (0, 0) };
+        ScreenVertex {
+            x: x as i32,
+            y: y as i32,
+            z: vp.depth.of(c),
+            inv_w: 1.0 / c.w,
+            code,
+        }
+    }
+}
+
 /// Sets up the triangle with vertices `verts` (indices `v` into the pool). Returns None for
 /// degenerate (zero-area) triangles, triangles culled as back faces, and ones covering no sample.
 pub fn setup_triangle(
@@ -146,6 +197,45 @@ pub fn setup_triangle(
             inv_w[k] = 1.0 / c.w;
         }
     }
+    // Clipped triangles stay inside the guard band; anything else is not drawn.
+    let fits = |c: &i64| i32::try_from(*c).is_ok();
+    if !(x.iter().all(fits) && y.iter().all(fits)) {
+        return None;
+    }
+    setup_snapped(vp, v, (x, y, z, inv_w), cull_back, instance)
+}
+
+/// [`setup_triangle`] of three [`ScreenVertex`]es inside the clip volume (the same triangle,
+/// bit for bit).
+#[inline]
+pub fn setup_screen(
+    vp: &Viewport,
+    v: [u32; 3],
+    s: [&ScreenVertex; 3],
+    perspective: bool,
+    cull_back: bool,
+    instance: u32,
+) -> Option<SetupTri> {
+    let x = s.map(|s| i64::from(s.x));
+    let y = s.map(|s| i64::from(s.y));
+    let z = s.map(|s| s.z);
+    let inv_w = if perspective {
+        s.map(|s| s.inv_w)
+    } else {
+        [1.0; 3]
+    };
+    setup_snapped(vp, v, (x, y, z, inv_w), cull_back, instance)
+}
+
+/// Setup from the corners' fixed-point positions, depth keys and 1/w.
+#[inline]
+fn setup_snapped(
+    vp: &Viewport,
+    v: [u32; 3],
+    (mut x, mut y, mut z, mut inv_w): ([i64; 3], [i64; 3], [f32; 3], [f32; 3]),
+    cull_back: bool,
+    instance: u32,
+) -> Option<SetupTri> {
     let mut v = v;
     let mut area = edge(x[0], y[0], x[1], y[1], x[2], y[2]);
     if area == 0 {
@@ -164,7 +254,7 @@ pub fn setup_triangle(
         v.swap(1, 2);
         area = -area;
     }
-    let bias: [i64; 3] = std::array::from_fn(|k| {
+    let bias: [i8; 3] = std::array::from_fn(|k| {
         let (a, b) = ((k + 1) % 3, (k + 2) % 3);
         if is_top_left(x[a], y[a], x[b], y[b]) {
             0
@@ -186,34 +276,36 @@ pub fn setup_triangle(
     if x0 > x1 || y0 > y1 {
         return None;
     }
-    let mut t = SetupTri {
-        v,
-        x,
-        y,
+    let t = SetupTri {
+        inv_area: 1.0 / area as f64,
         area,
-        bias,
+        v,
+        x: x.map(|c| c as i32),
+        y: y.map(|c| c as i32),
         bbox: [x0 as i32, y0 as i32, x1 as i32, y1 as i32],
         z,
         inv_w,
         instance,
+        bias,
         front,
-        inv_area: 1.0 / area as f64,
-        dl_dx: [0.0; 3],
-        dl_dy: [0.0; 3],
     };
     // A small triangle (a box of at most 2×2 sample centres, as most of a dense mesh's are in
     // a small image) that covers none of them draws nothing: drop it here rather than keep,
     // bin and rasterize it.
     if (x1 - x0 + 1) * (y1 - y0 + 1) <= 4 {
         let (bx0, by0, bx1, by1) = (x0 as i32, y0 as i32, x1 as i32, y1 as i32);
-        let any = (by0..=by1).any(|sy| (bx0..=bx1).any(|sx| t.covers(&t.edges_at(sx, sy))));
+        let (dx, dy) = t.edge_steps();
+        let first = t.edges_at(bx0, by0);
+        let any = (0..=by1 - by0).any(|j| {
+            (0..=bx1 - bx0).any(|i| {
+                let at = |k: usize| first[k] + i64::from(i) * dx[k] + i64::from(j) * dy[k];
+                t.covers(&[at(0), at(1), at(2)])
+            })
+        });
         if !any {
             return None;
         }
     }
-    let (dx, dy) = t.edge_steps();
-    t.dl_dx = dx.map(|d| (d as f64 * t.inv_area) as f32);
-    t.dl_dy = dy.map(|d| (d as f64 * t.inv_area) as f32);
     Some(t)
 }
 
@@ -222,7 +314,7 @@ impl SetupTri {
     #[inline]
     pub fn edges_at(&self, sx: i32, sy: i32) -> [i64; 3] {
         let (px, py) = (sample_center(sx), sample_center(sy));
-        let (x, y) = (&self.x, &self.y);
+        let (x, y) = (self.x.map(i64::from), self.y.map(i64::from));
         [
             edge(x[1], y[1], x[2], y[2], px, py),
             edge(x[2], y[2], x[0], y[0], px, py),
@@ -233,7 +325,7 @@ impl SetupTri {
     /// Change of each edge function per sample step in x and in y.
     #[inline]
     pub fn edge_steps(&self) -> ([i64; 3], [i64; 3]) {
-        let (x, y) = (&self.x, &self.y);
+        let (x, y) = (self.x.map(i64::from), self.y.map(i64::from));
         let mut dx = [0; 3];
         let mut dy = [0; 3];
         for k in 0..3 {
@@ -247,7 +339,8 @@ impl SetupTri {
     /// Whether the sample with edge values `e` is covered (top-left rule).
     #[inline]
     pub fn covers(&self, e: &[i64; 3]) -> bool {
-        (e[0] + self.bias[0]) >= 0 && (e[1] + self.bias[1]) >= 0 && (e[2] + self.bias[2]) >= 0
+        let b = self.bias.map(i64::from);
+        (e[0] + b[0]) >= 0 && (e[1] + b[1]) >= 0 && (e[2] + b[2]) >= 0
     }
 
     /// Screen-space barycentric coordinates λ_k = E_k / area.
@@ -261,9 +354,15 @@ impl SetupTri {
         ]
     }
 
-    /// Derivatives of the screen-space barycentrics per sample step: (dλ/dx, dλ/dy).
+    /// Derivatives of the screen-space barycentrics per sample step: (dλ/dx, dλ/dy), constant
+    /// over the triangle.
     #[inline]
     pub fn barycentric_steps(&self) -> ([f32; 3], [f32; 3]) {
-        (self.dl_dx, self.dl_dy)
+        let (dx, dy) = self.edge_steps();
+        let inv = self.inv_area;
+        (
+            dx.map(|d| (d as f64 * inv) as f32),
+            dy.map(|d| (d as f64 * inv) as f32),
+        )
     }
 }

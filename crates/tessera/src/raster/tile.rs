@@ -56,7 +56,7 @@ fn classify(tri: &SetupTri, x0: i32, y0: i32, x1: i32, y1: i32) -> Cover {
     ];
     let mut all = true;
     for k in 0..3 {
-        let inside = |e: &[i64; 3]| e[k] + tri.bias[k] >= 0;
+        let inside = |e: &[i64; 3]| e[k] + i64::from(tri.bias[k]) >= 0;
         let n_in = c.iter().filter(|e| inside(e)).count();
         if n_in == 0 {
             return Cover::None;
@@ -201,7 +201,7 @@ fn fill<const DEPTH_TEST: bool>(
             let cover8 = |i: usize| {
                 let (mut lo, mut hi) = (i64x4::splat(-1), i64x4::splat(-1));
                 for k in 0..3 {
-                    let at = e[k] + tri.bias[k] + i as i64 * dex[k];
+                    let at = e[k] + i64::from(tri.bias[k]) + i as i64 * dex[k];
                     let step = i64x4::from([0, dex[k], 2 * dex[k], 3 * dex[k]]);
                     let first = i64x4::splat(at) + step;
                     let second = first + i64x4::splat(4 * dex[k]);

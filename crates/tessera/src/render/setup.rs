@@ -3,7 +3,7 @@
 
 use super::RenderStats;
 use crate::raster::clip::ClipVolume;
-use crate::raster::setup::{setup_triangle, SetupTri, Viewport};
+use crate::raster::setup::{setup_screen, setup_triangle, ScreenVertex, SetupTri, Viewport};
 use crate::raster::tile::Rect;
 use crate::raster::vertex::ClipVertex;
 use crate::scene::Instance;
@@ -17,6 +17,21 @@ thread_local! {
         const { std::cell::RefCell::new(Vec::new()) };
     pub(crate) static SHADOW_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
         const { std::cell::RefCell::new(Vec::new()) };
+    /// Per thread, the screen vertices of the last setup, kept for their capacity.
+    static SCREEN_SCRATCH: std::cell::RefCell<Vec<ScreenVertex>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Every pool vertex divided, snapped and classified once ([`ScreenVertex`]), in parallel.
+fn screen_vertices(pool: &[ClipVertex], vp: &Viewport, vol: &ClipVolume) -> Vec<ScreenVertex> {
+    let mut out = SCREEN_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
+    out.clear();
+    out.par_extend(pool.par_iter().map(|v| ScreenVertex::new(vp, vol, v)));
+    out
+}
+
+fn put_screen(v: Vec<ScreenVertex>) {
+    SCREEN_SCRATCH.with(|s| *s.borrow_mut() = v);
 }
 
 /// The scratch buffer, emptied (its capacity kept).
@@ -53,6 +68,7 @@ pub(crate) fn setup_triangles(
 ) -> Result<Triangles> {
     let free = chunk_buffers();
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
+    let screen = screen_vertices(pool, vp, vol);
     for (ii, inst) in instances.iter().enumerate() {
         let base = offsets[ii];
         stats.triangles += inst.mesh.indices.len();
@@ -75,7 +91,7 @@ pub(crate) fn setup_triangles(
                 setup_chunk(
                     items,
                     chunk.len(),
-                    pool,
+                    (pool, &screen),
                     vp,
                     vol,
                     perspective,
@@ -86,6 +102,7 @@ pub(crate) fn setup_triangles(
             .collect();
         append_chunks(chunks, pool, &mut used, stats, &free);
     }
+    put_screen(screen);
     finish(used, free, stats)
 }
 
@@ -103,6 +120,7 @@ pub(crate) fn setup_listed(
 ) -> Result<Triangles> {
     let free = chunk_buffers();
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
+    let screen = screen_vertices(pool, vp, vol);
     let chunks: Vec<ChunkOut> = list
         .par_chunks(SETUP_CHUNK)
         .map(|chunk| {
@@ -110,7 +128,7 @@ pub(crate) fn setup_listed(
             setup_chunk(
                 items,
                 chunk.len(),
-                pool,
+                (pool, &screen),
                 vp,
                 vol,
                 perspective,
@@ -120,6 +138,7 @@ pub(crate) fn setup_listed(
         })
         .collect();
     append_chunks(chunks, pool, &mut used, stats, &free);
+    put_screen(screen);
     finish(used, free, stats)
 }
 
@@ -132,12 +151,13 @@ fn chunk_buffers() -> std::sync::Mutex<Vec<Vec<SetupTri>>> {
 /// non-finite triangles.
 type ChunkOut = (Vec<SetupTri>, Vec<ClipVertex>, usize, usize);
 
-/// Clips and sets up one chunk of triangles (corner indices into `pool`, instance), in order.
+/// Clips and sets up one chunk of triangles (corner indices into `pool` and its screen
+/// vertices, instance), in order.
 #[allow(clippy::too_many_arguments)]
 fn setup_chunk(
     items: impl Iterator<Item = ([u32; 3], u32)>,
     len: usize,
-    pool: &[ClipVertex],
+    (pool, screen): (&[ClipVertex], &[ScreenVertex]),
     vp: &Viewport,
     vol: &ClipVolume,
     perspective: bool,
@@ -158,20 +178,24 @@ fn setup_chunk(
     let (mut clipped, mut non_finite) = (0, 0);
     let mut poly = Vec::with_capacity(9);
     for (gi, ii) in items {
-        let v = gi.map(|i| &pool[i as usize]);
-        if !(v[0].clip.is_finite() && v[1].clip.is_finite() && v[2].clip.is_finite()) {
+        let s = gi.map(|i| &screen[i as usize]);
+        let (any, all) = (
+            s[0].code | s[1].code | s[2].code,
+            s[0].code & s[1].code & s[2].code,
+        );
+        if any & ScreenVertex::NON_FINITE != 0 {
             non_finite += 1;
             continue;
         }
-        let codes = [vol.outcode(v[0]), vol.outcode(v[1]), vol.outcode(v[2])];
-        if codes[0] & codes[1] & codes[2] != 0 {
+        if all != 0 {
             continue; // entirely outside one plane
         }
-        if codes[0] | codes[1] | codes[2] == 0 {
-            out.extend(setup_triangle(vp, gi, v, perspective, cull_back, ii));
+        if any == 0 {
+            out.extend(setup_screen(vp, gi, s, perspective, cull_back, ii));
             continue;
         }
         clipped += 1;
+        let v = gi.map(|i| &pool[i as usize]);
         vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
         if poly.len() < 3 {
             continue;

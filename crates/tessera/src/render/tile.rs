@@ -225,7 +225,7 @@ fn shade_samples(
                     // offset, as polygon offset does) plus a small relative tolerance.
                     let visible = d_surface == f32::INFINITY || {
                         let tri = ctx.tris.get(ids[i]);
-                        let (dx, dy) = (tri.dl_dx, tri.dl_dy);
+                        let (dx, dy) = tri.barycentric_steps();
                         let zx = dx[0] * tri.z[0] + dx[1] * tri.z[1] + dx[2] * tri.z[2];
                         let zy = dy[0] * tri.z[0] + dy[1] * tri.z[1] + dy[2] * tri.z[2];
                         let slack = (zx.abs() + zy.abs()) * (half + 1.0);
