@@ -45,7 +45,6 @@ pub use settings::{
     MAX_SAMPLES, MAX_SIDE, TILE,
 };
 
-pub(crate) use rows::split_into_tiles;
 use rows::{FramePixels, TileRows};
 pub(crate) use setup::{
     bin_triangles, put_scratch, setup_listed, setup_triangles, take_scratch, tile_rect,

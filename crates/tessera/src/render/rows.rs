@@ -102,7 +102,7 @@ impl<'a> TileRows<'a> {
 /// (disjoint slices, so tiles can write their pixels in parallel), tile ty·tiles_x + tx at
 /// index `ty·⌈width/tile⌉ + tx`; `tiles` is the number of tiles. A pixel is `per_pixel`
 /// elements of the slice.
-pub(crate) fn split_into_tiles<T: Send>(
+fn split_into_tiles<T: Send>(
     image: &mut [T],
     width: usize,
     per_pixel: usize,

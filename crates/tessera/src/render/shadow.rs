@@ -20,7 +20,7 @@ use super::{bin_triangles, setup_triangles, RenderStats};
 use crate::math::{Aabb, Mat4, Vec2, Vec3, Vec4};
 use crate::raster::clip::ClipVolume;
 use crate::raster::setup::{DepthKey, Viewport};
-use crate::raster::tile::{rasterize_tile, NO_TRIANGLE};
+use crate::raster::tile::rasterize_depth;
 use crate::raster::vertex::{ClipVertex, NV};
 use crate::scene::{DrawList, Light, LightKind, PlacedCamera};
 use crate::shading::ShadowQuery;
@@ -308,18 +308,25 @@ fn depth_pass(
     // The depth key back to distance along the view axis.
     let m = proj.to_cols_array_2d();
     let (a, b) = (m[2][2], m[3][2]);
-    let to_distance = move |z: f32| {
+    // (Branch-free over a row of keys, +∞ kept for empty texels, so that it runs in lanes.)
+    let to_distance = move |row: &mut [f32]| {
         if perspective {
             // The key is −1/w, with w = −z_v = d.
-            -1.0 / z
+            for z in row {
+                let d = -1.0 / *z;
+                *z = if z.is_finite() { d } else { *z };
+            }
         } else {
             // z/w = a·z_v + b: d = (b − z)/a.
-            (b - z) / a
+            for z in row {
+                let d = (b - *z) / a;
+                *z = if z.is_finite() { d } else { *z };
+            }
         }
     };
-    // Each tile writes its own rows of the map (disjoint slices), every texel of them, so the
-    // map needs no clearing first. Its memory is the previous frame's, when there was one of
-    // this size.
+    // Each band of tile rows is rasterized in place, depth only, and then turned from keys
+    // into distances; every texel of a band is written, so the map needs no clearing first. Its
+    // memory is the previous frame's, when there was one of this size.
     let mut depth = DEPTH_SCRATCH
         .with(|s| s.borrow_mut().pop())
         .unwrap_or_default();
@@ -328,39 +335,26 @@ fn depth_pass(
         depth.clear();
         depth.resize(len, f32::INFINITY);
     }
-    let tile_rows = super::split_into_tiles(
-        &mut depth,
-        res as usize,
-        1,
-        SHADOW_TILE as usize,
-        bins.len(),
-    );
-    tile_rows
-        .into_par_iter()
+    let w = res as usize;
+    depth
+        .par_chunks_mut(w * SHADOW_TILE as usize)
         .enumerate()
-        .for_each(|(ti, mut rows)| {
-            let bin = &bins[ti];
-            if bin.is_empty() {
-                for row in &mut rows {
-                    row.fill(f32::INFINITY);
+        .for_each(|(band, rows)| {
+            rows.fill(f32::INFINITY);
+            let mut drawn = false;
+            for tx in 0..tiles {
+                let ti = band * tiles + tx;
+                let bin = &bins[ti];
+                if bin.is_empty() {
+                    continue;
                 }
-                return;
+                drawn = true;
+                let r = super::tile_rect(ti, tiles, SHADOW_TILE, (res, res));
+                rasterize_depth(r, &tris, bin, &mut rows[r.x0 as usize..], w);
             }
-            let r = super::tile_rect(ti, tiles, SHADOW_TILE, (res, res));
-            TILE_SCRATCH.with(|scratch| {
-                let (d, ids) = &mut *scratch.borrow_mut();
-                let n = r.width() * r.height();
-                d.clear();
-                d.resize(n, f32::INFINITY);
-                ids.clear();
-                ids.resize(n, NO_TRIANGLE);
-                rasterize_tile(r, &tris, bin, d, ids);
-                for (row, src) in rows.iter_mut().zip(d.chunks(r.width())) {
-                    for (o, &z) in row.iter_mut().zip(src) {
-                        *o = if z.is_finite() { to_distance(z) } else { z };
-                    }
-                }
-            });
+            if drawn {
+                to_distance(rows);
+            }
         });
     tris.recycle();
     super::put_scratch(&super::SHADOW_SCRATCH, pool);
@@ -378,9 +372,6 @@ fn depth_pass(
 }
 
 thread_local! {
-    /// Per thread, the depth and triangle-id buffers of the last shadow tile (for capacity).
-    static TILE_SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<u32>)> =
-        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
     /// Depth images of the last frame's shadow maps, kept for their memory.
     pub(crate) static DEPTH_SCRATCH: std::cell::RefCell<Vec<Vec<f32>>> =
         const { std::cell::RefCell::new(Vec::new()) };
