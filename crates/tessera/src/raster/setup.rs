@@ -292,24 +292,40 @@ fn setup_snapped(
     // A small triangle (a box of at most 2×2 sample centres, as most of a dense mesh's are in
     // a small image) that covers none of them draws nothing: drop it here rather than keep,
     // bin and rasterize it.
-    if (x1 - x0 + 1) * (y1 - y0 + 1) <= 4 {
-        let (bx0, by0, bx1, by1) = (x0 as i32, y0 as i32, x1 as i32, y1 as i32);
-        let (dx, dy) = t.edge_steps();
-        let first = t.edges_at(bx0, by0);
-        let any = (0..=by1 - by0).any(|j| {
-            (0..=bx1 - bx0).any(|i| {
-                let at = |k: usize| first[k] + i64::from(i) * dx[k] + i64::from(j) * dy[k];
-                t.covers(&[at(0), at(1), at(2)])
-            })
-        });
-        if !any {
-            return None;
-        }
+    let (bw, bh) = (x1 - x0 + 1, y1 - y0 + 1);
+    if bw * bh <= 4 && !t.covers_any_small(bw as usize, (bw * bh) as usize) {
+        return None;
     }
     Some(t)
 }
 
+/// The samples of a box at most four samples large, as offsets from its first sample, by
+/// the box's width (1–4): row by row.
+const SMALL_BOX: [[(i64, i64); 4]; 5] = [
+    [(0, 0); 4],
+    [(0, 0), (0, 1), (0, 2), (0, 3)],
+    [(0, 0), (1, 0), (0, 1), (1, 1)],
+    [(0, 0), (1, 0), (2, 0), (0, 0)],
+    [(0, 0), (1, 0), (2, 0), (3, 0)],
+];
+
 impl SetupTri {
+    /// Whether the triangle covers any of the `count` (≤ 4) samples of its bounding box,
+    /// `width` samples wide: the four candidates tested without branches (a dense mesh's
+    /// triangles mostly have such boxes, and a third of them cover no sample centre).
+    #[inline]
+    fn covers_any_small(&self, width: usize, count: usize) -> bool {
+        let (dx, dy) = self.edge_steps();
+        let first = self.edges_at(self.bbox[0], self.bbox[1]);
+        let b = self.bias.map(i64::from);
+        let mut any = false;
+        for (m, &(i, j)) in SMALL_BOX[width.min(4)].iter().enumerate() {
+            let at = |k: usize| first[k] + b[k] + i * dx[k] + j * dy[k];
+            any |= (m < count) & (at(0) >= 0) & (at(1) >= 0) & (at(2) >= 0);
+        }
+        any
+    }
+
     /// The three edge functions at the centre of sample (sx, sy); E_k is opposite vertex k.
     #[inline]
     pub fn edges_at(&self, sx: i32, sy: i32) -> [i64; 3] {

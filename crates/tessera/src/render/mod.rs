@@ -489,7 +489,11 @@ fn render_inner(
             .collect(),
         needs,
     };
-    let work = setup::tile_work(&tris, &bins, tiles_x, ts, (sw, sh));
+    // Each tile's estimated cost, for progress reports only.
+    let work = match progress {
+        Some(_) => setup::tile_work(&tris, &bins, tiles_x, ts, (sw, sh)),
+        None => Vec::new(),
+    };
     let total: usize = work.iter().sum();
     let done = AtomicUsize::new(0);
     // Each tile gets its own rows of the frame (disjoint slices) to write its pixels into.

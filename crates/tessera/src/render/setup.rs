@@ -291,15 +291,6 @@ impl Triangles {
         &self.chunks[(id >> TRI_CHUNK_BITS) as usize][(id & ((1 << TRI_CHUNK_BITS) - 1)) as usize]
     }
 
-    /// Every triangle with its id, in submission order.
-    pub(crate) fn iter(&self) -> impl Iterator<Item = (u32, &SetupTri)> {
-        self.chunks.iter().enumerate().flat_map(|(c, ch)| {
-            ch.iter()
-                .enumerate()
-                .map(move |(i, t)| (((c as u32) << TRI_CHUNK_BITS) | i as u32, t))
-        })
-    }
-
     /// Gives the chunks' buffers back for the next frame's setup.
     pub(crate) fn recycle(self) {
         CHUNK_SCRATCH.with(|s| s.borrow_mut().extend(self.chunks));
@@ -321,23 +312,68 @@ thread_local! {
 }
 
 /// Bins triangles into tiles of `ts`×`ts` samples by their bounding boxes, in order.
+///
+/// In parallel: each setup chunk is binned on its own (a count per tile, then its ids placed
+/// by a prefix sum, so no per-tile allocation), and each tile's list is the chunks' lists for
+/// it in chunk order, which is submission order.
 pub(crate) fn bin_triangles(
     tris: &Triangles,
     ts: i32,
     tiles_x: usize,
     tiles_y: usize,
 ) -> Vec<Vec<u32>> {
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
-    for (t, tri) in tris.iter() {
+    let tiles = tiles_x * tiles_y;
+    let span = |tri: &SetupTri| {
         let (bx0, by0) = ((tri.bbox[0] / ts) as usize, (tri.bbox[1] / ts) as usize);
         let (bx1, by1) = ((tri.bbox[2] / ts) as usize, (tri.bbox[3] / ts) as usize);
-        for by in by0..=by1.min(tiles_y - 1) {
-            for bx in bx0..=bx1.min(tiles_x - 1) {
-                bins[by * tiles_x + bx].push(t);
+        (bx0, by0, bx1.min(tiles_x - 1), by1.min(tiles_y - 1))
+    };
+    // Per chunk: where each tile's ids start (tiles + 1 offsets) and the ids.
+    let per_chunk: Vec<(Vec<u32>, Vec<u32>)> = tris
+        .chunks
+        .par_iter()
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut start = vec![0u32; tiles + 1];
+            for tri in chunk {
+                let (bx0, by0, bx1, by1) = span(tri);
+                for by in by0..=by1 {
+                    for bx in bx0..=bx1 {
+                        start[by * tiles_x + bx + 1] += 1;
+                    }
+                }
             }
-        }
-    }
-    bins
+            for t in 0..tiles {
+                start[t + 1] += start[t];
+            }
+            let mut next = start.clone();
+            let mut ids = vec![0u32; start[tiles] as usize];
+            for (i, tri) in chunk.iter().enumerate() {
+                let id = ((c as u32) << TRI_CHUNK_BITS) | i as u32;
+                let (bx0, by0, bx1, by1) = span(tri);
+                for by in by0..=by1 {
+                    for bx in bx0..=bx1 {
+                        let slot = &mut next[by * tiles_x + bx];
+                        ids[*slot as usize] = id;
+                        *slot += 1;
+                    }
+                }
+            }
+            (start, ids)
+        })
+        .collect();
+    (0..tiles)
+        .into_par_iter()
+        .map(|t| {
+            let range = |start: &[u32]| start[t] as usize..start[t + 1] as usize;
+            let n = per_chunk.iter().map(|(s, _)| range(s).len()).sum();
+            let mut bin = Vec::with_capacity(n);
+            for (start, ids) in &per_chunk {
+                bin.extend_from_slice(&ids[range(start)]);
+            }
+            bin
+        })
+        .collect()
 }
 
 /// An estimate of each tile's work, in shaded samples' worth: the samples its triangles'
@@ -355,7 +391,7 @@ pub(crate) fn tile_work(
     ts: i32,
     size: (u32, u32),
 ) -> Vec<usize> {
-    bins.iter()
+    bins.par_iter()
         .enumerate()
         .map(|(ti, bin)| {
             let r = tile_rect(ti, tiles_x, ts, size);
@@ -388,3 +424,74 @@ pub(crate) fn tile_rect(ti: usize, tiles_x: usize, ts: i32, size: (u32, u32)) ->
 
 /// Marks a vertex index local to a setup chunk.
 const LOCAL: u32 = 1 << 31;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec4;
+    use crate::raster::setup::DepthKey;
+
+    #[test]
+    fn parallel_binning_matches_binning_in_submission_order() {
+        // Random triangles of every size (some beyond the screen's edges) in chunks of
+        // different lengths: each tile's list is every triangle whose box meets it, in id order.
+        let (w, h, ts) = (300u32, 200u32, 64i32);
+        let vp = Viewport {
+            width: w,
+            height: h,
+            depth: DepthKey::ZOverW,
+        };
+        let mut rng = crate::test_rng::Rng(0x2545_F491_4F6C_DD1D);
+        let mut chunks = Vec::new();
+        for len in [0usize, 1, 700, 3, 2500] {
+            let mut chunk = Vec::new();
+            while chunk.len() < len {
+                let size = [2.0, 30.0, 400.0][rng.below(3) as usize];
+                let (cx, cy) = (rng.unit() * w as f32, rng.unit() * h as f32);
+                let v: [ClipVertex; 3] = std::array::from_fn(|_| {
+                    let x = cx + (rng.unit() - 0.5) * size;
+                    let y = cy + (rng.unit() - 0.5) * size;
+                    ClipVertex {
+                        clip: Vec4::new(
+                            x / w as f32 * 2.0 - 1.0,
+                            1.0 - y / h as f32 * 2.0,
+                            0.5,
+                            1.0,
+                        ),
+                        var: [0.0; crate::raster::NV],
+                    }
+                });
+                chunk.extend(setup_triangle(
+                    &vp,
+                    [0, 1, 2],
+                    [&v[0], &v[1], &v[2]],
+                    false,
+                    false,
+                    0,
+                ));
+            }
+            chunks.push(chunk);
+        }
+        let tris = Triangles { chunks };
+        let (tx, ty) = (
+            w.div_ceil(ts as u32) as usize,
+            h.div_ceil(ts as u32) as usize,
+        );
+        let bins = bin_triangles(&tris, ts, tx, ty);
+        assert_eq!(bins.len(), tx * ty);
+        let mut want: Vec<Vec<u32>> = vec![Vec::new(); tx * ty];
+        for (c, chunk) in tris.chunks.iter().enumerate() {
+            for (i, tri) in chunk.iter().enumerate() {
+                for (t, bin) in want.iter_mut().enumerate() {
+                    let r = tile_rect(t, tx, ts, (w, h));
+                    let b = tri.bbox;
+                    if b[0] < r.x1 && b[2] >= r.x0 && b[1] < r.y1 && b[3] >= r.y0 {
+                        bin.push(((c as u32) << TRI_CHUNK_BITS) | i as u32);
+                    }
+                }
+            }
+        }
+        assert_eq!(bins, want);
+        assert!(want.iter().all(|b| !b.is_empty()));
+    }
+}
