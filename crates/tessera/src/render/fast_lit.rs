@@ -1,5 +1,7 @@
 //! The lit run shader: Lambert, Phong or Blinn-Phong (§10.2) with per-pixel normals, shading
-//! eight samples of a run side by side. The lighting is the general path's own code
+//! eight samples of a run side by side, or eight samples of several triangles' short runs
+//! (a dense mesh's runs are mostly one to three samples long), each lane with its own
+//! triangle's constants. The lighting is the general path's own code
 //! instantiated for eight lanes ([`crate::shading::lanes`]: [`facing_normal`],
 //! [`light_terms_lanes`]); the fragment weights repeat [`super::Fragment`]'s arithmetic lane by
 //! lane, so the two paths agree bit for bit. What does not vectorise is done lane by lane: the
@@ -8,9 +10,9 @@
 
 use super::fragment::geometric_normal;
 use super::{NormalMode, ShadeCtx};
-use crate::math::{Color, Mat3};
+use crate::math::{Color, Mat3, Vec3};
 use crate::raster::setup::SetupTri;
-use crate::raster::vertex::{var, ClipVertex};
+use crate::raster::vertex::var;
 use crate::scene::{DrawList, Instance, Material, ShadingModel};
 use crate::shading::lanes::{combine_lanes, facing_normal, light_terms_lanes, LightLanes, LIVE};
 
@@ -20,13 +22,6 @@ use crate::texture::lanes::{PointSampler, Points8, F8, LANES};
 use crate::texture::TexCoordFn;
 use std::ops::{Add, Neg, Sub};
 use wide::f32x8;
-
-/// A vertex attribute (3 components at `at`) of the triangle's three vertices, each splat.
-#[inline(always)]
-fn corners3(v: [&ClipVertex; 3], at: usize) -> [V3; 3] {
-    let c = |k: usize| V3::splat(v[k].get3(at));
-    [c(0), c(1), c(2)]
-}
 
 /// `Fragment::interp3`: w₀a₀ + w₁a₁ + w₂a₂ per component.
 #[inline(always)]
@@ -40,8 +35,8 @@ fn interp3(w: &[f32x8; 3], a: &[V3; 3]) -> V3 {
 
 /// The same for one component whose corner values are `a`.
 #[inline(always)]
-fn interp1(w: &[f32x8; 3], a: [f32; 3]) -> f32x8 {
-    w[0] * f32x8::splat(a[0]) + w[1] * f32x8::splat(a[1]) + w[2] * f32x8::splat(a[2])
+fn interp1(w: &[f32x8; 3], a: &[f32x8; 3]) -> f32x8 {
+    w[0] * a[0] + w[1] * a[1] + w[2] * a[2]
 }
 
 /// The run shader for lit surfaces: Lambert, Phong or Blinn-Phong with per-pixel (Phong),
@@ -111,30 +106,9 @@ impl<'a> FastLit<'a> {
         texels: &mut u64,
     ) {
         debug_assert_eq!(out.len(), (sx1 - sx0).max(0) as usize);
-        let mat = self.mat;
-        let sp = f32x8::splat;
-        let v = tri.v.map(|i| &ctx.pool[i as usize]);
-        // Constant over the triangle: its plane's normal, the barycentrics' steps, the
-        // corner attributes.
-        let g = geometric_normal(v);
-        let gv = V3::splat(g);
-        let iw = tri.inv_w;
-        let (dlx, dly) = tri.barycentric_steps();
-        let dqx = dlx[0] * iw[0] + dlx[1] * iw[1] + dlx[2] * iw[2];
-        let dqy = dly[0] * iw[0] + dly[1] * iw[1] + dly[2] * iw[2];
-        let pos = corners3(v, var::POS);
-        let nrm = corners3(v, var::NORMAL);
-        let (vertex_diffuse, vertex_specular) =
-            (corners3(v, var::DIFFUSE), corners3(v, var::SPECULAR));
-        let uv = |c: usize| [v[0].var[c], v[1].var[c], v[2].var[c]];
-        let (uc, vc) = (uv(var::UV0), uv(var::UV0 + 1));
-        let view = ctx.view;
-        let back = V3::splat(-view.forward);
-        let eye = V3::splat(view.eye);
-        let c_p_const = V3::splat(mat.specular);
-        let base = mat.base_color;
-        let emission = V3::splat(mat.emission);
-        let ambient = V3::splat(ctx.s.ambient);
+        // Constant over the triangle, the same in every lane.
+        let c = TriConsts::of(ctx, tri, self.normals == NormalMode::Gouraud);
+        let mut lanes = LaneTris::splat(&c);
         let e0 = tri.edges_at(sx0, sy);
         let (edx, _) = tri.edge_steps();
         // Where |e₀| + i·|∂e/∂x| stays below 2^52 over the run (and its last chunk's spare
@@ -155,7 +129,6 @@ impl<'a> FastLit<'a> {
             wide::f64x4::from([0.0, 1.0, 2.0, 3.0]),
             wide::f64x4::from([4.0, 5.0, 6.0, 7.0]),
         );
-        let mut rgba = [[0f32; LANES]; 4];
         for (chunk, out) in out.chunks_mut(LANES).enumerate() {
             let n = out.len();
             let first = (chunk * LANES) as i64;
@@ -180,94 +153,309 @@ impl<'a> FastLit<'a> {
                     [lam[0][l], lam[1][l], lam[2][l]] = tri.barycentrics(&e);
                 }
             }
-            let lam = [
-                f32x8::from(lam[0]),
-                f32x8::from(lam[1]),
-                f32x8::from(lam[2]),
-            ];
-            // `Fragment::with_derivatives`: perspective-correct weights b_k and their steps.
-            let q = lam[0] * sp(iw[0]) + lam[1] * sp(iw[1]) + lam[2] * sp(iw[2]);
-            let inv_q = sp(1.0) / q;
-            let w = [
-                lam[0] * sp(iw[0]) * inv_q,
-                lam[1] * sp(iw[1]) * inv_q,
-                lam[2] * sp(iw[2]) * inv_q,
-            ];
-            if let Some(tex) = &self.tex {
-                let dw = |d: &[f32; 3], dq: f32| {
-                    [0, 1, 2].map(|k| (sp(d[k] * iw[k]) - w[k] * sp(dq)) * inv_q)
+            lanes.lam = lam.map(f32x8::from);
+            self.shade_lanes(ctx, &lanes, n, out, texels);
+        }
+    }
+
+    /// Shades the samples of several triangles' short runs eight at a time, each lane with its
+    /// own triangle's constants: `samples` holds (triangle, x) of samples on row `sy`, and
+    /// `out[i]` receives sample i's colour. The same arithmetic as [`FastLit::shade_run`] lane
+    /// for lane, so the colours are those it would give.
+    pub(crate) fn shade_samples(
+        &self,
+        ctx: &ShadeCtx,
+        samples: &[(&SetupTri, i32)],
+        sy: i32,
+        out: &mut [Color],
+        texels: &mut u64,
+    ) {
+        let gouraud = self.normals == NormalMode::Gouraud;
+        for (batch, out) in samples.chunks(LANES).zip(out.chunks_mut(LANES)) {
+            let mut lanes = LaneBuilder::default();
+            let mut prev: Option<(*const SetupTri, TriConsts)> = None;
+            for (l, &(tri, sx)) in batch.iter().enumerate() {
+                let c = match prev {
+                    Some((p, c)) if std::ptr::eq(p, tri) => c,
+                    _ => TriConsts::of(ctx, tri, gouraud),
                 };
-                let (dwx, dwy) = (dw(&dlx, dqx), dw(&dly, dqy));
-                let pts = Points8 {
-                    u: interp1(&w, uc).to_array(),
-                    v: interp1(&w, vc).to_array(),
-                    dudx: interp1(&dwx, uc).to_array(),
-                    dvdx: interp1(&dwx, vc).to_array(),
-                    dudy: interp1(&dwy, uc).to_array(),
-                    dvdy: interp1(&dwy, vc).to_array(),
-                };
-                tex.sample_rgb(&pts, n, &mut rgba, texels);
+                prev = Some((tri, c));
+                let lam = tri.barycentrics(&tri.edges_at(sx, sy));
+                lanes.put(l, &c, lam, gouraud);
             }
-            let c_r = match &self.tex {
-                Some(_) => V3 {
-                    x: sp(base.x) * f32x8::from(rgba[0]),
-                    y: sp(base.y) * f32x8::from(rgba[1]),
-                    z: sp(base.z) * f32x8::from(rgba[2]),
+            // Spare lanes repeat the last sample (finite values; their results are dropped).
+            let n = batch.len();
+            if let Some((_, c)) = prev {
+                let (tri, sx) = batch[n - 1];
+                let lam = tri.barycentrics(&tri.edges_at(sx, sy));
+                for l in n..LANES {
+                    lanes.put(l, &c, lam, gouraud);
+                }
+            }
+            self.shade_lanes(ctx, &lanes.build(), n, out, texels);
+        }
+    }
+
+    /// The lane code: eight samples' colours from their barycentrics and their triangles'
+    /// constants (`n` of the lanes live, written to `out`).
+    #[inline]
+    fn shade_lanes(
+        &self,
+        ctx: &ShadeCtx,
+        t: &LaneTris,
+        n: usize,
+        out: &mut [Color],
+        texels: &mut u64,
+    ) {
+        let mat = self.mat;
+        let sp = f32x8::splat;
+        let view = ctx.view;
+        let back = V3::splat(-view.forward);
+        let eye = V3::splat(view.eye);
+        let c_p_const = V3::splat(mat.specular);
+        let base = mat.base_color;
+        let emission = V3::splat(mat.emission);
+        let ambient = V3::splat(ctx.s.ambient);
+        let (lam, iw) = (&t.lam, &t.iw);
+        // `Fragment::with_derivatives`: perspective-correct weights b_k and their steps.
+        let q = lam[0] * iw[0] + lam[1] * iw[1] + lam[2] * iw[2];
+        let inv_q = sp(1.0) / q;
+        let w = [
+            lam[0] * iw[0] * inv_q,
+            lam[1] * iw[1] * inv_q,
+            lam[2] * iw[2] * inv_q,
+        ];
+        let mut rgba = [[0f32; LANES]; 4];
+        if let Some(tex) = &self.tex {
+            let dw = |d: &[f32x8; 3], dq: f32x8| [0, 1, 2].map(|k| (d[k] - w[k] * dq) * inv_q);
+            let (dwx, dwy) = (dw(&t.dlx_iw, t.dqx), dw(&t.dly_iw, t.dqy));
+            let pts = Points8 {
+                u: interp1(&w, &t.uc).to_array(),
+                v: interp1(&w, &t.vc).to_array(),
+                dudx: interp1(&dwx, &t.uc).to_array(),
+                dvdx: interp1(&dwx, &t.vc).to_array(),
+                dudy: interp1(&dwy, &t.uc).to_array(),
+                dvdy: interp1(&dwy, &t.vc).to_array(),
+            };
+            tex.sample_rgb(&pts, n, &mut rgba, texels);
+        }
+        let c_r = match &self.tex {
+            Some(_) => V3 {
+                x: sp(base.x) * f32x8::from(rgba[0]),
+                y: sp(base.y) * f32x8::from(rgba[1]),
+                z: sp(base.z) * f32x8::from(rgba[2]),
+            },
+            None => V3::splat(base.truncate()),
+        };
+        let c_p = if mat.metal { c_r } else { c_p_const };
+        let p = interp3(&w, &t.pos);
+        let g = [t.g.x, t.g.y, t.g.z];
+        let e = if view.orthographic {
+            back
+        } else {
+            eye.sub(p).normalize_or(back).0
+        };
+        let (diffuse, specular) = if self.normals == NormalMode::Gouraud {
+            // The light terms lit at the vertices, interpolated; shadowed by the mean
+            // visibility of the shadowed lights (`shading::shade`'s Gouraud case).
+            let (mut diffuse, mut specular) = (interp3(&w, &t.vd), interp3(&w, &t.vs));
+            let (mut sum, mut count) = (f32x8::splat(0.0), 0);
+            for (k, light) in ctx.dl.lights.iter().enumerate() {
+                if let Some(m) = ctx.shadows.get(k) {
+                    let (l, _, _) = f32x8::light_at(light, p, LIVE[n]);
+                    sum += m.visibility_lanes(&[p.x, p.y, p.z], &g, &[l.x, l.y, l.z]);
+                    count += 1;
+                }
+            }
+            if count > 0 {
+                let vis = sum / f32x8::splat(count as f32);
+                diffuse = ambient.add(diffuse.sub(ambient).scale(vis));
+                specular = specular.scale(vis);
+            }
+            (diffuse, specular)
+        } else {
+            // The shading normal, turned toward the eye (`shading::shade`'s, in lanes).
+            let flat = self.normals == NormalMode::Flat;
+            let (n0, flip) = facing_normal(t.g, interp3(&w, &t.nrm), e, flat);
+            let nv = V3::select(flip, n0.neg(), n0);
+            light_terms_lanes(
+                self.model,
+                nv,
+                p,
+                e,
+                &ctx.dl.lights,
+                ambient,
+                mat.shininess,
+                mat.bands,
+                LIVE[n],
+                |k, l| match ctx.shadows.get(k) {
+                    Some(m) => m.visibility_lanes(&[p.x, p.y, p.z], &g, &[l.x, l.y, l.z]),
+                    None => f32x8::splat(1.0),
                 },
-                None => V3::splat(base.truncate()),
-            };
-            let c_p = if mat.metal { c_r } else { c_p_const };
-            let p = interp3(&w, &pos);
-            let e = if view.orthographic {
-                back
+            )
+        };
+        let c = combine_lanes(c_r, c_p, diffuse, specular) + emission;
+        let (cx, cy, cz) = (c.x.as_array(), c.y.as_array(), c.z.as_array());
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = Color::new(cx[l], cy[l], cz[l]);
+        }
+    }
+}
+
+/// What the lane code reads of a sample's triangle, computed once per triangle.
+#[derive(Clone, Copy)]
+struct TriConsts {
+    /// The unit normal of its plane.
+    g: Vec3,
+    iw: [f32; 3],
+    /// ∂λ_k/∂x · (1/w_k) and ∂λ_k/∂y · (1/w_k), and their sums ∂q/∂x, ∂q/∂y.
+    dlx_iw: [f32; 3],
+    dly_iw: [f32; 3],
+    dqx: f32,
+    dqy: f32,
+    uc: [f32; 3],
+    vc: [f32; 3],
+    pos: [Vec3; 3],
+    nrm: [Vec3; 3],
+    /// Gouraud shading's lit vertex terms (zero otherwise).
+    vd: [Vec3; 3],
+    vs: [Vec3; 3],
+}
+
+impl TriConsts {
+    #[inline]
+    fn of(ctx: &ShadeCtx, tri: &SetupTri, gouraud: bool) -> TriConsts {
+        let v = tri.v.map(|i| &ctx.pool[i as usize]);
+        let iw = tri.inv_w;
+        let (dlx, dly) = tri.barycentric_steps();
+        let corners = |at: usize| [v[0].get3(at), v[1].get3(at), v[2].get3(at)];
+        let uv = |c: usize| [v[0].var[c], v[1].var[c], v[2].var[c]];
+        let none = [Vec3::ZERO; 3];
+        TriConsts {
+            g: geometric_normal(v),
+            iw,
+            dlx_iw: [0, 1, 2].map(|k| dlx[k] * iw[k]),
+            dly_iw: [0, 1, 2].map(|k| dly[k] * iw[k]),
+            dqx: dlx[0] * iw[0] + dlx[1] * iw[1] + dlx[2] * iw[2],
+            dqy: dly[0] * iw[0] + dly[1] * iw[1] + dly[2] * iw[2],
+            uc: uv(var::UV0),
+            vc: uv(var::UV0 + 1),
+            pos: corners(var::POS),
+            nrm: corners(var::NORMAL),
+            vd: if gouraud { corners(var::DIFFUSE) } else { none },
+            vs: if gouraud {
+                corners(var::SPECULAR)
             } else {
-                eye.sub(p).normalize_or(back).0
-            };
-            let (diffuse, specular) = if self.normals == NormalMode::Gouraud {
-                // The light terms lit at the vertices, interpolated; shadowed by the mean
-                // visibility of the shadowed lights (`shading::shade`'s Gouraud case).
-                let (mut diffuse, mut specular) =
-                    (interp3(&w, &vertex_diffuse), interp3(&w, &vertex_specular));
-                let (mut sum, mut count) = (f32x8::splat(0.0), 0);
-                for (k, light) in ctx.dl.lights.iter().enumerate() {
-                    if let Some(m) = ctx.shadows.get(k) {
-                        let (l, _, _) = f32x8::light_at(light, p, LIVE[n]);
-                        sum += m.visibility_lanes(&[p.x, p.y, p.z], g, &[l.x, l.y, l.z]);
-                        count += 1;
-                    }
-                }
-                if count > 0 {
-                    let vis = sum / f32x8::splat(count as f32);
-                    diffuse = ambient.add(diffuse.sub(ambient).scale(vis));
-                    specular = specular.scale(vis);
-                }
-                (diffuse, specular)
-            } else {
-                // The shading normal, turned toward the eye (`shading::shade`'s, in lanes).
-                let flat = self.normals == NormalMode::Flat;
-                let (n0, flip) = facing_normal(gv, interp3(&w, &nrm), e, flat);
-                let nv = V3::select(flip, n0.neg(), n0);
-                light_terms_lanes(
-                    self.model,
-                    nv,
-                    p,
-                    e,
-                    &ctx.dl.lights,
-                    ambient,
-                    mat.shininess,
-                    mat.bands,
-                    LIVE[n],
-                    |k, l| match ctx.shadows.get(k) {
-                        Some(m) => m.visibility_lanes(&[p.x, p.y, p.z], g, &[l.x, l.y, l.z]),
-                        None => f32x8::splat(1.0),
-                    },
-                )
-            };
-            let c = combine_lanes(c_r, c_p, diffuse, specular) + emission;
-            let (cx, cy, cz) = (c.x.as_array(), c.y.as_array(), c.z.as_array());
-            for (l, o) in out.iter_mut().enumerate() {
-                *o = Color::new(cx[l], cy[l], cz[l]);
+                none
+            },
+        }
+    }
+}
+
+/// Eight samples' barycentrics and triangle constants, one lane each.
+struct LaneTris {
+    lam: [f32x8; 3],
+    g: V3,
+    iw: [f32x8; 3],
+    dlx_iw: [f32x8; 3],
+    dly_iw: [f32x8; 3],
+    dqx: f32x8,
+    dqy: f32x8,
+    uc: [f32x8; 3],
+    vc: [f32x8; 3],
+    pos: [V3; 3],
+    nrm: [V3; 3],
+    vd: [V3; 3],
+    vs: [V3; 3],
+}
+
+impl LaneTris {
+    /// One triangle's constants in every lane (the barycentrics left to fill).
+    fn splat(c: &TriConsts) -> LaneTris {
+        let s = |a: [f32; 3]| a.map(f32x8::splat);
+        let v = |a: [Vec3; 3]| a.map(V3::splat);
+        LaneTris {
+            lam: [f32x8::splat(0.0); 3],
+            g: V3::splat(c.g),
+            iw: s(c.iw),
+            dlx_iw: s(c.dlx_iw),
+            dly_iw: s(c.dly_iw),
+            dqx: f32x8::splat(c.dqx),
+            dqy: f32x8::splat(c.dqy),
+            uc: s(c.uc),
+            vc: s(c.vc),
+            pos: v(c.pos),
+            nrm: v(c.nrm),
+            vd: v(c.vd),
+            vs: v(c.vs),
+        }
+    }
+}
+
+/// [`LaneTris`] filled lane by lane.
+#[derive(Default)]
+struct LaneBuilder {
+    lam: [F8; 3],
+    g: [F8; 3],
+    iw: [F8; 3],
+    dlx_iw: [F8; 3],
+    dly_iw: [F8; 3],
+    dqx: F8,
+    dqy: F8,
+    uc: [F8; 3],
+    vc: [F8; 3],
+    pos: [[F8; 3]; 3],
+    nrm: [[F8; 3]; 3],
+    vd: [[F8; 3]; 3],
+    vs: [[F8; 3]; 3],
+}
+
+impl LaneBuilder {
+    #[inline]
+    fn put(&mut self, l: usize, c: &TriConsts, lam: [f32; 3], gouraud: bool) {
+        let put3 = |dst: &mut [F8; 3], v: Vec3| {
+            (dst[0][l], dst[1][l], dst[2][l]) = (v.x, v.y, v.z);
+        };
+        for k in 0..3 {
+            self.lam[k][l] = lam[k];
+            self.iw[k][l] = c.iw[k];
+            self.dlx_iw[k][l] = c.dlx_iw[k];
+            self.dly_iw[k][l] = c.dly_iw[k];
+            self.uc[k][l] = c.uc[k];
+            self.vc[k][l] = c.vc[k];
+            put3(&mut self.pos[k], c.pos[k]);
+            put3(&mut self.nrm[k], c.nrm[k]);
+            if gouraud {
+                put3(&mut self.vd[k], c.vd[k]);
+                put3(&mut self.vs[k], c.vs[k]);
             }
+        }
+        put3(&mut self.g, c.g);
+        self.dqx[l] = c.dqx;
+        self.dqy[l] = c.dqy;
+    }
+
+    fn build(&self) -> LaneTris {
+        let s = |a: &[F8; 3]| a.map(f32x8::from);
+        let v = |a: &[F8; 3]| V3 {
+            x: f32x8::from(a[0]),
+            y: f32x8::from(a[1]),
+            z: f32x8::from(a[2]),
+        };
+        LaneTris {
+            lam: s(&self.lam),
+            g: v(&self.g),
+            iw: s(&self.iw),
+            dlx_iw: s(&self.dlx_iw),
+            dly_iw: s(&self.dly_iw),
+            dqx: f32x8::from(self.dqx),
+            dqy: f32x8::from(self.dqy),
+            uc: s(&self.uc),
+            vc: s(&self.vc),
+            pos: self.pos.each_ref().map(v),
+            nrm: self.nrm.each_ref().map(v),
+            vd: self.vd.each_ref().map(v),
+            vs: self.vs.each_ref().map(v),
         }
     }
 }

@@ -12,14 +12,14 @@ use wide::{f32x8, i32x8};
 pub(crate) type P8 = [f32x8; 3];
 
 impl ShadowMap {
-    /// [`ShadowMap::visibility`] of each lane's point `p` with the geometric normal `n` and
+    /// [`ShadowMap::visibility`] of each lane's point `p` with its geometric normal `n` and
     /// the unit vector toward the light `l`.
-    pub(crate) fn visibility_lanes(&self, p: &P8, n: Vec3, l: &P8) -> f32x8 {
+    pub(crate) fn visibility_lanes(&self, p: &P8, n: &P8, l: &P8) -> f32x8 {
         self.visibility_lanes_with(p, n, l, hardware_gather())
     }
 
     /// [`ShadowMap::visibility_lanes`], the depths read with the gather instruction or not.
-    fn visibility_lanes_with(&self, p: &P8, n: Vec3, l: &P8, hw: bool) -> f32x8 {
+    fn visibility_lanes_with(&self, p: &P8, n: &P8, l: &P8, hw: bool) -> f32x8 {
         let st = &self.settings;
         let (face, k) = match (self.cube_center, self.faces.first(), st.pcf) {
             (None, Some(face), Pcf::Box(k)) => (face, k),
@@ -61,11 +61,16 @@ impl ShadowMap {
             };
             base + sp(st.slope_bias) * texel * zero * sp(1.0 + reach)
         } else {
-            let (t, la) = (texel.to_array(), l.map(|c| c.to_array()));
+            let (t, la, na) = (
+                texel.to_array(),
+                l.map(|c| c.to_array()),
+                n.map(|c| c.to_array()),
+            );
             let mut e = [0f32; LANES];
             for i in 0..LANES {
                 let li = Vec3::new(la[0][i], la[1][i], la[2][i]);
-                let cos_t = n.dot(li).abs().clamp(1e-4, 1.0);
+                let ni = Vec3::new(na[0][i], na[1][i], na[2][i]);
+                let cos_t = ni.dot(li).abs().clamp(1e-4, 1.0);
                 let tan_t = ((1.0 - cos_t * cos_t).sqrt() / cos_t).min(10.0);
                 e[i] = st.bias.unwrap_or(t[i]) + st.slope_bias * t[i] * tan_t * (1.0 + reach);
             }
@@ -100,14 +105,12 @@ impl ShadowMap {
     }
 
     /// The scalar lookup lane by lane.
-    fn visibility_each(&self, p: &P8, n: Vec3, l: &P8) -> f32x8 {
-        let (pa, la) = (p.map(|c| c.to_array()), l.map(|c| c.to_array()));
+    fn visibility_each(&self, p: &P8, n: &P8, l: &P8) -> f32x8 {
+        let lane = |v: &P8, i: usize| {
+            Vec3::new(v[0].as_array()[i], v[1].as_array()[i], v[2].as_array()[i])
+        };
         f32x8::from(std::array::from_fn::<f32, LANES, _>(|i| {
-            self.visibility(
-                Vec3::new(pa[0][i], pa[1][i], pa[2][i]),
-                n,
-                Vec3::new(la[0][i], la[1][i], la[2][i]),
-            )
+            self.visibility(lane(p, i), lane(n, i), lane(l, i))
         }))
     }
 }
@@ -183,6 +186,7 @@ material = "m"
             for _ in 0..300 {
                 let mut p = [[0f32; LANES]; 3];
                 let mut l = [[0f32; LANES]; 3];
+                let mut nv = [[0f32; LANES]; 3];
                 for i in 0..LANES {
                     // Points on and around the ground and the sphere, some far outside.
                     let spread = if rnd() < 0.1 { 40.0 } else { 5.0 };
@@ -191,12 +195,13 @@ material = "m"
                     p[2][i] = (rnd() - 0.5) * spread;
                     let li = Vec3::new(rnd() - 0.5, 1.0, rnd() - 0.5).normalize();
                     (l[0][i], l[1][i], l[2][i]) = (li.x, li.y, li.z);
+                    let ni = Vec3::new(rnd() - 0.5, 1.0, rnd() - 0.5).normalize();
+                    (nv[0][i], nv[1][i], nv[2][i]) = (ni.x, ni.y, ni.z);
                 }
-                let n = Vec3::new(rnd() - 0.5, 1.0, rnd() - 0.5).normalize();
-                let (pl, ll) = (p.map(f32x8::from), l.map(f32x8::from));
-                let got = map.visibility_lanes(&pl, n, &ll).to_array();
+                let (pl, ll, nl) = (p.map(f32x8::from), l.map(f32x8::from), nv.map(f32x8::from));
+                let got = map.visibility_lanes(&pl, &nl, &ll).to_array();
                 let other = map
-                    .visibility_lanes_with(&pl, n, &ll, !hardware_gather())
+                    .visibility_lanes_with(&pl, &nl, &ll, !hardware_gather())
                     .to_array();
                 assert_eq!(
                     got.map(f32::to_bits),
@@ -206,7 +211,7 @@ material = "m"
                 for i in 0..LANES {
                     let want = map.visibility(
                         Vec3::new(p[0][i], p[1][i], p[2][i]),
-                        n,
+                        Vec3::new(nv[0][i], nv[1][i], nv[2][i]),
                         Vec3::new(l[0][i], l[1][i], l[2][i]),
                     );
                     assert_eq!(got[i].to_bits(), want.to_bits(), "light {k} lane {i}");

@@ -395,7 +395,8 @@ fn camera_from_look_at_sees_its_target() {
 /// A lit scene that takes the run shaders: Phong, Blinn-Phong (metal) and Lambert, textured
 /// and not, under a shadow-casting sun, a point light with a range and a spot light, with a
 /// non-integer exponent and an emissive surface, at 2×2 samples per pixel (rendered with each
-/// normal mode).
+/// normal mode); one sphere is dense enough that most of its runs are a sample or two long,
+/// shaded several triangles to a vector.
 const RUN_SHADER_SCENE: &str = r#"
 [render]
 width = 160
@@ -467,6 +468,14 @@ stacks = 12
 scale = 0.5
 translate = [1.8, 0.5, 1.0]
 material = "plain"
+
+[[object]]
+shape = "bumpy_sphere"
+slices = 200
+stacks = 100
+scale = 0.45
+translate = [-1.9, 0.6, 1.2]
+material = "tiles"
 
 [[object]]
 shape = "quad"

@@ -142,6 +142,35 @@ pub(crate) fn shade_tile(
     })
 }
 
+/// Samples of one instance's short runs on one row, waiting to be shaded together.
+#[derive(Default)]
+struct Pending<'t> {
+    instance: u32,
+    samples: Vec<(&'t SetupTri, i32)>,
+    /// Each sample's place in the row.
+    at: Vec<usize>,
+    colors: Vec<Color>,
+}
+
+impl Pending<'_> {
+    /// Shades the waiting samples into `row`.
+    fn flush(&mut self, ctx: &ShadeCtx, sy: i32, row: &mut [Color], texels: &mut u64) {
+        if self.samples.is_empty() {
+            return;
+        }
+        if let Some(fast::RunShader::Lit(lit)) = &ctx.fast[self.instance as usize] {
+            self.colors.clear();
+            self.colors.resize(self.samples.len(), Color::ZERO);
+            lit.shade_samples(ctx, &self.samples, sy, &mut self.colors, texels);
+            for (&x, &c) in self.at.iter().zip(&self.colors) {
+                row[x] = c;
+            }
+        }
+        self.samples.clear();
+        self.at.clear();
+    }
+}
+
 /// Shades every visible sample of the rasterized tile (`depth`, `ids`) into `out`, its rows
 /// of samples, then draws the lines over them.
 fn shade_samples(
@@ -170,6 +199,10 @@ fn shade_samples(
         Some(env) if env.background => Some(env),
         _ => None,
     };
+    // Short runs of lit run-shaded triangles (a dense mesh's runs are mostly one to three
+    // samples) wait here, up to a row at a time, and are shaded eight samples of several
+    // triangles at a time rather than a run at a time in mostly idle lanes.
+    let mut pending = Pending::default();
     for ly in 0..h {
         let row = &ids[ly * w..(ly + 1) * w];
         let out_row = &mut *out_rows[ly];
@@ -179,8 +212,8 @@ fn shade_samples(
             let id = row[lx];
             let end = run_end(row, lx);
             let (sx0, sx1) = (r.x0 + lx as i32, r.x0 + end as i32);
-            let out = &mut out_row[lx..end];
             if id == NO_TRIANGLE {
+                let out = &mut out_row[lx..end];
                 match sky {
                     Some(env) => {
                         for (o, sx) in out.iter_mut().zip(sx0..sx1) {
@@ -193,9 +226,21 @@ fn shade_samples(
                 shaded += end - lx;
                 let tri = ctx.tris.get(id);
                 match &ctx.fast[tri.instance as usize] {
-                    Some(fast) => fast.shade_run(ctx, tri, sy, sx0, sx1, out, &mut texels),
+                    Some(fast::RunShader::Lit(_)) if end - lx < crate::texture::lanes::LANES => {
+                        if pending.instance != tri.instance {
+                            pending.flush(ctx, sy, out_row, &mut texels);
+                            pending.instance = tri.instance;
+                        }
+                        for (x, sx) in (lx..end).zip(sx0..sx1) {
+                            pending.samples.push((tri, sx));
+                            pending.at.push(x);
+                        }
+                    }
+                    Some(fast) => {
+                        fast.shade_run(ctx, tri, sy, sx0, sx1, &mut out_row[lx..end], &mut texels)
+                    }
                     None => {
-                        for (o, sx) in out.iter_mut().zip(sx0..sx1) {
+                        for (o, sx) in out_row[lx..end].iter_mut().zip(sx0..sx1) {
                             *o = shade_sample(ctx, &lighting, tri, sx, sy, &mut texels);
                         }
                     }
@@ -203,6 +248,7 @@ fn shade_samples(
             }
             lx = end;
         }
+        pending.flush(ctx, sy, out_row, &mut texels);
     }
     // Lines over the shaded samples, depth-tested against the surfaces.
     if !line_bin.is_empty() {
