@@ -411,7 +411,9 @@ struct LaneBuilder {
 }
 
 impl LaneBuilder {
+    /// Lane `l` takes triangle constants `c` and barycentrics `lam`.
     #[inline]
+    #[allow(clippy::needless_range_loop)] // k indexes a dozen arrays at once
     fn put(&mut self, l: usize, c: &TriConsts, lam: [f32; 3], gouraud: bool) {
         let put3 = |dst: &mut [F8; 3], v: Vec3| {
             (dst[0][l], dst[1][l], dst[2][l]) = (v.x, v.y, v.z);
