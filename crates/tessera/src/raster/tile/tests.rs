@@ -289,7 +289,7 @@ fn depth_only_rasterization_matches_the_full_one_in_place() {
             x0: 16,
             y0: 8,
             x1: 16 + 64,
-            y1: 8 + 64 - (case % 3) as i32 * 7,
+            y1: 8 + 64 - (case % 3) * 7,
         };
         let bin: Vec<u32> = (0..tris.len() as u32).collect();
         let n = r.width() * r.height();
