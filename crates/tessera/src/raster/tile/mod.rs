@@ -84,7 +84,8 @@ struct DepthPlane {
 impl DepthPlane {
     fn new(tri: &SetupTri) -> Self {
         let (dex, dey) = tri.edge_steps();
-        let inv_area = 1.0 / tri.area as f64;
+        // The setup's 1/area (the same division, done once per triangle).
+        let inv_area = tri.inv_area;
         let zk = tri.z.map(f64::from);
         let dzdx =
             (dex[0] as f64 * zk[0] + dex[1] as f64 * zk[1] + dex[2] as f64 * zk[2]) * inv_area;
