@@ -222,11 +222,15 @@ fn append_chunks(
     free: &std::sync::Mutex<Vec<Vec<SetupTri>>>,
 ) {
     for (mut t, extra, clipped, non_finite) in chunks {
-        let shift = pool.len() as u32;
-        for tri in &mut t {
-            for v in &mut tri.v {
-                if *v & LOCAL != 0 {
-                    *v = (*v & !LOCAL) + shift;
+        // Only a chunk that clipped a triangle refers to new vertices (this pass is serial,
+        // and a million set-up triangles are a hundred megabytes to walk).
+        if !extra.is_empty() {
+            let shift = pool.len() as u32;
+            for tri in &mut t {
+                for v in &mut tri.v {
+                    if *v & LOCAL != 0 {
+                        *v = (*v & !LOCAL) + shift;
+                    }
                 }
             }
         }
