@@ -135,7 +135,8 @@ pub fn sample_center(i: i32) -> i64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScreenVertex {
     /// Fixed-point sample-space position ([`Viewport::to_fixed`]); meaningful only when
-    /// `code` is 0 (inside the clip volume, where it fits an i32 with room to spare).
+    /// `code` is 0: inside the clip volume a coordinate lies within 4096 samples of a side of
+    /// at most 32768 samples, so |x| < (32768 + 4096) · 4096 < 2^31.
     pub x: i32,
     pub y: i32,
     /// The depth key ([`DepthKey::of`]).
