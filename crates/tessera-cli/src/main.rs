@@ -26,6 +26,7 @@ macro_rules! mode_parser {
     };
 }
 
+mod alloc;
 mod args;
 mod bench;
 mod check;
@@ -43,6 +44,9 @@ use figure::{figure, FigureArgs};
 use render::{render, RenderArgs};
 use uv_layout::{uv_layout, UvLayoutArgs};
 use view::{view, ViewArgs};
+
+#[global_allocator]
+static ALLOCATOR: alloc::HugePages = alloc::HugePages;
 
 #[derive(Parser)]
 #[command(
