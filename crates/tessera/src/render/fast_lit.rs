@@ -172,27 +172,24 @@ impl<'a> FastLit<'a> {
     ) {
         let gouraud = self.normals == NormalMode::Gouraud;
         for (batch, out) in samples.chunks(LANES).zip(out.chunks_mut(LANES)) {
-            let mut lanes = LaneBuilder::default();
-            let mut prev: Option<(*const SetupTri, TriConsts)> = None;
-            for (l, &(tri, sx)) in batch.iter().enumerate() {
-                let c = match prev {
-                    Some((p, c)) if std::ptr::eq(p, tri) => c,
-                    _ => TriConsts::of(ctx, tri, gouraud),
-                };
-                prev = Some((tri, c));
+            let Some(&(first, _)) = batch.first() else {
+                continue;
+            };
+            let mut c = TriConsts::of(ctx, first, gouraud);
+            let mut lanes = LaneTris::splat(&c);
+            let mut prev: *const SetupTri = first;
+            // Spare lanes repeat the last sample (finite values; their results are dropped).
+            let n = batch.len();
+            for l in 0..LANES {
+                let (tri, sx) = batch[l.min(n - 1)];
+                if !std::ptr::eq(prev, tri) {
+                    c = TriConsts::of(ctx, tri, gouraud);
+                    prev = tri;
+                }
                 let lam = tri.barycentrics(&tri.edges_at(sx, sy));
                 lanes.put(l, &c, lam, gouraud);
             }
-            // Spare lanes repeat the last sample (finite values; their results are dropped).
-            let n = batch.len();
-            if let Some((_, c)) = prev {
-                let (tri, sx) = batch[n - 1];
-                let lam = tri.barycentrics(&tri.edges_at(sx, sy));
-                for l in n..LANES {
-                    lanes.put(l, &c, lam, gouraud);
-                }
-            }
-            self.shade_lanes(ctx, &lanes.build(), n, out, texels);
+            self.shade_lanes(ctx, &lanes, n, out, texels);
         }
     }
 
@@ -390,41 +387,23 @@ impl LaneTris {
             vs: v(c.vs),
         }
     }
-}
 
-/// [`LaneTris`] filled lane by lane.
-#[derive(Default)]
-struct LaneBuilder {
-    lam: [F8; 3],
-    g: [F8; 3],
-    iw: [F8; 3],
-    dlx_iw: [F8; 3],
-    dly_iw: [F8; 3],
-    dqx: F8,
-    dqy: F8,
-    uc: [F8; 3],
-    vc: [F8; 3],
-    pos: [[F8; 3]; 3],
-    nrm: [[F8; 3]; 3],
-    vd: [[F8; 3]; 3],
-    vs: [[F8; 3]; 3],
-}
-
-impl LaneBuilder {
     /// Lane `l` takes triangle constants `c` and barycentrics `lam`.
     #[inline]
     #[allow(clippy::needless_range_loop)] // k indexes a dozen arrays at once
     fn put(&mut self, l: usize, c: &TriConsts, lam: [f32; 3], gouraud: bool) {
-        let put3 = |dst: &mut [F8; 3], v: Vec3| {
-            (dst[0][l], dst[1][l], dst[2][l]) = (v.x, v.y, v.z);
+        let put3 = |dst: &mut V3, v: Vec3| {
+            dst.x.as_mut_array()[l] = v.x;
+            dst.y.as_mut_array()[l] = v.y;
+            dst.z.as_mut_array()[l] = v.z;
         };
         for k in 0..3 {
-            self.lam[k][l] = lam[k];
-            self.iw[k][l] = c.iw[k];
-            self.dlx_iw[k][l] = c.dlx_iw[k];
-            self.dly_iw[k][l] = c.dly_iw[k];
-            self.uc[k][l] = c.uc[k];
-            self.vc[k][l] = c.vc[k];
+            self.lam[k].as_mut_array()[l] = lam[k];
+            self.iw[k].as_mut_array()[l] = c.iw[k];
+            self.dlx_iw[k].as_mut_array()[l] = c.dlx_iw[k];
+            self.dly_iw[k].as_mut_array()[l] = c.dly_iw[k];
+            self.uc[k].as_mut_array()[l] = c.uc[k];
+            self.vc[k].as_mut_array()[l] = c.vc[k];
             put3(&mut self.pos[k], c.pos[k]);
             put3(&mut self.nrm[k], c.nrm[k]);
             if gouraud {
@@ -433,31 +412,7 @@ impl LaneBuilder {
             }
         }
         put3(&mut self.g, c.g);
-        self.dqx[l] = c.dqx;
-        self.dqy[l] = c.dqy;
-    }
-
-    fn build(&self) -> LaneTris {
-        let s = |a: &[F8; 3]| a.map(f32x8::from);
-        let v = |a: &[F8; 3]| V3 {
-            x: f32x8::from(a[0]),
-            y: f32x8::from(a[1]),
-            z: f32x8::from(a[2]),
-        };
-        LaneTris {
-            lam: s(&self.lam),
-            g: v(&self.g),
-            iw: s(&self.iw),
-            dlx_iw: s(&self.dlx_iw),
-            dly_iw: s(&self.dly_iw),
-            dqx: f32x8::from(self.dqx),
-            dqy: f32x8::from(self.dqy),
-            uc: s(&self.uc),
-            vc: s(&self.vc),
-            pos: self.pos.each_ref().map(v),
-            nrm: self.nrm.each_ref().map(v),
-            vd: self.vd.each_ref().map(v),
-            vs: self.vs.each_ref().map(v),
-        }
+        self.dqx.as_mut_array()[l] = c.dqx;
+        self.dqy.as_mut_array()[l] = c.dqy;
     }
 }
