@@ -3,7 +3,8 @@
 //!
 //! A one-frame process (a thumbnail, a mesh check) writes all of its buffers for the first
 //! time, and with 4 KiB pages the kernel's page faults become a large share of its time: on a
-//! million-triangle binary PLY rendered at 640×480 they were about 40 % of the CPU time. With
+//! million-triangle binary PLY rendered at 640×480 the system time, mostly page faults, was
+//! about 40 % of the CPU time. With
 //! 2 MiB pages there are 512 times fewer of them. The kernel uses huge pages for a range only
 //! where asked (`madvise`) when its policy is the common `madvise` setting, so the allocator
 //! asks for blocks of at least [`LARGE`] bytes, the aligned 2 MiB stretches inside them.
