@@ -333,26 +333,19 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
                     while bx <= x1 {
                         let (rx0, rx1) = (bx.max(x0), (bx + BLOCK - 1).min(x1));
                         let rect = (rx0, ry0, rx1, ry1);
-                        match classify(tri, rx0, ry0, rx1, ry1) {
-                            Cover::None => {}
-                            Cover::All => fill::<DEPTH_TEST, IDS>(
+                        let cover = classify(tri, rx0, ry0, rx1, ry1);
+                        if cover != Cover::None {
+                            // Per-sample edge tests only where an edge crosses the block.
+                            let test_edges = cover == Cover::Some;
+                            fill::<DEPTH_TEST, IDS>(
                                 r,
                                 tri,
                                 t,
                                 &plane,
                                 rect,
-                                false,
+                                test_edges,
                                 (depth, ids, w),
-                            ),
-                            Cover::Some => fill::<DEPTH_TEST, IDS>(
-                                r,
-                                tri,
-                                t,
-                                &plane,
-                                rect,
-                                true,
-                                (depth, ids, w),
-                            ),
+                            );
                         }
                         bx += BLOCK;
                     }
