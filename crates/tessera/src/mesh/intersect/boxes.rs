@@ -8,9 +8,10 @@
 //! chosen, so building is two passes over the boxes after the sort, and a query tests eight
 //! children with one comparison per axis and side.
 //!
-//! Each pair is found once: a chunk of level 0 (a cluster of eight boxes) asks the hierarchy
-//! for the clusters at or after it in the order whose boxes meet its own, and then its boxes are
-//! tested against theirs, eight at a time.
+//! Each pair is found once: a chunk of level 0 (a cluster of eight boxes) takes the clusters at
+//! or after it in the order whose boxes meet its own, and then its boxes are tested against
+//! theirs, eight at a time. The hierarchy is walked for eight clusters at once (a group, one
+//! chunk of level 1), whose candidates each of them then narrows to its own.
 //!
 //! Every box carries three tags (a triangle's corners), and pairs that share a tag are not
 //! reported: on a surface most meeting boxes are neighbours sharing a corner, and comparing
@@ -140,8 +141,9 @@ impl BoxTree {
             })
             .unzip();
         let mut levels = vec![base];
-        // Always a level above the clusters, so every cluster has its own box.
-        while levels.len() < 2 || levels[levels.len() - 1].len() > 1 {
+        // Always two levels above the clusters, so every cluster and every group of eight
+        // has its own box.
+        while levels.len() < 3 || levels[levels.len() - 1].len() > 1 {
             let below = &levels[levels.len() - 1];
             let up: Vec<Chunk> = below
                 .par_chunks(8)
@@ -169,32 +171,41 @@ impl BoxTree {
         }
     }
 
-    /// The number of clusters (chunks of eight boxes in Morton order).
-    pub(crate) fn clusters(&self) -> usize {
-        self.levels[0].len()
+    /// The number of groups: runs of eight clusters in Morton order (the chunks of level 1).
+    pub(crate) fn groups(&self) -> usize {
+        self.levels[1].len()
     }
 
-    /// Calls `visit(a, b)` for every pair of boxes that meet and share no tag, `a` of cluster
-    /// `i` and `b` of cluster `i` or a later one (each unordered pair from exactly one cluster, once), with
-    /// `a`, `b` in the caller's numbering.
-    pub(crate) fn pairs_from(&self, i: usize, mut visit: impl FnMut(u32, u32)) {
-        let (ql, qh) = self.levels[1][i / 8].lane(i % 8);
-        if !(ql[0] <= qh[0]) {
-            return; // no box in the cluster
+    /// Calls `visit(a, b)` for every pair of boxes that meet and share no tag, `a` of a
+    /// cluster `i` of group `g` and `b` of cluster `i` or a later one (each unordered pair from
+    /// exactly one cluster, once), with `a`, `b` in the caller's numbering.
+    ///
+    /// The hierarchy is walked once for the group's box, down to the clusters that meet it
+    /// (neighbouring clusters mostly meet the same ones, so this is an eighth of the walks
+    /// one per cluster would make); then each of the group's clusters keeps the candidates
+    /// that meet its own box.
+    pub(crate) fn pairs_from_group(&self, g: usize, mut visit: impl FnMut(u32, u32)) {
+        let (gl, gh) = self.levels[2][g / 8].lane(g % 8);
+        if !(gl[0] <= gh[0]) {
+            return; // no box in the group
         }
-        let (ql, qh) = (ql.map(f32x8::splat), qh.map(f32x8::splat));
-        // Depth first, each level adding at most eight entries for the one it takes: with at
-        // most eleven levels above the boxes (8^11 clusters) the stack holds at most 78.
+        let first = 8 * g; // the group's first cluster
+        let (gl, gh) = (gl.map(f32x8::splat), gh.map(f32x8::splat));
+        // Candidates: (chunk c of level 1, its lanes = clusters 8c + k that meet the group's
+        // box), c ≥ g. Depth first, each level adding at most eight entries for the one it
+        // takes: with at most eleven levels above the clusters the stack holds at most 78.
+        let mut candidates: Vec<(usize, u32)> = Vec::with_capacity(16);
         let mut stack = [(0usize, 0usize); 96];
         stack[0] = (self.levels.len() - 1, 0);
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
             let (l, c) = stack[sp];
-            let mut m = self.levels[l][c].meets(&ql, &qh);
-            if l == 0 {
-                // Cluster c's boxes that meet cluster i's box.
-                self.cluster_pairs(i, c, m, &mut visit);
+            let mut m = self.levels[l][c].meets(&gl, &gh);
+            if l == 1 {
+                if m != 0 {
+                    candidates.push((c, m));
+                }
                 continue;
             }
             // Lane k of level l's chunk c is level l's box e = 8c + k, the union of chunk e
@@ -204,9 +215,32 @@ impl BoxTree {
                 let k = m.trailing_zeros() as usize;
                 m &= m - 1;
                 let e = 8 * c + k;
-                if (e as u64 + 1) * span > i as u64 {
+                if (e as u64 + 1) * span > first as u64 {
                     stack[sp] = (l - 1, e);
                     sp += 1;
+                }
+            }
+        }
+        let own = &self.levels[1][g];
+        for lane in 0..8 {
+            let i = first + lane;
+            let (ql, qh) = own.lane(lane);
+            if !(ql[0] <= qh[0]) {
+                continue; // no box in the cluster
+            }
+            let (ql, qh) = (ql.map(f32x8::splat), qh.map(f32x8::splat));
+            for &(c, m) in &candidates {
+                // Clusters 8c + k at or after i whose boxes meet cluster i's.
+                let mut m = m & self.levels[1][c].meets(&ql, &qh);
+                if c == g {
+                    m &= !((1u32 << lane) - 1);
+                }
+                while m != 0 {
+                    let k = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let j = 8 * c + k;
+                    let near = self.levels[0][j].meets(&ql, &qh);
+                    self.cluster_pairs(i, j, near, &mut visit);
                 }
             }
         }
@@ -268,8 +302,8 @@ mod tests {
 
     fn all_pairs(tree: &BoxTree) -> Vec<[u32; 2]> {
         let mut got = Vec::new();
-        for i in 0..tree.clusters() {
-            tree.pairs_from(i, |a, b| got.push([a.min(b), a.max(b)]));
+        for g in 0..tree.groups() {
+            tree.pairs_from_group(g, |a, b| got.push([a.min(b), a.max(b)]));
         }
         got.sort_unstable();
         got

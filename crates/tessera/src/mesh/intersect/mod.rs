@@ -45,12 +45,12 @@ pub fn self_intersections(mesh: &Mesh) -> crate::Result<Vec<[u32; 2]>> {
     drop((boxes, corners));
     let d = |i: u32| pos(i).as_dvec3();
     let tri = |t: u32| -> [DVec3; 3] { mesh.indices[t as usize].map(d) };
-    let mut pairs: Vec<[u32; 2]> = (0..tree.clusters())
+    let mut pairs: Vec<[u32; 2]> = (0..tree.groups())
         .into_par_iter()
-        .with_min_len(256)
-        .flat_map_iter(|i| {
+        .with_min_len(32)
+        .flat_map_iter(|g| {
             let mut found = Vec::new();
-            tree.pairs_from(i, |a, b| {
+            tree.pairs_from_group(g, |a, b| {
                 if triangles_meet(&tri(a), &tri(b)) {
                     found.push([a.min(b), a.max(b)]);
                 }
