@@ -10,6 +10,7 @@
 pub mod clip;
 pub mod lines;
 pub mod setup;
+pub mod setup_lanes;
 pub mod tile;
 pub mod vertex;
 

@@ -4,6 +4,7 @@
 use super::RenderStats;
 use crate::raster::clip::ClipVolume;
 use crate::raster::setup::{setup_screen, setup_triangle, ScreenVertex, SetupTri, Viewport};
+use crate::raster::setup_lanes::{drops8, Corners8};
 use crate::raster::tile::Rect;
 use crate::raster::vertex::ClipVertex;
 use crate::scene::Instance;
@@ -177,36 +178,60 @@ fn setup_chunk(
     let mut extra: Vec<ClipVertex> = Vec::new();
     let (mut clipped, mut non_finite) = (0, 0);
     let mut poly = Vec::with_capacity(9);
-    for (gi, ii) in items {
-        let s = gi.map(|i| &screen[i as usize]);
-        let (any, all) = (
-            s[0].code | s[1].code | s[2].code,
-            s[0].code & s[1].code & s[2].code,
-        );
-        if any & ScreenVertex::NON_FINITE != 0 {
-            non_finite += 1;
-            continue;
+    // Eight triangles at a time: the lanes first drop the small ones the scalar setup would
+    // drop (most of a dense mesh's in a small image), then each triangle is taken in order.
+    let mut batch = [([0u32; 3], 0u32); 8];
+    let mut items = items.peekable();
+    while items.peek().is_some() {
+        let mut n = 0;
+        for (slot, item) in batch.iter_mut().zip(items.by_ref()) {
+            *slot = item;
+            n += 1;
         }
-        if all != 0 {
-            continue; // entirely outside one plane
-        }
-        if any == 0 {
-            out.extend(setup_screen(vp, gi, s, perspective, cull_back, ii));
-            continue;
-        }
-        clipped += 1;
-        let v = gi.map(|i| &pool[i as usize]);
-        vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
-        if poly.len() < 3 {
-            continue;
-        }
-        // New vertices are numbered locally with the top bit set; fixed up below.
-        let first = extra.len() as u32 | LOCAL;
-        extra.extend_from_slice(&poly);
-        for k in 1..poly.len() - 1 {
-            let ids = [first, first + k as u32, first + k as u32 + 1];
-            let vs = [&poly[0], &poly[k], &poly[k + 1]];
-            out.extend(setup_triangle(vp, ids, vs, perspective, cull_back, ii));
+        let dropped = if n == 8 {
+            let mut corners = Corners8::default();
+            for (lane, (gi, _)) in batch.iter().enumerate() {
+                corners.put(lane, gi.map(|i| &screen[i as usize]));
+            }
+            // A corner outside the clip volume has position 0 here; whatever the lanes say of
+            // its triangle, that triangle takes the clipping path below.
+            drops8(&corners, vp.width, vp.height, cull_back)
+        } else {
+            0
+        };
+        for (lane, &(gi, ii)) in batch[..n].iter().enumerate() {
+            let s = gi.map(|i| &screen[i as usize]);
+            let (any, all) = (
+                s[0].code | s[1].code | s[2].code,
+                s[0].code & s[1].code & s[2].code,
+            );
+            if any & ScreenVertex::NON_FINITE != 0 {
+                non_finite += 1;
+                continue;
+            }
+            if all != 0 {
+                continue; // entirely outside one plane
+            }
+            if any == 0 {
+                if dropped >> lane & 1 == 0 {
+                    out.extend(setup_screen(vp, gi, s, perspective, cull_back, ii));
+                }
+                continue;
+            }
+            clipped += 1;
+            let v = gi.map(|i| &pool[i as usize]);
+            vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
+            if poly.len() < 3 {
+                continue;
+            }
+            // New vertices are numbered locally with the top bit set; fixed up below.
+            let first = extra.len() as u32 | LOCAL;
+            extra.extend_from_slice(&poly);
+            for k in 1..poly.len() - 1 {
+                let ids = [first, first + k as u32, first + k as u32 + 1];
+                let vs = [&poly[0], &poly[k], &poly[k + 1]];
+                out.extend(setup_triangle(vp, ids, vs, perspective, cull_back, ii));
+            }
         }
     }
     (out, extra, clipped, non_finite)
