@@ -167,43 +167,57 @@ fn classes_by_hash(
         .map(|(i, &p)| (hash(bits(p)) as u64) << 32 | i as u64)
         .collect();
     super::radix::sort_by_high32(&mut keys);
-    // lead[i]: the smallest index with position i's bits.
-    let mut lead = vec![0u32; positions.len()];
-    let mut run: Vec<([u32; 3], u32)> = Vec::new();
-    let mut a = 0;
-    while a < keys.len() {
-        let h = keys[a] >> 32;
-        let mut b = a + 1;
-        while b < keys.len() && keys[b] >> 32 == h {
-            b += 1;
-        }
-        let first = keys[a] as u32;
-        let fb = bits(positions[first as usize]);
-        if keys[a + 1..b]
-            .iter()
-            .all(|&k| bits(positions[k as u32 as usize]) == fb)
-        {
-            for &k in &keys[a..b] {
-                lead[k as u32 as usize] = first;
+    // Runs of equal hashes, each from where it starts (in parallel: a run belongs to the
+    // chunk it starts in, and is read on past the chunk's end). Most positions have a run of
+    // their own, which needs nothing more; a longer run gives each of its positions, other
+    // than the smallest index with its bits, that index as its lead.
+    let hash_at = |a: usize| keys[a] >> 32;
+    let chunk = 1 << 14;
+    let repeats: Vec<(u32, u32)> = (0..keys.len().div_ceil(chunk))
+        .into_par_iter()
+        .flat_map_iter(|c| {
+            let mut found = Vec::new();
+            let mut run: Vec<([u32; 3], u32)> = Vec::new();
+            let end = ((c + 1) * chunk).min(keys.len());
+            let mut a = c * chunk;
+            while a > 0 && a < end && hash_at(a - 1) == hash_at(a) {
+                a += 1; // that run started in an earlier chunk
             }
-        } else {
-            // Colliding hashes: group the run by bits, each group led by its smallest index.
-            run.clear();
-            run.extend(
-                keys[a..b]
-                    .iter()
-                    .map(|&k| (bits(positions[k as u32 as usize]), k as u32)),
-            );
-            run.sort_unstable();
-            let mut g = 0;
-            for m in 0..run.len() {
-                if run[m].0 != run[g].0 {
-                    g = m;
+            while a < end {
+                let h = hash_at(a);
+                let mut b = a + 1;
+                while b < keys.len() && hash_at(b) == h {
+                    b += 1;
                 }
-                lead[run[m].1 as usize] = run[g].1;
+                if b > a + 1 {
+                    // Grouped by bits (colliding hashes split), each group led by its
+                    // smallest index; the keys come in index order within the run.
+                    run.clear();
+                    run.extend(
+                        keys[a..b]
+                            .iter()
+                            .map(|&k| (bits(positions[k as u32 as usize]), k as u32)),
+                    );
+                    run.sort_unstable();
+                    let mut g = 0;
+                    for m in 0..run.len() {
+                        if run[m].0 != run[g].0 {
+                            g = m;
+                        }
+                        if m != g {
+                            found.push((run[m].1, run[g].1));
+                        }
+                    }
+                }
+                a = b;
             }
-        }
-        a = b;
+            found
+        })
+        .collect();
+    // lead[i]: the smallest index with position i's bits.
+    let mut lead: Vec<u32> = (0..positions.len() as u32).into_par_iter().collect();
+    for &(i, l) in &repeats {
+        lead[i as usize] = l;
     }
     drop(keys);
     // A position's lead comes no later than it, so its class is numbered by then.
@@ -260,38 +274,47 @@ mod tests {
 
     #[test]
     fn exact_classes_are_equal_bits_numbered_by_first_position() {
-        // Positions from a few values (so many repeat), −0 beside +0.
+        // Positions from a few values (so many repeat), −0 beside +0; the larger set has runs
+        // of equal hashes across the chunks the runs are read in.
         let vals = [0.0f32, -0.0, 1.0, 2.5, -3.0];
         let mut r = crate::test_rng::Rng(0x1234_5678_9ABC_DEF1);
-        let positions: Vec<Vec3> = (0..3000)
-            .map(|_| {
-                let mut v = [0.0f32; 3];
-                for x in &mut v {
-                    *x = vals[(r.next_u64() % 5) as usize];
-                }
-                Vec3::from_array(v)
-            })
-            .collect();
-        let mut map: HashMap<[u32; 3], u32> = HashMap::new();
-        let mut kept = Vec::new();
-        let want: Vec<u32> = positions
-            .iter()
-            .enumerate()
-            .map(|(i, &p)| {
-                *map.entry(bits(p)).or_insert_with(|| {
-                    kept.push(i as u32);
-                    kept.len() as u32 - 1
+        for n in [3000, 40_000] {
+            let positions: Vec<Vec3> = (0..n)
+                .map(|_| {
+                    let mut v = [0.0f32; 3];
+                    for x in &mut v {
+                        *x = vals[(r.next_u64() % 5) as usize];
+                    }
+                    Vec3::from_array(v)
                 })
-            })
+                .collect();
+            let mut map: HashMap<[u32; 3], u32> = HashMap::new();
+            let mut kept = Vec::new();
+            let want: Vec<u32> = positions
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| {
+                    *map.entry(bits(p)).or_insert_with(|| {
+                        kept.push(i as u32);
+                        kept.len() as u32 - 1
+                    })
+                })
+                .collect();
+            assert_eq!(kept.len(), 4 * 4 * 4);
+            // The real hash, one that makes every position collide, and one with two values.
+            assert_eq!(exact_classes(&positions), (want.clone(), kept.clone()));
+            assert_eq!(
+                classes_by_hash(&positions, |_| 7),
+                (want.clone(), kept.clone())
+            );
+            assert_eq!(classes_by_hash(&positions, |b| b[0] & 1), (want, kept));
+        }
+        // Distinct positions: each its own class.
+        let line: Vec<Vec3> = (0..50_000)
+            .map(|i| Vec3::new(i as f32, 0.5, -1.0))
             .collect();
-        assert_eq!(kept.len(), 4 * 4 * 4);
-        // The real hash, one that makes every position collide, and one with two values.
-        assert_eq!(exact_classes(&positions), (want.clone(), kept.clone()));
-        assert_eq!(
-            classes_by_hash(&positions, |_| 7),
-            (want.clone(), kept.clone())
-        );
-        assert_eq!(classes_by_hash(&positions, |b| b[0] & 1), (want, kept));
+        let ids: Vec<u32> = (0..50_000).collect();
+        assert_eq!(exact_classes(&line), (ids.clone(), ids));
     }
 
     #[test]
