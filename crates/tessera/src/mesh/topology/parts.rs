@@ -29,35 +29,46 @@ impl Dsu {
 /// two-colouring under constraints "a and b differ" or "a and b agree" (orientation flips over
 /// shared edges): a constraint against the colouring found so far is a contradiction.
 pub(crate) struct ParityDsu {
-    parent: Vec<u32>,
-    /// The parity of each element relative to its parent.
-    parity: Vec<bool>,
+    /// Each element's parent, with the element's parity relative to it in the top bit
+    /// ([`PARITY`]): one array, so a step up a path is one memory access.
+    link: Vec<u32>,
+    /// An upper bound on the height of each root's tree (union by rank keeps paths short).
+    rank: Vec<u8>,
 }
 
+/// The parity bit of a [`ParityDsu`] link.
+const PARITY: u32 = 1 << 31;
+
 impl ParityDsu {
+    /// Elements 0..n, each its own class; n is at most 2³¹ (a triangle count).
     pub(crate) fn new(n: usize) -> ParityDsu {
+        assert!(n as u64 <= PARITY as u64, "{n} elements");
         ParityDsu {
-            parent: (0..n as u32).collect(),
-            parity: vec![false; n],
+            link: (0..n as u32).collect(),
+            rank: vec![0; n],
         }
     }
 
-    /// The root of `x` and the parity of `x` relative to it; the path is pointed at the root.
-    pub(crate) fn find(&mut self, x: u32) -> (u32, bool) {
-        let (mut r, mut p) = (x, false);
-        while self.parent[r as usize] != r {
-            p ^= self.parity[r as usize];
-            r = self.parent[r as usize];
+    /// The root of `x` and the parity of `x` relative to it; the path is halved on the way
+    /// (each element passed points at its grandparent, its parity made relative to it).
+    pub(crate) fn find(&mut self, mut x: u32) -> (u32, bool) {
+        let mut acc = 0;
+        loop {
+            let e = self.link[x as usize];
+            let p = e & !PARITY;
+            if p == x {
+                return (x, acc != 0);
+            }
+            let pe = self.link[p as usize];
+            let g = pe & !PARITY;
+            if g == p {
+                return (p, (acc ^ e) & PARITY != 0);
+            }
+            let par = (e ^ pe) & PARITY;
+            self.link[x as usize] = g | par;
+            acc ^= par;
+            x = g;
         }
-        let (mut y, mut q) = (x, p);
-        while self.parent[y as usize] != r && y != r {
-            let (next, step) = (self.parent[y as usize], self.parity[y as usize]);
-            self.parent[y as usize] = r;
-            self.parity[y as usize] = q;
-            q ^= step;
-            y = next;
-        }
-        (r, p)
     }
 
     /// Records that `a` and `b` differ (`differ`) or agree; false if that contradicts what
@@ -67,8 +78,18 @@ impl ParityDsu {
         if ra == rb {
             return pa ^ pb == differ;
         }
-        self.parent[ra as usize] = rb;
-        self.parity[ra as usize] = pa ^ pb ^ differ;
+        // colour(a) = colour(ra) ⊕ pa, likewise for b: linking one root under the other with
+        // parity q gives colour(a) ⊕ colour(b) = q ⊕ pa ⊕ pb, which must be `differ`.
+        let q = if pa ^ pb ^ differ { PARITY } else { 0 };
+        let (low, high) = if self.rank[ra as usize] < self.rank[rb as usize] {
+            (ra, rb)
+        } else {
+            (rb, ra)
+        };
+        self.link[low as usize] = high | q;
+        if self.rank[low as usize] == self.rank[high as usize] {
+            self.rank[high as usize] += 1;
+        }
         true
     }
 }
