@@ -354,12 +354,15 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                 let idx = |b: &[u8], k: usize| {
                     u32::from_le_bytes(b[1 + 4 * k..5 + 4 * k].try_into().unwrap_or([0; 4]))
                 };
-                let tris: Vec<[u32; 3]> = block
-                    .par_chunks_exact(13)
-                    .map(|b| [idx(b, 0), idx(b, 1), idx(b, 2)])
-                    .collect();
+                // Straight into the index array (no intermediate copy).
+                let at = indices.len();
+                indices.par_extend(
+                    block
+                        .par_chunks_exact(13)
+                        .map(|b| [idx(b, 0), idx(b, 1), idx(b, 2)]),
+                );
                 if el.props[0].ty == Scalar::I32 {
-                    if let Some(i) = tris
+                    if let Some(i) = indices[at..]
                         .par_iter()
                         .position_first(|t| t.iter().any(|&v| v > i32::MAX as u32))
                     {
@@ -370,7 +373,6 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                         ));
                     }
                 }
-                indices.extend(tris);
                 r.at += block.len();
                 continue;
             }
@@ -711,5 +713,19 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("face 0"), "{e}");
+        // The binary triangle block read at once: a negative index names its face.
+        let hb = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 3\nproperty list uchar int vertex_indices\nend_header\n";
+        let mut bytes = hb.as_bytes().to_vec();
+        for v in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+            bytes.extend(v.iter().flat_map(|x| x.to_le_bytes()));
+        }
+        for t in [[0i32, 1, 2], [2, 1, -1], [0, 2, 1]] {
+            bytes.push(3);
+            bytes.extend(t.iter().flat_map(|x| x.to_le_bytes()));
+        }
+        let e = load(&write("negbin.ply", &bytes), &Limits::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("face 1") && e.contains("negative"), "{e}");
     }
 }

@@ -59,6 +59,25 @@ fn light_is_finite(l: &Light) -> bool {
 /// triangles, texture coordinates become 0, colours white, and tangents are dropped (made
 /// again where a normal map needs them). Returns the attributes replaced.
 fn mesh(m: &Mesh) -> Option<(Mesh, Vec<&'static str>)> {
+    // Almost every mesh is finite: looked at first (in parallel), copied only to be fixed.
+    use rayon::prelude::*;
+    fn all_finite<T: Sync>(a: &[T], ok: impl Fn(&T) -> bool + Sync) -> bool {
+        a.par_chunks(4096).all(|c| c.iter().all(&ok))
+    }
+    let finite = m
+        .normals
+        .as_deref()
+        .is_none_or(|n| all_finite(n, |v| v.is_finite()))
+        && m.tangents
+            .as_deref()
+            .is_none_or(|t| all_finite(t, |v| v.is_finite()))
+        && m.uvs.iter().all(|set| all_finite(set, |q| q.is_finite()))
+        && m.colors
+            .as_deref()
+            .is_none_or(|c| all_finite(c, |v| v.is_finite()));
+    if finite {
+        return None;
+    }
     let mut what = Vec::new();
     let mut out = m.clone();
     if out
