@@ -257,26 +257,50 @@ impl Scene {
 }
 
 impl DrawList {
-    /// World-space bounds of everything drawn.
-    /// Calls `f` with each point that frames the instances in world space: every vertex of a
-    /// mesh drawn by at most four instances, and for a mesh drawn by more, the corners of its
+    /// Folds `add` over each point that frames the instances in world space: every vertex of
+    /// a mesh drawn by at most four instances, and for a mesh drawn by more, the corners of its
     /// box (found once) under each instance's transform, conservative under rotation:
-    /// transforming every vertex of every instance would cost instances × vertices.
-    pub fn visit_framing_points(&self, mut f: impl FnMut(Vec3)) {
+    /// transforming every vertex of every instance would cost instances × vertices. A mesh's
+    /// vertices are folded in parallel runs from `empty`, joined by `merge`, so the fold must
+    /// not depend on the order of the points (a box, a maximum).
+    pub fn fold_framing_points<T: Clone + Send + Sync>(
+        &self,
+        empty: T,
+        add: impl Fn(&mut T, Vec3) + Sync,
+        merge: impl Fn(&mut T, T) + Sync,
+    ) -> T {
+        use rayon::prelude::*;
         let mut uses: std::collections::HashMap<*const Mesh, (usize, Aabb)> = Default::default();
         for inst in &self.instances {
             uses.entry(Arc::as_ptr(&inst.mesh))
                 .or_insert((0, Aabb::EMPTY))
                 .0 += 1;
         }
+        let mut acc = empty.clone();
         for inst in &self.instances {
             let Some((n, local)) = uses.get_mut(&Arc::as_ptr(&inst.mesh)) else {
                 continue;
             };
             if *n <= 4 {
-                for &p in &inst.mesh.positions {
-                    f(inst.model.transform_point3(p));
-                }
+                let part = inst
+                    .mesh
+                    .positions
+                    .par_chunks(8192)
+                    .map(|c| {
+                        let mut a = empty.clone();
+                        for &p in c {
+                            add(&mut a, inst.model.transform_point3(p));
+                        }
+                        a
+                    })
+                    .reduce(
+                        || empty.clone(),
+                        |mut a, b| {
+                            merge(&mut a, b);
+                            a
+                        },
+                    );
+                merge(&mut acc, part);
                 continue;
             }
             if local.is_empty() {
@@ -291,21 +315,31 @@ impl DrawList {
                         pick(2, lo.y, hi.y),
                         pick(4, lo.z, hi.z),
                     );
-                    f(inst.model.transform_point3(c));
+                    add(&mut acc, inst.model.transform_point3(c));
                 }
             }
         }
+        acc
     }
 
+    /// World-space bounds of everything drawn (the instances' framing points and the lines).
     pub fn bounds(&self) -> Aabb {
-        let mut b = Aabb::EMPTY;
+        let mut b = self.fold_framing_points(
+            Aabb::EMPTY,
+            |b, p| b.grow(p),
+            |b, o| {
+                if !o.is_empty() {
+                    b.grow(o.min);
+                    b.grow(o.max);
+                }
+            },
+        );
         for &(p, q, _) in &self.lines {
             if p.is_finite() && q.is_finite() {
                 b.grow(p);
                 b.grow(q);
             }
         }
-        self.visit_framing_points(|p| b.grow(p));
         b
     }
 

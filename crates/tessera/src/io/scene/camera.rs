@@ -400,26 +400,29 @@ pub fn frame_camera(
     let up_s = back.cross(right);
     // A vertex at offset q from the target is in view from distance d along `back` when
     // |q·right| ≤ (d − q·back)·tan_h and |q·up| ≤ (d − q·back)·tan_v.
-    let mut dist = 0.0f32;
-    // The extent of the vertices along `back`, for the near and far planes.
-    let (mut zmin, mut zmax) = (f32::INFINITY, f32::NEG_INFINITY);
-    let mut visit = |p: Vec3| {
+    // The distance needed, and the extent of the vertices along `back` (for the near and
+    // far planes): maxima and minima, the same whatever the order the points come in.
+    let visit = |(dist, zmin, zmax): &mut (f32, f32, f32), p: Vec3| {
         let q = p - target;
         if !q.is_finite() {
             return;
         }
         let z = q.dot(back);
-        dist = dist
+        *dist = dist
             .max(z + q.dot(right).abs() / tan_h)
             .max(z + q.dot(up_s).abs() / tan_v);
-        zmin = zmin.min(z);
-        zmax = zmax.max(z);
+        *zmin = zmin.min(z);
+        *zmax = zmax.max(z);
     };
-    draw.visit_framing_points(&mut visit);
+    let mut fit =
+        draw.fold_framing_points((0.0f32, f32::INFINITY, f32::NEG_INFINITY), visit, |a, b| {
+            *a = (a.0.max(b.0), a.1.min(b.1), a.2.max(b.2))
+        });
     for &(a, b, _) in &draw.lines {
-        visit(a);
-        visit(b);
+        visit(&mut fit, a);
+        visit(&mut fit, b);
     }
+    let (mut dist, mut zmin, mut zmax) = fit;
     if dist.is_nan() || dist <= 0.0 || !dist.is_finite() || zmin > zmax {
         dist = radius / (yfov / 2.0).sin();
         (zmin, zmax) = (-radius, radius);
@@ -480,13 +483,16 @@ mod tests {
     /// Every corner of the box lies inside the view volume.
     fn frames_everything(d: &DrawList, c: &PlacedCamera, aspect: f32) -> bool {
         let vp = c.camera.projection_matrix(aspect) * c.world_from_camera.inverse();
-        let mut ok = true;
-        d.visit_framing_points(&mut |p: Vec3| {
-            let q: Vec4 = vp * p.extend(1.0);
-            let n = q.truncate() / q.w;
-            ok &= q.w > 0.0 && n.x.abs() <= 1.0 && n.y.abs() <= 1.0 && (0.0..=1.0).contains(&n.z);
-        });
-        ok
+        d.fold_framing_points(
+            true,
+            |ok, p: Vec3| {
+                let q: Vec4 = vp * p.extend(1.0);
+                let n = q.truncate() / q.w;
+                *ok &=
+                    q.w > 0.0 && n.x.abs() <= 1.0 && n.y.abs() <= 1.0 && (0.0..=1.0).contains(&n.z);
+            },
+            |ok, o| *ok &= o,
+        )
     }
 
     #[test]
