@@ -186,6 +186,10 @@ pub fn load_model(path: &Path, limits: &Limits) -> Result<Loaded> {
     }
 }
 
+/// Files from this size on are read in [`READ_PIECE`]s in parallel.
+const PARALLEL_READ: u64 = 8 << 20;
+const READ_PIECE: usize = 2 << 20;
+
 /// Reads a whole file, refusing files larger than `max` bytes and anything but a regular file.
 /// The kind is checked before opening (opening a FIFO blocks until a writer comes; a device
 /// such as `/dev/zero` never ends), and again on the open file; the size is checked before
@@ -217,6 +221,27 @@ pub(crate) fn read_file(path: &Path, max: u64) -> Result<Vec<u8>> {
     }
     if meta.len() > max {
         return Err(too_big(meta.len()));
+    }
+    #[cfg(unix)]
+    if meta.len() >= PARALLEL_READ {
+        // A large file in pieces read side by side: the copy out of the page cache into new
+        // memory is most of a big model's reading time, and it divides among the cores.
+        use rayon::prelude::*;
+        use std::os::unix::fs::FileExt;
+        let mut bytes = vec![0u8; meta.len() as usize];
+        bytes
+            .par_chunks_mut(READ_PIECE)
+            .enumerate()
+            .try_for_each(|(k, piece)| file.read_exact_at(piece, (k * READ_PIECE) as u64))
+            .map_err(|e| {
+                if e.kind() == std::io::ErrorKind::UnexpectedEof {
+                    let what = "the file became shorter while it was read";
+                    Error::io(path, std::io::Error::new(e.kind(), what))
+                } else {
+                    Error::io(path, e)
+                }
+            })?;
+        return Ok(bytes);
     }
     let mut bytes = Vec::with_capacity(meta.len() as usize);
     file.take(max.saturating_add(1))
@@ -279,6 +304,22 @@ pub(crate) fn named(mut mesh: crate::mesh::Mesh, path: &Path, fallback: &str) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_large_file_read_in_pieces_is_the_whole_file() {
+        // Past PARALLEL_READ, with a last piece shorter than the others.
+        let n = PARALLEL_READ as usize + 3 * READ_PIECE + 12345;
+        let data: Vec<u8> = (0..n as u64)
+            .map(|i| (i.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as u8)
+            .collect();
+        let path = std::env::temp_dir().join(format!("tessera-large-{}.bin", std::process::id()));
+        std::fs::write(&path, &data).unwrap();
+        let got = read_file(&path, 1 << 32);
+        let small = read_file(&path, n as u64 - 1);
+        std::fs::remove_file(&path).unwrap();
+        assert!(got.unwrap() == data);
+        assert!(small.unwrap_err().to_string().contains("file size"));
+    }
 
     #[cfg(unix)]
     #[test]
