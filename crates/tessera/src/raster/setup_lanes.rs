@@ -29,9 +29,9 @@ impl Corners8 {
     /// Lane `lane` from three screen vertices.
     #[inline]
     pub fn put(&mut self, lane: usize, s: [&ScreenVertex; 3]) {
-        for k in 0..3 {
-            self.x[k][lane] = s[k].x;
-            self.y[k][lane] = s[k].y;
+        for (k, v) in s.iter().enumerate() {
+            self.x[k][lane] = v.x;
+            self.y[k][lane] = v.y;
         }
     }
 }
