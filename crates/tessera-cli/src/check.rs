@@ -123,6 +123,20 @@ fn whole_mesh_and_memory(
         .iter()
         .map(|i| i.mesh.separate_memory_bytes())
         .sum();
+    // One instance in place (the usual PLY, STL or OBJ): its mesh as it is, not a copy.
+    let mut dl = dl;
+    if dl.instances.len() == 1 && dl.instances[0].model == tessera::math::Mat4::IDENTITY {
+        if let Some(inst) = dl.instances.pop() {
+            drop(loaded);
+            let m = std::sync::Arc::try_unwrap(inst.mesh).unwrap_or_else(|a| (*a).clone());
+            let all = tessera::mesh::Mesh {
+                positions: m.positions,
+                indices: m.indices,
+                ..Default::default()
+            };
+            return Ok((all, indexed, separate, other));
+        }
+    }
     let mut all = tessera::mesh::Mesh::default();
     for inst in &dl.instances {
         let base = all.positions.len() as u32;
