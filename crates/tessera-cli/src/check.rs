@@ -254,16 +254,6 @@ fn whole_mesh_with_attributes(path: &Path, limits: &Limits) -> Result<Whole> {
 }
 
 /// The summed area of the triangles (world units squared), in double precision.
-fn surface_area(m: &tessera::mesh::Mesh) -> f64 {
-    m.indices
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| m.positions[i as usize].as_dvec3());
-            (b - a).cross(c - a).length() / 2.0
-        })
-        .sum()
-}
-
 pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
     let (all, indexed, separate, other) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
     // STL shares no vertices: its topology means something only welded.
@@ -283,7 +273,7 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         j["self_intersections"] = crossing.len().into();
         j["memory_indexed_bytes"] = indexed.into();
         j["memory_separate_bytes"] = separate.into();
-        j["surface_area"] = surface_area(&all).into();
+        j["surface_area"] = all.surface_area().into();
         j["lines"] = other.lines.into();
         j["points"] = other.points.into();
         println!("{}", serde_json::to_string_pretty(&j)?);
@@ -310,7 +300,7 @@ pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
         r.vertices,
         r.faces,
         r.edges,
-        surface_area(&all)
+        all.surface_area()
     );
     if other.lines + other.points > 0 {
         println!(

@@ -101,6 +101,27 @@ impl Mesh {
         self.indices.len()
     }
 
+    /// The sum of the triangles' areas |(b − a) × (c − a)| / 2, in double precision: fixed runs
+    /// of triangles summed in parallel, then the runs' sums in order (the same number for any
+    /// thread count). An index out of range counts as an area of 0.
+    pub fn surface_area(&self) -> f64 {
+        use rayon::prelude::*;
+        let at = |i: u32| self.positions.get(i as usize).map(|p| p.as_dvec3());
+        let runs: Vec<f64> = self
+            .indices
+            .par_chunks(1 << 16)
+            .map(|run| {
+                run.iter()
+                    .map(|t| match t.map(at) {
+                        [Some(a), Some(b), Some(c)] => (b - a).cross(c - a).length() / 2.0,
+                        _ => 0.0,
+                    })
+                    .sum::<f64>()
+            })
+            .collect();
+        runs.iter().sum()
+    }
+
     /// Checks what the rasterizer relies on: every index in range, every attribute array as
     /// long as the positions, every position finite.
     pub fn validate(&self) -> Result<(), MeshProblem> {
@@ -237,5 +258,27 @@ impl Mesh {
             *n = n.try_normalize().unwrap_or(Vec3::Z);
         }
         self.normals = Some(acc);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::generate;
+
+    #[test]
+    fn surface_area_is_the_sum_of_the_triangles_areas() {
+        // A cube of side 2: 24. A plane of 400 × 400 quads (320,000 triangles, several runs
+        // of the parallel sum) of side 3: 9. A sphere approaches 4πr² from below.
+        assert!((generate::cube(2.0).surface_area() - 24.0).abs() < 1e-9);
+        let plane = generate::plane(3.0, 400, 1.0);
+        assert_eq!(plane.indices.len(), 320_000);
+        assert!(
+            (plane.surface_area() - 9.0).abs() < 1e-6,
+            "{}",
+            plane.surface_area()
+        );
+        let a = generate::uv_sphere(1.0, 256, 128).surface_area();
+        let want = 4.0 * std::f64::consts::PI;
+        assert!(a < want && a > want * 0.999, "{a}");
     }
 }
