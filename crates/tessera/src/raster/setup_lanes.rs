@@ -41,7 +41,9 @@ impl Corners8 {
 ///
 /// Bounds: with every extent at most 2^14 and the candidate samples at most three samples
 /// (3 · 2^12) beyond a corner's box, each factor of an edge function is below 2^15 in
-/// magnitude, each product below 2^30, and the sums taken below 2^31.
+/// magnitude, each product below 2^30, and the sums taken below 2^31. A larger triangle's
+/// lane may overflow (wide's integer operators wrap, they do not trap); its result is masked
+/// off, so it is never dropped here.
 #[inline]
 pub fn drops8(c: &Corners8, width: u32, height: u32, cull_back: bool) -> u32 {
     let x = c.x.map(i32x8::from);
