@@ -3,10 +3,10 @@
 //! operations in the same order, so each lane is bit for bit the scalar answer (a test checks
 //! it). Cube maps (point lights) and the Poisson kernel take the scalar function per lane.
 
-use super::shadow::{Pcf, ShadowMap};
+use super::shadow::{Pcf, ShadowFace, ShadowMap};
 use crate::math::Vec3;
-use crate::texture::lanes::{gather_u32, hardware_gather, LANES};
-use wide::{f32x8, i32x8};
+use crate::texture::lanes::LANES;
+use wide::{f32x4, f32x8};
 
 /// Eight points (or vectors) as x, y and z lanes.
 pub(crate) type P8 = [f32x8; 3];
@@ -15,11 +15,6 @@ impl ShadowMap {
     /// [`ShadowMap::visibility`] of each lane's point `p` with its geometric normal `n` and
     /// the unit vector toward the light `l`.
     pub(crate) fn visibility_lanes(&self, p: &P8, n: &P8, l: &P8) -> f32x8 {
-        self.visibility_lanes_with(p, n, l, hardware_gather())
-    }
-
-    /// [`ShadowMap::visibility_lanes`], the depths read with the gather instruction or not.
-    fn visibility_lanes_with(&self, p: &P8, n: &P8, l: &P8, hw: bool) -> f32x8 {
         let st = &self.settings;
         let (face, k) = match (self.cube_center, self.faces.first(), st.pcf) {
             (None, Some(face), Pcf::Box(k)) => (face, k),
@@ -80,28 +75,26 @@ impl ShadowMap {
         let sx = (nx + one) * sp(0.5) * sp(res);
         let sy = (one - ny) * sp(0.5) * sp(res);
         // Inside the map the sample coordinates are finite and within [0, res]; lanes that
-        // are not (lit anyway) still read clamped, in-bounds texels.
-        let last = i32x8::splat(face.resolution as i32 - 1);
-        let izero = i32x8::splat(0);
+        // are not (lit anyway) are not read.
         let (cxi, cyi) = (sx.floor().trunc_int(), sy.floor().trunc_int());
-        let h = (k / 2) as i32;
         let reference = d - eps;
-        let res_i = i32x8::splat(face.resolution as i32);
-        // The depths as bits, read by the texture lanes' gather (indices in range: clamped).
-        let depth: &[u32] = bytemuck::cast_slice(&face.depth);
-        let mut lit = zero;
-        for oy in -h..=h {
-            let iy = (cyi + i32x8::splat(oy)).max(izero).min(last);
-            let row_start = iy * res_i;
-            for ox in -h..=h {
-                let ix = (cxi + i32x8::splat(ox)).max(izero).min(last);
-                let bits = gather_u32(depth, row_start + ix, hw);
-                let stored = f32x8::from_bits(bits.cast_unsigned());
-                // Lit where d − ε ≤ the stored depth (an empty texel, +∞, is lit).
-                lit += reference.simd_le(stored).select(one, zero);
+        let skip = lit_anyway.to_bitmask();
+        let (cxa, cya, ra) = (cxi.to_array(), cyi.to_array(), reference.to_array());
+        let mut count = [0f32; LANES];
+        for i in 0..LANES {
+            if skip & (1 << i) == 0 {
+                let (x, y, r) = (cxa[i], cya[i], ra[i]);
+                let fast = if k == 3 {
+                    box3_count(face, x, y, r)
+                } else {
+                    None
+                };
+                count[i] = fast.unwrap_or_else(|| box_count(face, k, x, y, r)) as f32;
             }
         }
-        lit_anyway.select(one, lit / sp((k * k) as f32))
+        // A count of lit taps is a small integer, exact in f32: the same quotient as the
+        // scalar sum of ones and zeros.
+        lit_anyway.select(one, f32x8::from(count) / sp((k * k) as f32))
     }
 
     /// The scalar lookup lane by lane.
@@ -113,6 +106,58 @@ impl ShadowMap {
             self.visibility(lane(p, i), lane(n, i), lane(l, i))
         }))
     }
+}
+
+/// The 3 × 3 box's count of [`box_count`] where the kernel lies inside the map (else None):
+/// each of its three rows one load of four depths, one compare against `reference` and the
+/// three lanes' bits counted together.
+#[inline(always)]
+fn box3_count(face: &ShadowFace, cx: i32, cy: i32, reference: f32) -> Option<u32> {
+    let res = face.resolution as i32;
+    if cx < 1 || cy < 1 || cx > res - 2 || cy > res - 2 {
+        return None;
+    }
+    let w = res as usize;
+    let start = (cy - 1) as usize * w + (cx - 1) as usize;
+    // The rows' fourth depths are read and not counted; the map's very last texel has none.
+    let win = face.depth.get(start..start + 2 * w + 4)?;
+    let r = f32x4::splat(reference);
+    let lit_in = |o: usize| {
+        let row = *win.get(o..)?.first_chunk::<4>()?;
+        Some(r.simd_le(f32x4::from(row)).to_bitmask())
+    };
+    let bits = lit_in(0)? | lit_in(w)? << 4 | lit_in(2 * w)? << 8;
+    Some((bits & 0x777).count_ones())
+}
+
+/// How many of the k × k taps around texel (cx, cy) are lit for the depth `reference`
+/// (lit where `reference` ≤ the stored depth; an empty texel, +∞, is lit): the taps clamped
+/// into the map, as [`ShadowMap::visibility`] clamps them, each row a slice where the kernel
+/// lies inside it.
+#[inline(never)]
+fn box_count(face: &ShadowFace, k: u32, cx: i32, cy: i32, reference: f32) -> u32 {
+    let res = face.resolution as i32;
+    let h = (k / 2) as i32;
+    let depth = &face.depth[..];
+    let (w, x0) = (res as usize, cx - h);
+    if x0 >= 0 && cy - h >= 0 && cx + h < res && cy + h < res {
+        let mut lit = 0;
+        for y in (cy - h) as usize..=(cy + h) as usize {
+            let row = &depth[y * w + x0 as usize..=y * w + (cx + h) as usize];
+            lit += row.iter().map(|&m| u32::from(reference <= m)).sum::<u32>();
+        }
+        return lit;
+    }
+    let last = res - 1;
+    let mut lit = 0;
+    for oy in -h..=h {
+        let iy = (cy + oy).clamp(0, last) as usize;
+        for ox in -h..=h {
+            let ix = (cx + ox).clamp(0, last) as usize;
+            lit += u32::from(reference <= depth[iy * w + ix]);
+        }
+    }
+    lit
 }
 
 #[cfg(test)]
@@ -162,6 +207,65 @@ half = 4.0
 material = "m"
 "#;
 
+    /// The box count by rows and at the edges against the definition: each of the k × k taps
+    /// clamped into the map and compared on its own, on a map with every texel different.
+    #[test]
+    fn box_counts_match_clamped_taps_everywhere() {
+        let res = 13u32;
+        let mut x = 0x2545f491u32;
+        let depth: Vec<f32> = (0..res * res)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                if x.is_multiple_of(11) {
+                    f32::INFINITY
+                } else {
+                    (x % 1000) as f32
+                }
+            })
+            .collect();
+        let face = ShadowFace {
+            view_proj: crate::math::Mat4::IDENTITY,
+            view: crate::math::Mat4::IDENTITY,
+            resolution: res,
+            depth,
+            texel: 1.0,
+            perspective: false,
+        };
+        let last = res as i32 - 1;
+        let (mut checked, mut fast_ones) = (0, 0);
+        for k in [1u32, 3, 5, 7] {
+            let h = (k / 2) as i32;
+            for cy in 0..=res as i32 {
+                for cx in 0..=res as i32 {
+                    for reference in [-1.0, 250.0, 500.5, 999.0, 2000.0] {
+                        let mut want = 0;
+                        for oy in -h..=h {
+                            for ox in -h..=h {
+                                let (ix, iy) = ((cx + ox).clamp(0, last), (cy + oy).clamp(0, last));
+                                let m = face.depth[(iy * res as i32 + ix) as usize];
+                                want += u32::from(reference <= m);
+                            }
+                        }
+                        let got = box_count(&face, k, cx, cy, reference);
+                        if k == 3 {
+                            if let Some(fast) = box3_count(&face, cx, cy, reference) {
+                                assert_eq!(fast, want, "3 × 3 at ({cx}, {cy}), {reference}");
+                                fast_ones += 1;
+                            }
+                        }
+                        assert_eq!(got, want, "k {k} at ({cx}, {cy}), reference {reference}");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 4 * 14 * 14 * 5);
+        // Every centre one texel or more inside the edges but the map's last: 11 × 11 − 1.
+        assert_eq!(fast_ones, 120 * 5);
+    }
+
     #[test]
     fn lanes_match_the_scalar_lookup_bit_for_bit() {
         let d = crate::io::scene::parse_scene(
@@ -200,14 +304,6 @@ material = "m"
                 }
                 let (pl, ll, nl) = (p.map(f32x8::from), l.map(f32x8::from), nv.map(f32x8::from));
                 let got = map.visibility_lanes(&pl, &nl, &ll).to_array();
-                let other = map
-                    .visibility_lanes_with(&pl, &nl, &ll, !hardware_gather())
-                    .to_array();
-                assert_eq!(
-                    got.map(f32::to_bits),
-                    other.map(f32::to_bits),
-                    "gathered or not"
-                );
                 for i in 0..LANES {
                     let want = map.visibility(
                         Vec3::new(p[0][i], p[1][i], p[2][i]),

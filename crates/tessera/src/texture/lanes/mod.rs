@@ -19,7 +19,7 @@ use crate::math::{Vec2, Vec4, FUSED};
 use bilinear::*;
 pub use simd::hardware_gather;
 use simd::*;
-pub(crate) use simd::{gather_u32, gather_u32_upto, last_index};
+pub(crate) use simd::{gather_u32_upto, last_index};
 use trilinear::*;
 use wide::{f32x8, i32x8};
 

@@ -16,13 +16,6 @@ pub fn hardware_gather() -> bool {
     })
 }
 
-/// `t[idx]` for each lane as i32 bits, each index first clamped into `0..t.len()` (all 0 for
-/// an empty slice); with `hw` through AVX2's gather instruction ([`hardware_gather`]).
-#[inline(always)]
-pub(crate) fn gather_u32(t: &[u32], idx: i32x8, hw: bool) -> i32x8 {
-    gather_u32_upto(t, idx, last_index(t), hw)
-}
-
 /// The largest index [`gather_u32_upto`] may read in `t` (−1 for an empty slice).
 #[inline(always)]
 pub(crate) fn last_index(t: &[u32]) -> i32 {
