@@ -3,7 +3,7 @@
 //! so the result does not depend on how tiles are spread over threads).
 
 use super::setup::SetupTri;
-use wide::{f32x8, i32x8, i64x4};
+use wide::{f32x8, f64x4, i32x8, i64x4};
 
 /// Samples per depth-test step.
 const LANES: usize = 8;
@@ -135,8 +135,19 @@ fn depth_row<const DEPTH_TEST: bool, const IDS: bool>(
     let mut i = 0;
     while i + LANES <= n {
         let dk = &mut d[i..i + LANES];
+        // z₀ + (i + k)·∂z/∂x in two f64 vectors of four lanes (a multiply and an add each,
+        // as the scalar expression of the row's tail below: the same values), then rounded
+        // to f32.
+        let at = f64x4::splat(i as f64) + f64x4::from([0.0, 1.0, 2.0, 3.0]);
+        let lo = f64x4::splat(z0) + f64x4::splat(dzdx) * at;
+        let hi = f64x4::splat(z0) + f64x4::splat(dzdx) * (at + f64x4::splat(4.0));
+        let (lo, hi) = (lo.to_array(), hi.to_array());
         let z = f32x8::from(std::array::from_fn::<f32, LANES, _>(|k| {
-            (z0 + dzdx * (i + k) as f64) as f32
+            if k < 4 {
+                lo[k] as f32
+            } else {
+                hi[k - 4] as f32
+            }
         }));
         let cov = cover8(i);
         let old: [f32; LANES] = std::array::from_fn(|k| dk[k]);
