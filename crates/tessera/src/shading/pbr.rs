@@ -259,10 +259,41 @@ impl SplitSum {
     }
 }
 
-/// The split-sum tables, built on first use, their cells in parallel (about 9 ms on two cores).
+/// [`SplitSum::build`]'s tables as it computes them, stored with the source (little-endian
+/// f32: A, then B, each [`TABLE`]², then the diffuse term's [`TABLE`]), so that a process
+/// reads them rather than spending about 100 M instructions (9 ms on two cores) integrating
+/// them. A test recomputes them and compares; `TESSERA_WRITE_TABLES=1` with that test
+/// rewrites the file after a change to the integration.
+const STORED: &[u8] = include_bytes!("split_sum.bin");
+
+impl SplitSum {
+    /// The stored tables, if the file holds tables of this size.
+    fn stored(bytes: &[u8]) -> Option<SplitSum> {
+        let n = TABLE;
+        if bytes.len() != 4 * (2 * n * n + n) {
+            return None;
+        }
+        let mut f = bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
+        let a: Vec<f32> = f.by_ref().take(n * n).collect();
+        let b: Vec<f32> = f.by_ref().take(n * n).collect();
+        let w: Vec<f32> = f.collect();
+        Some(SplitSum { a, b, w, n })
+    }
+
+    /// The tables as [`SplitSum::stored`] reads them.
+    #[cfg(test)]
+    fn to_bytes(&self) -> Vec<u8> {
+        let all = self.a.iter().chain(&self.b).chain(&self.w);
+        all.flat_map(|x| x.to_le_bytes()).collect()
+    }
+}
+
+/// The split-sum tables: the stored ones, else built on first use, their cells in parallel.
 pub fn split_sum() -> &'static SplitSum {
     static T: OnceLock<SplitSum> = OnceLock::new();
-    T.get_or_init(SplitSum::build)
+    T.get_or_init(|| SplitSum::stored(STORED).unwrap_or_else(SplitSum::build))
 }
 
 /// The perceptual roughness whose GGX lobe matches a Blinn-Phong exponent p, inverting the
@@ -276,6 +307,37 @@ pub fn exponent_to_roughness(p: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The stored tables are what the integration computes now (within float noise between
+    /// maths libraries); with `TESSERA_WRITE_TABLES=1` the test writes them instead.
+    #[test]
+    fn stored_split_sum_tables_are_the_integrals() {
+        let built = SplitSum::build();
+        if std::env::var("TESSERA_WRITE_TABLES").as_deref() == Ok("1") {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/shading/split_sum.bin");
+            std::fs::write(path, built.to_bytes()).unwrap();
+            return;
+        }
+        let stored = SplitSum::stored(STORED).expect("split_sum.bin holds 32² + 32² + 32 floats");
+        let pairs = [
+            (&stored.a, &built.a),
+            (&stored.b, &built.b),
+            (&stored.w, &built.w),
+        ];
+        for (k, (s, b)) in pairs.into_iter().enumerate() {
+            assert_eq!(s.len(), b.len());
+            for (i, (x, y)) in s.iter().zip(b.iter()).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-6,
+                    "table {k} entry {i}: stored {x}, computed {y}"
+                );
+            }
+        }
+        // Not a table of zeros: A + B at normal incidence and low roughness is near 1.
+        let (a, b) = stored.specular(1.0, 0.0);
+        assert!((a + b - 1.0).abs() < 0.05, "A + B = {}", a + b);
+        assert!(SplitSum::stored(&STORED[4..]).is_none());
+    }
 
     /// Appendix B in f64, written from G and D (not ν), for the comparison.
     fn reference(s: &PbrSurface, n: Vec3, v: Vec3, l: Vec3) -> [f64; 3] {
