@@ -14,6 +14,44 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
+/// The environment variable through which glibc's allocator takes its tunables, and the one
+/// this process sets: `glibc.malloc.hugetlb=1` makes malloc itself ask for transparent huge
+/// pages for the heap it grows and the blocks it maps, which the hook below cannot reach (the
+/// many blocks under [`LARGE`], and the heap they share).
+const TUNABLES: &str = "GLIBC_TUNABLES";
+const HUGE_HEAP: &str = "glibc.malloc.hugetlb=1";
+
+/// Starts the process again with glibc's huge-page tunable set, when it is not set already
+/// (glibc reads its tunables once, as the process starts, so they cannot be set from within).
+/// On the 2CylinderEngine thumbnail (121 k triangles, 640 × 480) the kernel's page faults
+/// were about 40 % of the process's CPU time and halved with it (docs/performance.md). Where
+/// anything has set `GLIBC_TUNABLES`, or the program cannot be found again, nothing changes;
+/// the second start costs about a millisecond. Other C libraries ignore the variable, so it
+/// also ends the loop there.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+pub fn restart_with_huge_heap() {
+    use std::os::unix::process::CommandExt;
+    if std::env::var_os(TUNABLES).is_some() {
+        return;
+    }
+    let Ok(exe) = std::env::current_exe() else {
+        return;
+    };
+    let mut args = std::env::args_os();
+    let Some(arg0) = args.next() else {
+        return;
+    };
+    // `exec` returns only if it failed; then this process simply goes on.
+    let _ = std::process::Command::new(exe)
+        .arg0(arg0)
+        .args(args)
+        .env(TUNABLES, HUGE_HEAP)
+        .exec();
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+pub fn restart_with_huge_heap() {}
+
 /// Blocks from this size up are advised (the mesh's arrays, vertex and triangle buffers,
 /// frames); smaller ones are left as the system allocator gives them.
 pub const LARGE: usize = 4 << 20;

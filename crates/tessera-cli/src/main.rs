@@ -190,6 +190,7 @@ fn cpu_supports_build() -> bool {
 }
 
 fn main() -> ExitCode {
+    alloc::restart_with_huge_heap();
     if !cpu_supports_build() {
         return ExitCode::from(2);
     }
