@@ -16,6 +16,7 @@
 //!   spans more depth within one texel, and a PCF tap r texels away sees the receiver itself
 //!   that much nearer the light, so both need a larger tolerance.
 
+use super::shadow_lanes::box_count;
 use super::{bin_triangles, setup_triangles, RenderStats};
 use crate::math::{Aabb, Mat4, Vec2, Vec3, Vec4};
 use crate::raster::clip::ClipVolume;
@@ -516,25 +517,7 @@ impl ShadowMap {
         match st.pcf {
             Pcf::Box(k) => {
                 let (cx, cy) = (sx.floor() as i32, sy.floor() as i32);
-                let h = (k / 2) as i32;
-                if cx - h >= 0 && cy - h >= 0 && cx + h <= last && cy + h <= last {
-                    // The whole kernel inside the map: the same tests on row slices, no clamps.
-                    let (w, reference) = (face.resolution as usize, d - eps);
-                    let (x0, x1) = ((cx - h) as usize, (cx + h) as usize);
-                    let mut lit = 0u32;
-                    for y in (cy - h) as usize..=(cy + h) as usize {
-                        let row = &face.depth[y * w + x0..=y * w + x1];
-                        lit += row.iter().map(|&m| u32::from(reference <= m)).sum::<u32>();
-                    }
-                    return lit as f32 / (k * k) as f32;
-                }
-                let mut lit = 0.0;
-                for oy in -h..=h {
-                    for ox in -h..=h {
-                        lit += test(cx + ox, cy + oy);
-                    }
-                }
-                lit / (k * k) as f32
+                box_count(face, k, (cx, cy), d - eps) as f32 / (k * k) as f32
             }
             Pcf::Poisson { taps, radius } => {
                 let disk = poisson_disk();

@@ -89,7 +89,7 @@ impl ShadowMap {
                 } else {
                     None
                 };
-                count[i] = fast.unwrap_or_else(|| box_count(face, k, x, y, r)) as f32;
+                count[i] = fast.unwrap_or_else(|| box_count(face, k, (x, y), r)) as f32;
             }
         }
         // A count of lit taps is a small integer, exact in f32: the same quotient as the
@@ -130,12 +130,12 @@ fn box3_count(face: &ShadowFace, cx: i32, cy: i32, reference: f32) -> Option<u32
     Some((bits & 0x777).count_ones())
 }
 
-/// How many of the k × k taps around texel (cx, cy) are lit for the depth `reference`
-/// (lit where `reference` ≤ the stored depth; an empty texel, +∞, is lit): the taps clamped
-/// into the map, as [`ShadowMap::visibility`] clamps them, each row a slice where the kernel
-/// lies inside it.
+/// The box filter's count (§11.4.4's percentage-closer filtering, for [`ShadowMap::visibility`]
+/// and the lanes alike): how many of the k × k taps around texel (cx, cy) are lit for the
+/// depth `reference` (lit where `reference` ≤ the stored depth; an empty texel, +∞, is lit),
+/// the taps clamped into the map, each row a slice where the kernel lies inside it.
 #[inline(never)]
-fn box_count(face: &ShadowFace, k: u32, cx: i32, cy: i32, reference: f32) -> u32 {
+pub(super) fn box_count(face: &ShadowFace, k: u32, (cx, cy): (i32, i32), reference: f32) -> u32 {
     let res = face.resolution as i32;
     let h = (k / 2) as i32;
     let depth = &face.depth[..];
@@ -248,7 +248,7 @@ material = "m"
                                 want += u32::from(reference <= m);
                             }
                         }
-                        let got = box_count(&face, k, cx, cy, reference);
+                        let got = box_count(&face, k, (cx, cy), reference);
                         if k == 3 {
                             if let Some(fast) = box3_count(&face, cx, cy, reference) {
                                 assert_eq!(fast, want, "3 × 3 at ({cx}, {cy}), {reference}");
