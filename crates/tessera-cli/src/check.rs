@@ -253,7 +253,8 @@ fn whole_mesh_with_attributes(path: &Path, limits: &Limits) -> Result<Whole> {
     })
 }
 
-/// The summed area of the triangles (world units squared), in double precision.
+/// `tessera check`: the mesh's topology, self-intersections, memory and area, as a report or
+/// as JSON.
 pub(crate) fn check(args: CheckArgs, ctx: &Ctx) -> Result<()> {
     let (all, indexed, separate, other) = whole_mesh_and_memory(&args.mesh, &ctx.limits)?;
     // STL shares no vertices: its topology means something only welded.

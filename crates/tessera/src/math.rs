@@ -103,6 +103,19 @@ impl Aabb {
         self.max = self.max.max(p);
     }
 
+    /// The smallest box holding both (an empty box adds nothing).
+    pub fn union(&self, other: &Aabb) -> Aabb {
+        Aabb {
+            min: self.min.min(other.min),
+            max: self.max.max(other.max),
+        }
+    }
+
+    /// Grows the box to hold `other` too (an empty box adds nothing).
+    pub fn grow_box(&mut self, other: &Aabb) {
+        *self = self.union(other);
+    }
+
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x
     }

@@ -82,9 +82,7 @@ impl KdTree {
             .collect();
         let mut bounds = Aabb::EMPTY;
         for &i in &prims {
-            let b = &boxes[i as usize];
-            bounds.grow(b.min);
-            bounds.grow(b.max);
+            bounds.grow_box(&boxes[i as usize]);
         }
         let n = prims.len();
         let max_depth = (8.0 + 1.3 * (n.max(1) as f32).log2()).round() as usize;

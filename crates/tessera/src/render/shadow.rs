@@ -62,8 +62,7 @@ pub fn scene_bounds(dl: &DrawList) -> Aabb {
     for inst in &dl.instances {
         let ib = inst.mesh.bounds_transformed(&inst.model);
         if !ib.is_empty() && ib.min.is_finite() && ib.max.is_finite() {
-            b.grow(ib.min);
-            b.grow(ib.max);
+            b.grow_box(&ib);
         }
     }
     b

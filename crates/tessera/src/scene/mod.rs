@@ -324,16 +324,7 @@ impl DrawList {
 
     /// World-space bounds of everything drawn (the instances' framing points and the lines).
     pub fn bounds(&self) -> Aabb {
-        let mut b = self.fold_framing_points(
-            Aabb::EMPTY,
-            |b, p| b.grow(p),
-            |b, o| {
-                if !o.is_empty() {
-                    b.grow(o.min);
-                    b.grow(o.max);
-                }
-            },
-        );
+        let mut b = self.fold_framing_points(Aabb::EMPTY, |b, p| b.grow(p), |b, o| b.grow_box(&o));
         for &(p, q, _) in &self.lines {
             if p.is_finite() && q.is_finite() {
                 b.grow(p);

@@ -102,13 +102,6 @@ fn area(b: &Aabb) -> f32 {
     2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
 }
 
-fn union(a: &Aabb, b: &Aabb) -> Aabb {
-    Aabb {
-        min: a.min.min(b.min),
-        max: a.max.max(b.max),
-    }
-}
-
 /// The boxes of a slice of references: of their boxes, and of their (doubled) centroids.
 fn boxes(refs: &[PrimRef]) -> (Aabb, Aabb) {
     let chunk = |ch: &[PrimRef]| {
@@ -125,7 +118,7 @@ fn boxes(refs: &[PrimRef]) -> (Aabb, Aabb) {
     if refs.len() > PARALLEL_BINNING {
         refs.par_chunks(8192).map(chunk).reduce(
             || (Aabb::EMPTY, Aabb::EMPTY),
-            |a, b| (union(&a.0, &b.0), union(&a.1, &b.1)),
+            |a, b| (a.0.union(&b.0), a.1.union(&b.1)),
         )
     } else {
         chunk(refs)
@@ -413,13 +406,13 @@ fn split(refs: &mut [PrimRef], part: Part, median: bool) -> Option<Split> {
         let mut right_cost = [0.0f32; BINS];
         let (mut rb, mut rn) = (Aabb::EMPTY, 0u32);
         for i in (1..nb).rev() {
-            rb = union(&rb, &axis[i].bounds.aabb());
+            rb = rb.union(&axis[i].bounds.aabb());
             rn += axis[i].count;
             right_cost[i] = area(&rb) * packets(rn);
         }
         let (mut lb, mut ln) = (Aabb::EMPTY, 0u32);
         for i in 1..nb {
-            lb = union(&lb, &axis[i - 1].bounds.aabb());
+            lb = lb.union(&axis[i - 1].bounds.aabb());
             ln += axis[i - 1].count;
             if ln == 0 || ln as usize == n {
                 continue;
