@@ -329,27 +329,32 @@ fn render_inner(
     // Each mesh's box is found once, however many instances draw it.
     let mut boxes: std::collections::HashMap<*const crate::mesh::Mesh, crate::math::Aabb> =
         Default::default();
-    let visible: Vec<bool> = dl
+    let sides: Vec<cull::Side> = dl
         .instances
         .iter()
         .map(|inst| {
-            !s.frustum_culling || {
-                let b = boxes
-                    .entry(std::sync::Arc::as_ptr(&inst.mesh))
-                    .or_insert_with(|| inst.mesh.bounds());
-                !cull::outside_frustum(b, &(view_proj * inst.model))
+            if !s.frustum_culling {
+                return cull::Side::Inside;
             }
+            let b = boxes
+                .entry(std::sync::Arc::as_ptr(&inst.mesh))
+                .or_insert_with(|| inst.mesh.bounds());
+            cull::frustum_side(b, &(view_proj * inst.model))
         })
         .collect();
+    let visible: Vec<bool> = sides.iter().map(|&v| v != cull::Side::Outside).collect();
     stats.culled_instances = visible.iter().filter(|v| !**v).count();
     budget::check(dl, s, &visible)?;
+    // Only an instance that straddles the frustum has clusters to cull: one wholly inside
+    // keeps them all (a thumbnail's model, framed whole, never pays for their boxes).
     let kept: Vec<Option<cull::KeptClusters>> = dl
         .instances
         .iter()
-        .zip(&visible)
-        .map(|(inst, &v)| {
-            (v && s.frustum_culling)
-                .then(|| cull::cull_clusters(&inst.mesh, &(view_proj * inst.model)))
+        .zip(&sides)
+        .map(|(inst, &side)| {
+            let b = boxes.get(&std::sync::Arc::as_ptr(&inst.mesh))?;
+            (side == cull::Side::Straddles)
+                .then(|| cull::cull_clusters(&inst.mesh, &(view_proj * inst.model), b))
                 .flatten()
         })
         .collect();
