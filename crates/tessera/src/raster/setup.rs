@@ -21,7 +21,7 @@ const HALF: i64 = ONE / 2;
 /// per triangle, so its size is memory traffic. Fixed-point positions inside the clip volume's
 /// guard band fit an i32 (edge products are taken in i64); the barycentrics' steps are derived
 /// when asked for ([`SetupTri::barycentric_steps`]).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SetupTri {
     /// 1 / area (so that the screen-space barycentrics are E_k · inv_area).
     pub inv_area: f64,

@@ -4,7 +4,7 @@
 use super::RenderStats;
 use crate::raster::clip::ClipVolume;
 use crate::raster::setup::{setup_screen, setup_triangle, ScreenVertex, SetupTri, Viewport};
-use crate::raster::setup_lanes::{drops8, Corners8};
+use crate::raster::setup_lanes::{small8, Corners8, Small8};
 use crate::raster::tile::Rect;
 use crate::raster::vertex::ClipVertex;
 use crate::scene::Instance;
@@ -178,8 +178,8 @@ fn setup_chunk(
     let mut extra: Vec<ClipVertex> = Vec::new();
     let (mut clipped, mut non_finite) = (0, 0);
     let mut poly = Vec::with_capacity(9);
-    // Eight triangles at a time: the lanes first drop the small ones the scalar setup would
-    // drop (most of a dense mesh's in a small image), then each triangle is taken in order.
+    // Eight triangles at a time: the lanes first set up the small ones (most of a dense
+    // mesh's), then each triangle is taken in order, the others by the scalar setup.
     let mut batch = [([0u32; 3], 0u32); 8];
     let mut items = items.peekable();
     while items.peek().is_some() {
@@ -188,16 +188,16 @@ fn setup_chunk(
             *slot = item;
             n += 1;
         }
-        let dropped = if n == 8 {
+        let lanes = if n == 8 {
             let mut corners = Corners8::default();
             for (lane, (gi, _)) in batch.iter().enumerate() {
                 corners.put(lane, gi.map(|i| &screen[i as usize]));
             }
             // A corner outside the clip volume has position 0 here; whatever the lanes say of
             // its triangle, that triangle takes the clipping path below.
-            drops8(&corners, vp.width, vp.height, cull_back)
+            small8(&corners, vp.width, vp.height, cull_back)
         } else {
-            0
+            Small8::default()
         };
         for (lane, &(gi, ii)) in batch[..n].iter().enumerate() {
             let s = gi.map(|i| &screen[i as usize]);
@@ -213,7 +213,9 @@ fn setup_chunk(
                 continue; // entirely outside one plane
             }
             if any == 0 {
-                if dropped >> lane & 1 == 0 {
+                if lanes.keep >> lane & 1 != 0 {
+                    out.push(lanes.tri(lane, gi, s, perspective, ii));
+                } else if lanes.drop >> lane & 1 == 0 {
                     out.extend(setup_screen(vp, gi, s, perspective, cull_back, ii));
                 }
                 continue;
@@ -352,45 +354,14 @@ pub(crate) fn bin_triangles(
     tiles_y: usize,
 ) -> Vec<Vec<u32>> {
     let tiles = tiles_x * tiles_y;
-    let span = |tri: &SetupTri| {
-        let (bx0, by0) = ((tri.bbox[0] / ts) as usize, (tri.bbox[1] / ts) as usize);
-        let (bx1, by1) = ((tri.bbox[2] / ts) as usize, (tri.bbox[3] / ts) as usize);
-        (bx0, by0, bx1.min(tiles_x - 1), by1.min(tiles_y - 1))
-    };
     // Per chunk: where each tile's ids start (tiles + 1 offsets) and the ids.
-    let per_chunk: Vec<(Vec<u32>, Vec<u32>)> = tris
-        .chunks
-        .par_iter()
-        .enumerate()
-        .map(|(c, chunk)| {
-            let mut start = vec![0u32; tiles + 1];
-            for tri in chunk {
-                let (bx0, by0, bx1, by1) = span(tri);
-                for by in by0..=by1 {
-                    for bx in bx0..=bx1 {
-                        start[by * tiles_x + bx + 1] += 1;
-                    }
-                }
-            }
-            for t in 0..tiles {
-                start[t + 1] += start[t];
-            }
-            let mut next = start.clone();
-            let mut ids = vec![0u32; start[tiles] as usize];
-            for (i, tri) in chunk.iter().enumerate() {
-                let id = ((c as u32) << TRI_CHUNK_BITS) | i as u32;
-                let (bx0, by0, bx1, by1) = span(tri);
-                for by in by0..=by1 {
-                    for bx in bx0..=bx1 {
-                        let slot = &mut next[by * tiles_x + bx];
-                        ids[*slot as usize] = id;
-                        *slot += 1;
-                    }
-                }
-            }
-            (start, ids)
-        })
-        .collect();
+    let per_chunk: Vec<(Vec<u32>, Vec<u32>)> = if ts > 0 && ts.count_ones() == 1 {
+        // A power-of-two tile (one sample a pixel): a shift rather than a division.
+        let k = ts.trailing_zeros();
+        bin_chunks(tris, tiles_x, tiles_y, |c| (c >> k) as usize)
+    } else {
+        bin_chunks(tris, tiles_x, tiles_y, |c| (c / ts) as usize)
+    };
     (0..tiles)
         .into_par_iter()
         .map(|t| {
@@ -401,6 +372,63 @@ pub(crate) fn bin_triangles(
                 bin.extend_from_slice(&ids[range(start)]);
             }
             bin
+        })
+        .collect()
+}
+
+/// Each setup chunk binned on its own ([`bin_triangles`]): per chunk, where each tile's ids
+/// start (tiles + 1 offsets) and the ids; `tile` maps a sample coordinate (≥ 0) to its tile's.
+///
+/// The first pass keeps each triangle's span of tiles (four u16, 8 bytes), so that the second
+/// reads those rather than the 104-byte triangles again.
+fn bin_chunks(
+    tris: &Triangles,
+    tiles_x: usize,
+    tiles_y: usize,
+    tile: impl Fn(i32) -> usize + Sync,
+) -> Vec<(Vec<u32>, Vec<u32>)> {
+    let tiles = tiles_x * tiles_y;
+    // Tile indices fit a u16: an image side is at most 32768 pixels, 32 a tile (1024 tiles),
+    // and a shadow map's at most 16384 texels, 64 a tile (256).
+    let span = |tri: &SetupTri| {
+        let b = tri.bbox;
+        [
+            tile(b[0]),
+            tile(b[1]),
+            tile(b[2]).min(tiles_x - 1),
+            tile(b[3]).min(tiles_y - 1),
+        ]
+        .map(|t| t as u16)
+    };
+    tris.chunks
+        .par_iter()
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut start = vec![0u32; tiles + 1];
+            let spans: Vec<[u16; 4]> = chunk.iter().map(span).collect();
+            for &[bx0, by0, bx1, by1] in &spans {
+                for by in by0 as usize..=by1 as usize {
+                    for bx in bx0 as usize..=bx1 as usize {
+                        start[by * tiles_x + bx + 1] += 1;
+                    }
+                }
+            }
+            for t in 0..tiles {
+                start[t + 1] += start[t];
+            }
+            let mut next = start.clone();
+            let mut ids = vec![0u32; start[tiles] as usize];
+            for (i, &[bx0, by0, bx1, by1]) in spans.iter().enumerate() {
+                let id = ((c as u32) << TRI_CHUNK_BITS) | i as u32;
+                for by in by0 as usize..=by1 as usize {
+                    for bx in bx0 as usize..=bx1 as usize {
+                        let slot = &mut next[by * tiles_x + bx];
+                        ids[*slot as usize] = id;
+                        *slot += 1;
+                    }
+                }
+            }
+            (start, ids)
         })
         .collect()
 }
