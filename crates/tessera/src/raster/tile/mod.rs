@@ -322,6 +322,10 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
             continue;
         }
         let plane = DepthPlane::new(tri);
+        if stamp::takes(tri, r, (x0, y0, x1, y1)) {
+            stamp::stamp::<DEPTH_TEST, IDS>(r, tri, t, &plane, (x0, y0, x1, y1), (depth, ids, w));
+            continue;
+        }
         if x1 - x0 < BLOCK && y1 - y0 < BLOCK {
             // A box no bigger than a block (most triangles of a dense mesh): classifying it
             // costs about what testing its samples does.
@@ -367,5 +371,6 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
     }
 }
 
+mod stamp;
 #[cfg(test)]
 mod tests;

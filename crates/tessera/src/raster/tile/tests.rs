@@ -318,3 +318,90 @@ fn depth_only_rasterization_matches_the_full_one_in_place() {
         assert!(drawn > 100, "case {case}: only {drawn} samples drawn");
     }
 }
+
+/// The stamp gives every small box the depths and ids the row walk gives it, bit for bit: the
+/// same coverage (ties on sample centres included), the same rounding of the depth plane,
+/// with and without the depth test and the ids; triangles up to the stamp's extent (clipped
+/// to a few samples by the tile's edges) included.
+#[test]
+fn the_stamp_matches_the_row_walk() {
+    let (w, h) = (48u32, 40u32);
+    let vp = Viewport {
+        width: w,
+        height: h,
+        depth: crate::raster::setup::DepthKey::Reciprocal,
+    };
+    // A tile away from the image's origin, so its offsets matter.
+    let r = Rect {
+        x0: 16,
+        y0: 8,
+        x1: 32,
+        y1: 20,
+    };
+    let (tw, th) = (r.width(), r.height());
+    let mut g = crate::test_rng::Rng(0x9E37_79B9_7F4A_7C15);
+    let mut taken = 0;
+    for round in 0..12000 {
+        let size = [0.7, 2.0, 4.2, 7.9][round % 4];
+        let (cx, cy) = (
+            r.x0 as f32 - 2.0 + g.unit() * (tw as f32 + 4.0),
+            r.y0 as f32 - 2.0 + g.unit() * (th as f32 + 4.0),
+        );
+        let verts: [ClipVertex; 3] = std::array::from_fn(|_| {
+            let mut x = cx + (g.unit() - 0.5) * size;
+            let mut y = cy + (g.unit() - 0.5) * size;
+            if round % 3 == 0 {
+                // On the half-sample grid: edges through sample centres.
+                x = (x * 2.0).round() / 2.0;
+                y = (y * 2.0).round() / 2.0;
+            }
+            let mut v = at(x, y, 0.0, w, h);
+            // Depths that vary across the triangle, in perspective.
+            v.clip.w = 1.0 + 4.0 * g.unit();
+            v.clip = Vec4::new(v.clip.x * v.clip.w, v.clip.y * v.clip.w, 0.5, v.clip.w);
+            v
+        });
+        let Some(tri) = setup_triangle(
+            &vp,
+            [0, 1, 2],
+            [&verts[0], &verts[1], &verts[2]],
+            true,
+            false,
+            0,
+        ) else {
+            continue;
+        };
+        let (x0, y0) = (tri.bbox[0].max(r.x0), tri.bbox[1].max(r.y0));
+        let (x1, y1) = (tri.bbox[2].min(r.x1 - 1), tri.bbox[3].min(r.y1 - 1));
+        if x0 > x1 || y0 > y1 || !stamp::takes(&tri, r, (x0, y0, x1, y1)) {
+            continue;
+        }
+        taken += 1;
+        let rect = (x0, y0, x1, y1);
+        let plane = DepthPlane::new(&tri);
+        // What is already there: depths around the triangle's, some ids.
+        let before: Vec<f32> = (0..tw * th).map(|_| -0.9 + 0.8 * g.unit()).collect();
+        let ids0: Vec<u32> = (0..tw * th).map(|i| i as u32 % 5).collect();
+        macro_rules! both {
+            ($dt:literal, $ids:literal) => {{
+                let (mut d1, mut i1) = (before.clone(), ids0.clone());
+                let (mut d2, mut i2) = (before.clone(), ids0.clone());
+                fill::<$dt, $ids>(r, &tri, 7, &plane, rect, true, (&mut d1, &mut i1, tw));
+                stamp::stamp::<$dt, $ids>(r, &tri, 7, &plane, rect, (&mut d2, &mut i2, tw));
+                let bits = |d: &[f32]| d.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(&d1),
+                    bits(&d2),
+                    "{tri:?}, depth test {}, ids {}",
+                    $dt,
+                    $ids
+                );
+                assert_eq!(i1, i2, "{tri:?}");
+            }};
+        }
+        both!(true, true);
+        both!(false, true);
+        both!(true, false);
+    }
+    assert!(taken > 2000, "the stamp took {taken} triangles");
+}
