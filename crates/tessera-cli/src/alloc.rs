@@ -14,12 +14,18 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
-/// The environment variable through which glibc's allocator takes its tunables, and the one
-/// this process sets: `glibc.malloc.hugetlb=1` makes malloc itself ask for transparent huge
-/// pages for the heap it grows and the blocks it maps, which the hook below cannot reach (the
-/// many blocks under [`LARGE`], and the heap they share).
+/// The environment variable through which glibc's allocator takes its tunables, and the ones
+/// this process sets:
+/// - `glibc.malloc.hugetlb=1` makes malloc itself ask for transparent huge pages for the heap
+///   it grows and the blocks it maps, which the hook below cannot reach (the many blocks under
+///   [`LARGE`], and the heap they share);
+/// - `glibc.malloc.mmap_threshold=33554432` (32 MiB, the most glibc takes) serves blocks
+///   below it from that heap rather than from a mapping of their own, which would be faulted
+///   in page by page and handed back to the kernel when freed; in the heap the memory a
+///   freed block leaves is taken again by the next ones, already there (the million-triangle
+///   PLY thumbnail: 15,600 page faults without it, 9,800 with it).
 const TUNABLES: &str = "GLIBC_TUNABLES";
-const HUGE_HEAP: &str = "glibc.malloc.hugetlb=1";
+const HUGE_HEAP: &str = "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=33554432";
 
 /// Starts the process again with glibc's huge-page tunable set, when it is not set already
 /// (glibc reads its tunables once, as the process starts, so they cannot be set from within).
