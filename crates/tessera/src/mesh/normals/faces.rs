@@ -17,14 +17,19 @@ pub(super) struct Face {
 
 /// Every triangle's [`Face`], eight triangles side by side in lanes (in parallel blocks).
 pub(super) fn faces(m: &Mesh) -> Vec<Face> {
-    let mut out = vec![Face::default(); m.indices.len()];
-    out.par_chunks_mut(1024)
-        .zip(m.indices.par_chunks(1024))
-        .for_each(|(out, tris)| {
-            for (out, tris) in out.chunks_mut(8).zip(tris.chunks(8)) {
-                faces8(m, tris, out);
-            }
-        });
+    // Made in place by the threads (an indexed collect), not filled first with defaults by
+    // one: a million triangles' faces are 24 MB of new pages.
+    let mut out: Vec<Face> = m
+        .indices
+        .par_chunks(8)
+        .map(|tris| {
+            let mut f = [Face::default(); 8];
+            faces8(m, tris, &mut f[..tris.len()]);
+            f
+        })
+        .collect::<Vec<[Face; 8]>>()
+        .into_flattened();
+    out.truncate(m.indices.len());
     out
 }
 

@@ -45,19 +45,18 @@ enum Cover {
 
 /// Classifies the inclusive rectangle [x0, x1] × [y0, y1] by the edge functions at its four
 /// corner samples: an edge function is affine, so if all four corners are outside one edge
-/// every sample is, and if all four are inside every edge every sample is.
+/// every sample is, and if all four are inside every edge every sample is. The corners'
+/// values are the first corner's plus whole steps (the same integers as evaluating each).
 #[inline]
-fn classify(tri: &SetupTri, x0: i32, y0: i32, x1: i32, y1: i32) -> Cover {
-    let c = [
-        tri.edges_at(x0, y0),
-        tri.edges_at(x1, y0),
-        tri.edges_at(x0, y1),
-        tri.edges_at(x1, y1),
-    ];
+fn classify(tri: &SetupTri, plane: &DepthPlane, x0: i32, y0: i32, x1: i32, y1: i32) -> Cover {
+    let e = tri.edges_at(x0, y0);
+    let (w, h) = (i64::from(x1 - x0), i64::from(y1 - y0));
     let mut all = true;
     for k in 0..3 {
-        let inside = |e: &[i64; 3]| e[k] + i64::from(tri.bias[k]) >= 0;
-        let n_in = c.iter().filter(|e| inside(e)).count();
+        let a = e[k] + i64::from(tri.bias[k]);
+        let (sx, sy) = (w * plane.dex[k], h * plane.dey[k]);
+        let c = [a, a + sx, a + sy, a + sx + sy];
+        let n_in = c.iter().filter(|&&v| v >= 0).count();
         if n_in == 0 {
             return Cover::None;
         }
@@ -332,7 +331,7 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
             fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, (x0, y0, x1, y1), true, (depth, ids, w));
             continue;
         }
-        match classify(tri, x0, y0, x1, y1) {
+        match classify(tri, &plane, x0, y0, x1, y1) {
             Cover::None => {}
             Cover::All => {
                 fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, (x0, y0, x1, y1), false, (depth, ids, w))
@@ -348,7 +347,7 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
                     while bx <= x1 {
                         let (rx0, rx1) = (bx.max(x0), (bx + BLOCK - 1).min(x1));
                         let rect = (rx0, ry0, rx1, ry1);
-                        let cover = classify(tri, rx0, ry0, rx1, ry1);
+                        let cover = classify(tri, &plane, rx0, ry0, rx1, ry1);
                         if cover != Cover::None {
                             // Per-sample edge tests only where an edge crosses the block.
                             let test_edges = cover == Cover::Some;
