@@ -41,38 +41,43 @@ pub fn srgb8_to_linear_table() -> &'static [f32; 256] {
 }
 
 /// Linear value → 8-bit sRGB code, rounded to nearest exactly as `to_u8(linear_to_srgb(c))`
-/// would be, without a `powf` per value: a 4096-entry table gives the code at the start of the
-/// value's 1/4096 bin, and the exact code boundaries (decoded once) settle the rest.
+/// would be, without a `powf` per value: a 4097-entry table gives the code at the start of the
+/// value's 1/4096 bin, and the exact code boundaries (decoded once) settle the rest. No bin
+/// holds more than one boundary (the encoding's steepest slope, 12.92 · 255 codes per unit
+/// near black, is 0.8 codes a bin; a test checks every bin), so one comparison does, without
+/// branches.
 #[inline]
 pub fn linear_to_srgb8(c: f32) -> u8 {
+    let t = srgb8_tables();
+    // NaN and values ≤ 0 to 0, values ≥ 1 to 1 (the last bin, code 255); c · 4096 is exact.
+    let c = if c > 0.0 { c.min(1.0) } else { 0.0 };
+    let code = t.start[(c * 4096.0) as usize];
+    code + u8::from(t.bounds[code as usize] <= c)
+}
+
+/// The tables of [`linear_to_srgb8`].
+struct Srgb8Tables {
+    /// `bounds[k]`: the linear value where code k + 1 begins, the encoded value reaching
+    /// (k + ½)/255; `bounds[255]` = ∞ (no code after 255).
+    bounds: [f32; 256],
+    /// `start[i]`: the code of i/4096.
+    start: [u8; 4097],
+}
+
+fn srgb8_tables() -> &'static Srgb8Tables {
     use std::sync::OnceLock;
-    struct Tables {
-        bounds: [f32; 255],
-        start: Vec<u8>,
-    }
-    static T: OnceLock<Tables> = OnceLock::new();
-    let t = T.get_or_init(|| {
-        // Code k+1 begins where the encoded value reaches (k + ½)/255.
-        let mut bounds = [0.0; 255];
-        for (k, v) in bounds.iter_mut().enumerate() {
+    static T: OnceLock<Srgb8Tables> = OnceLock::new();
+    T.get_or_init(|| {
+        let mut bounds = [f32::INFINITY; 256];
+        for (k, v) in bounds.iter_mut().take(255).enumerate() {
             *v = srgb_to_linear((k as f32 + 0.5) / 255.0);
         }
-        let start = (0..=4096)
-            .map(|i| bounds.partition_point(|&b| b <= i as f32 / 4096.0) as u8)
-            .collect();
-        Tables { bounds, start }
-    });
-    if c.is_nan() || c <= 0.0 {
-        return 0;
-    }
-    if c >= 1.0 {
-        return 255;
-    }
-    let mut code = t.start[(c * 4096.0) as usize] as usize;
-    while code < 255 && t.bounds[code] <= c {
-        code += 1;
-    }
-    code as u8
+        let mut start = [0u8; 4097];
+        for (i, s) in start.iter_mut().enumerate() {
+            *s = bounds.partition_point(|&b| b <= i as f32 / 4096.0) as u8;
+        }
+        Srgb8Tables { bounds, start }
+    })
 }
 
 /// Quantise a value in [0, 1] to 8 bits with rounding (NaN → 0).
@@ -405,6 +410,24 @@ mod tests {
         assert_eq!(linear_to_srgb8(-1.0), 0);
         assert_eq!(linear_to_srgb8(5.0), 255);
         assert_eq!(linear_to_srgb8(f32::NAN), 0);
+    }
+
+    /// One comparison after the table settles every value: no 1/4096 bin holds two code
+    /// boundaries, and at each boundary, a float either side of it and each bin's ends the
+    /// code is the count of boundaries at or below the value (what a search would give).
+    #[test]
+    fn one_step_past_the_table_is_the_boundary_search() {
+        let t = srgb8_tables();
+        assert!(t.start.windows(2).all(|w| w[1] - w[0] <= 1));
+        let search = |c: f32| t.bounds.partition_point(|&b| b <= c) as u8;
+        let mut values: Vec<f32> = (0..=4096).map(|i| i as f32 / 4096.0).collect();
+        for &b in &t.bounds[..255] {
+            values.extend([b.next_down(), b, b.next_up()]);
+        }
+        values.extend((1..4096).map(|i| (i as f32 / 4096.0).next_down()));
+        for c in values.into_iter().filter(|c| *c > 0.0 && *c < 1.0) {
+            assert_eq!(linear_to_srgb8(c), search(c), "{c}");
+        }
     }
 
     #[test]

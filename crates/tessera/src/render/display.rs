@@ -40,7 +40,20 @@ impl Display {
     /// The displayed value of linear colour `c`.
     #[inline]
     pub fn apply(&self, c: Color) -> Color {
-        let c = c * self.exposure_ev.exp2();
+        self.tone_map(c * self.exposure_ev.exp2())
+    }
+
+    /// [`Display::apply`] of each colour of `src` into `dst`, 2^EV computed once.
+    #[inline]
+    pub fn apply_all(&self, src: &[Color], dst: &mut [Color]) {
+        let scale = self.exposure_ev.exp2();
+        for (d, &c) in dst.iter_mut().zip(src) {
+            *d = self.tone_map(c * scale);
+        }
+    }
+
+    #[inline]
+    fn tone_map(&self, c: Color) -> Color {
         match self.tonemap {
             ToneMap::None => c,
             ToneMap::Aces => aces(c),

@@ -89,9 +89,7 @@ impl<'a> TileRows<'a> {
             }
             TileRows::Rgb8(rows, cs, d) => {
                 let mut shown = [Color::ZERO; TILE as usize];
-                for (s, c) in shown.iter_mut().zip(row) {
-                    *s = d.apply(*c);
-                }
+                d.apply_all(row, &mut shown);
                 crate::output::encode_rgb8(&shown[..row.len().min(TILE as usize)], rows[y], *cs)
             }
         }
