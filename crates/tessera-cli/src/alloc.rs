@@ -23,9 +23,14 @@ use std::alloc::{GlobalAlloc, Layout, System};
 ///   below it from that heap rather than from a mapping of their own, which would be faulted
 ///   in page by page and handed back to the kernel when freed; in the heap the memory a
 ///   freed block leaves is taken again by the next ones, already there (the million-triangle
-///   PLY thumbnail: 15,600 page faults without it, 9,800 with it).
+///   PLY thumbnail: 15,600 page faults without it, 9,800 with it);
+/// - `glibc.malloc.arena_max=1` keeps the worker threads' blocks in that one heap too: each
+///   thread's own arena is a mapping the huge-page tunable does not reach (that thumbnail's
+///   setup buffers were most of the 9,800; 1,300 with it), at the price of the threads
+///   sharing the heap's lock, which the few large blocks of a frame do not feel.
 const TUNABLES: &str = "GLIBC_TUNABLES";
-const HUGE_HEAP: &str = "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=33554432";
+const HUGE_HEAP: &str =
+    "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=33554432:glibc.malloc.arena_max=1";
 
 /// Starts the process again with glibc's huge-page tunable set, when it is not set already
 /// (glibc reads its tunables once, as the process starts, so they cannot be set from within).
