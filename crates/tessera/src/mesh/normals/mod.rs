@@ -189,23 +189,32 @@ fn hard_corner_normals(m: &Mesh, sums: &PlaneSums, cos_crease: f32) -> Vec<(u32,
     let PlaneSums {
         faces, same, hard, ..
     } = sums;
-    let mut slot_of = vec![u32::MAX; sums.smooth.len()];
-    for (i, &p) in hard.iter().enumerate() {
-        slot_of[p as usize] = i as u32;
+    // Which positions are hard, a bit each (a mesh's worth fits a cache where a slot per
+    // position would not); a hit's slot is its place in the sorted `hard`.
+    let mut is_hard = vec![0u64; sums.smooth.len().div_ceil(64)];
+    for &p in hard {
+        is_hard[p as usize / 64] |= 1 << (p % 64);
     }
     // The corners at hard positions, in triangle order: (triangle, corner, position's slot).
     let at_hard: Vec<(u32, u8, u32)> = m
         .indices
-        .par_iter()
+        .par_chunks(1 << 12)
         .enumerate()
-        .flat_map_iter(|(t, tri)| {
-            let slot_of = &slot_of;
-            (0..3).filter_map(move |k| {
-                let s = slot_of[same.of(tri[k])];
-                (s != u32::MAX).then_some((t as u32, k as u8, s))
-            })
+        .map(|(c, tris)| {
+            let mut found = Vec::new();
+            for (i, tri) in tris.iter().enumerate() {
+                for (k, &v) in tri.iter().enumerate() {
+                    let p = same.of(v);
+                    if is_hard[p / 64] >> (p % 64) & 1 != 0 {
+                        let slot = hard.partition_point(|&h| (h as usize) < p) as u32;
+                        found.push((((c << 12) + i) as u32, k as u8, slot));
+                    }
+                }
+            }
+            found
         })
-        .collect();
+        .collect::<Vec<_>>()
+        .concat();
     // Triangles around each hard position, in index order (compressed rows).
     let mut start = vec![0u32; hard.len() + 1];
     for &(_, _, s) in &at_hard {
