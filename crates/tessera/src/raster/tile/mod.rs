@@ -52,8 +52,8 @@ fn classify(tri: &SetupTri, plane: &DepthPlane, x0: i32, y0: i32, x1: i32, y1: i
     let e = tri.edges_at(x0, y0);
     let (w, h) = (i64::from(x1 - x0), i64::from(y1 - y0));
     let mut all = true;
-    for k in 0..3 {
-        let a = e[k] + i64::from(tri.bias[k]);
+    for (k, &ek) in e.iter().enumerate() {
+        let a = ek + i64::from(tri.bias[k]);
         let (sx, sy) = (w * plane.dex[k], h * plane.dey[k]);
         let c = [a, a + sx, a + sy, a + sx + sy];
         let n_in = c.iter().filter(|&&v| v >= 0).count();
