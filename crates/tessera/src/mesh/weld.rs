@@ -156,11 +156,35 @@ fn hash_bits(b: [u32; 3]) -> u32 {
     (h >> 32) as u32
 }
 
+/// For each position, the smallest index whose position has the same bits (−0 as +0), and
+/// whether any position repeats: the classes of exact welding, each named by its first
+/// position rather than numbered (numbering takes one more pass, a serial one), in the same
+/// order (class k's lead is `kept[k]` of [`position_classes`], and leads increase with k).
+pub(crate) fn position_leads(positions: &[Vec3]) -> (Vec<u32>, bool) {
+    leads_by_hash(positions, hash_bits)
+}
+
 /// [`exact_classes`] with the hash given (tests give a poor one, to make every run collide).
 fn classes_by_hash(
     positions: &[Vec3],
     hash: impl Fn([u32; 3]) -> u32 + Sync,
 ) -> (Vec<u32>, Vec<u32>) {
+    let (mut lead, _) = leads_by_hash(positions, hash);
+    // A position's lead comes no later than it, so its class is numbered by then.
+    let mut kept: Vec<u32> = Vec::new();
+    for i in 0..lead.len() {
+        lead[i] = if lead[i] as usize == i {
+            kept.push(i as u32);
+            kept.len() as u32 - 1
+        } else {
+            lead[lead[i] as usize]
+        };
+    }
+    (lead, kept)
+}
+
+/// [`position_leads`] with the hash given.
+fn leads_by_hash(positions: &[Vec3], hash: impl Fn([u32; 3]) -> u32 + Sync) -> (Vec<u32>, bool) {
     let mut keys: Vec<u64> = positions
         .par_iter()
         .enumerate()
@@ -219,18 +243,7 @@ fn classes_by_hash(
     for &(i, l) in &repeats {
         lead[i as usize] = l;
     }
-    drop(keys);
-    // A position's lead comes no later than it, so its class is numbered by then.
-    let mut kept: Vec<u32> = Vec::new();
-    for i in 0..lead.len() {
-        lead[i] = if lead[i] as usize == i {
-            kept.push(i as u32);
-            kept.len() as u32 - 1
-        } else {
-            lead[lead[i] as usize]
-        };
-    }
-    (lead, kept)
+    (lead, !repeats.is_empty())
 }
 
 /// Like [`weld_positions`], but a vertex merges only with one whose normal, texture
@@ -307,6 +320,9 @@ mod tests {
                 classes_by_hash(&positions, |_| 7),
                 (want.clone(), kept.clone())
             );
+            let leads: Vec<u32> = want.iter().map(|&c| kept[c as usize]).collect();
+            assert_eq!(position_leads(&positions), (leads.clone(), true));
+            assert_eq!(leads_by_hash(&positions, |_| 7), (leads, true));
             assert_eq!(classes_by_hash(&positions, |b| b[0] & 1), (want, kept));
         }
         // Distinct positions: each its own class.
@@ -314,7 +330,8 @@ mod tests {
             .map(|i| Vec3::new(i as f32, 0.5, -1.0))
             .collect();
         let ids: Vec<u32> = (0..50_000).collect();
-        assert_eq!(exact_classes(&line), (ids.clone(), ids));
+        assert_eq!(exact_classes(&line), (ids.clone(), ids.clone()));
+        assert_eq!(position_leads(&line), (ids, false));
     }
 
     #[test]

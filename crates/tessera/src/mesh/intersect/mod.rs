@@ -20,7 +20,7 @@ use rayon::prelude::*;
 /// index out of range) are left out.
 pub fn self_intersections(mesh: &Mesh) -> crate::Result<Vec<[u32; 2]>> {
     // The same corner position is the same corner, whatever the index.
-    let (class, _) = super::weld::position_classes(&mesh.positions, 0.0);
+    let (class, _) = super::weld::position_leads(&mesh.positions);
     let pos = |i: u32| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::NAN);
     let boxes: Vec<(Vec3, Vec3)> = mesh
         .indices

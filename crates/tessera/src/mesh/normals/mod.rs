@@ -176,11 +176,12 @@ impl Ids {
     }
 }
 
-/// The id of each vertex's position: its class in [`super::weld::position_classes`] (exact),
-/// or, where no position repeats, the vertex index itself (`None`).
+/// The id of each vertex's position: the first vertex with its position
+/// ([`super::weld::position_leads`]), or, where no position repeats, the vertex index itself
+/// (`None`).
 fn position_ids(positions: &[Vec3]) -> Option<Vec<u32>> {
-    let (class, kept) = super::weld::position_classes(positions, 0.0);
-    (kept.len() < positions.len()).then_some(class)
+    let (lead, repeats) = super::weld::position_leads(positions);
+    repeats.then_some(lead)
 }
 
 /// The creased normal at each corner of the hard positions, as (triangle, corner, normal), the
