@@ -356,7 +356,8 @@ pub(crate) fn bin_triangles(
     let tiles = tiles_x * tiles_y;
     // Per chunk: where each tile's ids start (tiles + 1 offsets) and the ids.
     let per_chunk: Vec<(Vec<u32>, Vec<u32>)> = if ts > 0 && ts.count_ones() == 1 {
-        // A power-of-two tile (one sample a pixel): a shift rather than a division.
+        // A power-of-two side (32 samples at one sample a pixel, 64 at four and in a shadow
+        // map): a shift rather than a division.
         let k = ts.trailing_zeros();
         bin_chunks(tris, tiles_x, tiles_y, |c| (c >> k) as usize)
     } else {
