@@ -3,8 +3,17 @@
 
 use super::*;
 use crate::math::Vec4;
-use crate::raster::setup::{setup_triangle, Viewport};
+use crate::raster::setup::{setup_triangle, DepthKey, Viewport};
 use crate::raster::{ClipVertex, NV};
+
+/// The viewport of a `w`×`h` target with depth key `depth`.
+fn viewport(w: u32, h: u32, depth: DepthKey) -> Viewport {
+    Viewport {
+        width: w,
+        height: h,
+        depth,
+    }
+}
 
 /// A clip-space vertex at sample-space position (sx, sy) on a `w`×`h` target, depth z.
 fn at(sx: f32, sy: f32, z: f32, w: u32, h: u32) -> ClipVertex {
@@ -16,11 +25,7 @@ fn at(sx: f32, sy: f32, z: f32, w: u32, h: u32) -> ClipVertex {
 
 /// Coverage count per sample of a list of triangles (each rasterized into its own buffer).
 fn coverage(tris_xy: &[[(f32, f32); 3]], w: u32, h: u32) -> Vec<u32> {
-    let vp = Viewport {
-        width: w,
-        height: h,
-        depth: crate::raster::setup::DepthKey::ZOverW,
-    };
+    let vp = viewport(w, h, DepthKey::ZOverW);
     let mut count = vec![0u32; (w * h) as usize];
     for t in tris_xy {
         let verts = t.map(|(x, y)| at(x, y, 0.5, w, h));
@@ -55,11 +60,7 @@ fn small_triangles_are_kept_exactly_when_they_cover_a_sample() {
     // Triangles whose box holds at most 2×2 sample centres are tested at setup: kept when
     // (and only when) the rasterizer would cover a centre, by the top-left rule, with a
     // fan of tiny triangles around one centre covering it exactly once.
-    let vp = Viewport {
-        width: 8,
-        height: 8,
-        depth: crate::raster::setup::DepthKey::ZOverW,
-    };
+    let vp = viewport(8, 8, DepthKey::ZOverW);
     let setup = |t: [(f32, f32); 3]| {
         let v = t.map(|(x, y)| at(x, y, 0.5, 8, 8));
         setup_triangle(&vp, [0, 1, 2], [&v[0], &v[1], &v[2]], true, false, 0)
@@ -152,11 +153,7 @@ fn blocks_cover_exactly_the_samples_the_edge_functions_include() {
     // Random triangles over an offset tile (not on the block grid's origin), against the
     // plain per-sample test of the fill rule.
     let (w, h) = (96u32, 80u32);
-    let vp = Viewport {
-        width: w,
-        height: h,
-        depth: crate::raster::setup::DepthKey::ZOverW,
-    };
+    let vp = viewport(w, h, DepthKey::ZOverW);
     let r = Rect {
         x0: 13,
         y0: 21,
@@ -206,11 +203,7 @@ fn blocks_cover_exactly_the_samples_the_edge_functions_include() {
 #[test]
 fn nearer_triangle_wins_whatever_the_order() {
     let (w, h) = (8, 8);
-    let vp = Viewport {
-        width: w,
-        height: h,
-        depth: crate::raster::setup::DepthKey::ZOverW,
-    };
+    let vp = viewport(w, h, DepthKey::ZOverW);
     let near = [(0.0, 0.0), (8.0, 0.0), (0.0, 8.0)].map(|(x, y)| at(x, y, 0.2, w, h));
     let far = [(0.0, 0.0), (8.0, 0.0), (0.0, 8.0)].map(|(x, y)| at(x, y, 0.7, w, h));
     let mk = |v: &[ClipVertex; 3], i| {
@@ -234,11 +227,7 @@ fn nearer_triangle_wins_whatever_the_order() {
 
 #[test]
 fn back_faces_can_be_culled() {
-    let vp = Viewport {
-        width: 8,
-        height: 8,
-        depth: crate::raster::setup::DepthKey::ZOverW,
-    };
+    let vp = viewport(8, 8, DepthKey::ZOverW);
     // Counter-clockwise on screen with y up = clockwise in y-down sample space order below.
     let ccw = [(1.0, 7.0), (7.0, 7.0), (1.0, 1.0)].map(|(x, y)| at(x, y, 0.5, 8, 8));
     let cw = [ccw[0], ccw[2], ccw[1]];
@@ -261,11 +250,7 @@ fn depth_only_rasterization_matches_the_full_one_in_place() {
     // larger image: the depth-only path, writing in place with the image's stride, gives the
     // depths of the tile-buffer path and leaves the rest of the image alone.
     let (w, h) = (96u32, 80u32);
-    let vp = Viewport {
-        width: w,
-        height: h,
-        depth: crate::raster::setup::DepthKey::ZOverW,
-    };
+    let vp = viewport(w, h, DepthKey::ZOverW);
     let mut rng = crate::test_rng::Rng(0x9E37_79B9_7F4A_7C15);
     for case in 0..40 {
         let mut tris = Vec::new();
@@ -326,11 +311,7 @@ fn depth_only_rasterization_matches_the_full_one_in_place() {
 #[test]
 fn the_stamp_matches_the_row_walk() {
     let (w, h) = (48u32, 40u32);
-    let vp = Viewport {
-        width: w,
-        height: h,
-        depth: crate::raster::setup::DepthKey::Reciprocal,
-    };
+    let vp = viewport(w, h, DepthKey::Reciprocal);
     // A tile away from the image's origin, so its offsets matter.
     let r = Rect {
         x0: 16,
