@@ -25,13 +25,17 @@ fn on_path(tool: &str) -> bool {
 struct Xvfb {
     child: Child,
     display: String,
+    log: PathBuf,
 }
 
 impl Xvfb {
-    fn start() -> Xvfb {
+    /// Starts a server whose messages go to `dir/xvfb.txt`, and waits until it answers.
+    fn start(dir: &Path) -> Xvfb {
         // The server picks a free display itself and writes its number once it listens
         // (-displayfd), so servers of other runs, or the lock files of killed ones, are no
-        // obstacle.
+        // obstacle. Without -noreset the server resets whenever its last client leaves (each
+        // xdotool call is one), and a client connecting during a reset may be turned away.
+        let log = dir.join("xvfb.txt");
         let mut child = Command::new("Xvfb")
             .args([
                 "-displayfd",
@@ -41,9 +45,10 @@ impl Xvfb {
                 "640x480x24",
                 "-nolisten",
                 "tcp",
+                "-noreset",
             ])
             .stdout(Stdio::piped())
-            .stderr(Stdio::null())
+            .stderr(std::fs::File::create(&log).unwrap())
             .spawn()
             .expect("start Xvfb");
         let stdout = child.stdout.take().unwrap();
@@ -57,8 +62,28 @@ impl Xvfb {
             .recv_timeout(WAIT)
             .expect("Xvfb did not report its display");
         let display = format!(":{}", n.trim());
-        assert!(display.len() > 1, "Xvfb did not start");
-        Xvfb { child, display }
+        let x = Xvfb {
+            child,
+            display,
+            log,
+        };
+        assert!(x.display.len() > 1, "Xvfb did not start: {}", x.said());
+        let t = Instant::now();
+        while !x.run("xdotool", &["getdisplaygeometry"]).status.success() {
+            assert!(
+                t.elapsed() < WAIT,
+                "Xvfb on {} does not answer: {}",
+                x.display,
+                x.said()
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        x
+    }
+
+    /// What the server has written to stderr so far.
+    fn said(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
     }
 
     fn run(&self, tool: &str, args: &[&str]) -> std::process::Output {
@@ -147,8 +172,30 @@ struct Viewer {
 
 impl Viewer {
     /// Starts `tessera view ARGS` and waits for its window; the pointer goes into it (with no
-    /// window manager, keys go to the window under the pointer).
+    /// window manager, keys go to the window under the pointer). A viewer that could not open
+    /// its display is started once more, since that is the X server's doing, not the viewer's
+    /// (the server's own log goes into the message if it fails again).
     fn start(x: &Xvfb, dir: &Path, args: &[&str]) -> Viewer {
+        match Viewer::try_start(x, dir, args) {
+            Ok(v) => v,
+            Err(said) if said.contains("cannot open a window") => {
+                eprintln!("the viewer could not open the display; once more: {said}");
+                Viewer::try_start(x, dir, args).unwrap_or_else(|said| {
+                    panic!(
+                        "no window; the viewer said: {said}; Xvfb said: {}",
+                        x.said()
+                    )
+                })
+            }
+            Err(said) => panic!(
+                "no window; the viewer said: {said}; Xvfb said: {}",
+                x.said()
+            ),
+        }
+    }
+
+    /// Starts the viewer and waits for its window, or for it to end (its stderr then).
+    fn try_start(x: &Xvfb, dir: &Path, args: &[&str]) -> Result<Viewer, String> {
         let log = dir.join("stderr.txt");
         let mut child = Command::new(env!("CARGO_BIN_EXE_tessera"))
             .arg("view")
@@ -172,20 +219,24 @@ impl Viewer {
             if let Some(first) = id.lines().next() {
                 break first.to_string();
             }
-            assert!(
-                t.elapsed() < WAIT,
-                "no window; the viewer said: {}",
-                std::fs::read_to_string(&log).unwrap_or_default()
-            );
+            let said = || std::fs::read_to_string(&log).unwrap_or_default();
+            if let Some(status) = child.try_wait().unwrap() {
+                return Err(format!("({status}) {}", said()));
+            }
+            if t.elapsed() > WAIT {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(said());
+            }
             std::thread::sleep(Duration::from_millis(100));
         };
         x.xdotool(&["mousemove", "--window", &window, "20", "20"]);
-        Viewer {
+        Ok(Viewer {
             child,
             window,
             log,
             printed,
-        }
+        })
     }
 
     /// What the viewer has written to stderr so far.
@@ -263,8 +314,8 @@ fn the_window_renders_turns_saves_and_closes() {
     if !can_run() {
         return;
     }
-    let x = Xvfb::start();
     let dir = scratch("window");
+    let x = Xvfb::start(&dir);
     let (w, h) = (240usize, 160usize);
     let out = dir.join("shot.png");
     let v = Viewer::start(
@@ -356,8 +407,8 @@ fn watch_reloads_an_edited_scene_and_keeps_the_last_good_one() {
     if !can_run() {
         return;
     }
-    let x = Xvfb::start();
     let dir = scratch("watch");
+    let x = Xvfb::start(&dir);
     let scene = dir.join("s.toml");
     let text = |background: &str| {
         format!(
