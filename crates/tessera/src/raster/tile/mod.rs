@@ -113,6 +113,77 @@ fn depth_test(d: &mut f32, id: &mut u32, z: f32, t: u32) {
     }
 }
 
+/// Depths z₀ + (i + k)·∂z/∂x of samples i…i+7 of a row (sample 0 at z₀), in two f64 vectors
+/// of four lanes (a multiply and an add each, as the scalar expression of [`depth_row`]'s
+/// tail: the same values), then rounded to f32. `i` may be negative (lanes left of the row's
+/// first sample, masked off by the caller).
+#[inline(always)]
+fn lane_depths((z0, dzdx): (f64, f64), i: f64) -> f32x8 {
+    let at = f64x4::splat(i) + f64x4::from([0.0, 1.0, 2.0, 3.0]);
+    let lo = f64x4::splat(z0) + f64x4::splat(dzdx) * at;
+    let hi = f64x4::splat(z0) + f64x4::splat(dzdx) * (at + f64x4::splat(4.0));
+    let (lo, hi) = (lo.to_array(), hi.to_array());
+    f32x8::from(std::array::from_fn::<f32, LANES, _>(|k| {
+        if k < 4 {
+            lo[k] as f32
+        } else {
+            hi[k - 4] as f32
+        }
+    }))
+}
+
+/// The depth test LESS of eight adjacent samples `d` (and their ids), at depths `z`, where
+/// `cov`: blends and whole stores (the compiler's own vectorisation of [`depth_test`] uses
+/// masked stores, slow on AMD's Zen).
+///
+/// Without `DEPTH_TEST` (painter's order) every covered sample takes the triangle: the last
+/// drawn wins, and the depth is written for what is drawn over the surfaces afterwards.
+#[inline(always)]
+fn depth_step<const DEPTH_TEST: bool, const IDS: bool>(
+    dk: &mut [f32; LANES],
+    ik: Option<&mut [u32; LANES]>,
+    z: f32x8,
+    cov: f32x8,
+    t: u32,
+) {
+    let old = f32x8::from(*dk);
+    // Opaque to the optimiser, which would otherwise turn the blends and stores below back
+    // into masked stores.
+    let closer = if DEPTH_TEST {
+        std::hint::black_box(z.simd_lt(old) & cov)
+    } else {
+        std::hint::black_box(cov)
+    };
+    *dk = closer.select(z, old).to_array();
+    if let Some(ik) = ik {
+        let closer_i = closer.to_bits().cast_signed();
+        let new = closer_i
+            .select(i32x8::splat(t as i32), i32x8::from(ik.map(|i| i as i32)))
+            .to_array();
+        *ik = new.map(|x| x as u32);
+    }
+}
+
+/// The coverage of samples i…i+7 of a row whose first sample has the edge values `e`, as a
+/// lane mask: every E_k + bias_k + (i + l)·∂E_k/∂x ≥ 0 (as [`SetupTri::covers`]), in i64
+/// lanes (exact).
+#[inline(always)]
+fn cover8(tri: &SetupTri, dex: &[i64; 3], e: &[i64; 3], i: i64) -> f32x8 {
+    let (mut lo, mut hi) = (i64x4::splat(-1), i64x4::splat(-1));
+    for k in 0..3 {
+        let at = e[k] + i64::from(tri.bias[k]) + i * dex[k];
+        let step = i64x4::from([0, dex[k], 2 * dex[k], 3 * dex[k]]);
+        let first = i64x4::splat(at) + step;
+        let second = first + i64x4::splat(4 * dex[k]);
+        lo &= first.simd_gt(i64x4::splat(-1));
+        hi &= second.simd_gt(i64x4::splat(-1));
+    }
+    let (lo, hi) = (lo.to_array(), hi.to_array());
+    f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| {
+        f32::from_bits(if l < 4 { lo[l] } else { hi[l - 4] } as u32)
+    }))
+}
+
 /// The depth test LESS along a row: sample i, at depth (z₀ + i·∂z/∂x) rounded to f32, where
 /// covered: `cover8(i)` gives the coverage mask of samples i…i+7 (i a multiple of 8), `cover1(i)`
 /// that of one sample of the row's tail. Eight samples at a time with blends and whole stores
@@ -249,6 +320,48 @@ fn fill<const DEPTH_TEST: bool, const IDS: bool>(
     }
 }
 
+/// [`fill`] with edge tests of a box at most eight samples wide, in a tile at least eight
+/// wide: each row is one step of eight lanes from the sample `s` that keeps them inside the
+/// tile's row, lanes outside [x0, x1] masked off and the others given the row walk's coverage
+/// and depths (the same writes, without the row walk's one-sample tail).
+#[inline]
+fn fill_narrow<const DEPTH_TEST: bool, const IDS: bool>(
+    r: Rect,
+    tri: &SetupTri,
+    t: u32,
+    plane: &DepthPlane,
+    (x0, y0, x1, y1): (i32, i32, i32, i32),
+    (depth, ids, w): (&mut [f32], &mut [u32], usize),
+) {
+    let (dex, dey) = (plane.dex, plane.dey);
+    let s = x0.min(r.x1 - LANES as i32);
+    // Lane l is the row's sample off + l (off ≤ 0).
+    let off = i64::from(s - x0);
+    let columns = {
+        let lane = i32x8::from([0, 1, 2, 3, 4, 5, 6, 7]) + i32x8::splat(s);
+        let inside = !lane.simd_lt(i32x8::splat(x0)) & !i32x8::splat(x1).simd_lt(lane);
+        f32x8::from_bits(inside.cast_unsigned())
+    };
+    let mut row_e = tri.edges_at(x0, y0);
+    for sy in y0..=y1 {
+        let at = (sy - r.y0) as usize * w + (s - r.x0) as usize;
+        let z = lane_depths((plane.at(&row_e), plane.dzdx), off as f64);
+        let cov = cover8(tri, &dex, &row_e, off) & columns;
+        let Some(dk) = depth[at..].first_chunk_mut::<LANES>() else {
+            return;
+        };
+        let ik = if IDS {
+            ids[at..].first_chunk_mut::<LANES>()
+        } else {
+            None
+        };
+        depth_step::<DEPTH_TEST, IDS>(dk, ik, z, cov, t);
+        row_e[0] += dey[0];
+        row_e[1] += dey[1];
+        row_e[2] += dey[2];
+    }
+}
+
 /// Where the rasterizer finds triangle `id` of a bin.
 pub trait TriangleSource {
     fn triangle(&self, id: u32) -> &SetupTri;
@@ -325,10 +438,16 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
             stamp::stamp::<DEPTH_TEST, IDS>(r, tri, t, &plane, (x0, y0, x1, y1), (depth, ids, w));
             continue;
         }
+        let narrow = r.width() >= LANES;
         if x1 - x0 < BLOCK && y1 - y0 < BLOCK {
             // A box no bigger than a block (most triangles of a dense mesh): classifying it
             // costs about what testing its samples does.
-            fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, (x0, y0, x1, y1), true, (depth, ids, w));
+            let rect = (x0, y0, x1, y1);
+            if narrow {
+                fill_narrow::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, (depth, ids, w));
+            } else {
+                fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, true, (depth, ids, w));
+            }
             continue;
         }
         match classify(tri, &plane, x0, y0, x1, y1) {
@@ -348,7 +467,16 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
                         let (rx0, rx1) = (bx.max(x0), (bx + BLOCK - 1).min(x1));
                         let rect = (rx0, ry0, rx1, ry1);
                         let cover = classify(tri, &plane, rx0, ry0, rx1, ry1);
-                        if cover != Cover::None {
+                        if cover == Cover::Some && narrow {
+                            fill_narrow::<DEPTH_TEST, IDS>(
+                                r,
+                                tri,
+                                t,
+                                &plane,
+                                rect,
+                                (depth, ids, w),
+                            );
+                        } else if cover != Cover::None {
                             // Per-sample edge tests only where an edge crosses the block.
                             let test_edges = cover == Cover::Some;
                             fill::<DEPTH_TEST, IDS>(

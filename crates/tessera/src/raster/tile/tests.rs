@@ -304,26 +304,33 @@ fn depth_only_rasterization_matches_the_full_one_in_place() {
     }
 }
 
-/// The stamp gives every small box the depths and ids the row walk gives it, bit for bit: the
-/// same coverage (ties on sample centres included), the same rounding of the depth plane,
-/// with and without the depth test and the ids; triangles up to the stamp's extent (clipped
-/// to a few samples by the tile's edges) included.
-#[test]
-fn the_stamp_matches_the_row_walk() {
-    let (w, h) = (48u32, 40u32);
+/// A box: `(x0, y0, x1, y1)`, inclusive.
+type Box4 = (i32, i32, i32, i32);
+
+/// A filler of a box: `(triangle, plane, box, depth test, ids, depths, ids)`.
+type Filler =
+    dyn Fn(&SetupTri, &DepthPlane, (i32, i32, i32, i32), bool, bool, &mut [f32], &mut [u32]);
+
+/// Compares `other` with the row walk ([`fill`] with edge tests) on random triangles of the
+/// given sizes (in samples) around the tile `r` whose boxes `takes` accepts, bit for bit: the
+/// same coverage (ties on sample centres included), the same rounding of the depth plane, with
+/// and without the depth test and the ids. With `blocks`, each box is cut to the tile's 8×8
+/// block of its first sample, as a partly covered box is split. Returns how many triangles
+/// were compared.
+fn against_the_row_walk(
+    r: Rect,
+    blocks: bool,
+    sizes: &[f32],
+    takes: &dyn Fn(&SetupTri, Box4) -> bool,
+    other: &Filler,
+) -> usize {
+    let (w, h) = (r.x1 as u32 + 8, r.y1 as u32 + 8);
     let vp = viewport(w, h, DepthKey::Reciprocal);
-    // A tile away from the image's origin, so its offsets matter.
-    let r = Rect {
-        x0: 16,
-        y0: 8,
-        x1: 32,
-        y1: 20,
-    };
     let (tw, th) = (r.width(), r.height());
     let mut g = crate::test_rng::Rng(0x9E37_79B9_7F4A_7C15);
     let mut taken = 0;
     for round in 0..12000 {
-        let size = [0.7, 2.0, 4.2, 7.9][round % 4];
+        let size = sizes[round % sizes.len()];
         let (cx, cy) = (
             r.x0 as f32 - 2.0 + g.unit() * (tw as f32 + 4.0),
             r.y0 as f32 - 2.0 + g.unit() * (th as f32 + 4.0),
@@ -353,12 +360,16 @@ fn the_stamp_matches_the_row_walk() {
             continue;
         };
         let (x0, y0) = (tri.bbox[0].max(r.x0), tri.bbox[1].max(r.y0));
-        let (x1, y1) = (tri.bbox[2].min(r.x1 - 1), tri.bbox[3].min(r.y1 - 1));
-        if x0 > x1 || y0 > y1 || !stamp::takes(&tri, r, (x0, y0, x1, y1)) {
+        let (mut x1, mut y1) = (tri.bbox[2].min(r.x1 - 1), tri.bbox[3].min(r.y1 - 1));
+        if blocks {
+            let block = |c: i32, c0: i32| c0 + (c - c0).div_euclid(BLOCK) * BLOCK + BLOCK - 1;
+            (x1, y1) = (x1.min(block(x0, r.x0)), y1.min(block(y0, r.y0)));
+        }
+        let rect = (x0, y0, x1, y1);
+        if x0 > x1 || y0 > y1 || !takes(&tri, rect) {
             continue;
         }
         taken += 1;
-        let rect = (x0, y0, x1, y1);
         let plane = DepthPlane::new(&tri);
         // What is already there: depths around the triangle's, some ids.
         let before: Vec<f32> = (0..tw * th).map(|_| -0.9 + 0.8 * g.unit()).collect();
@@ -368,7 +379,7 @@ fn the_stamp_matches_the_row_walk() {
                 let (mut d1, mut i1) = (before.clone(), ids0.clone());
                 let (mut d2, mut i2) = (before.clone(), ids0.clone());
                 fill::<$dt, $ids>(r, &tri, 7, &plane, rect, true, (&mut d1, &mut i1, tw));
-                stamp::stamp::<$dt, $ids>(r, &tri, 7, &plane, rect, (&mut d2, &mut i2, tw));
+                other(&tri, &plane, rect, $dt, $ids, &mut d2, &mut i2);
                 let bits = |d: &[f32]| d.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
                 assert_eq!(
                     bits(&d1),
@@ -384,5 +395,69 @@ fn the_stamp_matches_the_row_walk() {
         both!(false, true);
         both!(true, false);
     }
+    taken
+}
+
+/// Calls `$f::<DEPTH_TEST, IDS>(r, tri, 7, plane, rect, (depth, ids, width))` for the flags
+/// given at run time.
+macro_rules! filler {
+    ($($f:ident)::+, $r:expr) => {
+        &move |tri: &SetupTri, plane: &DepthPlane, rect, dt: bool, ids: bool, d: &mut [f32], i: &mut [u32]| {
+            let (r, tw) = ($r, $r.width());
+            match (dt, ids) {
+                (true, true) => $($f)::+::<true, true>(r, tri, 7, plane, rect, (d, i, tw)),
+                (false, true) => $($f)::+::<false, true>(r, tri, 7, plane, rect, (d, i, tw)),
+                (true, false) => $($f)::+::<true, false>(r, tri, 7, plane, rect, (d, i, tw)),
+                (false, false) => $($f)::+::<false, false>(r, tri, 7, plane, rect, (d, i, tw)),
+            }
+        }
+    };
+}
+
+/// The stamp gives every small box the depths and ids the row walk gives it, bit for bit;
+/// triangles up to the stamp's extent (clipped to a few samples by the tile's edges) included.
+#[test]
+fn the_stamp_matches_the_row_walk() {
+    // A tile away from the image's origin, so its offsets matter.
+    let r = Rect {
+        x0: 16,
+        y0: 8,
+        x1: 32,
+        y1: 20,
+    };
+    let takes = |tri: &SetupTri, rect| stamp::takes(tri, r, rect);
+    let taken = against_the_row_walk(
+        r,
+        false,
+        &[0.7, 2.0, 4.2, 7.9],
+        &takes,
+        filler!(stamp::stamp, r),
+    );
     assert!(taken > 2000, "the stamp took {taken} triangles");
+}
+
+/// Boxes at most eight samples wide, one step of eight lanes a row, give the row walk's
+/// depths and ids bit for bit: in the tile's middle; at its right edge, where the step starts
+/// left of the box; and cut to a block, where the lanes past the box are covered but belong
+/// to the next block (both must be left alone).
+#[test]
+fn the_narrow_rows_match_the_row_walk() {
+    let r = Rect {
+        x0: 16,
+        y0: 8,
+        x1: 36,
+        y1: 24,
+    };
+    let takes = |_: &SetupTri, (x0, _, x1, _): Box4| x1 - x0 < LANES as i32;
+    let edge = |tri: &SetupTri, rect: Box4| takes(tri, rect) && rect.0 + LANES as i32 > r.x1;
+    let sizes = [1.5, 4.2, 7.9, 11.0];
+    let taken = against_the_row_walk(r, false, &sizes, &takes, filler!(fill_narrow, r));
+    let at_the_edge = against_the_row_walk(r, false, &[7.9, 11.0], &edge, filler!(fill_narrow, r));
+    let cut = against_the_row_walk(r, true, &[11.0, 20.0], &takes, filler!(fill_narrow, r));
+    assert!(taken > 4000, "{taken} narrow boxes");
+    assert!(
+        at_the_edge > 500,
+        "{at_the_edge} narrow boxes at the tile's right edge"
+    );
+    assert!(cut > 4000, "{cut} boxes cut to a block");
 }
