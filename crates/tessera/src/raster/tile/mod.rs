@@ -380,7 +380,8 @@ impl TriangleSource for [SetupTri] {
 /// Each triangle's box (clipped to the tile) is first classified whole by its corners
 /// (outside: skipped; inside: depth only); a box partly covered is split into 8×8 blocks on
 /// the tile's grid, classified alike, so per-sample edge tests run only in blocks that a
-/// triangle edge crosses.
+/// triangle edge crosses. A box or block whose triangle lies wholly behind the depths already
+/// in its 8×8 blocks is skipped ([`hiz`]).
 pub fn rasterize_tile<T: TriangleSource + ?Sized>(
     r: Rect,
     tris: &T,
@@ -402,7 +403,7 @@ pub fn rasterize_tile_with<T: TriangleSource + ?Sized, const DEPTH_TEST: bool>(
     ids: &mut [u32],
 ) {
     let w = r.width();
-    rasterize::<T, DEPTH_TEST, true>(r, tris, bin, (depth, ids, w));
+    rasterize::<T, DEPTH_TEST, true>(r, tris, bin, (depth, ids, w), DEPTH_TEST);
 }
 
 /// [`rasterize_tile`] for depth alone (a shadow map's pass: no triangle ids), into rows
@@ -415,15 +416,22 @@ pub fn rasterize_depth<T: TriangleSource + ?Sized>(
     depth: &mut [f32],
     stride: usize,
 ) {
-    rasterize::<T, true, false>(r, tris, bin, (depth, &mut [], stride));
+    // Without the blocks' depth bounds: on the shadow maps measured (a bumpy sphere over a
+    // plane) they found little hidden and cost a sixth of the pass.
+    rasterize::<T, true, false>(r, tris, bin, (depth, &mut [], stride), false);
 }
 
+/// Rasterizes `bin` into the tile `r`, skipping what the blocks' depth bounds show hidden
+/// where `bounds` ([`hiz`]; the same result either way).
 fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool>(
     r: Rect,
     tris: &T,
     bin: &[u32],
     (depth, ids, w): (&mut [f32], &mut [u32], usize),
+    bounds: bool,
 ) {
+    let mut hiz = hiz::HiZ::new(r, depth, w, DEPTH_TEST && bounds);
+    let narrow = r.width() >= LANES;
     for &t in bin {
         let tri = tris.triangle(t);
         let x0 = tri.bbox[0].max(r.x0);
@@ -434,26 +442,32 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
             continue;
         }
         let plane = DepthPlane::new(tri);
-        if stamp::takes(tri, r, (x0, y0, x1, y1)) {
-            stamp::stamp::<DEPTH_TEST, IDS>(r, tri, t, &plane, (x0, y0, x1, y1), (depth, ids, w));
+        let rect = (x0, y0, x1, y1);
+        if stamp::takes(tri, r, rect) {
+            // Too small for the bounds to pay: stamped without them (the bounds stay valid).
+            stamp::stamp::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, (depth, ids, w));
             continue;
         }
-        let narrow = r.width() >= LANES;
+        let near = tri.z[0].min(tri.z[1]).min(tri.z[2]);
+        if hiz.hidden(r, rect, near) {
+            continue;
+        }
         if x1 - x0 < BLOCK && y1 - y0 < BLOCK {
             // A box no bigger than a block (most triangles of a dense mesh): classifying it
             // costs about what testing its samples does.
-            let rect = (x0, y0, x1, y1);
             if narrow {
                 fill_narrow::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, (depth, ids, w));
             } else {
                 fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, true, (depth, ids, w));
             }
+            hiz.refresh(r, rect, depth, w);
             continue;
         }
         match classify(tri, &plane, x0, y0, x1, y1) {
             Cover::None => {}
             Cover::All => {
-                fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, (x0, y0, x1, y1), false, (depth, ids, w))
+                fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, false, (depth, ids, w));
+                hiz.covered(r, rect, tri.z[0].max(tri.z[1]).max(tri.z[2]));
             }
             Cover::Some => {
                 // Blocks of the tile's 8×8 grid that meet the box.
@@ -465,29 +479,38 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
                     let mut bx = gx(x0);
                     while bx <= x1 {
                         let (rx0, rx1) = (bx.max(x0), (bx + BLOCK - 1).min(x1));
-                        let rect = (rx0, ry0, rx1, ry1);
-                        let cover = classify(tri, &plane, rx0, ry0, rx1, ry1);
+                        let block = (rx0, ry0, rx1, ry1);
+                        let cover = match hiz.hidden(r, block, near) {
+                            true => Cover::None,
+                            false => classify(tri, &plane, rx0, ry0, rx1, ry1),
+                        };
                         if cover == Cover::Some && narrow {
                             fill_narrow::<DEPTH_TEST, IDS>(
                                 r,
                                 tri,
                                 t,
                                 &plane,
-                                rect,
+                                block,
                                 (depth, ids, w),
                             );
+                            hiz.refresh(r, block, depth, w);
                         } else if cover != Cover::None {
-                            // Per-sample edge tests only where an edge crosses the block.
+                            // Covered runs found only where an edge crosses the block.
                             let test_edges = cover == Cover::Some;
                             fill::<DEPTH_TEST, IDS>(
                                 r,
                                 tri,
                                 t,
                                 &plane,
-                                rect,
+                                block,
                                 test_edges,
                                 (depth, ids, w),
                             );
+                            if test_edges {
+                                hiz.refresh(r, block, depth, w);
+                            } else {
+                                hiz.covered(r, block, tri.z[0].max(tri.z[1]).max(tri.z[2]));
+                            }
                         }
                         bx += BLOCK;
                     }
@@ -498,6 +521,7 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
     }
 }
 
+mod hiz;
 mod stamp;
 #[cfg(test)]
 mod tests;

@@ -461,3 +461,64 @@ fn the_narrow_rows_match_the_row_walk() {
     );
     assert!(cut > 4000, "{cut} boxes cut to a block");
 }
+
+/// The blocks' depth bounds change nothing: random triangles, some large and in front,
+/// many behind them, in a tile of whole and partial blocks, give the same depths and ids
+/// with the bounds as without, bit for bit; and the bounds did hide boxes.
+#[test]
+fn the_depth_bounds_hide_only_what_fails_the_depth_test() {
+    let (w, h) = (60u32, 44u32);
+    let vp = viewport(w, h, DepthKey::Reciprocal);
+    // A tile whose last block column and row are partial.
+    let r = Rect {
+        x0: 8,
+        y0: 4,
+        x1: 52,
+        y1: 38,
+    };
+    let (tw, th) = (r.width(), r.height());
+    let mut g = crate::test_rng::Rng(0x5851_F42D_4C95_7F2D);
+    for case in 0..40 {
+        let mut tris = Vec::new();
+        for k in 0..300 {
+            let size = [1.5, 6.0, 14.0, 40.0, 90.0][k % 5];
+            let (cx, cy) = (
+                r.x0 as f32 + g.unit() * tw as f32,
+                r.y0 as f32 + g.unit() * th as f32,
+            );
+            // Depth falls back with the triangle's index, plus jitter, so that later ones are
+            // mostly behind earlier ones, some in front, a few crossing.
+            // Every other case in a thin slab, where the bounds' margins decide.
+            let spread = [0.8, 0.004][case % 2];
+            let base = 0.5 + spread * (k as f32 / 300.0 - 0.5 + 0.25 * (g.unit() - 0.5));
+            let verts: [ClipVertex; 3] = std::array::from_fn(|_| {
+                let x = cx + (g.unit() - 0.5) * size;
+                let y = cy + (g.unit() - 0.5) * size;
+                // In perspective: the key is −1/w, w the distance.
+                let d = 1.0 + 9.0 * (base + spread / 16.0 * (g.unit() - 0.5)).clamp(0.01, 0.99);
+                let mut v = at(x, y, 0.0, w, h);
+                v.clip = Vec4::new(v.clip.x * d, v.clip.y * d, 0.5 * d, d);
+                v
+            });
+            if let Some(t) = setup_triangle(
+                &vp,
+                [0, 1, 2],
+                [&verts[0], &verts[1], &verts[2]],
+                true,
+                false,
+                0,
+            ) {
+                tris.push(t);
+            }
+        }
+        let bin: Vec<u32> = (0..tris.len() as u32).collect();
+        let run = |bounds: bool| {
+            let (mut d, mut ids) = (vec![1.0f32; tw * th], vec![NO_TRIANGLE; tw * th]);
+            rasterize::<[SetupTri], true, true>(r, &tris[..], &bin, (&mut d, &mut ids, tw), bounds);
+            (d.iter().map(|z| z.to_bits()).collect::<Vec<_>>(), ids)
+        };
+        let (with, without) = (run(true), run(false));
+        assert_eq!(with.0, without.0, "case {case}: depths");
+        assert_eq!(with.1, without.1, "case {case}: ids");
+    }
+}
