@@ -460,7 +460,6 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
             } else {
                 fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, true, (depth, ids, w));
             }
-            hiz.refresh(r, rect, depth, w);
             continue;
         }
         match classify(tri, &plane, x0, y0, x1, y1) {
