@@ -7,8 +7,8 @@
 //! The bound stays valid without being updated, since the depth test only ever lowers stored
 //! depths; it is tightened where that is cheap: from the samples themselves after a partly
 //! covered block of a larger box is filled, and from the triangle's farthest depth where a
-//! triangle covers a whole block. (Refreshing after each box of at most a block changed
-//! nothing measurable, on a dense mesh or on an engine's parts.)
+//! triangle covers a whole block. A box of at most one block leaves the bounds as they are:
+//! refreshing after it gained nothing measurable, on a dense mesh or on an engine's parts.
 
 use super::{Rect, BLOCK};
 use wide::f32x8;

@@ -381,7 +381,7 @@ impl TriangleSource for [SetupTri] {
 /// (outside: skipped; inside: depth only); a box partly covered is split into 8×8 blocks on
 /// the tile's grid, classified alike, so per-sample edge tests run only in blocks that a
 /// triangle edge crosses. A box or block whose triangle lies wholly behind the depths already
-/// in its 8×8 blocks is skipped ([`hiz`]).
+/// in its 8×8 blocks is skipped (`raster::tile::hiz`).
 pub fn rasterize_tile<T: TriangleSource + ?Sized>(
     r: Rect,
     tris: &T,
