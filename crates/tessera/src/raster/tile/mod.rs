@@ -134,7 +134,9 @@ fn lane_depths((z0, dzdx): (f64, f64), i: f64) -> f32x8 {
 
 /// The depth test LESS of eight adjacent samples `d` (and their ids), at depths `z`, where
 /// `cov`: blends and whole stores (the compiler's own vectorisation of [`depth_test`] uses
-/// masked stores, slow on AMD's Zen).
+/// masked stores, slow on AMD's Zen). [`depth_row`]'s loop spells the same step out itself:
+/// written with this function and [`lane_depths`] it compiled to 8 % more instructions on
+/// `fill`'s frame.
 ///
 /// Without `DEPTH_TEST` (painter's order) every covered sample takes the triangle: the last
 /// drawn wins, and the depth is written for what is drawn over the surfaces afterwards.
@@ -448,7 +450,9 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
             stamp::stamp::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, (depth, ids, w));
             continue;
         }
+        // The triangle's nearest and farthest depths (a sample's lies between).
         let near = tri.z[0].min(tri.z[1]).min(tri.z[2]);
+        let far = tri.z[0].max(tri.z[1]).max(tri.z[2]);
         if hiz.hidden(r, rect, near) {
             continue;
         }
@@ -466,7 +470,7 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
             Cover::None => {}
             Cover::All => {
                 fill::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, false, (depth, ids, w));
-                hiz.covered(r, rect, tri.z[0].max(tri.z[1]).max(tri.z[2]));
+                hiz.covered(r, rect, far);
             }
             Cover::Some => {
                 // Blocks of the tile's 8×8 grid that meet the box.
@@ -494,7 +498,7 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
                             );
                             hiz.refresh(r, block, depth, w);
                         } else if cover != Cover::None {
-                            // Covered runs found only where an edge crosses the block.
+                            // Per-sample edge tests only where an edge crosses the block.
                             let test_edges = cover == Cover::Some;
                             fill::<DEPTH_TEST, IDS>(
                                 r,
@@ -508,7 +512,7 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
                             if test_edges {
                                 hiz.refresh(r, block, depth, w);
                             } else {
-                                hiz.covered(r, block, tri.z[0].max(tri.z[1]).max(tri.z[2]));
+                                hiz.covered(r, block, far);
                             }
                         }
                         bx += BLOCK;
