@@ -292,21 +292,7 @@ fn fill<const DEPTH_TEST: bool, const IDS: bool>(
             // The edge functions along the row, E_k + i·∂E_k/∂x, eight samples at a time in i64
             // lanes (exact): covered where every E_k + bias_k ≥ 0, as `SetupTri::covers`.
             let e = row_e;
-            let cover8 = |i: usize| {
-                let (mut lo, mut hi) = (i64x4::splat(-1), i64x4::splat(-1));
-                for k in 0..3 {
-                    let at = e[k] + i64::from(tri.bias[k]) + i as i64 * dex[k];
-                    let step = i64x4::from([0, dex[k], 2 * dex[k], 3 * dex[k]]);
-                    let first = i64x4::splat(at) + step;
-                    let second = first + i64x4::splat(4 * dex[k]);
-                    lo &= first.simd_gt(i64x4::splat(-1));
-                    hi &= second.simd_gt(i64x4::splat(-1));
-                }
-                let (lo, hi) = (lo.to_array(), hi.to_array());
-                f32x8::from(std::array::from_fn::<f32, LANES, _>(|l| {
-                    f32::from_bits(if l < 4 { lo[l] } else { hi[l - 4] } as u32)
-                }))
-            };
+            let cover8 = |i: usize| cover8(tri, &dex, &e, i as i64);
             let cover1 = |i: usize| {
                 let at = [0, 1, 2].map(|k| e[k] + i as i64 * dex[k]);
                 tri.covers(&at)
