@@ -166,13 +166,14 @@ fn setup_chunk(
     free: &std::sync::Mutex<Vec<Vec<SetupTri>>>,
 ) -> ChunkOut {
     // The per-chunk buffers of the previous frame, reused for their capacity (fresh pages for
-    // a million triangles' setup cost as much as the setup).
-    let mut out = free
-        .lock()
-        .map(|mut f| f.pop())
-        .ok()
-        .flatten()
-        .unwrap_or_default();
+    // a million triangles' setup cost as much as the setup). Without one, as in a process's
+    // first frame, the chunk is set up in this thread's staging buffer and copied out at its
+    // size: room for every input triangle, most of it unused where half the mesh faces away,
+    // would be fresh memory the kernel zeroes all the same (it is handed out in 2 MiB pages).
+    let recycled = free.lock().map(|mut f| f.pop()).ok().flatten();
+    let staged = recycled.is_none();
+    let mut out =
+        recycled.unwrap_or_else(|| SETUP_STAGE.with(|s| std::mem::take(&mut *s.borrow_mut())));
     out.clear();
     out.reserve(len);
     let mut extra: Vec<ClipVertex> = Vec::new();
@@ -235,6 +236,11 @@ fn setup_chunk(
                 out.extend(setup_triangle(vp, ids, vs, perspective, cull_back, ii));
             }
         }
+    }
+    if staged {
+        let exact = out.to_vec();
+        SETUP_STAGE.with(|s| *s.borrow_mut() = out);
+        return (exact, extra, clipped, non_finite);
     }
     (out, extra, clipped, non_finite)
 }
@@ -339,6 +345,10 @@ thread_local! {
     /// The per-chunk setup buffers of the last frame, kept for their capacity (see
     /// [`setup_triangles`]).
     static CHUNK_SCRATCH: std::cell::RefCell<Vec<Vec<SetupTri>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+    /// Per thread, the buffer a chunk is set up in when no buffer of a previous frame is left
+    /// (see [`setup_chunk`]).
+    static SETUP_STAGE: std::cell::RefCell<Vec<SetupTri>> =
         const { std::cell::RefCell::new(Vec::new()) };
 }
 
