@@ -41,12 +41,18 @@ impl Mesh {
             return;
         }
         let theta = crease_angle_deg.clamp(0.0, 180.0).to_radians();
-        let sums = PlaneSums::new(self, theta);
-        // An easy position's vertices all take its sum.
-        let mut normals: Vec<Vec3> = (0..self.positions.len() as u32)
-            .into_par_iter()
-            .map(|v| sums.smooth[sums.same.of(v)])
-            .collect();
+        let mut sums = PlaneSums::new(self, theta);
+        // An easy position's vertices all take its sum. Positions are named by their first
+        // vertex, so the sums are already the normals of those vertices, and each other
+        // vertex copies its first's.
+        let mut normals = std::mem::take(&mut sums.smooth);
+        if let Some(ids) = &sums.same.0 {
+            for (v, &p) in ids.iter().enumerate() {
+                if p as usize != v {
+                    normals[v] = normals[p as usize];
+                }
+            }
+        }
         if !sums.hard.is_empty() {
             let corners = hard_corner_normals(self, &sums, theta.cos());
             self.split_by_corner_normals(&mut normals, &corners);
@@ -117,37 +123,31 @@ struct PlaneSums {
 
 impl PlaneSums {
     fn new(m: &Mesh, theta: f32) -> PlaneSums {
-        let faces = faces(m);
+        // The planes and the position ids do not depend on each other: side by side (the
+        // ids' radix sort is serial, the planes are not).
+        let (faces, same) = rayon::join(|| faces(m), || Ids(position_ids(&m.positions)));
         let positions = m.positions.len();
-        let same = Ids(position_ids(&m.positions));
-        // The sums in triangle order, one pass (the same numbers for any thread count).
-        let mut sum = vec![[0f32; 3]; positions];
-        let mut count = vec![0u32; positions];
-        for (t, f) in m.indices.iter().zip(&faces) {
-            for (k, &v) in t.iter().enumerate() {
-                let p = same.of(v);
-                sum[p] = (Vec3::from_array(sum[p]) + f.unit * f.angles[k]).to_array();
-                count[p] += 1;
-            }
-        }
-        let smooth: Vec<Option<Vec3>> = sum
-            .par_iter()
-            .map(|&s| Vec3::from_array(s).try_normalize())
-            .collect();
+        let acc = corner_sums(m, &faces, &same, positions);
         // A position is hard when its corners' sum is zero, it has more corners than
         // MAX_PLANES, or a plane around it is farther than θ/2 − δ from the sum's direction.
-        let hard: Vec<AtomicBool> = smooth
+        // A position whose sum is zero (+Z stands in for its direction) is hard already when
+        // a corner is there, so the corners' test below need not know it.
+        let (smooth, hard): (Vec<Vec3>, Vec<AtomicBool>) = acc
             .par_iter()
-            .zip(&count)
-            .map(|(s, &c)| AtomicBool::new((s.is_none() && c > 0) || c as usize > MAX_PLANES))
-            .collect();
+            .map(|a| {
+                let dir = a.sum.try_normalize();
+                let hard = (dir.is_none() && a.corners > 0) || a.corners as usize > MAX_PLANES;
+                (dir.unwrap_or(Vec3::Z), AtomicBool::new(hard))
+            })
+            .unzip();
+        drop(acc);
         let easy_test = (theta >= EASY_MIN_CREASE).then(|| (0.5 * theta - EASY_MARGIN).cos());
         m.indices.par_iter().zip(&faces).for_each(|(t, f)| {
             for &v in t {
                 let p = same.of(v);
-                let within = match (easy_test, smooth[p]) {
-                    (Some(cos_half), Some(s)) => f.unit == Vec3::ZERO || f.unit.dot(s) >= cos_half,
-                    _ => false,
+                let within = match easy_test {
+                    Some(cos_half) => f.unit == Vec3::ZERO || f.unit.dot(smooth[p]) >= cos_half,
+                    None => false,
                 };
                 if !within {
                     hard[p].store(true, Ordering::Relaxed);
@@ -160,10 +160,46 @@ impl PlaneSums {
         PlaneSums {
             faces,
             same,
-            smooth: smooth.into_iter().map(|s| s.unwrap_or(Vec3::Z)).collect(),
+            smooth,
             hard,
         }
     }
+}
+
+/// A position's sum of its corners' angle-weighted planes, and how many corners it has.
+#[derive(Clone, Copy, Default)]
+struct CornerSum {
+    sum: Vec3,
+    corners: u32,
+}
+
+/// Each position's [`CornerSum`], every position's corners added in triangle order, so the
+/// sums are the same numbers for any thread count: the positions are split into ranges, one
+/// a thread, and each range's thread reads all the triangles and adds the corners at its own
+/// positions.
+fn corner_sums(m: &Mesh, faces: &[Face], same: &Ids, positions: usize) -> Vec<CornerSum> {
+    let mut acc = vec![CornerSum::default(); positions];
+    // More ranges than threads would only read the triangles more often.
+    let parts = rayon::current_num_threads().clamp(1, MAX_SUM_PARTS);
+    let span = positions.div_ceil(parts).max(1);
+    let add = |own: &mut [CornerSum], lo: usize, of: &dyn Fn(u32) -> usize| {
+        for (t, f) in m.indices.iter().zip(faces) {
+            for (k, &v) in t.iter().enumerate() {
+                if let Some(a) = own.get_mut(of(v).wrapping_sub(lo)) {
+                    a.sum += f.unit * f.angles[k];
+                    a.corners += 1;
+                }
+            }
+        }
+    };
+    acc.par_chunks_mut(span).enumerate().for_each(|(j, own)| {
+        let lo = j * span;
+        match &same.0 {
+            Some(ids) => add(own, lo, &|v| ids[v as usize] as usize),
+            None => add(own, lo, &|v| v as usize),
+        }
+    });
+    acc
 }
 
 /// The id of each vertex's position (see [`position_ids`]).
@@ -192,7 +228,7 @@ fn hard_corner_normals(m: &Mesh, sums: &PlaneSums, cos_crease: f32) -> Vec<(u32,
     } = sums;
     // Which positions are hard, a bit each (a mesh's worth fits a cache where a slot per
     // position would not); a hit's slot is its place in the sorted `hard`.
-    let mut is_hard = vec![0u64; sums.smooth.len().div_ceil(64)];
+    let mut is_hard = vec![0u64; m.positions.len().div_ceil(64)];
     for &p in hard {
         is_hard[p as usize / 64] |= 1 << (p % 64);
     }
@@ -304,6 +340,10 @@ fn hard_corner_normals(m: &Mesh, sums: &PlaneSums, cos_crease: f32) -> Vec<(u32,
         .map(|(&(f, k), &n)| (f, k, n))
         .collect()
 }
+
+/// Most position ranges the corner sums are split into (each range's thread reads every
+/// triangle).
+const MAX_SUM_PARTS: usize = 4;
 
 /// Distinct planes around one position past which its corners keep their own plane's normal.
 const MAX_PLANES: usize = 512;
@@ -457,6 +497,35 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The corner sums are split among the threads by position: the normals are the same
+    /// bits with one thread, two or three, on meshes whose positions repeat and do not.
+    #[test]
+    fn the_normals_do_not_depend_on_the_thread_count() {
+        let mut bumpy = generate::uv_sphere(1.0, 40, 20);
+        for (i, p) in bumpy.positions.iter_mut().enumerate() {
+            *p *= 1.0 + 0.3 * ((i * 7919) % 13) as f32 / 13.0;
+        }
+        for base in [unwelded(&bumpy), bumpy] {
+            let with = |threads: usize| {
+                let mut m = base.clone();
+                m.normals = None;
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| m.ensure_creased_normals(30.0));
+                let bits = |v: &Vec3| v.to_array().map(f32::to_bits);
+                (
+                    m.indices,
+                    m.normals.unwrap().iter().map(bits).collect::<Vec<_>>(),
+                )
+            };
+            let one = with(1);
+            assert_eq!(with(2), one);
+            assert_eq!(with(3), one);
         }
     }
 
