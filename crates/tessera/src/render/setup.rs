@@ -237,7 +237,9 @@ fn setup_chunk(
             }
         }
     }
-    if staged {
+    // A chunk that kept most of its triangles keeps the staging buffer itself (the thread
+    // makes a new one); the copy pays where much of it would lie unused.
+    if staged && out.len() < out.capacity() / 4 * 3 {
         let exact = out.to_vec();
         SETUP_STAGE.with(|s| *s.borrow_mut() = out);
         return (exact, extra, clipped, non_finite);
