@@ -182,24 +182,34 @@ fn corner_sums(m: &Mesh, faces: &[Face], same: &Ids, positions: usize) -> Vec<Co
     // More ranges than threads would only read the triangles more often.
     let parts = rayon::current_num_threads().clamp(1, MAX_SUM_PARTS);
     let span = positions.div_ceil(parts).max(1);
-    let add = |own: &mut [CornerSum], lo: usize, of: &dyn Fn(u32) -> usize| {
-        for (t, f) in m.indices.iter().zip(faces) {
-            for (k, &v) in t.iter().enumerate() {
-                if let Some(a) = own.get_mut(of(v).wrapping_sub(lo)) {
-                    a.sum += f.unit * f.angles[k];
-                    a.corners += 1;
-                }
-            }
-        }
-    };
     acc.par_chunks_mut(span).enumerate().for_each(|(j, own)| {
         let lo = j * span;
         match &same.0 {
-            Some(ids) => add(own, lo, &|v| ids[v as usize] as usize),
-            None => add(own, lo, &|v| v as usize),
+            Some(ids) => add_corners(m, faces, own, lo, |v| ids[v as usize] as usize),
+            None => add_corners(m, faces, own, lo, |v| v as usize),
         }
     });
     acc
+}
+
+/// Adds the corners at positions lo.. to `own` (see [`corner_sums`]); `of` gives a vertex's
+/// position (generic, so that each kind of id gets a loop of its own).
+#[inline]
+fn add_corners(
+    m: &Mesh,
+    faces: &[Face],
+    own: &mut [CornerSum],
+    lo: usize,
+    of: impl Fn(u32) -> usize,
+) {
+    for (t, f) in m.indices.iter().zip(faces) {
+        for (k, &v) in t.iter().enumerate() {
+            if let Some(a) = own.get_mut(of(v).wrapping_sub(lo)) {
+                a.sum += f.unit * f.angles[k];
+                a.corners += 1;
+            }
+        }
+    }
 }
 
 /// The id of each vertex's position (see [`position_ids`]).
@@ -232,6 +242,18 @@ fn hard_corner_normals(m: &Mesh, sums: &PlaneSums, cos_crease: f32) -> Vec<(u32,
     for &p in hard {
         is_hard[p as usize / 64] |= 1 << (p % 64);
     }
+    // The same a bit per vertex, so that the pass over the corners below reads one bit a
+    // corner rather than its position id first.
+    let vertices = m.positions.len();
+    let vertex_hard: Vec<u64> = (0..vertices.div_ceil(64))
+        .into_par_iter()
+        .map(|w| {
+            (0..64.min(vertices - 64 * w)).fold(0u64, |bits, j| {
+                let p = same.of((64 * w + j) as u32);
+                bits | (is_hard[p / 64] >> (p % 64) & 1) << j
+            })
+        })
+        .collect();
     // The corners at hard positions, in triangle order: (triangle, corner, position's slot).
     let at_hard: Vec<(u32, u8, u32)> = m
         .indices
@@ -241,8 +263,8 @@ fn hard_corner_normals(m: &Mesh, sums: &PlaneSums, cos_crease: f32) -> Vec<(u32,
             let mut found = Vec::new();
             for (i, tri) in tris.iter().enumerate() {
                 for (k, &v) in tri.iter().enumerate() {
-                    let p = same.of(v);
-                    if is_hard[p / 64] >> (p % 64) & 1 != 0 {
+                    if vertex_hard[v as usize / 64] >> (v % 64) & 1 != 0 {
+                        let p = same.of(v);
                         let slot = hard.partition_point(|&h| (h as usize) < p) as u32;
                         found.push((((c << 12) + i) as u32, k as u8, slot));
                     }
