@@ -151,18 +151,21 @@ impl ScreenVertex {
     /// The code of a vertex with a coordinate that is not finite.
     pub const NON_FINITE: u8 = 0x80;
 
+    /// The screen vertex of [`ClipVertex::UNUSED`] (not finite).
+    pub const UNUSED: ScreenVertex = ScreenVertex {
+        x: 0,
+        y: 0,
+        z: 0.0,
+        inv_w: 0.0,
+        code: Self::NON_FINITE,
+    };
+
     /// The screen vertex of `v`, with its outcode against `vol`.
     #[inline]
     pub fn new(vp: &Viewport, vol: &super::clip::ClipVolume, v: &ClipVertex) -> ScreenVertex {
         let c = v.clip;
         if !c.is_finite() {
-            return ScreenVertex {
-                x: 0,
-                y: 0,
-                z: 0.0,
-                inv_w: 0.0,
-                code: Self::NON_FINITE,
-            };
+            return Self::UNUSED;
         }
         let code = vol.outcode(v);
         let (x, y) = if code == 0 { vp.to_fixed(c) } else { (0, 0) };

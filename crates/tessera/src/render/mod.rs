@@ -47,8 +47,8 @@ pub use settings::{
 
 use rows::{FramePixels, TileRows};
 pub(crate) use setup::{
-    bin_triangles, put_scratch, setup_listed, setup_triangles, take_scratch, tile_rect,
-    SHADOW_SCRATCH, VERTEX_SCRATCH,
+    bin_triangles, extend_with_screen, pad_unused, put_scratch, setup_listed, setup_triangles,
+    take_scratch, take_screen, tile_rect, SHADOW_SCRATCH, VERTEX_SCRATCH,
 };
 use tile::{shade_tile, ShadeCtx};
 use view::View;
@@ -362,6 +362,18 @@ fn render_inner(
 
     // Shadow pass: one depth image per shadowed light, from the light.
     let shadow_maps = shadow::render_shadow_maps(dl, s.shadows.as_ref(), Some((camera, aspect)))?;
+    let vp = Viewport {
+        width: sw,
+        height: sh,
+        depth: DepthKey::for_view(view.orthographic),
+    };
+    // Guard band: 4096 samples beyond each side of the screen.
+    let vol = ClipVolume {
+        gx: (sw as f32 + 8192.0) / sw as f32,
+        gy: (sh as f32 + 8192.0) / sh as f32,
+    };
+    // Each vertex's screen vertex beside it, for the setup of the z-buffer path.
+    let mut screen = take_screen();
     for (k, inst) in dl.instances.iter().enumerate() {
         offsets.push(pool.len() as u32);
         if !visible[k] {
@@ -375,30 +387,21 @@ fn render_inner(
         };
         let n = inst.mesh.positions.len();
         match &kept[k] {
-            None => pool.par_extend((0..n).into_par_iter().map(stage)),
+            None => extend_with_screen(&mut pool, &mut screen, 0..n, stage, &vp, &vol),
             Some(kc) => {
                 // Vertices no kept triangle uses get a placeholder no triangle reads.
                 let base = pool.len();
                 for &(a, b) in &kc.vertices {
-                    pool.resize(base + a as usize, ClipVertex::UNUSED);
-                    pool.par_extend((a as usize..(b as usize).min(n)).into_par_iter().map(stage));
+                    pad_unused(&mut pool, &mut screen, base + a as usize);
+                    let ids = a as usize..(b as usize).min(n);
+                    extend_with_screen(&mut pool, &mut screen, ids, stage, &vp, &vol);
                 }
-                pool.resize(base + n, ClipVertex::UNUSED);
+                pad_unused(&mut pool, &mut screen, base + n);
             }
         }
     }
 
     // Clipping and setup, in parallel chunks; clipped triangles bring new vertices.
-    let vp = Viewport {
-        width: sw,
-        height: sh,
-        depth: DepthKey::for_view(view.orthographic),
-    };
-    // Guard band: 4096 samples beyond each side of the screen.
-    let vol = ClipVolume {
-        gx: (sw as f32 + 8192.0) / sw as f32,
-        gy: (sh as f32 + 8192.0) / sh as f32,
-    };
     let perspective = s.interpolation == Interpolation::Perspective;
     let cull_back = s.cull == Cull::Back;
     let tris = match s.visibility {
@@ -407,6 +410,7 @@ fn render_inner(
             &visible,
             &kept,
             &mut pool,
+            screen,
             &offsets,
             &vp,
             &vol,

@@ -35,6 +35,46 @@ fn put_screen(v: Vec<ScreenVertex>) {
     SCREEN_SCRATCH.with(|s| *s.borrow_mut() = v);
 }
 
+/// This thread's screen-vertex buffer of the last setup, emptied (its capacity kept), for a
+/// vertex stage to fill beside its pool ([`extend_with_screen`]).
+pub(crate) fn take_screen() -> Vec<ScreenVertex> {
+    let mut v = SCREEN_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
+    v.clear();
+    v
+}
+
+/// Appends the vertices `stage` makes of `ids` to `pool` and their screen vertices to
+/// `screen`, in one parallel pass: each vertex is divided and snapped while it is at hand,
+/// rather than read back from a pool of tens of megabytes by a pass of its own.
+pub(crate) fn extend_with_screen(
+    pool: &mut Vec<ClipVertex>,
+    screen: &mut Vec<ScreenVertex>,
+    ids: std::ops::Range<usize>,
+    stage: impl Fn(usize) -> ClipVertex + Sync,
+    vp: &Viewport,
+    vol: &ClipVolume,
+) {
+    let base = screen.len();
+    screen.resize(base + ids.len(), ScreenVertex::UNUSED);
+    pool.par_extend(
+        screen[base..]
+            .par_iter_mut()
+            .zip(ids.into_par_iter())
+            .map(|(s, i)| {
+                let v = stage(i);
+                *s = ScreenVertex::new(vp, vol, &v);
+                v
+            }),
+    );
+}
+
+/// Pads `pool` with [`ClipVertex::UNUSED`] and `screen` with [`ScreenVertex::UNUSED`] to
+/// `len` vertices.
+pub(crate) fn pad_unused(pool: &mut Vec<ClipVertex>, screen: &mut Vec<ScreenVertex>, len: usize) {
+    pool.resize(len, ClipVertex::UNUSED);
+    screen.resize(len, ScreenVertex::UNUSED);
+}
+
 /// The scratch buffer, emptied (its capacity kept).
 pub(crate) fn take_scratch(
     key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
@@ -53,13 +93,15 @@ pub(crate) fn put_scratch(
 
 /// Clipping and setup of every visible instance's triangles, in parallel chunks (clipped
 /// triangles bring new vertices, appended to `pool`); `offsets[i]` is where instance i's
-/// vertices start.
+/// vertices start, and `screen` holds the screen vertex of each vertex of `pool`
+/// ([`extend_with_screen`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn setup_triangles(
     instances: &[Instance],
     visible: &[bool],
     kept: &[Option<super::cull::KeptClusters>],
     pool: &mut Vec<ClipVertex>,
+    screen: Vec<ScreenVertex>,
     offsets: &[u32],
     vp: &Viewport,
     vol: &ClipVolume,
@@ -67,9 +109,9 @@ pub(crate) fn setup_triangles(
     cull_back: bool,
     stats: &mut RenderStats,
 ) -> Result<Triangles> {
+    debug_assert_eq!(screen.len(), pool.len());
     let free = chunk_buffers();
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
-    let screen = screen_vertices(pool, vp, vol);
     for (ii, inst) in instances.iter().enumerate() {
         let base = offsets[ii];
         stats.triangles += inst.mesh.indices.len();

@@ -268,16 +268,6 @@ fn depth_pass(
     res: u32,
 ) -> Result<ShadowFace> {
     let view_proj = proj * view;
-    let mut pool: Vec<ClipVertex> = super::take_scratch(&super::SHADOW_SCRATCH);
-    let mut offsets = Vec::with_capacity(dl.instances.len());
-    for inst in &dl.instances {
-        offsets.push(pool.len() as u32);
-        let m = view_proj * inst.model;
-        pool.par_extend(inst.mesh.positions.par_iter().map(|p| ClipVertex {
-            clip: m * p.extend(1.0),
-            var: [0.0; NV],
-        }));
-    }
     let vp = Viewport {
         width: res,
         height: res,
@@ -287,6 +277,19 @@ fn depth_pass(
         gx: (res as f32 + 8192.0) / res as f32,
         gy: (res as f32 + 8192.0) / res as f32,
     };
+    let mut pool: Vec<ClipVertex> = super::take_scratch(&super::SHADOW_SCRATCH);
+    let mut screen = super::take_screen();
+    let mut offsets = Vec::with_capacity(dl.instances.len());
+    for inst in &dl.instances {
+        offsets.push(pool.len() as u32);
+        let m = view_proj * inst.model;
+        let positions = &inst.mesh.positions;
+        let stage = |i: usize| ClipVertex {
+            clip: m * positions[i].extend(1.0),
+            var: [0.0; NV],
+        };
+        super::extend_with_screen(&mut pool, &mut screen, 0..positions.len(), stage, &vp, &vol);
+    }
     let mut stats = RenderStats::default();
     // Every caster counts, in the light's view or not (its frustum is fitted to the scene).
     let all = vec![true; dl.instances.len()];
@@ -296,6 +299,7 @@ fn depth_pass(
         &all,
         &none,
         &mut pool,
+        screen,
         &offsets,
         &vp,
         &vol,
