@@ -44,13 +44,14 @@ pub(crate) fn gather_u32_upto(t: &[u32], idx: i32x8, last: i32, hw: bool) -> i32
     }
     let _ = hw;
     // Eight loads. Each index is clamped again as a scalar (a compare and a move) so that the
-    // compiler can see it is within `t` and drop the bounds check: no `unsafe` needed.
+    // compiler can see it is within `t` and drop the bounds check: no `unsafe` needed. The
+    // eight are written out: as a `from_fn` loop, whether they were unrolled depended on what
+    // the function was inlined into.
     let idx = idx.to_array();
     let t = &t[..=last as usize];
     let last = last as usize;
-    i32x8::from(std::array::from_fn::<i32, LANES, _>(|l| {
-        t[(idx[l] as u32 as usize).min(last)] as i32
-    }))
+    let at = |l: usize| t[(idx[l] as u32 as usize).min(last)] as i32;
+    i32x8::from([at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)])
 }
 
 /// A lane mask (all bits set where true) as booleans.
