@@ -11,6 +11,7 @@ use crate::mesh::Mesh;
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Scalar {
@@ -339,11 +340,12 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                 && el.props.len() == 1
                 && el.props[0].list == Some(Scalar::U8)
                 && matches!(el.props[0].ty, Scalar::I32 | Scalar::U32);
-            // All of them triangles (every count byte 3): the whole block in parallel.
+            // All of them triangles (every count byte 3): the whole block in parallel, in one
+            // pass that converts each record straight into the index array (no intermediate
+            // copy) and notes whether a count byte was not 3 or an index negative; only then
+            // is the block looked at again.
             let block = bytes.get(r.at..r.at.saturating_add(el.count.saturating_mul(13)));
-            if let Some(block) =
-                block.filter(|b| tri_fast && b.par_chunks_exact(13).all(|f| f[0] == 3))
-            {
+            if let Some(block) = block.filter(|_| tri_fast) {
                 if (indices.len() + el.count) as u64 > limits.element_cap() {
                     return Err(Error::limit(
                         path,
@@ -354,27 +356,36 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Loaded> {
                 let idx = |b: &[u8], k: usize| {
                     u32::from_le_bytes(b[1 + 4 * k..5 + 4 * k].try_into().unwrap_or([0; 4]))
                 };
-                // Straight into the index array (no intermediate copy).
+                let signed = el.props[0].ty == Scalar::I32;
+                let (not_3, negative) = (AtomicBool::new(false), AtomicBool::new(false));
                 let at = indices.len();
-                indices.par_extend(
-                    block
-                        .par_chunks_exact(13)
-                        .map(|b| [idx(b, 0), idx(b, 1), idx(b, 2)]),
-                );
-                if el.props[0].ty == Scalar::I32 {
-                    if let Some(i) = indices[at..]
-                        .par_iter()
-                        .position_first(|t| t.iter().any(|&v| v > i32::MAX as u32))
-                    {
+                indices.par_extend(block.par_chunks_exact(13).map(|b| {
+                    let t = [idx(b, 0), idx(b, 1), idx(b, 2)];
+                    if b[0] != 3 {
+                        not_3.store(true, Ordering::Relaxed);
+                    }
+                    if signed && t.iter().any(|&v| v > i32::MAX as u32) {
+                        negative.store(true, Ordering::Relaxed);
+                    }
+                    t
+                }));
+                if !not_3.into_inner() {
+                    if negative.into_inner() {
+                        let i = indices[at..]
+                            .par_iter()
+                            .position_first(|t| t.iter().any(|&v| v > i32::MAX as u32))
+                            .unwrap_or(0);
                         return Err(Error::invalid(
                             path,
                             format!("face {i}"),
                             "negative vertex index",
                         ));
                     }
+                    r.at += block.len();
+                    continue;
                 }
-                r.at += block.len();
-                continue;
+                // Not all triangles: the record-by-record loop below reads them.
+                indices.truncate(at);
             }
             for i in 0..el.count {
                 if tri_fast && bytes.get(r.at) == Some(&3) {
@@ -658,6 +669,60 @@ mod tests {
             assert_eq!(m.indices, vec![[0, 1, 2], [0, 2, 3]], "{name}");
             let c = m.colors.as_ref().unwrap()[0];
             assert!((c.x - 1.0).abs() < 1e-6 && c.z == 0.0, "{name}: {c}");
+        }
+    }
+
+    /// The one-pass reading of binary triangle faces: a block with a quad among its
+    /// triangles is read again record by record (the quad fanned), and a negative index is
+    /// reported with its face, whichever way the block was read.
+    #[test]
+    fn binary_triangle_blocks_fall_back_and_report_negative_indices() {
+        let file = |faces: &[&[i32]]| {
+            let mut b = format!(
+                "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+                faces.len()
+            )
+            .into_bytes();
+            for v in [
+                [0.0f32, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ] {
+                v.iter().for_each(|c| b.extend(c.to_le_bytes()));
+            }
+            for f in faces {
+                b.push(f.len() as u8);
+                f.iter().for_each(|i| b.extend(i.to_le_bytes()));
+            }
+            b
+        };
+        let tris = load(
+            &write("tris.ply", &file(&[&[0, 1, 2], &[0, 2, 3]])),
+            &Limits::default(),
+        );
+        assert_eq!(mesh(&tris.unwrap()).indices, vec![[0, 1, 2], [0, 2, 3]]);
+        let mixed = file(&[&[0, 1, 2], &[0, 1, 2, 3], &[1, 2, 3]]);
+        let l = load(&write("mixed.ply", &mixed), &Limits::default()).unwrap();
+        assert_eq!(
+            mesh(&l).indices,
+            vec![[0, 1, 2], [0, 1, 2], [0, 2, 3], [1, 2, 3]]
+        );
+        for (name, faces) in [
+            ("neg.ply", file(&[&[0, 1, 2], &[0, -1, 2], &[1, 2, 3]])),
+            (
+                "negmixed.ply",
+                file(&[&[0, 1, 2, 3], &[0, -1, 2], &[1, 2, 3]]),
+            ),
+        ] {
+            let e = load(&write(name, &faces), &Limits::default())
+                .err()
+                .unwrap();
+            let msg = e.to_string();
+            assert!(
+                msg.contains("face 1") && msg.contains("negative"),
+                "{name}: {msg}"
+            );
         }
     }
 
