@@ -149,23 +149,18 @@ impl Mesh {
         if let Some(t) = &self.tangents {
             check("TANGENT", t.len())?;
         }
-        // Both scans in parallel, each finding the first problem as a serial scan would.
-        use rayon::prelude::*;
-        if let Some(vertex) = self.positions.par_iter().position_first(|p| !p.is_finite()) {
+        if let Some(vertex) = self.positions.iter().position(|p| !p.is_finite()) {
             return Err(MeshProblem::NonFinitePosition { vertex });
         }
-        let outside = |i: &u32| *i as usize >= n;
-        if let Some(t) = self
-            .indices
-            .par_iter()
-            .position_first(|tri| tri.iter().any(outside))
-        {
-            if let Some(&index) = self.indices[t].iter().find(|i| outside(i)) {
-                return Err(MeshProblem::IndexOutOfRange {
-                    triangle: t,
-                    index,
-                    vertices: n,
-                });
+        for (t, tri) in self.indices.iter().enumerate() {
+            for &i in tri {
+                if i as usize >= n {
+                    return Err(MeshProblem::IndexOutOfRange {
+                        triangle: t,
+                        index: i,
+                        vertices: n,
+                    });
+                }
             }
         }
         Ok(())
