@@ -13,7 +13,8 @@
 //!
 //! Most positions of a real mesh have no crease through them, and there every corner's normal
 //! is the same angle-weighted sum of all the planes around it. So the sum over all planes is
-//! made for every position first (one pass over the triangles, no lists of neighbours), and a
+//! made for every position first (each thread passing once over the triangles for its own
+//! range of positions, no lists of neighbours), and a
 //! position is *easy* when every plane around it is within θ/2 − δ of that sum's direction:
 //! then any two of them are within θ − 2δ of each other (the triangle inequality on the
 //! sphere), every plane passes every other's test, and the rule above gives each corner the
