@@ -424,6 +424,7 @@ fn render_inner(
             setup_listed(
                 &list,
                 &mut pool,
+                screen,
                 &vp,
                 &vol,
                 perspective,

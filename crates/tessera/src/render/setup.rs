@@ -23,14 +23,6 @@ thread_local! {
         const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// Every pool vertex divided, snapped and classified once ([`ScreenVertex`]), in parallel.
-fn screen_vertices(pool: &[ClipVertex], vp: &Viewport, vol: &ClipVolume) -> Vec<ScreenVertex> {
-    let mut out = SCREEN_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
-    out.clear();
-    out.par_extend(pool.par_iter().map(|v| ScreenVertex::new(vp, vol, v)));
-    out
-}
-
 fn put_screen(v: Vec<ScreenVertex>) {
     SCREEN_SCRATCH.with(|s| *s.borrow_mut() = v);
 }
@@ -150,20 +142,29 @@ pub(crate) fn setup_triangles(
 }
 
 /// [`setup_triangles`] for a list of triangles (their corners in `pool`, and their instance)
-/// drawn in the list's order, as painter's order needs.
+/// drawn in the list's order, as painter's order needs; `screen` holds the screen vertices
+/// of the vertices the vertex stage made (the first ones of `pool`).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn setup_listed(
     list: &[([u32; 3], u32)],
     pool: &mut Vec<ClipVertex>,
+    mut screen: Vec<ScreenVertex>,
     vp: &Viewport,
     vol: &ClipVolume,
     perspective: bool,
     cull_back: bool,
     stats: &mut RenderStats,
 ) -> Result<Triangles> {
+    // The vertices the painter's order added (corners where it split triangles) get their
+    // screen vertices here; the others came with theirs from the vertex stage.
+    let done = screen.len();
+    screen.par_extend(
+        pool[done..]
+            .par_iter()
+            .map(|v| ScreenVertex::new(vp, vol, v)),
+    );
     let free = chunk_buffers();
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
-    let screen = screen_vertices(pool, vp, vol);
     let chunks: Vec<ChunkOut> = list
         .par_chunks(SETUP_CHUNK)
         .map(|chunk| {
