@@ -37,6 +37,8 @@ pub trait Lane:
     fn none(m: Self::Mask) -> bool;
     /// `f` applied lane by lane (for what has no lane form).
     fn map(self, f: impl Fn(f32) -> f32) -> Self;
+    /// `f` applied lane by lane, K results a lane (table lookups with several outputs).
+    fn map_n<const K: usize>(self, f: impl Fn(f32) -> [f32; K]) -> [Self; K];
     /// [`fast_powf`] for the lanes where x > 0 (others are left unspecified).
     fn powf_positive(self, p: f32) -> Self;
     fn floor(self) -> Self;
@@ -103,6 +105,10 @@ impl Lane for f32 {
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f32) -> f32) -> Self {
+        f(self)
+    }
+    #[inline(always)]
+    fn map_n<const K: usize>(self, f: impl Fn(f32) -> [f32; K]) -> [Self; K] {
         f(self)
     }
     #[inline(always)]
@@ -204,6 +210,16 @@ impl Lane for f32x8 {
     #[inline(always)]
     fn map(self, f: impl Fn(f32) -> f32) -> Self {
         f32x8::from(self.to_array().map(f))
+    }
+    #[inline(always)]
+    fn map_n<const K: usize>(self, f: impl Fn(f32) -> [f32; K]) -> [Self; K] {
+        let mut out = [[0f32; LANES]; K];
+        for (l, x) in self.to_array().into_iter().enumerate() {
+            for (o, y) in out.iter_mut().zip(f(x)) {
+                o[l] = y;
+            }
+        }
+        out.map(f32x8::from)
     }
     #[inline(always)]
     fn powf_positive(self, p: f32) -> Self {

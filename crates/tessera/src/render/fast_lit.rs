@@ -1,12 +1,14 @@
-//! The lit run shader: Lambert, Phong or Blinn-Phong (§10.2) with per-pixel normals, shading
-//! eight samples of a run side by side, or eight samples of several triangles' short runs
-//! (a dense mesh's runs are mostly one to three samples long), each lane with its own
-//! triangle's constants. The lighting is the general path's own code
+//! The lit run shader: Lambert, Phong or Blinn-Phong (§10.2), or glTF's metallic-roughness
+//! BRDF with constant metalness and roughness ([`crate::shading::pbr`]), with per-pixel
+//! normals, shading eight samples of a run side by side, or eight samples of several
+//! triangles' short runs (a dense mesh's runs are mostly one to three samples long), each lane
+//! with its own triangle's constants. The lighting is the general path's own code
 //! instantiated for eight lanes ([`crate::shading::lanes`]: [`facing_normal`],
-//! [`light_terms_lanes`]); the fragment weights repeat [`super::Fragment`]'s arithmetic lane by
-//! lane, so the two paths agree bit for bit. What does not vectorise is done lane by lane: the
-//! barycentrics (integer edge functions through f64), shadow-map lookups of point lights and
-//! Poisson kernels, point and spot lights, non-integer exponents.
+//! [`light_terms_lanes`]; [`direct_lanes`], [`indirect_lanes`]); the fragment weights repeat
+//! [`super::Fragment`]'s arithmetic lane by lane, so the two paths agree bit for bit. What
+//! does not vectorise is done lane by lane: the barycentrics (integer edge functions through
+//! f64), shadow-map lookups of point lights and Poisson kernels, point and spot lights,
+//! non-integer exponents, the BRDF's split-sum tables.
 
 use super::fragment::geometric_normal;
 use super::{NormalMode, ShadeCtx};
@@ -15,6 +17,8 @@ use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
 use crate::scene::{DrawList, Instance, Material, ShadingModel};
 use crate::shading::lanes::{combine_lanes, facing_normal, light_terms_lanes, LightLanes, LIVE};
+use crate::shading::pbr::{direct_lanes, indirect_lanes, PbrLanes};
+use std::f32::consts::PI;
 
 /// Eight 3-vectors, one per lane.
 type V3 = crate::shading::lanes::V3<f32x8>;
@@ -40,32 +44,51 @@ fn interp1(w: &[f32x8; 3], a: &[f32x8; 3]) -> f32x8 {
 }
 
 /// The run shader for lit surfaces: Lambert, Phong or Blinn-Phong with per-pixel (Phong),
-/// Gouraud or flat normals, colour from a constant or one flat texture through UV set 0, any
-/// lights and shadow maps, no other maps, no vertex colours, no environment.
+/// Gouraud or flat normals, or the glTF BRDF with constant metalness and roughness; colour
+/// from a constant or one flat texture through UV set 0, any lights and shadow maps, no other
+/// maps, no vertex colours, no environment.
 pub(crate) struct FastLit<'a> {
     tex: Option<PointSampler<'a>>,
     /// The material as the frame resolved it.
     mat: &'a Material,
     model: ShadingModel,
     normals: NormalMode,
+    /// Gouraud shading: the vertices lit, their light terms interpolated (not under the glTF
+    /// BRDF, which shades every sample).
+    gouraud: bool,
+    /// Under the glTF BRDF ([`ShadingModel::Pbr`]), the material's metalness and roughness.
+    pbr: Option<(f32, f32)>,
 }
 
 impl<'a> FastLit<'a> {
     pub(crate) fn for_instance(inst: &'a Instance, m: &'a Material, dl: &DrawList) -> Option<Self> {
         let model = m.model;
-        let lit = matches!(
-            model,
-            ShadingModel::Lambert | ShadingModel::Phong | ShadingModel::BlinnPhong
-        );
+        let pbr = model == ShadingModel::Pbr;
+        let lit = pbr
+            || matches!(
+                model,
+                ShadingModel::Lambert | ShadingModel::Phong | ShadingModel::BlinnPhong
+            );
         let normals = m.normals.unwrap_or_default();
+        // The glTF BRDF interpolates the vertex normals under Gouraud shading too.
+        let interpolates = match normals {
+            NormalMode::Phong => true,
+            NormalMode::Gouraud => pbr,
+            NormalMode::Flat => false,
+        };
+        // Constant metalness and roughness (a texture of them takes the general path).
+        let constant_mr = match &m.metallic_roughness {
+            None => true,
+            Some(mr) => pbr && mr.texture.is_none(),
+        };
         let simple = lit
-            && (normals != NormalMode::Phong || inst.mesh.normals.is_some())
+            && (!interpolates || inst.mesh.normals.is_some())
             && inst.mesh.colors.is_none()
             && dl.environment.is_none()
             && m.base_color_procedural.is_none()
             && m.specular_map.is_none()
             && m.shininess_map.is_none()
-            && m.metallic_roughness.is_none()
+            && constant_mr
             && m.occlusion_map.is_none()
             && m.emission_map.is_none()
             && m.normal_map.is_none()
@@ -85,11 +108,22 @@ impl<'a> FastLit<'a> {
                 Some(PointSampler::new(tb.sampler, tb.flat()?))
             }
         };
+        // As `shading::shade` takes them: a Phong material under the BRDF is a metal or not,
+        // with the roughness of its exponent.
+        let pbr = pbr.then(|| match &m.metallic_roughness {
+            Some(mr) => (mr.metallic, mr.roughness),
+            None => (
+                f32::from(u8::from(m.metal)),
+                crate::shading::pbr::exponent_to_roughness(m.shininess),
+            ),
+        });
         Some(FastLit {
             tex,
             mat: m,
             model,
             normals,
+            gouraud: normals == NormalMode::Gouraud && pbr.is_none(),
+            pbr,
         })
     }
 
@@ -107,7 +141,7 @@ impl<'a> FastLit<'a> {
     ) {
         debug_assert_eq!(out.len(), (sx1 - sx0).max(0) as usize);
         // Constant over the triangle, the same in every lane.
-        let c = TriConsts::of(ctx, tri, self.normals == NormalMode::Gouraud);
+        let c = TriConsts::of(ctx, tri, self.gouraud);
         let mut lanes = LaneTris::splat(&c);
         let e0 = tri.edges_at(sx0, sy);
         let (edx, _) = tri.edge_steps();
@@ -170,7 +204,7 @@ impl<'a> FastLit<'a> {
         out: &mut [Color],
         texels: &mut u64,
     ) {
-        let gouraud = self.normals == NormalMode::Gouraud;
+        let gouraud = self.gouraud;
         for (batch, out) in samples.chunks(LANES).zip(out.chunks_mut(LANES)) {
             let Some(&(first, _)) = batch.first() else {
                 continue;
@@ -252,7 +286,7 @@ impl<'a> FastLit<'a> {
         } else {
             eye.sub(p).normalize_or(back).0
         };
-        let (diffuse, specular) = if self.normals == NormalMode::Gouraud {
+        let (diffuse, specular) = if self.gouraud {
             // The light terms lit at the vertices, interpolated; shadowed by the mean
             // visibility of the shadowed lights (`shading::shade`'s Gouraud case).
             let (mut diffuse, mut specular) = (interp3(&w, &t.vd), interp3(&w, &t.vs));
@@ -275,6 +309,18 @@ impl<'a> FastLit<'a> {
             let flat = self.normals == NormalMode::Flat;
             let (n0, flip) = facing_normal(t.g, interp3(&w, &t.nrm), e, flat);
             let nv = V3::select(flip, n0.neg(), n0);
+            if let Some((metallic, roughness)) = self.pbr {
+                // `shading::shade`'s glTF BRDF: the lights, then the ambient light as a
+                // uniform environment (no occlusion map here).
+                let s = PbrLanes::new(c_r, metallic, roughness);
+                let direct = direct_lanes(&s, nv, e, p, &ctx.dl.lights, LIVE[n], |k, l| {
+                    let m = ctx.shadows.get(k)?;
+                    Some(m.visibility_lanes(&[p.x, p.y, p.z], &g, &[l.x, l.y, l.z]))
+                });
+                let a = ctx.s.ambient;
+                let indirect = indirect_lanes(&s, nv.dot(e), V3::splat(a * PI), V3::splat(a));
+                return store(direct + indirect + emission, out);
+            }
             light_terms_lanes(
                 self.model,
                 nv,
@@ -291,11 +337,16 @@ impl<'a> FastLit<'a> {
                 },
             )
         };
-        let c = combine_lanes(c_r, c_p, diffuse, specular) + emission;
-        let (cx, cy, cz) = (c.x.as_array(), c.y.as_array(), c.z.as_array());
-        for (l, o) in out.iter_mut().enumerate() {
-            *o = Color::new(cx[l], cy[l], cz[l]);
-        }
+        store(combine_lanes(c_r, c_p, diffuse, specular) + emission, out);
+    }
+}
+
+/// The first `out.len()` lanes of `c` into `out`.
+#[inline(always)]
+fn store(c: V3, out: &mut [Color]) {
+    let (cx, cy, cz) = (c.x.as_array(), c.y.as_array(), c.z.as_array());
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = Color::new(cx[l], cy[l], cz[l]);
     }
 }
 

@@ -536,3 +536,5 @@ fn render_inner(
 mod tests;
 #[cfg(test)]
 mod tests_limits;
+#[cfg(test)]
+mod tests_run_shaders;

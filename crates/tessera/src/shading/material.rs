@@ -7,7 +7,7 @@ use super::lanes::{facing_normal, V3};
 use super::maps::{
     apply_bump, apply_normal_map, eval_param, procedural_point, sample_binding, scalar,
 };
-use super::pbr::{self, PbrSurface};
+use super::pbr::{self, PbrLanes, PbrSurface};
 use super::{
     combine, gooch, light_terms_shadowed, reflect, EnvironmentQuery, LightTerms, Lighting,
     NormalMode, ShadingModel, ShadowQuery, SurfacePoint,
@@ -210,16 +210,20 @@ fn shade_pbr<S: ShadowQuery, R: EnvironmentQuery>(
 ) -> Color {
     let (p, g, e) = (sp.p, sp.geometric_normal, sp.e);
     let shadows = lighting.shadows;
-    let lights = lighting.lights.iter().enumerate().map(|(k, light)| {
-        let (l, c) = light.at(p);
-        // (Lights below the surface add nothing: no shadow lookup for them.)
-        if c != Color::ZERO && n.dot(l) > 0.0 && shadows.casts_shadows(k) {
-            (l, c * shadows.visibility(k, p, g, l))
-        } else {
-            (l, c)
-        }
-    });
-    let direct = pbr::direct(surface, n, e, lights);
+    let direct = pbr::direct_lanes(
+        &PbrLanes::of(surface),
+        V3::splat(n),
+        V3::splat(e),
+        V3::splat(p),
+        lighting.lights,
+        true,
+        |k, l| {
+            shadows
+                .casts_shadows(k)
+                .then(|| shadows.visibility(k, p, g, l.vec3()))
+        },
+    )
+    .vec3();
     let mut irradiance = lighting.ambient * std::f32::consts::PI;
     let mut prefiltered = lighting.ambient;
     if let Some(env) = lighting.environment {
