@@ -27,7 +27,7 @@ mod split_sum;
 #[cfg(test)]
 mod tests;
 
-pub use split_sum::{split_sum, SplitSum};
+pub use split_sum::{split_sum, SplitSum, SplitSumLanes};
 
 use super::lanes::{Lane, LightLanes, V3};
 use crate::math::{pow_by_squaring, Color, Vec3};
@@ -272,7 +272,7 @@ pub fn indirect(s: &PbrSurface, n_v: f32, irradiance: Color, prefiltered: Color)
 
 /// [`indirect`] in lanes (the tables read lane by lane).
 #[inline(always)]
-pub fn indirect_lanes<L: Lane>(
+pub fn indirect_lanes<L: SplitSumLanes>(
     s: &PbrLanes<L>,
     n_v: L,
     irradiance: V3<L>,
@@ -280,7 +280,7 @@ pub fn indirect_lanes<L: Lane>(
 ) -> V3<L> {
     let t = split_sum();
     let rough = t.cell(s.roughness);
-    let [a, b, w] = n_v.map_n(|x| t.at(x, rough));
+    let [a, b, w] = L::split_sum_at(t, n_v, rough);
     let fd = L::splat(DIELECTRIC_F0) + L::splat(1.0 - DIELECTRIC_F0) * w;
     let diffuse =
         (s.diffuse_color().scale(L::splat(1.0) - fd) * irradiance).scale(L::splat(1.0 / PI));

@@ -4,8 +4,10 @@
 
 use super::{visibility, MIN_ALPHA};
 use crate::math::Vec3;
+use crate::texture::lanes::gather_u32_upto;
 use std::f32::consts::PI;
 use std::sync::OnceLock;
+use wide::{f32x8, i32x8};
 
 /// The split-sum tables, over n·v ∈ [0, 1] (and roughness ∈ [0, 1]), sampled at cell
 /// centres and read bilinearly.
@@ -132,6 +134,56 @@ impl SplitSum {
             at(&self.b),
             self.w[i0] * (1.0 - fi) + self.w[i1] * fi,
         ]
+    }
+}
+
+/// [`SplitSum::at`] over lanes ([`crate::lanes`]): the same cells and the same arithmetic for
+/// each lane, the table entries read lane by lane.
+pub trait SplitSumLanes: crate::lanes::Lane {
+    fn split_sum_at(t: &SplitSum, n_v: Self, rough: (usize, usize, f32)) -> [Self; 3];
+}
+
+impl SplitSumLanes for f32 {
+    #[inline(always)]
+    fn split_sum_at(t: &SplitSum, n_v: f32, rough: (usize, usize, f32)) -> [f32; 3] {
+        t.at(n_v, rough)
+    }
+}
+
+impl SplitSumLanes for f32x8 {
+    #[inline(always)]
+    fn split_sum_at(t: &SplitSum, n_v: f32x8, rough: (usize, usize, f32)) -> [f32x8; 3] {
+        use crate::lanes::Lane;
+        if n_v.is_nan().any() {
+            return n_v.map_n(|x| t.at(x, rough));
+        }
+        // `SplitSum::cell` in lanes: for numbers, max-then-min is `clamp`, and ⌊t⌋ is exactly
+        // the integer cell that `as usize` makes of it.
+        let n = t.n as f32;
+        let x = n_v.abs().max(f32x8::ZERO).min(f32x8::ONE);
+        let u = (x * f32x8::splat(n) - f32x8::splat(0.5))
+            .max(f32x8::ZERO)
+            .min(f32x8::splat(n - 1.0));
+        let floor = u.floor();
+        let fi = u - floor;
+        let i0 = floor.fast_trunc_int();
+        let i1 = (i0 + i32x8::ONE).min(i32x8::splat(t.n as i32 - 1));
+        let (j0, j1, fj) = rough;
+        // Entries of `table` at row `row`, columns `i` (scalar loads of indices clamped into
+        // the table: the cells are within it already).
+        let read = |table: &[f32], row: usize, i: i32x8| {
+            let table: &[u32] = bytemuck::cast_slice(table);
+            let idx = i32x8::splat((row * t.n) as i32) + i;
+            let last = table.len() as i32 - 1;
+            f32x8::from_bits(gather_u32_upto(table, idx, last, false).cast_unsigned())
+        };
+        let one_fi = f32x8::ONE - fi;
+        let at = |table: &[f32]| {
+            let row = |j: usize| read(table, j, i0) * one_fi + read(table, j, i1) * fi;
+            row(j0) * f32x8::splat(1.0 - fj) + row(j1) * f32x8::splat(fj)
+        };
+        let w = read(&t.w, 0, i0) * one_fi + read(&t.w, 0, i1) * fi;
+        [at(&t.a), at(&t.b), w]
     }
 }
 
