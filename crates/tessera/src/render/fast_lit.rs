@@ -141,7 +141,7 @@ impl<'a> FastLit<'a> {
     ) {
         debug_assert_eq!(out.len(), (sx1 - sx0).max(0) as usize);
         // Constant over the triangle, the same in every lane.
-        let c = TriConsts::of(ctx, tri, self.gouraud);
+        let c = TriConsts::of(ctx, tri, self.parts());
         let mut lanes = LaneTris::splat(&c);
         let e0 = tri.edges_at(sx0, sy);
         let (edx, _) = tri.edge_steps();
@@ -204,26 +204,65 @@ impl<'a> FastLit<'a> {
         out: &mut [Color],
         texels: &mut u64,
     ) {
-        let gouraud = self.gouraud;
+        let args = (ctx, samples, sy, out, texels);
+        match (self.tex.is_some(), self.gouraud) {
+            (true, true) => self.shade_samples_with::<true, true>(args),
+            (true, false) => self.shade_samples_with::<true, false>(args),
+            (false, true) => self.shade_samples_with::<false, true>(args),
+            (false, false) => self.shade_samples_with::<false, false>(args),
+        }
+    }
+
+    /// [`FastLit::shade_samples`] for a texture or none (`TEX`) and Gouraud shading or not.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn shade_samples_with<const TEX: bool, const GOURAUD: bool>(
+        &self,
+        (ctx, samples, sy, out, texels): (
+            &ShadeCtx,
+            &[(&SetupTri, i32)],
+            i32,
+            &mut [Color],
+            &mut u64,
+        ),
+    ) {
+        let parts = Parts {
+            textured: TEX,
+            gouraud: GOURAUD,
+        };
+        let Some(&(first, _)) = samples.first() else {
+            return;
+        };
+        // Every lane of every batch is written below (what `parts` leaves out keeps the
+        // first triangle's finite values, unread).
+        let mut c = TriConsts::of(ctx, first, parts);
+        let mut lanes = LaneTris::splat(&c);
         for (batch, out) in samples.chunks(LANES).zip(out.chunks_mut(LANES)) {
             let Some(&(first, _)) = batch.first() else {
                 continue;
             };
-            let mut c = TriConsts::of(ctx, first, gouraud);
-            let mut lanes = LaneTris::splat(&c);
+            c = TriConsts::of(ctx, first, parts);
             let mut prev: *const SetupTri = first;
             // Spare lanes repeat the last sample (finite values; their results are dropped).
             let n = batch.len();
             for l in 0..LANES {
                 let (tri, sx) = batch[l.min(n - 1)];
                 if !std::ptr::eq(prev, tri) {
-                    c = TriConsts::of(ctx, tri, gouraud);
+                    c = TriConsts::of(ctx, tri, parts);
                     prev = tri;
                 }
                 let lam = tri.barycentrics(&tri.edges_at(sx, sy));
-                lanes.put(l, &c, lam, gouraud);
+                lanes.put(l, &c, lam, parts);
             }
             self.shade_lanes(ctx, &lanes, n, out, texels);
+        }
+    }
+
+    /// What the lane code reads of a triangle.
+    fn parts(&self) -> Parts {
+        Parts {
+            textured: self.tex.is_some(),
+            gouraud: self.gouraud,
         }
     }
 
@@ -370,15 +409,31 @@ struct TriConsts {
     vs: [Vec3; 3],
 }
 
+/// Which of a triangle's constants the lane code reads besides its plane, positions, normals
+/// and 1/w: the texture coordinates and their screen derivatives' parts, the vertices' light.
+#[derive(Clone, Copy)]
+struct Parts {
+    textured: bool,
+    gouraud: bool,
+}
+
 impl TriConsts {
+    /// The constants of `tri` (those `parts` leaves out are zero).
     #[inline]
-    fn of(ctx: &ShadeCtx, tri: &SetupTri, gouraud: bool) -> TriConsts {
+    fn of(ctx: &ShadeCtx, tri: &SetupTri, parts: Parts) -> TriConsts {
         let v = tri.v.map(|i| &ctx.pool[i as usize]);
         let iw = tri.inv_w;
-        let (dlx, dly) = tri.barycentric_steps();
+        let (dlx, dly) = match parts.textured {
+            true => tri.barycentric_steps(),
+            false => ([0.0; 3], [0.0; 3]),
+        };
         let corners = |at: usize| [v[0].get3(at), v[1].get3(at), v[2].get3(at)];
-        let uv = |c: usize| [v[0].var[c], v[1].var[c], v[2].var[c]];
+        let uv = |c: usize| match parts.textured {
+            true => [v[0].var[c], v[1].var[c], v[2].var[c]],
+            false => [0.0; 3],
+        };
         let none = [Vec3::ZERO; 3];
+        let gouraud = parts.gouraud;
         TriConsts {
             g: geometric_normal(v),
             iw,
@@ -442,7 +497,7 @@ impl LaneTris {
     /// Lane `l` takes triangle constants `c` and barycentrics `lam`.
     #[inline]
     #[allow(clippy::needless_range_loop)] // k indexes a dozen arrays at once
-    fn put(&mut self, l: usize, c: &TriConsts, lam: [f32; 3], gouraud: bool) {
+    fn put(&mut self, l: usize, c: &TriConsts, lam: [f32; 3], parts: Parts) {
         let put3 = |dst: &mut V3, v: Vec3| {
             dst.x.as_mut_array()[l] = v.x;
             dst.y.as_mut_array()[l] = v.y;
@@ -451,19 +506,23 @@ impl LaneTris {
         for k in 0..3 {
             self.lam[k].as_mut_array()[l] = lam[k];
             self.iw[k].as_mut_array()[l] = c.iw[k];
-            self.dlx_iw[k].as_mut_array()[l] = c.dlx_iw[k];
-            self.dly_iw[k].as_mut_array()[l] = c.dly_iw[k];
-            self.uc[k].as_mut_array()[l] = c.uc[k];
-            self.vc[k].as_mut_array()[l] = c.vc[k];
+            if parts.textured {
+                self.dlx_iw[k].as_mut_array()[l] = c.dlx_iw[k];
+                self.dly_iw[k].as_mut_array()[l] = c.dly_iw[k];
+                self.uc[k].as_mut_array()[l] = c.uc[k];
+                self.vc[k].as_mut_array()[l] = c.vc[k];
+            }
             put3(&mut self.pos[k], c.pos[k]);
             put3(&mut self.nrm[k], c.nrm[k]);
-            if gouraud {
+            if parts.gouraud {
                 put3(&mut self.vd[k], c.vd[k]);
                 put3(&mut self.vs[k], c.vs[k]);
             }
         }
         put3(&mut self.g, c.g);
-        self.dqx.as_mut_array()[l] = c.dqx;
-        self.dqy.as_mut_array()[l] = c.dqy;
+        if parts.textured {
+            self.dqx.as_mut_array()[l] = c.dqx;
+            self.dqy.as_mut_array()[l] = c.dqy;
+        }
     }
 }
