@@ -279,8 +279,7 @@ pub fn indirect_lanes<L: SplitSumLanes>(
     prefiltered: V3<L>,
 ) -> V3<L> {
     let t = split_sum();
-    let rough = t.cell(s.roughness);
-    let [a, b, w] = L::split_sum_at(t, n_v, rough);
+    let [a, b, w] = L::split_sum_at(t, n_v, s.roughness);
     let fd = L::splat(DIELECTRIC_F0) + L::splat(1.0 - DIELECTRIC_F0) * w;
     let diffuse =
         (s.diffuse_color().scale(L::splat(1.0) - fd) * irradiance).scale(L::splat(1.0 / PI));

@@ -99,7 +99,7 @@ impl SplitSum {
 
     /// Position x ∈ [0, 1] on a table of cell centres: the two cells and the weight of the second.
     #[inline]
-    pub(super) fn cell(&self, x: f32) -> (usize, usize, f32) {
+    fn cell(&self, x: f32) -> (usize, usize, f32) {
         let t = (x.clamp(0.0, 1.0) * self.n as f32 - 0.5).clamp(0.0, (self.n - 1) as f32);
         let i = t.floor() as usize;
         (i, (i + 1).min(self.n - 1), t - i as f32)
@@ -121,7 +121,7 @@ impl SplitSum {
     /// A, B and the diffuse lobe's Fresnel weight at n·v, for the roughness whose cells are
     /// `rough` ([`SplitSum::cell`] of it: the same for a whole material).
     #[inline]
-    pub(super) fn at(&self, n_v: f32, rough: (usize, usize, f32)) -> [f32; 3] {
+    fn at(&self, n_v: f32, rough: (usize, usize, f32)) -> [f32; 3] {
         let (i0, i1, fi) = self.cell(n_v.abs());
         let (j0, j1, fj) = rough;
         let n = self.n;
@@ -137,23 +137,25 @@ impl SplitSum {
     }
 }
 
-/// [`SplitSum::at`] over lanes ([`crate::lanes`]): the same cells and the same arithmetic for
-/// each lane, the table entries read lane by lane.
+/// A, B ([`SplitSum::specular`]) and the diffuse Fresnel weight ([`SplitSum::diffuse_fresnel`])
+/// over lanes ([`crate::lanes`]), at one roughness: the same cells and the same arithmetic
+/// for each lane, the table entries read lane by lane.
 pub trait SplitSumLanes: crate::lanes::Lane {
-    fn split_sum_at(t: &SplitSum, n_v: Self, rough: (usize, usize, f32)) -> [Self; 3];
+    fn split_sum_at(t: &SplitSum, n_v: Self, roughness: f32) -> [Self; 3];
 }
 
 impl SplitSumLanes for f32 {
     #[inline(always)]
-    fn split_sum_at(t: &SplitSum, n_v: f32, rough: (usize, usize, f32)) -> [f32; 3] {
-        t.at(n_v, rough)
+    fn split_sum_at(t: &SplitSum, n_v: f32, roughness: f32) -> [f32; 3] {
+        t.at(n_v, t.cell(roughness))
     }
 }
 
 impl SplitSumLanes for f32x8 {
     #[inline(always)]
-    fn split_sum_at(t: &SplitSum, n_v: f32x8, rough: (usize, usize, f32)) -> [f32x8; 3] {
+    fn split_sum_at(t: &SplitSum, n_v: f32x8, roughness: f32) -> [f32x8; 3] {
         use crate::lanes::Lane;
+        let rough = t.cell(roughness);
         if n_v.is_nan().any() {
             return n_v.map_n(|x| t.at(x, rough));
         }
