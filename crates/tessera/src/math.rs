@@ -55,6 +55,37 @@ pub fn linear_to_srgb8(c: f32) -> u8 {
     code + u8::from(t.bounds[code as usize] <= c)
 }
 
+/// [`linear_to_srgb8`] of each value of `src` into `dst` (as many as the shorter holds): eight
+/// values at a time, the clamp, the bin and the boundary test in f32x8 lanes and the two table
+/// reads by scalar loads (the same operations on each value, so the same codes).
+pub fn linear_to_srgb8_slice(src: &[f32], dst: &mut [u8]) {
+    use wide::{f32x8, i32x8};
+    let t = srgb8_tables();
+    let n = src.len().min(dst.len());
+    let (src, dst) = (&src[..n], &mut dst[..n]);
+    let mut d8 = dst.chunks_exact_mut(8);
+    let mut s8 = src.chunks_exact(8);
+    let (zero, one, bins) = (f32x8::ZERO, f32x8::ONE, f32x8::splat(4096.0));
+    for (d, s) in (&mut d8).zip(&mut s8) {
+        let v = f32x8::from(s);
+        // NaN and values ≤ 0 to 0, values ≥ 1 to 1, as the scalar `if`.
+        let c = v.simd_gt(zero).select(v.min(one), zero);
+        let bin = (c * bins)
+            .fast_trunc_int()
+            .min(i32x8::splat(4096))
+            .to_array();
+        let code: [u8; 8] = std::array::from_fn(|l| t.start[(bin[l] as u32 as usize).min(4096)]);
+        let bound = f32x8::from(code.map(|k| t.bounds[usize::from(k)]));
+        // The next code where the value reached its boundary: a true lane is −1 as an i32.
+        let up: i32x8 = bytemuck::cast(bound.simd_le(c));
+        let out = (i32x8::from(code.map(i32::from)) - up).to_array();
+        d.copy_from_slice(&out.map(|x| x as u8));
+    }
+    for (o, &v) in d8.into_remainder().iter_mut().zip(s8.remainder()) {
+        *o = linear_to_srgb8(v);
+    }
+}
+
 /// The tables of [`linear_to_srgb8`].
 struct Srgb8Tables {
     /// `bounds[k]`: the linear value where code k + 1 begins, the encoded value reaching

@@ -2,7 +2,7 @@
 //! linear), chosen by extension. Files are written to a temporary file in the same folder and
 //! renamed into place, so an existing file is never left half-overwritten.
 
-use crate::math::{linear_to_srgb8, to_u8, Color};
+use crate::math::{to_u8, Color};
 use crate::mode::modes;
 
 use crate::{Error, Result};
@@ -87,13 +87,8 @@ pub fn to_rgb8(frame: &Frame, cs: ColorSpace) -> Vec<u8> {
 pub fn encode_rgb8(src: &[crate::math::Color], dst: &mut [u8], cs: ColorSpace) {
     match cs {
         ColorSpace::Srgb => {
-            for (d, c) in dst.chunks_exact_mut(3).zip(src) {
-                d.copy_from_slice(&[
-                    linear_to_srgb8(c.x),
-                    linear_to_srgb8(c.y),
-                    linear_to_srgb8(c.z),
-                ]);
-            }
+            let flat: &[f32] = bytemuck::cast_slice(src);
+            crate::math::linear_to_srgb8_slice(flat, dst);
         }
         ColorSpace::Linear => {
             // Eight values at a time in f32x8 lanes, straight from the colours' memory, as
@@ -448,13 +443,14 @@ pub fn write_rgba8_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::Vec3;
+    use crate::math::{linear_to_srgb8, srgb_to_linear, Vec3};
 
     #[test]
     fn encoding_a_slice_is_the_per_value_conversion() {
         // The lane path (eight pixels at a time) and the tail against to_u8 and
         // linear_to_srgb8 value by value, on values that test every branch: NaN, ±∞, ±0,
-        // out of range, rounding boundaries; 8k + 5 pixels so the tail is exercised too.
+        // out of range, rounding boundaries, every sRGB code's boundary; 8k + 3 pixels (8j + 1
+        // values) so the tails are exercised too.
         let special = [
             f32::NAN,
             f32::INFINITY,
@@ -471,10 +467,15 @@ mod tests {
         ];
         let mut vals: Vec<f32> = special.to_vec();
         vals.extend((0..3000).map(|i| (i as f32 * 0.618_034).fract() * 1.2 - 0.1));
+        // Each sRGB code's lower boundary and its two neighbouring floats.
+        for k in 0..255 {
+            let b = srgb_to_linear((k as f32 + 0.5) / 255.0);
+            vals.extend([b.next_down(), b, b.next_up()]);
+        }
         let px: Vec<Vec3> = vals
             .chunks_exact(3)
             .map(|c| Vec3::new(c[0], c[1], c[2]))
-            .take(8 * 120 + 5)
+            .take(8 * 157 + 3)
             .collect();
         for cs in [ColorSpace::Linear, ColorSpace::Srgb] {
             let mut out = vec![7u8; px.len() * 3];
