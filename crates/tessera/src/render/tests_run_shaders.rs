@@ -4,13 +4,11 @@
 use super::*;
 use crate::scene::ShadingModel;
 
-/// A lit scene that takes the run shaders: Phong, Blinn-Phong (metal) and Lambert, textured
-/// and not, under a shadow-casting sun, a point light with a range and a spot light, with a
-/// non-integer exponent and an emissive surface, at 2×2 samples per pixel (rendered with each
-/// normal mode); one sphere is dense enough that most of its runs are a sample or two long,
-/// shaded several triangles to a vector.
-const RUN_SHADER_SCENE: &str = r#"
-[render]
+/// The render settings, camera and lights both lit scenes share: a shadow-casting sun, a point
+/// light with a range and a spot light, at 2×2 samples per pixel.
+macro_rules! lit_scene_lights {
+    () => {
+        r#"[render]
 width = 160
 height = 96
 spp = 4
@@ -44,7 +42,18 @@ color = [0.9, 0.6, 0.3]
 intensity = 12.0
 inner_cone_deg = 15
 outer_cone_deg = 30
+"#
+    };
+}
 
+/// A lit scene that takes the run shaders: Phong, Blinn-Phong (metal) and Lambert, textured
+/// and not, under a shadow-casting sun, a point light with a range and a spot light, with a
+/// non-integer exponent and an emissive surface, at 2×2 samples per pixel (rendered with each
+/// normal mode); one sphere is dense enough that most of its runs are a sample or two long,
+/// shaded several triangles to a vector.
+const RUN_SHADER_SCENE: &str = concat!(
+    lit_scene_lights!(),
+    r#"
 [[material]]
 name = "tiles"
 model = "phong"
@@ -94,48 +103,16 @@ shape = "quad"
 half = 6.0
 uv_scale = 0.25
 material = "ground"
-"#;
+"#
+);
 
 /// glTF's BRDF through the lit run shader: a textured dielectric, a copper metal with
 /// emission, a half-metallic rough surface, and a `pbr` material without metalness and
 /// roughness (a metal by its flag, its roughness from its exponent), under the same lights
 /// as [`RUN_SHADER_SCENE`], one of them shadowed.
-const PBR_RUN_SHADER_SCENE: &str = r#"
-[render]
-width = 160
-height = 96
-spp = 4
-background = [0.05, 0.05, 0.08]
-ambient = [0.15, 0.12, 0.1]
-color_space = "linear"
-
-[camera]
-eye = [0.5, 3.0, 6.0]
-target = [0, 1.0, 0]
-yfov_deg = 45
-
-[[light]]
-type = "directional"
-direction = [0.4, -1.0, -0.35]
-color = [0.85, 0.8, 0.75]
-shadow = { resolution = 256, bias = 0.1, pcf = 3, fit = "explicit", center = [0, 0.5, 0], half_extent = 8.5, distance = 15, near = 5, far = 25 }
-
-[[light]]
-type = "point"
-position = [-2.0, 2.5, 1.5]
-color = [0.4, 0.5, 0.9]
-intensity = 6.0
-range = 8.0
-
-[[light]]
-type = "spot"
-position = [2.0, 4.0, 2.0]
-direction = [-0.4, -1.0, -0.4]
-color = [0.9, 0.6, 0.3]
-intensity = 12.0
-inner_cone_deg = 15
-outer_cone_deg = 30
-
+const PBR_RUN_SHADER_SCENE: &str = concat!(
+    lit_scene_lights!(),
+    r#"
 [[material]]
 name = "tiles"
 model = "pbr"
@@ -194,7 +171,8 @@ shape = "quad"
 half = 6.0
 uv_scale = 0.25
 material = "flagged"
-"#;
+"#
+);
 
 /// Renders `text` with each normal mode (and the shading model `model` for every material,
 /// if given) through the run shaders and through the general path, and compares the bits.
