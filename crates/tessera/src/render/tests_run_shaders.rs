@@ -46,6 +46,52 @@ outer_cone_deg = 30
     };
 }
 
+/// The objects both lit scenes draw: a textured bumpy sphere (material "tiles"), a small
+/// one, a dense one (most of its runs a sample or two long) and the ground quad, with the
+/// materials named for the last three.
+macro_rules! lit_scene_objects {
+    ($small:literal, $dense:literal, $ground:literal) => {
+        concat!(
+            r#"
+[[object]]
+shape = "bumpy_sphere"
+slices = 48
+stacks = 24
+repeat = [8.0, 4.0]
+translate = [0, 1.6, 0]
+material = "tiles"
+
+[[object]]
+shape = "bumpy_sphere"
+slices = 24
+stacks = 12
+scale = 0.5
+translate = [1.8, 0.5, 1.0]
+material = ""#,
+            $small,
+            r#""
+
+[[object]]
+shape = "bumpy_sphere"
+slices = 200
+stacks = 100
+scale = 0.45
+translate = [-1.9, 0.6, 1.2]
+material = ""#,
+            $dense,
+            r#""
+
+[[object]]
+shape = "quad"
+half = 6.0
+uv_scale = 0.25
+material = ""#,
+            $ground,
+            "\"\n"
+        )
+    };
+}
+
 /// A lit scene that takes the run shaders: Phong, Blinn-Phong (metal) and Lambert, textured
 /// and not, under a shadow-casting sun, a point light with a range and a spot light, with a
 /// non-integer exponent and an emissive surface, at 2×2 samples per pixel (rendered with each
@@ -73,37 +119,8 @@ texture = { builtin = "checker", size = 64, squares = 8, filter = "aniso", wrap 
 name = "plain"
 model = "lambert"
 base_color = [0.3, 0.7, 0.4, 1.0]
-
-[[object]]
-shape = "bumpy_sphere"
-slices = 48
-stacks = 24
-repeat = [8.0, 4.0]
-translate = [0, 1.6, 0]
-material = "tiles"
-
-[[object]]
-shape = "bumpy_sphere"
-slices = 24
-stacks = 12
-scale = 0.5
-translate = [1.8, 0.5, 1.0]
-material = "plain"
-
-[[object]]
-shape = "bumpy_sphere"
-slices = 200
-stacks = 100
-scale = 0.45
-translate = [-1.9, 0.6, 1.2]
-material = "tiles"
-
-[[object]]
-shape = "quad"
-half = 6.0
-uv_scale = 0.25
-material = "ground"
-"#
+"#,
+    lit_scene_objects!("plain", "tiles", "ground")
 );
 
 /// glTF's BRDF through the lit run shader: a textured dielectric, a copper metal with
@@ -141,37 +158,8 @@ model = "pbr"
 metal = true
 shininess = 16
 texture = { builtin = "checker", size = 64, squares = 8, filter = "aniso", wrap = "mirrored-repeat" }
-
-[[object]]
-shape = "bumpy_sphere"
-slices = 48
-stacks = 24
-repeat = [8.0, 4.0]
-translate = [0, 1.6, 0]
-material = "tiles"
-
-[[object]]
-shape = "bumpy_sphere"
-slices = 24
-stacks = 12
-scale = 0.5
-translate = [1.8, 0.5, 1.0]
-material = "copper"
-
-[[object]]
-shape = "bumpy_sphere"
-slices = 200
-stacks = 100
-scale = 0.45
-translate = [-1.9, 0.6, 1.2]
-material = "half"
-
-[[object]]
-shape = "quad"
-half = 6.0
-uv_scale = 0.25
-material = "flagged"
-"#
+"#,
+    lit_scene_objects!("copper", "half", "flagged")
 );
 
 /// Renders `text` with each normal mode (and the shading model `model` for every material,
