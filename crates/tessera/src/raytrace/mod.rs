@@ -26,7 +26,7 @@ pub(crate) mod scene;
 mod trace;
 
 use crate::math::{Color, Vec3};
-use crate::render::rows::{FramePixels, TileRows};
+use crate::render::rows::{FramePixels, FrameRows, TileRows};
 use crate::render::view::View;
 use crate::render::{RenderSettings, RenderStats, TILE};
 use crate::scene::{DrawList, PlacedCamera};
@@ -84,8 +84,9 @@ pub(crate) fn render_frame(
     };
     let total = s.width as usize * s.height as usize * (n * n) as usize;
     let done = AtomicUsize::new(0);
-    let tile_rows = TileRows::of_frame(pixels, s.width as usize, s.height as usize, tiles);
-    let texels: u64 = tile_rows
+    let mut frame_rows = FrameRows::of_frame(pixels, s.width as usize, s.height as usize);
+    let texels: u64 = frame_rows
+        .tiles(tiles)
         .into_par_iter()
         .enumerate()
         .map(|(ti, mut rows)| {

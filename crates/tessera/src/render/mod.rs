@@ -45,7 +45,7 @@ pub use settings::{
     MAX_SAMPLES, MAX_SIDE, TILE,
 };
 
-use rows::{FramePixels, TileRows};
+use rows::{FramePixels, FrameRows};
 pub(crate) use setup::{
     bin_triangles, extend_with_screen, pad_unused, put_scratch, setup_listed, setup_triangles,
     take_scratch, take_screen, tile_rect, SHADOW_SCRATCH, VERTEX_SCRATCH,
@@ -507,8 +507,9 @@ fn render_inner(
     let total: usize = work.iter().sum();
     let done = AtomicUsize::new(0);
     // Each tile gets its own rows of the frame (disjoint slices) to write its pixels into.
-    let tile_rows = TileRows::of_frame(pixels, s.width as usize, s.height as usize, bins.len());
-    let (shaded, texels) = tile_rows
+    let mut frame_rows = FrameRows::of_frame(pixels, s.width as usize, s.height as usize);
+    let (shaded, texels) = frame_rows
+        .tiles(bins.len())
         .into_par_iter()
         .enumerate()
         .map(|(ti, mut rows)| {

@@ -5,7 +5,6 @@ use super::display::Display;
 use super::TILE;
 use crate::math::Color;
 use crate::output::ColorSpace;
-use rayon::prelude::*;
 
 /// The memory a frame's pixels go to (resized to the image).
 pub(crate) enum FramePixels<'a> {
@@ -14,21 +13,29 @@ pub(crate) enum FramePixels<'a> {
     Rgb8(&'a mut Vec<u8>, ColorSpace, Display),
 }
 
-/// One tile's rows of the frame (disjoint from every other tile's).
-pub(crate) enum TileRows<'a> {
-    Float(Vec<&'a mut [Color]>),
-    Rgb8(Vec<&'a mut [u8]>, ColorSpace, Display),
+/// The frame's pixels cut into rows of tiles: every tile's row pieces in one list, tile after
+/// tile (so that handing them to the tiles makes no allocation per tile).
+pub(crate) enum FrameRows<'a> {
+    Float(Vec<&'a mut [Color]>, Tiling),
+    Rgb8(Vec<&'a mut [u8]>, Tiling, ColorSpace, Display),
 }
 
-impl<'a> TileRows<'a> {
-    /// The frame's pixels (resized to `width`×`height`) cut into the rows of each of its
-    /// `tiles` tiles.
-    pub(crate) fn of_frame(
-        pixels: FramePixels<'a>,
-        width: usize,
-        height: usize,
-        tiles: usize,
-    ) -> Vec<TileRows<'a>> {
+/// How a frame is cut into tiles: its height and number of tiles across.
+#[derive(Clone, Copy)]
+pub(crate) struct Tiling {
+    height: usize,
+    tiles_x: usize,
+}
+
+/// One tile's rows of the frame (disjoint from every other tile's).
+pub(crate) enum TileRows<'b, 'a> {
+    Float(&'b mut [&'a mut [Color]]),
+    Rgb8(&'b mut [&'a mut [u8]], ColorSpace, Display),
+}
+
+impl<'a> FrameRows<'a> {
+    /// The frame's pixels (resized to `width`×`height`) cut into its tiles' rows.
+    pub(crate) fn of_frame(pixels: FramePixels<'a>, width: usize, height: usize) -> FrameRows<'a> {
         fn sized<T: Copy + Default>(v: &mut Vec<T>, len: usize) -> &mut Vec<T> {
             if v.len() != len {
                 v.clear();
@@ -37,20 +44,55 @@ impl<'a> TileRows<'a> {
             v
         }
         let t = TILE as usize;
+        let tiling = Tiling {
+            height,
+            tiles_x: width.div_ceil(t),
+        };
         match pixels {
-            FramePixels::Float(v) => split_into_tiles(sized(v, width * height), width, 1, t, tiles)
-                .into_iter()
-                .map(TileRows::Float)
-                .collect(),
-            FramePixels::Rgb8(v, cs, d) => {
-                split_into_tiles(sized(v, 3 * width * height), width, 3, t, tiles)
-                    .into_iter()
-                    .map(|r| TileRows::Rgb8(r, cs, d))
-                    .collect()
-            }
+            FramePixels::Float(v) => FrameRows::Float(
+                split_into_tiles(sized(v, width * height), width, 1, t),
+                tiling,
+            ),
+            FramePixels::Rgb8(v, cs, d) => FrameRows::Rgb8(
+                split_into_tiles(sized(v, 3 * width * height), width, 3, t),
+                tiling,
+                cs,
+                d,
+            ),
         }
     }
 
+    /// Each of the frame's `tiles` tiles' rows, tile ty·tiles_x + tx at that index (a tile
+    /// beyond the frame has none).
+    pub(crate) fn tiles(&mut self, tiles: usize) -> Vec<TileRows<'_, 'a>> {
+        fn cut<'b, T, R>(
+            mut rest: &'b mut [T],
+            tiling: Tiling,
+            tiles: usize,
+            mut wrap: impl FnMut(&'b mut [T]) -> R,
+        ) -> Vec<R> {
+            let t = TILE as usize;
+            (0..tiles)
+                .map(|ti| {
+                    let y0 = (ti / tiling.tiles_x.max(1)) * t;
+                    let n = tiling.height.saturating_sub(y0).min(t).min(rest.len());
+                    let (mine, after) = std::mem::take(&mut rest).split_at_mut(n);
+                    rest = after;
+                    wrap(mine)
+                })
+                .collect()
+        }
+        match self {
+            FrameRows::Float(rows, tiling) => cut(rows, *tiling, tiles, TileRows::Float),
+            FrameRows::Rgb8(rows, tiling, cs, d) => {
+                let (cs, d) = (*cs, *d);
+                cut(rows, *tiling, tiles, |r| TileRows::Rgb8(r, cs, d))
+            }
+        }
+    }
+}
+
+impl<'b, 'a> TileRows<'b, 'a> {
     /// The tile's rows as colours, when the frame stores colours (samples are then shaded
     /// straight into it).
     pub(crate) fn colors(&mut self) -> Option<&mut [&'a mut [Color]]> {
@@ -96,41 +138,31 @@ impl<'a> TileRows<'a> {
     }
 }
 
-/// Each tile's rows of a row-major image `width` pixels wide cut into `tile`×`tile` tiles
-/// (disjoint slices, so tiles can write their pixels in parallel), tile ty·tiles_x + tx at
-/// index `ty·⌈width/tile⌉ + tx`; `tiles` is the number of tiles. A pixel is `per_pixel`
-/// elements of the slice.
-fn split_into_tiles<T: Send>(
+/// The row pieces of a row-major image `width` pixels wide cut into `tile`×`tile` tiles
+/// (disjoint slices, so tiles can write their pixels in parallel): band after band of `tile`
+/// rows, and within a band tile after tile, each tile's pieces top to bottom. A pixel is
+/// `per_pixel` elements of the slice.
+fn split_into_tiles<T>(
     image: &mut [T],
     width: usize,
     per_pixel: usize,
     tile: usize,
-    tiles: usize,
-) -> Vec<Vec<&mut [T]>> {
-    let tiles_x = width.div_ceil(tile);
-    let band = width * per_pixel * tile;
-    if band == 0 {
-        return (0..tiles).map(|_| Vec::new()).collect();
+) -> Vec<&mut [T]> {
+    let row = width * per_pixel;
+    if row == 0 {
+        return Vec::new();
     }
-    // A band of `tile` rows at a time, the bands in parallel (cutting a 1080p frame's rows
-    // into its tiles' pieces took a quarter of a millisecond on one thread); the tiles come
-    // out in order, band by band.
-    let mut out: Vec<Vec<&mut [T]>> = image
-        .par_chunks_mut(band)
-        .flat_map_iter(|rows| {
-            let mut band_tiles: Vec<Vec<&mut [T]>> =
-                (0..tiles_x).map(|_| Vec::with_capacity(tile)).collect();
-            for row in rows.chunks_mut(width * per_pixel) {
-                for (t, seg) in band_tiles.iter_mut().zip(row.chunks_mut(tile * per_pixel)) {
-                    t.push(seg);
-                }
-            }
-            band_tiles
-        })
-        .collect();
-    out.truncate(tiles);
-    while out.len() < tiles {
-        out.push(Vec::new());
+    let tiles_x = width.div_ceil(tile);
+    let mut out = Vec::with_capacity(image.len() / row * tiles_x);
+    // Each row of a band as its pieces, taken a tile at a time (one list reused for every
+    // band).
+    let mut pieces: Vec<std::slice::ChunksMut<T>> = Vec::with_capacity(tile);
+    for band in image.chunks_mut(row * tile) {
+        pieces.extend(band.chunks_mut(row).map(|r| r.chunks_mut(tile * per_pixel)));
+        for _ in 0..tiles_x {
+            out.extend(pieces.iter_mut().filter_map(Iterator::next));
+        }
+        pieces.clear();
     }
     out
 }

@@ -397,20 +397,40 @@ thread_local! {
         const { std::cell::RefCell::new(Vec::new()) };
 }
 
+/// The triangles of each tile, in submission order: tile t's ids are
+/// `ids[start[t]..start[t + 1]]` (one list for the frame, not one per tile).
+#[derive(Debug)]
+pub(crate) struct Bins {
+    start: Vec<u32>,
+    ids: Vec<u32>,
+}
+
+impl Bins {
+    /// The number of tiles.
+    pub(crate) fn len(&self) -> usize {
+        self.start.len() - 1
+    }
+}
+
+impl std::ops::Index<usize> for Bins {
+    type Output = [u32];
+
+    /// Tile `t`'s triangle ids.
+    #[inline]
+    fn index(&self, t: usize) -> &[u32] {
+        &self.ids[self.start[t] as usize..self.start[t + 1] as usize]
+    }
+}
+
 /// Bins triangles into tiles of `ts`×`ts` samples by their bounding boxes, in order.
 ///
 /// In parallel: each setup chunk is binned on its own (a count per tile, then its ids placed
 /// by a prefix sum, so no per-tile allocation), and each tile's list is the chunks' lists for
-/// it in chunk order, which is submission order.
-pub(crate) fn bin_triangles(
-    tris: &Triangles,
-    ts: i32,
-    tiles_x: usize,
-    tiles_y: usize,
-) -> Vec<Vec<u32>> {
+/// it in chunk order, which is submission order (a single chunk's lists are the frame's).
+pub(crate) fn bin_triangles(tris: &Triangles, ts: i32, tiles_x: usize, tiles_y: usize) -> Bins {
     let tiles = tiles_x * tiles_y;
     // Per chunk: where each tile's ids start (tiles + 1 offsets) and the ids.
-    let per_chunk: Vec<(Vec<u32>, Vec<u32>)> = if ts > 0 && ts.count_ones() == 1 {
+    let mut per_chunk: Vec<(Vec<u32>, Vec<u32>)> = if ts > 0 && ts.count_ones() == 1 {
         // A power-of-two side (32 samples at one sample a pixel, 64 at four and in a shadow
         // map): a shift rather than a division.
         let k = ts.trailing_zeros();
@@ -418,18 +438,49 @@ pub(crate) fn bin_triangles(
     } else {
         bin_chunks(tris, tiles_x, tiles_y, |c| (c / ts) as usize)
     };
-    (0..tiles)
+    if per_chunk.len() == 1 {
+        let (start, ids) = per_chunk.swap_remove(0);
+        return Bins { start, ids };
+    }
+    let range = |start: &[u32], t: usize| start[t] as usize..start[t + 1] as usize;
+    // Each tile's count over the chunks (tiles × chunks terms, in parallel), then the
+    // running sums.
+    let counts: Vec<u32> = (0..tiles)
         .into_par_iter()
         .map(|t| {
-            let range = |start: &[u32]| start[t] as usize..start[t + 1] as usize;
-            let n = per_chunk.iter().map(|(s, _)| range(s).len()).sum();
-            let mut bin = Vec::with_capacity(n);
-            for (start, ids) in &per_chunk {
-                bin.extend_from_slice(&ids[range(start)]);
-            }
-            bin
+            per_chunk
+                .iter()
+                .map(|(s, _)| range(s, t).len() as u32)
+                .sum()
         })
-        .collect()
+        .collect();
+    let mut start = Vec::with_capacity(tiles + 1);
+    start.push(0u32);
+    for (t, n) in counts.into_iter().enumerate() {
+        start.push(start[t] + n);
+    }
+    let mut ids = vec![0u32; start[tiles] as usize];
+    // Each tile's slice of the list, filled in parallel.
+    let mut rest = ids.as_mut_slice();
+    let mut slices = Vec::with_capacity(tiles);
+    for t in 0..tiles {
+        let (mine, after) = std::mem::take(&mut rest).split_at_mut(range(&start, t).len());
+        slices.push(mine);
+        rest = after;
+    }
+    slices
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(16)
+        .for_each(|(t, out)| {
+            let mut at = 0;
+            for (s, chunk_ids) in &per_chunk {
+                let part = &chunk_ids[range(s, t)];
+                out[at..at + part.len()].copy_from_slice(part);
+                at += part.len();
+            }
+        });
+    Bins { start, ids }
 }
 
 /// Each setup chunk binned on its own ([`bin_triangles`]): per chunk, where each tile's ids
@@ -499,14 +550,15 @@ fn bin_chunks(
 /// `big_mesh` the share of time it misplaces falls from 69 % (tiles) to 6 %.
 pub(crate) fn tile_work(
     tris: &Triangles,
-    bins: &[Vec<u32>],
+    bins: &Bins,
     tiles_x: usize,
     ts: i32,
     size: (u32, u32),
 ) -> Vec<usize> {
-    bins.par_iter()
-        .enumerate()
-        .map(|(ti, bin)| {
+    (0..bins.len())
+        .into_par_iter()
+        .map(|ti| {
+            let bin = &bins[ti];
             let r = tile_rect(ti, tiles_x, ts, size);
             let own = ((r.x1 - r.x0).max(0) as usize) * ((r.y1 - r.y0).max(0) as usize);
             let visited: usize = bin
@@ -604,7 +656,8 @@ mod tests {
                 }
             }
         }
-        assert_eq!(bins, want);
+        let got: Vec<Vec<u32>> = (0..bins.len()).map(|t| bins[t].to_vec()).collect();
+        assert_eq!(got, want);
         assert!(want.iter().all(|b| !b.is_empty()));
     }
 }

@@ -113,10 +113,9 @@ pub(crate) fn shade_tile(
         }
         // No clearing: shade_samples writes every sample of the tile.
         colors.resize(w * h, Color::ZERO);
-        let mut rows: Vec<&mut [Color]> = colors.chunks_mut(w).collect();
-        let counts = shade_samples(ctx, r, line_bin, n, depth, ids, &mut rows);
+        let counts = shade_samples(ctx, r, line_bin, n, depth, ids, &mut Flat(colors, w));
         if n == 1 {
-            for (py, row) in rows.iter().enumerate() {
+            for (py, row) in colors.chunks_exact(w).enumerate() {
                 out.put_row(py, row);
             }
             return counts;
@@ -129,7 +128,7 @@ pub(crate) fn shade_tile(
         for py in 0..h / nn {
             for (px, o) in line.iter_mut().enumerate() {
                 let mut sum = Vec3::ZERO;
-                for row in &rows[py * nn..(py + 1) * nn] {
+                for row in colors[py * nn * w..(py + 1) * nn * w].chunks_exact(w) {
                     for c in &row[px * nn..(px + 1) * nn] {
                         sum += *c;
                     }
@@ -140,6 +139,28 @@ pub(crate) fn shade_tile(
         }
         counts
     })
+}
+
+/// The rows of samples a tile is shaded into: the frame's own rows, or a tile-sized buffer.
+trait SampleRows {
+    fn row(&mut self, y: usize) -> &mut [Color];
+}
+
+impl SampleRows for [&mut [Color]] {
+    #[inline]
+    fn row(&mut self, y: usize) -> &mut [Color] {
+        self[y]
+    }
+}
+
+/// A buffer of rows of the given width, one after another.
+struct Flat<'c>(&'c mut [Color], usize);
+
+impl SampleRows for Flat<'_> {
+    #[inline]
+    fn row(&mut self, y: usize) -> &mut [Color] {
+        &mut self.0[y * self.1..(y + 1) * self.1]
+    }
 }
 
 /// Samples of one instance's short runs on one row, waiting to be shaded together.
@@ -180,10 +201,9 @@ fn shade_samples(
     n: u32,
     depth: &[f32],
     ids: &[u32],
-    out_rows: &mut [&mut [Color]],
+    out_rows: &mut (impl SampleRows + ?Sized),
 ) -> (usize, u64) {
     let (w, h) = (r.width(), r.height());
-    debug_assert_eq!(out_rows.len(), h);
     let mut shaded = 0;
     let mut texels = 0u64;
     // Shade every visible sample once, a run of samples of one triangle along a row at a time;
@@ -205,7 +225,7 @@ fn shade_samples(
     let mut pending = Pending::default();
     for ly in 0..h {
         let row = &ids[ly * w..(ly + 1) * w];
-        let out_row = &mut *out_rows[ly];
+        let out_row = out_rows.row(ly);
         let sy = r.y0 + ly as i32;
         let mut lx = 0;
         while lx < w {
@@ -280,7 +300,7 @@ fn shade_samples(
                                 <= ctx.view.distance(d_surface) * (1.0 + ls.depth_tolerance)
                     };
                     if visible {
-                        let o = &mut out_rows[i / w][i % w];
+                        let o = &mut out_rows.row(i / w)[i % w];
                         *o = *o * (1.0 - c) + seg.color * c;
                     }
                 }
