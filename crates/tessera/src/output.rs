@@ -91,25 +91,31 @@ pub fn encode_rgb8(src: &[crate::math::Color], dst: &mut [u8], cs: ColorSpace) {
             crate::math::linear_to_srgb8_slice(flat, dst);
         }
         ColorSpace::Linear => {
-            // Eight values at a time in f32x8 lanes, straight from the colours' memory, as
-            // `to_u8` computes each: max with 0 first (NaN → 0), then min with 1, ×255 + ½,
-            // truncated.
+            // In f32x8 lanes, straight from the colours' memory, as `to_u8` computes each: max
+            // with 0 first (NaN → 0), then min with 1, ×255 + ½, truncated.
             use wide::f32x8;
             let (zero, one) = (f32x8::splat(0.0), f32x8::splat(1.0));
             let (scale, half) = (f32x8::splat(255.0), f32x8::splat(0.5));
             let flat: &[f32] = bytemuck::cast_slice(src);
             let n = flat.len().min(dst.len());
             let (flat, dst) = (&flat[..n], &mut dst[..n]);
-            let mut d8 = dst.chunks_exact_mut(8);
-            let mut f8 = flat.chunks_exact(8);
-            for (d, f) in (&mut d8).zip(&mut f8) {
+            // Sixteen at a time, the codes (0 to 255, so the saturating narrowings are exact)
+            // packed to bytes and stored as one.
+            let code = |f: &[f32]| {
                 let v = f32x8::from(f);
-                let q = (v.fast_max(zero).fast_min(one) * scale + half).fast_trunc_int();
-                for (b, x) in d.iter_mut().zip(q.to_array()) {
-                    *b = x as u8;
-                }
+                (v.fast_max(zero).fast_min(one) * scale + half).fast_trunc_int()
+            };
+            let mut d16 = dst.chunks_exact_mut(16);
+            let mut f16 = flat.chunks_exact(16);
+            for (d, f) in (&mut d16).zip(&mut f16) {
+                let (lo, hi) = (code(&f[..8]), code(&f[8..]));
+                let bytes = wide::u8x16::narrow_i16x8(
+                    wide::i16x8::from_i32x8_saturate(lo),
+                    wide::i16x8::from_i32x8_saturate(hi),
+                );
+                d.copy_from_slice(&bytes.to_array());
             }
-            for (d, &v) in d8.into_remainder().iter_mut().zip(f8.remainder()) {
+            for (d, &v) in d16.into_remainder().iter_mut().zip(f16.remainder()) {
                 *d = to_u8(v);
             }
         }

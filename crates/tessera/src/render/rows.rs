@@ -153,16 +153,19 @@ fn split_into_tiles<T>(
         return Vec::new();
     }
     let tiles_x = width.div_ceil(tile);
-    let mut out = Vec::with_capacity(image.len() / row * tiles_x);
-    // Each row of a band as its pieces, taken a tile at a time (one list reused for every
-    // band).
-    let mut pieces: Vec<std::slice::ChunksMut<T>> = Vec::with_capacity(tile);
+    let mut out: Vec<&mut [T]> = Vec::new();
+    out.resize_with(image.len() / row * tiles_x, Default::default);
+    // Each row's pieces straight to their places: row r of a band of n rows, tile tx of it,
+    // goes to the band's start + tx·n + r.
+    let mut base = 0;
     for band in image.chunks_mut(row * tile) {
-        pieces.extend(band.chunks_mut(row).map(|r| r.chunks_mut(tile * per_pixel)));
-        for _ in 0..tiles_x {
-            out.extend(pieces.iter_mut().filter_map(Iterator::next));
+        let n = band.len() / row;
+        for (r, line) in band.chunks_mut(row).enumerate() {
+            for (tx, piece) in line.chunks_mut(tile * per_pixel).enumerate() {
+                out[base + tx * n + r] = piece;
+            }
         }
-        pieces.clear();
+        base += n * tiles_x;
     }
     out
 }
