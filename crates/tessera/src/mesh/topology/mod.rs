@@ -24,6 +24,7 @@
 //!   for manifolds with boundary whose components are all orientable: Σ over components of
 //!   (2 − χ_c − b_c)/2, b_c the component's boundary loops.
 
+mod closed;
 mod parts;
 mod problems;
 #[cfg(test)]
@@ -117,6 +118,30 @@ pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
         })
         .count();
     let f = tris.len();
+    if let Some(c) = closed::closed_manifold(&tris, nv) {
+        let euler = c.vertices as i64 - c.edges as i64 + f as i64;
+        return TopologyReport {
+            vertices: c.vertices,
+            faces: f,
+            edges: c.edges,
+            boundary_edges: 0,
+            nonmanifold_edges: 0,
+            nonmanifold_vertices: 0,
+            degenerate_faces: degenerate,
+            zero_area_faces: zero_area,
+            duplicate_faces: c.duplicates,
+            components: c.components,
+            boundary_loops: Some(0),
+            euler_characteristic: euler,
+            // Each component closed and orientable: genus (2 − χ_c)/2, summed.
+            genus: Some(c.components as i64 - euler / 2),
+            is_manifold: true,
+            is_manifold_with_boundary: true,
+            is_consistently_oriented: true,
+            is_orientable: true,
+            is_watertight: true,
+        };
+    }
     let incident = Csr::incidence(nv, &tris);
     let mut led = vec![0u32; nv];
     let parts = star::stars(&tris, &incident, &mut led);
