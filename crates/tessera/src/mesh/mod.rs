@@ -39,7 +39,7 @@ pub struct Mesh {
 
 /// A mesh's topology report ([`topology::report`]) and its self-intersections
 /// ([`intersect::self_intersections`]), computed side by side: the report's serial steps (the
-/// incidence count, the union–finds) overlap the search's parallel ones.
+/// count of each vertex's corners, the union–finds) overlap the search's parallel ones.
 pub fn check(mesh: &Mesh, weld: bool) -> crate::Result<(topology::TopologyReport, Vec<[u32; 2]>)> {
     let (report, crossing) = rayon::join(
         || topology::report(mesh, weld),

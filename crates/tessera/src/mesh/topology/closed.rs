@@ -19,7 +19,6 @@
 //! can only be the two faces of a separate "pillow" (each edge of one is shared with the
 //! other, and with nothing else): its vertices have two corners each.
 
-use super::parts::Dsu;
 use rayon::prelude::*;
 
 /// What the quick path found for a closed, consistently oriented manifold.
@@ -54,7 +53,7 @@ pub(super) fn closed_manifold(tris: &[[u32; 3]], nv: usize) -> Option<Closed> {
         .into_par_iter()
         .map(|c| {
             let mut t = Tally::default();
-            let mut scratch = (Vec::new(), Vec::new());
+            let mut scratch = Vec::new();
             for v in c * CHUNK..((c + 1) * CHUNK).min(nv) {
                 let l = corners_of(v);
                 if l.is_empty() {
@@ -79,23 +78,62 @@ pub(super) fn closed_manifold(tris: &[[u32; 3]], nv: usize) -> Option<Closed> {
         })?;
     // Components: the vertices joined by the edges (every vertex one fan, so triangles that
     // share a vertex are joined through their fan's edges).
-    let mut d = Dsu::new(nv);
-    for v in 0..nv {
-        for c in corners_of(v) {
-            if c[0] > v as u32 {
-                d.union(v as u32, c[0]);
-            }
-        }
-    }
-    let components = (0..nv)
-        .filter(|&v| start[v] < start[v + 1] && d.find(v as u32) == v as u32)
-        .count();
+    let components = components(nv, |v| corners_of(v as usize));
     Some(Closed {
         vertices: tally.vertices,
         edges: tally.edges,
         duplicates: tally.duplicates,
         components,
     })
+}
+
+/// The number of classes of the vertices that have corners, joined by their edges v–next.
+/// A range of vertices per thread joins its own edges (both ends in it) in its own part of
+/// the union–find; the edges between ranges (few, where neighbouring vertices have near
+/// indices) are joined after, over the whole.
+fn components<'c>(nv: usize, corners_of: impl Fn(u32) -> &'c [[u32; 2]] + Sync) -> usize {
+    fn root(parent: &mut [u32], base: u32, mut x: u32) -> u32 {
+        while parent[(x - base) as usize] != x {
+            let p = parent[(parent[(x - base) as usize] - base) as usize];
+            parent[(x - base) as usize] = p;
+            x = p;
+        }
+        x
+    }
+    fn join(parent: &mut [u32], base: u32, a: u32, b: u32) {
+        let (a, b) = (root(parent, base, a), root(parent, base, b));
+        if a != b {
+            parent[(a.max(b) - base) as usize] = a.min(b);
+        }
+    }
+    let range = nv
+        .div_ceil(rayon::current_num_threads().max(1))
+        .max(1 << 14);
+    let mut parent: Vec<u32> = (0..nv as u32).collect();
+    let between: Vec<Vec<(u32, u32)>> = parent
+        .par_chunks_mut(range)
+        .enumerate()
+        .map(|(r, part)| {
+            let (lo, hi) = ((r * range) as u32, (r * range + part.len()) as u32);
+            let mut between = Vec::new();
+            for v in lo..hi {
+                for c in corners_of(v) {
+                    match c[0] {
+                        w if w <= v => {}
+                        w if w < hi => join(part, lo, v, w),
+                        w => between.push((v, w)),
+                    }
+                }
+            }
+            between
+        })
+        .collect();
+    for (a, b) in between.into_iter().flatten() {
+        join(&mut parent, 0, a, b);
+    }
+    (0..nv as u32)
+        .filter(|&v| !corners_of(v).is_empty() && root(&mut parent, 0, v) == v)
+        .count()
 }
 
 /// Every corner's (next, previous), grouped by vertex in triangle order: vertex v's are
@@ -122,68 +160,53 @@ fn corners_by_vertex(tris: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<[u32; 2]>) 
     (start, corners)
 }
 
-/// Whether a vertex with corners `l` (next, previous) passes: distinct nexts, distinct
-/// previouses each of which is a next (so "the corner whose next is my previous" is a
-/// permutation), and that permutation one cycle through all of them. `scratch` is working
-/// space for vertices of many corners.
-fn one_fan(l: &[[u32; 2]], scratch: &mut (Vec<u64>, Vec<u32>)) -> bool {
-    let d = l.len();
-    if d <= 32 {
-        // Side by side: each corner's step, each corner reached once.
-        let mut step = [0u8; 32];
-        let mut hit = 0u32;
-        for (i, c) in l.iter().enumerate() {
-            if l[i + 1..].iter().any(|o| o[0] == c[0]) {
-                return false; // a side v → w run twice
-            }
-            let Some(j) = l.iter().position(|o| o[0] == c[1]) else {
-                return false; // w → v with no v → w: a boundary or a flipped neighbour
-            };
-            step[i] = j as u8;
-            hit |= 1 << j;
-        }
-        // Two corners with the same previous: a side w → v run twice.
-        hit.count_ones() as usize == d && one_cycle(d, |i| step[i] as usize)
+/// Whether the corners `l` (next, previous) of a vertex are one fan of a closed, consistently
+/// oriented manifold: stepping from corner 0 to the corner whose next is the current one's
+/// previous (the neighbour across the side previous–v) comes back to corner 0 in exactly
+/// d = `l.len()` steps. `scratch` is working space for vertices of many corners.
+///
+/// That one walk checks every condition. It meets d distinct corners (one met twice before
+/// corner 0 would be on a cycle that never returns), so every corner's previous is some
+/// corner's next (every side w → v has its opposite v → w) and the step is a permutation.
+/// A lookup by next can reach d distinct corners only if the nexts are distinct (no side
+/// v → w run twice), and a permutation leaves no two corners with one previous (no side
+/// w → v run twice). So every edge at v is the side of exactly two triangles, in opposite
+/// directions, and the triangles at v are one cycle around it: one fan.
+fn one_fan(l: &[[u32; 2]], scratch: &mut Vec<u64>) -> bool {
+    if l.len() <= 32 {
+        // A scan of the corners for each step.
+        one_cycle(l, |w| l.iter().position(|o| o[0] == w))
     } else {
-        // Sorted nexts (next · 2³² + corner), each previous found by binary search.
-        let (nexts, prevs) = scratch;
-        nexts.clear();
-        nexts.extend(l.iter().enumerate().map(|(i, c)| (c[0] as u64) << 32 | i as u64));
-        nexts.sort_unstable();
-        prevs.clear();
-        prevs.extend(l.iter().map(|c| c[1]));
-        prevs.sort_unstable();
-        if nexts.windows(2).any(|p| p[0] >> 32 == p[1] >> 32)
-            || prevs.windows(2).any(|p| p[0] == p[1])
-        {
-            return false;
-        }
-        let find = |w: u32| {
-            let k = nexts.partition_point(|&e| ((e >> 32) as u32) < w);
-            nexts
+        // The nexts sorted (next · 2³² + corner), each step a binary search.
+        scratch.clear();
+        scratch.extend(
+            l.iter()
+                .enumerate()
+                .map(|(i, c)| (c[0] as u64) << 32 | i as u64),
+        );
+        scratch.sort_unstable();
+        one_cycle(l, |w| {
+            let k = scratch.partition_point(|&e| ((e >> 32) as u32) < w);
+            scratch
                 .get(k)
                 .filter(|&&e| (e >> 32) as u32 == w)
                 .map(|&e| e as u32 as usize)
-        };
-        // Distinct previouses, all among the distinct nexts: the step is a permutation.
-        let mut step = Vec::with_capacity(d);
-        for c in l {
-            match find(c[1]) {
-                Some(j) => step.push(j),
-                None => return false,
-            }
-        }
-        one_cycle(d, |i| step[i])
+        })
     }
 }
 
-/// Whether the permutation `step` of 0..d is one cycle: d steps from 0 back to 0.
+/// The walk of [`one_fan`]: `corner_with_next(w)` is a corner whose next is w, if any.
 #[inline]
-fn one_cycle(d: usize, step: impl Fn(usize) -> usize) -> bool {
-    let (mut i, mut n) = (step(0), 1);
-    while i != 0 && n <= d {
-        i = step(i);
+fn one_cycle(l: &[[u32; 2]], corner_with_next: impl Fn(u32) -> Option<usize>) -> bool {
+    let (mut i, mut n) = (0, 0);
+    loop {
+        let Some(j) = corner_with_next(l[i][1]) else {
+            return false;
+        };
         n += 1;
+        if j == 0 || n >= l.len() {
+            return j == 0 && n == l.len();
+        }
+        i = j;
     }
-    n == d
 }

@@ -66,10 +66,12 @@ pub struct TopologyReport {
 }
 
 /// Computes the report for `mesh` (its positions and triangles; other attributes are ignored).
-/// Each vertex's triangles are listed by counting, and each vertex's star (its triangles) is
-/// walked on its own, in parallel; components and orientability come from a union–find with
-/// parity over the edges the stars found. The cost is linear in the triangles but for the small sort
-/// within each star.
+/// A closed, consistently oriented manifold (the commonest mesh checked) is recognised from
+/// each vertex's corners alone, and its report made from them (`closed`). Any other mesh
+/// takes the general walk: each vertex's triangles are listed by counting, and each vertex's
+/// star (its triangles) is walked on its own, in parallel; components and orientability come
+/// from a union–find with parity over the edges the stars found. Both are linear in the
+/// triangles but for the small sort or scan within each vertex's corners.
 ///
 /// # Example
 ///

@@ -249,3 +249,130 @@ fn the_report_agrees_with_the_plain_one_on_random_meshes() {
     }
     assert_eq!(cases, 800 + 360);
 }
+
+/// Whether the report of `m` (welded or not) takes the closed-manifold path.
+fn quick(m: &Mesh, weld: bool) -> bool {
+    let class = weld.then(|| crate::mesh::weld::position_classes(&m.positions, 0.0).0);
+    let tris: Vec<[u32; 3]> = m
+        .indices
+        .iter()
+        .map(|t| t.map(|i| class.as_ref().map_or(i, |c| c[i as usize])))
+        .filter(|v| v[0] != v[1] && v[1] != v[2] && v[0] != v[2])
+        .collect();
+    closed::closed_manifold(&tris, m.positions.len()).is_some()
+}
+
+/// A cone of `n` sides (its apex has n corners) closed by a fan cap, vertices from `base`:
+/// the apex, the cap's centre, then the rim.
+fn cone(n: u32, base: u32) -> Vec<[u32; 3]> {
+    let rim = |k: u32| base + 2 + k % n;
+    (0..n)
+        .flat_map(|k| [[base, rim(k + 1), rim(k)], [base + 1, rim(k), rim(k + 1)]])
+        .collect()
+}
+
+fn cone_positions(n: u32, up: f32) -> Vec<Vec3> {
+    let mut p = vec![Vec3::new(0.0, up, 0.0), Vec3::ZERO];
+    p.extend((0..n).map(|k| {
+        let a = k as f32 / n as f32 * std::f32::consts::TAU;
+        Vec3::new(a.cos(), 0.0, a.sin())
+    }));
+    p
+}
+
+#[test]
+fn the_closed_manifold_path_takes_exactly_the_closed_manifolds() {
+    let shift = |m: &Mesh, by: Vec3| -> Mesh {
+        let mut s = m.clone();
+        s.positions.iter_mut().for_each(|p| *p += by);
+        s
+    };
+    let join = |a: &Mesh, b: &Mesh| -> Mesh {
+        let mut m = a.clone();
+        let n = m.positions.len() as u32;
+        m.positions.extend(&b.positions);
+        m.indices.extend(b.indices.iter().map(|t| t.map(|i| i + n)));
+        m
+    };
+    let tet = tetrahedron();
+    let torus = generate::torus(1.0, 0.3, 24, 12);
+    let big_cone = mesh(cone_positions(40, 1.0), cone(40, 0));
+    let pillow = mesh(
+        vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        vec![[0, 1, 2], [0, 2, 1]],
+    );
+    // Two cones with one apex: 80 corners in two fans.
+    let mut pinched = big_cone.clone();
+    pinched
+        .positions
+        .extend(cone_positions(40, -1.0).into_iter().skip(1));
+    pinched.indices.extend(
+        cone(40, 41)
+            .into_iter()
+            .map(|t| t.map(|i| if i == 41 { 0 } else { i - 1 })),
+    );
+    let mut open = tet.clone();
+    open.indices.pop();
+    let mut flipped = tet.clone();
+    flipped.indices[1].swap(0, 1);
+    let mut twice = tet.clone();
+    twice.indices.push(tet.indices[2]);
+    let mut fin = tet.clone();
+    fin.positions.push(Vec3::new(1.0, 1.0, 1.0));
+    fin.indices.push([0, 1, 4]);
+    let tets_at_a_vertex = {
+        let mut m = join(&tet, &shift(&tet, Vec3::new(-1.0, -1.0, -1.0)));
+        m.indices.iter_mut().flatten().for_each(|i| {
+            if *i == 4 + 1 {
+                *i = 0; // the second tetrahedron's vertex 1 is the first's vertex 0
+            }
+        });
+        m
+    };
+    let voxels: Vec<(i32, i32, i32)> = (0..3)
+        .flat_map(|x| (0..5).map(move |y| (x, y, 0)))
+        .filter(|&(x, y, _)| !(x == 1 && (y == 1 || y == 3)))
+        .collect();
+    let cases: [(&str, Mesh, bool, bool); 13] = [
+        ("tetrahedron", tet.clone(), false, true),
+        ("welded cube", generate::cube(1.0), true, true),
+        ("welded torus", torus.clone(), true, true),
+        (
+            "two tori",
+            join(&torus, &shift(&torus, Vec3::X * 5.0)),
+            true,
+            true,
+        ),
+        ("double torus", voxel_surface(&voxels), false, true),
+        ("cone of 40", big_cone.clone(), false, true),
+        (
+            "pillow and tetrahedron",
+            join(&pillow, &shift(&tet, Vec3::Z * 3.0)),
+            false,
+            true,
+        ),
+        ("pinched cones", pinched, false, false),
+        ("open tetrahedron", open, false, false),
+        ("flipped face", flipped, false, false),
+        ("a face twice", twice, false, false),
+        ("fin", fin, false, false),
+        ("tetrahedra at a vertex", tets_at_a_vertex, false, false),
+    ];
+    for (name, m, weld, closed) in cases {
+        assert_eq!(quick(&m, weld), closed, "{name}");
+        let r = report(&m, weld);
+        assert_eq!(r, reference::report(&m, weld), "{name}");
+        assert_eq!(
+            r.is_manifold && r.is_consistently_oriented,
+            closed,
+            "{name}: {r:?}"
+        );
+    }
+    let p = report(&join(&pillow, &shift(&tet, Vec3::Z * 3.0)), false);
+    assert_eq!((p.duplicate_faces, p.components, p.genus), (1, 2, Some(0)));
+    let t = report(&join(&torus, &shift(&torus, Vec3::X * 5.0)), true);
+    assert_eq!(
+        (t.components, t.euler_characteristic, t.genus),
+        (2, 0, Some(2))
+    );
+}
