@@ -75,13 +75,24 @@ pub(crate) struct BoxTree {
 }
 
 /// Spreads the low ten bits of `x` to every third bit.
-fn spread(x: u32) -> u32 {
+const fn spread(x: u32) -> u32 {
     let mut x = x & 0x3FF;
     x = (x | x << 16) & 0x030000FF;
     x = (x | x << 8) & 0x0300F00F;
     x = (x | x << 4) & 0x030C30C3;
     (x | x << 2) & 0x09249249
 }
+
+/// [`spread`] of every ten-bit value, for the Morton keys (one load an axis).
+const SPREAD: [u32; 1024] = {
+    let mut t = [0; 1024];
+    let mut i = 0;
+    while i < 1024 {
+        t[i] = spread(i as u32);
+        i += 1;
+    }
+    t
+};
 
 impl BoxTree {
     /// Builds the hierarchy over `boxes` (lo, hi) with their `tags` (one triple a box). Boxes
@@ -104,7 +115,8 @@ impl BoxTree {
             .map(|(i, b)| {
                 let code = if valid(b) {
                     let c = ((b.0 + b.1 - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0));
-                    spread(c.x as u32) | spread(c.y as u32) << 1 | spread(c.z as u32) << 2
+                    let s = |x: f32| SPREAD[(x as u32 & 0x3FF) as usize];
+                    s(c.x) | s(c.y) << 1 | s(c.z) << 2
                 } else {
                     u32::MAX // after every valid code (they have 30 bits)
                 };
