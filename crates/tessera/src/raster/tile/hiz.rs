@@ -4,7 +4,7 @@
 //! without testing a sample. In a model of many overlapping parts (an engine's) most of what
 //! is rasterized lies behind what was drawn before.
 //!
-//! The bound stays valid without being updated, since the depth test only ever lowers stored
+//! The bound starts at +∞ and stays valid without being updated, since the depth test only ever lowers stored
 //! depths; it is tightened where that is cheap: from the samples themselves after a partly
 //! covered block of a larger box is filled, and from the triangle's farthest depth where a
 //! triangle covers a whole block. A box of at most one block leaves the bounds as they are:
@@ -27,20 +27,18 @@ pub(super) struct HiZ {
 type Box4 = (i32, i32, i32, i32);
 
 impl HiZ {
-    /// The bounds of the tile `r` whose depths are `depth` (rows `w` apart); `on` false (no
-    /// depth test) or a tile of too many blocks keeps no bounds, and hides nothing.
-    pub(super) fn new(r: Rect, depth: &[f32], w: usize, on: bool) -> HiZ {
+    /// The bounds of the tile `r`, all +∞ to begin with: a bound for whatever depths the
+    /// tile holds (a tile's buffer is cleared to +∞ before it is rasterized, so scanning it
+    /// would find nothing nearer), tightened as triangles are drawn. `on` false (no depth
+    /// test) or a tile of too many blocks keeps no bounds, and hides nothing.
+    pub(super) fn new(r: Rect, on: bool) -> HiZ {
         let cols = r.width().div_ceil(BLOCK as usize);
         let rows = r.height().div_ceil(BLOCK as usize);
-        let mut h = HiZ {
+        HiZ {
             far: [f32::INFINITY; MAX_BLOCKS],
             cols,
             on: on && cols * rows <= MAX_BLOCKS,
-        };
-        if h.on {
-            h.refresh(r, (r.x0, r.y0, r.x1 - 1, r.y1 - 1), depth, w);
         }
-        h
     }
 
     /// The blocks `[bx0, bx1] × [by0, by1]` the box `b` meets.
@@ -162,7 +160,10 @@ mod tests {
         let mut depth = vec![0.5f32; w * h];
         depth[3 * w + 12] = 0.9;
         depth[10 * w + 17] = f32::NAN;
-        let mut hiz = HiZ::new(R, &depth, w, true);
+        let mut hiz = HiZ::new(R, true);
+        // Before any refresh the bounds hide nothing.
+        assert!(!hiz.hidden(R, (R.x0, R.y0, R.x1 - 1, R.y1 - 1), 1e30));
+        hiz.refresh(R, (R.x0, R.y0, R.x1 - 1, R.y1 - 1), &depth, w);
         let in_block = |bx: i32, by: i32| {
             let (x, y) = (R.x0 + 8 * bx, R.y0 + 8 * by);
             (x, y, x + 1, y + 1)
@@ -179,7 +180,7 @@ mod tests {
         // A box over two blocks is hidden only if it is in both.
         assert!(!hiz.hidden(R, (R.x0 + 6, R.y0, R.x0 + 9, R.y0 + 1), 0.6));
         // Off: nothing hidden.
-        assert!(!HiZ::new(R, &depth, w, false).hidden(R, in_block(0, 0), 0.9));
+        assert!(!HiZ::new(R, false).hidden(R, in_block(0, 0), 0.9));
 
         // A triangle covering from the middle of block 0 to the tile's right edge, at most
         // 0.3 deep: block 0 is not wholly covered, blocks 1 and 2 (partial, at the edge) are.

@@ -418,7 +418,7 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
     (depth, ids, w): (&mut [f32], &mut [u32], usize),
     bounds: bool,
 ) {
-    let mut hiz = hiz::HiZ::new(r, depth, w, DEPTH_TEST && bounds);
+    let mut hiz = hiz::HiZ::new(r, DEPTH_TEST && bounds);
     let narrow = r.width() >= LANES;
     for &t in bin {
         let tri = tris.triangle(t);
