@@ -27,6 +27,7 @@ pub mod display;
 mod fast;
 mod fast_lit;
 pub(crate) mod fragment;
+mod pool;
 pub(crate) mod rows;
 mod settings;
 mod setup;
@@ -45,11 +46,11 @@ pub use settings::{
     MAX_SAMPLES, MAX_SIDE, TILE,
 };
 
-use rows::{FramePixels, FrameRows};
-pub(crate) use setup::{
-    bin_triangles, extend_with_screen, pad_unused, put_scratch, setup_listed, setup_triangles,
-    take_scratch, take_screen, tile_rect, SHADOW_SCRATCH, VERTEX_SCRATCH,
+pub(crate) use pool::{
+    put_scratch, take_scratch, take_screen, vertex_pass, VertexRun, SHADOW_SCRATCH, VERTEX_SCRATCH,
 };
+use rows::{FramePixels, FrameRows};
+pub(crate) use setup::{bin_triangles, setup_listed, setup_triangles, tile_rect};
 use tile::{shade_tile, ShadeCtx};
 use view::View;
 
@@ -373,33 +374,38 @@ fn render_inner(
         gy: (sh as f32 + 8192.0) / sh as f32,
     };
     // Each vertex's screen vertex beside it, for the setup of the z-buffer path.
-    let mut screen = take_screen();
+    // The pool's runs: each visible instance's vertices, or where clusters were culled the
+    // ranges the kept ones use (placeholders between them).
+    let mut runs: Vec<VertexRun> = Vec::new();
+    let mut len = 0;
     for (k, inst) in dl.instances.iter().enumerate() {
-        offsets.push(pool.len() as u32);
+        offsets.push(len as u32);
         if !visible[k] {
             continue;
         }
-        let (mat, gouraud) = (&materials[k], needs[k].vertex_light);
-        let stage = |i: usize| {
-            vertex::vertex_stage(
-                inst, mat, i, &view_proj, &view, gouraud, &dl.lights, s.ambient,
-            )
-        };
         let n = inst.mesh.positions.len();
         match &kept[k] {
-            None => extend_with_screen(&mut pool, &mut screen, 0..n, stage, &vp, &vol),
-            Some(kc) => {
-                // Vertices no kept triangle uses get a placeholder no triangle reads.
-                let base = pool.len();
-                for &(a, b) in &kc.vertices {
-                    pad_unused(&mut pool, &mut screen, base + a as usize);
-                    let ids = a as usize..(b as usize).min(n);
-                    extend_with_screen(&mut pool, &mut screen, ids, stage, &vp, &vol);
-                }
-                pad_unused(&mut pool, &mut screen, base + n);
-            }
+            None => runs.push(VertexRun {
+                instance: k,
+                ids: 0..n,
+                at: len,
+            }),
+            Some(kc) => runs.extend(kc.vertices.iter().map(|&(a, b)| VertexRun {
+                instance: k,
+                ids: a as usize..(b as usize).min(n),
+                at: len + a as usize,
+            })),
         }
+        len += n;
     }
+    let mut screen = take_screen();
+    let stage = |k: usize, i: usize| {
+        let (inst, mat, gouraud) = (&dl.instances[k], &materials[k], needs[k].vertex_light);
+        vertex::vertex_stage(
+            inst, mat, i, &view_proj, &view, gouraud, &dl.lights, s.ambient,
+        )
+    };
+    vertex_pass(&mut pool, &mut screen, &runs, len, stage, &vp, &vol);
 
     // Clipping and setup, in parallel chunks; clipped triangles bring new vertices.
     let perspective = s.interpolation == Interpolation::Perspective;

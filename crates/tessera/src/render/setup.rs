@@ -1,6 +1,7 @@
 //! Triangle setup for a frame (clipping, fixed-point setup in parallel chunks) and binning of
 //! the set-up triangles into tiles; the per-thread scratch buffers they reuse.
 
+use super::pool::put_screen;
 use super::RenderStats;
 use crate::raster::clip::ClipVolume;
 use crate::raster::setup::{setup_screen, setup_triangle, ScreenVertex, SetupTri, Viewport};
@@ -10,78 +11,6 @@ use crate::raster::vertex::ClipVertex;
 use crate::scene::Instance;
 use crate::{Error, Result};
 use rayon::prelude::*;
-
-thread_local! {
-    /// Per thread, the vertex buffer of the last frame (and of the last shadow pass), kept
-    /// for its capacity.
-    pub(crate) static VERTEX_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
-        const { std::cell::RefCell::new(Vec::new()) };
-    pub(crate) static SHADOW_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
-        const { std::cell::RefCell::new(Vec::new()) };
-    /// Per thread, the screen vertices of the last setup, kept for their capacity.
-    static SCREEN_SCRATCH: std::cell::RefCell<Vec<ScreenVertex>> =
-        const { std::cell::RefCell::new(Vec::new()) };
-}
-
-fn put_screen(v: Vec<ScreenVertex>) {
-    SCREEN_SCRATCH.with(|s| *s.borrow_mut() = v);
-}
-
-/// This thread's screen-vertex buffer of the last setup, emptied (its capacity kept), for a
-/// vertex stage to fill beside its pool ([`extend_with_screen`]).
-pub(crate) fn take_screen() -> Vec<ScreenVertex> {
-    let mut v = SCREEN_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
-    v.clear();
-    v
-}
-
-/// Appends the vertices `stage` makes of `ids` to `pool` and their screen vertices to
-/// `screen`, in one parallel pass: each vertex is divided and snapped while it is at hand,
-/// rather than read back from a pool of tens of megabytes by a pass of its own.
-pub(crate) fn extend_with_screen(
-    pool: &mut Vec<ClipVertex>,
-    screen: &mut Vec<ScreenVertex>,
-    ids: std::ops::Range<usize>,
-    stage: impl Fn(usize) -> ClipVertex + Sync,
-    vp: &Viewport,
-    vol: &ClipVolume,
-) {
-    let base = screen.len();
-    screen.resize(base + ids.len(), ScreenVertex::UNUSED);
-    pool.par_extend(
-        screen[base..]
-            .par_iter_mut()
-            .zip(ids.into_par_iter())
-            .map(|(s, i)| {
-                let v = stage(i);
-                *s = ScreenVertex::new(vp, vol, &v);
-                v
-            }),
-    );
-}
-
-/// Pads `pool` with [`ClipVertex::UNUSED`] and `screen` with [`ScreenVertex::UNUSED`] to
-/// `len` vertices.
-pub(crate) fn pad_unused(pool: &mut Vec<ClipVertex>, screen: &mut Vec<ScreenVertex>, len: usize) {
-    pool.resize(len, ClipVertex::UNUSED);
-    screen.resize(len, ScreenVertex::UNUSED);
-}
-
-/// The scratch buffer, emptied (its capacity kept).
-pub(crate) fn take_scratch(
-    key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
-) -> Vec<ClipVertex> {
-    let mut v = key.with(|s| std::mem::take(&mut *s.borrow_mut()));
-    v.clear();
-    v
-}
-
-pub(crate) fn put_scratch(
-    key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
-    v: Vec<ClipVertex>,
-) {
-    key.with(|s| *s.borrow_mut() = v);
-}
 
 /// Clipping and setup of every visible instance's triangles, in parallel chunks (clipped
 /// triangles bring new vertices, appended to `pool`); `offsets[i]` is where instance i's
@@ -104,39 +33,58 @@ pub(crate) fn setup_triangles(
     debug_assert_eq!(screen.len(), pool.len());
     let free = chunk_buffers();
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
+    // Chunks of SETUP_CHUNK input triangles, in order, a chunk taking pieces (instance,
+    // triangles) of as many instances as fill it: one parallel pass for the frame, not one an
+    // instance (a model of many small parts would otherwise spend its setup forking and
+    // joining).
+    let mut jobs: Vec<Vec<(usize, std::ops::Range<usize>)>> = Vec::new();
+    let mut room = 0;
     for (ii, inst) in instances.iter().enumerate() {
-        let base = offsets[ii];
-        stats.triangles += inst.mesh.indices.len();
+        let n = inst.mesh.indices.len();
+        stats.triangles += n;
         if !visible[ii] {
             continue;
         }
-        let chunks: Vec<ChunkOut> = inst
-            .mesh
-            .indices
-            .par_chunks(SETUP_CHUNK)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let first = c * SETUP_CHUNK;
-                let keeps = |t: usize| kept[ii].as_ref().is_none_or(|k| k.keeps(first + t));
-                let items = chunk
+        let mut t = 0;
+        while t < n {
+            if room == 0 {
+                jobs.push(Vec::new());
+                room = SETUP_CHUNK;
+            }
+            let take = room.min(n - t);
+            if let Some(job) = jobs.last_mut() {
+                job.push((ii, t..t + take));
+            }
+            t += take;
+            room -= take;
+        }
+    }
+    let chunks: Vec<ChunkOut> = jobs
+        .par_iter()
+        .map(|pieces| {
+            let len = pieces.iter().map(|(_, r)| r.len()).sum();
+            let piece = |(ii, r): &(usize, std::ops::Range<usize>)| {
+                let (ii, base) = (*ii, offsets[*ii]);
+                let (indices, kept) = (&instances[ii].mesh.indices[r.clone()], &kept[ii]);
+                let first = r.start;
+                indices
                     .iter()
                     .enumerate()
-                    .filter(move |(t, _)| keeps(*t))
-                    .map(|(_, idx)| (idx.map(|i| base + i), ii as u32));
-                setup_chunk(
-                    items,
-                    chunk.len(),
-                    (pool, &screen),
-                    vp,
-                    vol,
-                    perspective,
-                    cull_back,
-                    &free,
-                )
-            })
-            .collect();
-        append_chunks(chunks, pool, &mut used, stats, &free);
-    }
+                    .filter(move |(t, _)| kept.as_ref().is_none_or(|k| k.keeps(first + t)))
+                    .map(move |(_, idx)| (idx.map(|i| base + i), ii as u32))
+            };
+            let at = (pool.as_slice(), screen.as_slice());
+            // A chunk of one instance (every chunk of a large mesh) without the joining.
+            match pieces.as_slice() {
+                [one] => setup_chunk(piece(one), len, at, vp, vol, perspective, cull_back, &free),
+                _ => {
+                    let items = pieces.iter().flat_map(piece);
+                    setup_chunk(items, len, at, vp, vol, perspective, cull_back, &free)
+                }
+            }
+        })
+        .collect();
+    append_chunks(chunks, pool, &mut used, stats, &free);
     put_screen(screen);
     finish(used, free, stats)
 }

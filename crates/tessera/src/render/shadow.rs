@@ -280,16 +280,24 @@ fn depth_pass(
     let mut pool: Vec<ClipVertex> = super::take_scratch(&super::SHADOW_SCRATCH);
     let mut screen = super::take_screen();
     let mut offsets = Vec::with_capacity(dl.instances.len());
-    for inst in &dl.instances {
-        offsets.push(pool.len() as u32);
-        let m = view_proj * inst.model;
-        let positions = &inst.mesh.positions;
-        let stage = |i: usize| ClipVertex {
-            clip: m * positions[i].extend(1.0),
-            var: [0.0; NV],
-        };
-        super::extend_with_screen(&mut pool, &mut screen, 0..positions.len(), stage, &vp, &vol);
+    let mut runs = Vec::with_capacity(dl.instances.len());
+    let mut len = 0;
+    for (k, inst) in dl.instances.iter().enumerate() {
+        offsets.push(len as u32);
+        let n = inst.mesh.positions.len();
+        runs.push(super::VertexRun {
+            instance: k,
+            ids: 0..n,
+            at: len,
+        });
+        len += n;
     }
+    let models: Vec<_> = dl.instances.iter().map(|i| view_proj * i.model).collect();
+    let stage = |k: usize, i: usize| ClipVertex {
+        clip: models[k] * dl.instances[k].mesh.positions[i].extend(1.0),
+        var: [0.0; NV],
+    };
+    super::vertex_pass(&mut pool, &mut screen, &runs, len, stage, &vp, &vol);
     let mut stats = RenderStats::default();
     // Every caster counts, in the light's view or not (its frustum is fitted to the scene).
     let all = vec![true; dl.instances.len()];

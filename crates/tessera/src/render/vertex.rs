@@ -9,7 +9,7 @@ use crate::scene::{Instance, Light, Material};
 /// Vertex `i` of the instance, with `mat` its material as the frame resolved it; `gouraud`:
 /// evaluate the light terms at the vertex (§10.2.2).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub(crate) fn vertex_stage(
     inst: &Instance,
     mat: &Material,
