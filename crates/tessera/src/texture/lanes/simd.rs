@@ -5,9 +5,10 @@ use super::*;
 
 /// Whether texel reads use AVX2's gather instruction rather than eight scalar loads (the same
 /// values either way): off unless the environment variable `TESSERA_GATHER=1` asks for it.
-/// Eight loads from L1 inserted into a vector take fewer cycles than one `vpgatherdd` on the
-/// CPUs measured (AMD Zen 3), and CPUs patched against Intel's Gather Data Sampling run
-/// gathers several times slower still; docs/performance.md has the figures.
+/// Eight loads from L1 inserted into a vector take fewer cycles than one `vpgatherdd` on AMD
+/// Zen 3 and as many on Zen 5 (frames within a few percent), and CPUs patched against Intel's
+/// Gather Data Sampling run gathers several times slower still; docs/performance.md has the
+/// figures.
 pub fn hardware_gather() -> bool {
     static G: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *G.get_or_init(|| {
