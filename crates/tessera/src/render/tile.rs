@@ -13,7 +13,7 @@ use super::RenderSettings;
 use crate::math::{Color, Vec2, Vec3};
 use crate::raster::lines;
 use crate::raster::setup::SetupTri;
-use crate::raster::tile::{rasterize_tile, rasterize_tile_with, Rect, NO_TRIANGLE};
+use crate::raster::tile::{rasterize_tile, rasterize_tile_with, sole_cover, Rect, NO_TRIANGLE};
 use crate::raster::vertex::ClipVertex;
 use crate::scene::{DrawList, Material};
 use crate::shading::{shade, Lighting, SurfaceNeeds};
@@ -97,23 +97,39 @@ pub(crate) fn shade_tile(
         let mut scratch = scratch.borrow_mut();
         let (depth, ids, colors, line) = &mut *scratch;
         let (w, h) = (r.width(), r.height());
-        depth.clear();
-        depth.resize(w * h, f32::INFINITY);
-        ids.clear();
-        ids.resize(w * h, NO_TRIANGLE);
-        match ctx.s.visibility {
-            super::Visibility::Zbuffer => rasterize_tile(r, ctx.tris, bin, depth, ids),
-            // Painter's order: the bins hold the triangles back to front.
-            super::Visibility::Bsp => rasterize_tile_with::<_, false>(r, ctx.tris, bin, depth, ids),
-        }
+        // A tile inside one triangle that no other one reaches (most of a large triangle's
+        // tiles) is that triangle at every sample, in either visibility order: its rows are
+        // shaded as whole runs, without a visibility buffer. The lines need the buffer's
+        // depths.
+        let sole = match line_bin.is_empty() {
+            true => sole_cover(r, ctx.tris, bin),
+            false => None,
+        };
+        let vis = match sole {
+            Some(t) => Visible::Sole(t),
+            None => {
+                depth.clear();
+                depth.resize(w * h, f32::INFINITY);
+                ids.clear();
+                ids.resize(w * h, NO_TRIANGLE);
+                match ctx.s.visibility {
+                    super::Visibility::Zbuffer => rasterize_tile(r, ctx.tris, bin, depth, ids),
+                    // Painter's order: the bins hold the triangles back to front.
+                    super::Visibility::Bsp => {
+                        rasterize_tile_with::<_, false>(r, ctx.tris, bin, depth, ids)
+                    }
+                }
+                Visible::Buffer(depth, ids)
+            }
+        };
         if n == 1 {
             if let Some(rows) = out.colors() {
-                return shade_samples(ctx, r, line_bin, n, depth, ids, rows);
+                return shade_samples(ctx, r, line_bin, n, vis, rows);
             }
         }
         // No clearing: shade_samples writes every sample of the tile.
         colors.resize(w * h, Color::ZERO);
-        let counts = shade_samples(ctx, r, line_bin, n, depth, ids, &mut Flat(colors, w));
+        let counts = shade_samples(ctx, r, line_bin, n, vis, &mut Flat(colors, w));
         if n == 1 {
             for (py, row) in colors.chunks_exact(w).enumerate() {
                 out.put_row(py, row);
@@ -192,15 +208,23 @@ impl Pending<'_> {
     }
 }
 
-/// Shades every visible sample of the rasterized tile (`depth`, `ids`) into `out`, its rows
-/// of samples, then draws the lines over them.
+/// What a tile's samples see.
+#[derive(Clone, Copy)]
+enum Visible<'b> {
+    /// The rasterized tile: each sample's depth and triangle, row by row.
+    Buffer(&'b [f32], &'b [u32]),
+    /// One triangle at every sample ([`sole_cover`]).
+    Sole(u32),
+}
+
+/// Shades every visible sample of the tile into `out`, its rows of samples, then draws the
+/// lines over them (which need [`Visible::Buffer`]).
 fn shade_samples(
     ctx: &ShadeCtx,
     r: Rect,
     line_bin: &[u32],
     n: u32,
-    depth: &[f32],
-    ids: &[u32],
+    vis: Visible,
     out_rows: &mut (impl SampleRows + ?Sized),
 ) -> (usize, u64) {
     let (w, h) = (r.width(), r.height());
@@ -224,13 +248,17 @@ fn shade_samples(
     // triangles at a time rather than a run at a time in mostly idle lanes.
     let mut pending = Pending::default();
     for ly in 0..h {
-        let row = &ids[ly * w..(ly + 1) * w];
         let out_row = out_rows.row(ly);
         let sy = r.y0 + ly as i32;
         let mut lx = 0;
         while lx < w {
-            let id = row[lx];
-            let end = run_end(row, lx);
+            let (id, end) = match vis {
+                Visible::Buffer(_, ids) => {
+                    let row = &ids[ly * w..(ly + 1) * w];
+                    (row[lx], run_end(row, lx))
+                }
+                Visible::Sole(t) => (t, w),
+            };
             let (sx0, sx1) = (r.x0 + lx as i32, r.x0 + end as i32);
             if id == NO_TRIANGLE {
                 let out = &mut out_row[lx..end];
@@ -271,7 +299,7 @@ fn shade_samples(
         pending.flush(ctx, sy, out_row, &mut texels);
     }
     // Lines over the shaded samples, depth-tested against the surfaces.
-    if !line_bin.is_empty() {
+    if let (false, Visible::Buffer(depth, ids)) = (line_bin.is_empty(), vis) {
         let ls = &ctx.s.lines;
         let half = ls.width.max(0.0) * n as f32 * 0.5;
         let pad = half + 1.0;

@@ -362,6 +362,33 @@ impl TriangleSource for [SetupTri] {
     }
 }
 
+/// The triangle of `bin` that covers every sample of the tile `r` when every other triangle of
+/// the bin covers none of them (each classified by the corners of its box within the tile, as
+/// [`rasterize_tile`] classifies it): the visibility buffer would then hold that triangle at
+/// every sample whatever the depths, so the tile can be shaded a whole row at a time without
+/// being rasterized. `None` as soon as a triangle covers only some samples, or a second one
+/// covers them all; a dense mesh's first triangle in a tile usually ends the search.
+pub fn sole_cover<T: TriangleSource + ?Sized>(r: Rect, tris: &T, bin: &[u32]) -> Option<u32> {
+    let mut sole = None;
+    for &t in bin {
+        let tri = tris.triangle(t);
+        let x0 = tri.bbox[0].max(r.x0);
+        let y0 = tri.bbox[1].max(r.y0);
+        let x1 = tri.bbox[2].min(r.x1 - 1);
+        let y1 = tri.bbox[3].min(r.y1 - 1);
+        if x0 > x1 || y0 > y1 {
+            continue;
+        }
+        let whole = (x0, y0, x1, y1) == (r.x0, r.y0, r.x1 - 1, r.y1 - 1);
+        match classify(tri, &DepthPlane::new(tri), x0, y0, x1, y1) {
+            Cover::None => {}
+            Cover::All if whole && sole.is_none() => sole = Some(t),
+            _ => return None,
+        }
+    }
+    sole
+}
+
 /// Rasterizes the triangles `bin` (indices into `tris`, in order) into the tile `r`.
 /// `depth` and `ids` are the tile's buffers, row-major, `r.width()` wide.
 ///

@@ -522,3 +522,71 @@ fn the_depth_bounds_hide_only_what_fails_the_depth_test() {
         assert_eq!(with.1, without.1, "case {case}: ids");
     }
 }
+
+#[test]
+fn a_sole_cover_is_what_the_visibility_buffer_holds_everywhere() {
+    // Scenes of a few triangles on a 64×64 target, 16×16 tiles: large ones across many tiles,
+    // some with corners on sample centres (ties settled by the top-left rule), small ones,
+    // and slivers whose boxes reach into tiles they do not cover. Wherever `sole_cover` names
+    // a triangle, rasterizing the tile must give that triangle at every sample; and it must
+    // name one in the tiles where it can.
+    let (w, h) = (64u32, 64u32);
+    let vp = viewport(w, h, DepthKey::ZOverW);
+    let mut g = crate::test_rng::Rng(0x2545_F491_4F6C_DD1D);
+    let mut r = move || g.unit();
+    let (mut named, mut tiles) = (0, 0);
+    for scene in 0..300 {
+        let mut tris = Vec::new();
+        for k in 0..1 + scene % 5 {
+            let size = [300.0, 60.0, 6.0, 500.0][k % 4];
+            let (cx, cy) = (r() * 64.0, r() * 64.0);
+            let mut p = [(0.0f32, 0.0f32); 3];
+            for c in &mut p {
+                *c = (cx + (r() - 0.5) * size, cy + (r() - 0.5) * size);
+                if scene % 3 == 0 {
+                    // On sample centres.
+                    *c = (c.0.floor() + 0.5, c.1.floor() + 0.5);
+                }
+            }
+            let v = p.map(|(x, y)| at(x, y, 0.2 + 0.6 * r(), w, h));
+            tris.extend(setup_triangle(
+                &vp,
+                [0, 1, 2],
+                [&v[0], &v[1], &v[2]],
+                true,
+                false,
+                0,
+            ));
+        }
+        let bin: Vec<u32> = (0..tris.len() as u32).collect();
+        for (tx, ty) in (0..4).flat_map(|y| (0..4).map(move |x| (x, y))) {
+            let t = Rect {
+                x0: 16 * tx,
+                y0: 16 * ty,
+                x1: 16 * tx + 16,
+                y1: 16 * ty + 16,
+            };
+            let mut depth = vec![f32::INFINITY; 256];
+            let mut ids = vec![NO_TRIANGLE; 256];
+            rasterize_tile(t, &tris[..], &bin, &mut depth, &mut ids);
+            tiles += 1;
+            let seen: std::collections::BTreeSet<u32> = ids.iter().copied().collect();
+            match sole_cover(t, &tris[..], &bin) {
+                Some(s) => {
+                    assert!(ids.iter().all(|&i| i == s), "scene {scene}, tile {tx},{ty}");
+                    named += 1;
+                }
+                None => {
+                    // Only where the tile is not one triangle at every sample with the
+                    // others out of it: a tile of one triangle is named unless another
+                    // triangle's samples are hidden behind it or only its box's corners
+                    // straddle an edge (then the classification cannot tell).
+                    if seen.len() == 1 && !seen.contains(&NO_TRIANGLE) && tris.len() == 1 {
+                        panic!("scene {scene}, tile {tx},{ty}: one triangle everywhere, not named");
+                    }
+                }
+            }
+        }
+    }
+    assert!(named > tiles / 10, "{named} of {tiles} tiles named");
+}
