@@ -12,6 +12,7 @@ mod buffers;
 mod materials;
 mod preflight;
 mod primitives;
+mod read;
 
 use super::{Limits, Loaded};
 use crate::math::{Mat4, Vec3, Vec4};

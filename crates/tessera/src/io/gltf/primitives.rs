@@ -126,40 +126,71 @@ impl<'a> Ctx<'a> {
             }
         }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| d.as_slice()));
-        let positions: Vec<Vec3> = reader
-            .read_positions()
-            .ok_or_else(|| Error::invalid(self.path, &element, "has no POSITION attribute"))?
-            .map(Vec3::from_array)
-            .collect();
+        // Each attribute straight from its bytes where they are f32 (`read`), else through
+        // the gltf reader.
+        use gltf::Semantic as S;
+        let direct3 = |s: S| {
+            prim.get(&s)
+                .and_then(|a| self.read_f32(&a, Vec3::from_array))
+        };
+        let positions: Vec<Vec3> = match direct3(S::Positions) {
+            Some(p) => p,
+            None => reader
+                .read_positions()
+                .ok_or_else(|| Error::invalid(self.path, &element, "has no POSITION attribute"))?
+                .map(Vec3::from_array)
+                .collect(),
+        };
         let n = positions.len();
-        let normals = reader
-            .read_normals()
-            .map(|it| it.map(Vec3::from_array).collect::<Vec<_>>());
+        let normals = direct3(S::Normals).or_else(|| {
+            reader
+                .read_normals()
+                .map(|it| it.map(Vec3::from_array).collect::<Vec<_>>())
+        });
         let mut uvs = Vec::new();
         for set in 0..2 {
-            match reader.read_tex_coords(set) {
-                Some(t) => uvs.push(
-                    t.into_f32()
-                        .map(|[u, v]| Vec2::new(u, 1.0 - v))
-                        .collect::<Vec<_>>(),
-                ),
+            let flip = |[u, v]: [f32; 2]| Vec2::new(u, 1.0 - v);
+            let direct = prim
+                .get(&S::TexCoords(set))
+                .and_then(|a| self.read_f32(&a, flip));
+            match direct.or_else(|| {
+                reader
+                    .read_tex_coords(set)
+                    .map(|t| t.into_f32().map(flip).collect::<Vec<_>>())
+            }) {
+                Some(t) => uvs.push(t),
                 None => break,
             }
         }
         // TANGENT: xyz along +u (unchanged by our v flip) and w the handedness; glTF's bitangent
         // w·(n × t) points up the image, which is +v in our convention too.
-        let tangents = reader
-            .read_tangents()
-            .map(|it| it.map(Vec4::from_array).collect::<Vec<_>>());
-        let colors = reader
-            .read_colors(0)
-            .map(|c| c.into_rgba_f32().map(Vec4::from_array).collect::<Vec<_>>());
-        let flat: Vec<u32> = match (reader.read_indices(), prim.indices()) {
-            (Some(i), _) => i.into_u32().collect(),
-            (None, None) => (0..n as u32).collect(),
+        let tangents = prim
+            .get(&S::Tangents)
+            .and_then(|a| self.read_f32(&a, Vec4::from_array))
+            .or_else(|| {
+                reader
+                    .read_tangents()
+                    .map(|it| it.map(Vec4::from_array).collect::<Vec<_>>())
+            });
+        let colors = prim
+            .get(&S::Colors(0))
+            .and_then(|a| {
+                self.read_f32(&a, Vec4::from_array)
+                    .or_else(|| self.read_f32(&a, |[r, g, b]: [f32; 3]| Vec4::new(r, g, b, 1.0)))
+            })
+            .or_else(|| {
+                reader
+                    .read_colors(0)
+                    .map(|c| c.into_rgba_f32().map(Vec4::from_array).collect::<Vec<_>>())
+            });
+        let direct_indices = prim.indices().and_then(|a| self.read_indices(&a));
+        let flat: Vec<u32> = match (direct_indices, reader.read_indices(), prim.indices()) {
+            (Some(i), _, _) => i,
+            (None, Some(i), _) => i.into_u32().collect(),
+            (None, None, None) => (0..n as u32).collect(),
             // Checked above; should the reader still find nothing, the primitive is not
             // drawn as if it had no indices.
-            (None, Some(a)) => {
+            (None, None, Some(a)) => {
                 return Err(Error::invalid(
                     self.path,
                     format!("{element}: accessor {}", a.index()),
