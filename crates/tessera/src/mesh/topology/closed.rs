@@ -139,15 +139,7 @@ fn components<'c>(nv: usize, corners_of: impl Fn(u32) -> &'c [[u32; 2]] + Sync) 
 /// Every corner's (next, previous), grouped by vertex in triangle order: vertex v's are
 /// `corners[start[v]..start[v + 1]]` (a counting sort).
 fn corners_by_vertex(tris: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<[u32; 2]>) {
-    let mut start = vec![0u32; nv + 1];
-    for t in tris {
-        for &v in t {
-            start[v as usize + 1] += 1;
-        }
-    }
-    for i in 0..nv {
-        start[i + 1] += start[i];
-    }
+    let start = super::parts::corner_starts(nv, tris);
     let mut fill = start.clone();
     let mut corners = vec![[0u32; 2]; tris.len() * 3];
     for &[a, b, c] in tris {

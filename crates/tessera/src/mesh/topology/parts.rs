@@ -100,18 +100,26 @@ pub(crate) struct Csr<T> {
     items: Vec<T>,
 }
 
+/// Where each of `n` vertices' corners start in a list of the corners grouped by vertex
+/// (n + 1 offsets, the last the corner count): the counts' prefix sums, a counting sort's
+/// first half.
+pub(crate) fn corner_starts(n: usize, tris: &[[u32; 3]]) -> Vec<u32> {
+    let mut start = vec![0u32; n + 1];
+    for t in tris {
+        for &v in t {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    start
+}
+
 impl Csr<u32> {
     /// Each of `n` vertices' triangles (indices into `tris`, in order), by counting.
     pub(crate) fn incidence(n: usize, tris: &[[u32; 3]]) -> Csr<u32> {
-        let mut start = vec![0u32; n + 1];
-        for t in tris {
-            for &v in t {
-                start[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
+        let start = corner_starts(n, tris);
         let mut fill = start.clone();
         let mut items = vec![0u32; tris.len() * 3];
         for (ti, t) in tris.iter().enumerate() {

@@ -362,6 +362,16 @@ impl TriangleSource for [SetupTri] {
     }
 }
 
+/// The triangle's sample box within the tile `r`, inclusive (x0, y0, x1, y1), if they meet.
+#[inline]
+fn box_in(tri: &SetupTri, r: Rect) -> Option<(i32, i32, i32, i32)> {
+    let x0 = tri.bbox[0].max(r.x0);
+    let y0 = tri.bbox[1].max(r.y0);
+    let x1 = tri.bbox[2].min(r.x1 - 1);
+    let y1 = tri.bbox[3].min(r.y1 - 1);
+    (x0 <= x1 && y0 <= y1).then_some((x0, y0, x1, y1))
+}
+
 /// The triangle of `bin` that covers every sample of the tile `r` when every other triangle of
 /// the bin covers none of them (each classified by the corners of its box within the tile, as
 /// [`rasterize_tile`] classifies it): the visibility buffer would then hold that triangle at
@@ -372,13 +382,9 @@ pub fn sole_cover<T: TriangleSource + ?Sized>(r: Rect, tris: &T, bin: &[u32]) ->
     let mut sole = None;
     for &t in bin {
         let tri = tris.triangle(t);
-        let x0 = tri.bbox[0].max(r.x0);
-        let y0 = tri.bbox[1].max(r.y0);
-        let x1 = tri.bbox[2].min(r.x1 - 1);
-        let y1 = tri.bbox[3].min(r.y1 - 1);
-        if x0 > x1 || y0 > y1 {
+        let Some((x0, y0, x1, y1)) = box_in(tri, r) else {
             continue;
-        }
+        };
         let whole = (x0, y0, x1, y1) == (r.x0, r.y0, r.x1 - 1, r.y1 - 1);
         match classify(tri, &DepthPlane::new(tri), x0, y0, x1, y1) {
             Cover::None => {}
@@ -449,15 +455,11 @@ fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool
     let narrow = r.width() >= LANES;
     for &t in bin {
         let tri = tris.triangle(t);
-        let x0 = tri.bbox[0].max(r.x0);
-        let y0 = tri.bbox[1].max(r.y0);
-        let x1 = tri.bbox[2].min(r.x1 - 1);
-        let y1 = tri.bbox[3].min(r.y1 - 1);
-        if x0 > x1 || y0 > y1 {
+        let Some(rect) = box_in(tri, r) else {
             continue;
-        }
+        };
+        let (x0, y0, x1, y1) = rect;
         let plane = DepthPlane::new(tri);
-        let rect = (x0, y0, x1, y1);
         if stamp::takes(tri, r, rect) {
             // Too small for the bounds to pay: stamped without them (the bounds stay valid).
             stamp::stamp::<DEPTH_TEST, IDS>(r, tri, t, &plane, rect, (depth, ids, w));
