@@ -373,7 +373,6 @@ fn render_inner(
         gx: (sw as f32 + 8192.0) / sw as f32,
         gy: (sh as f32 + 8192.0) / sh as f32,
     };
-    // Each vertex's screen vertex beside it, for the setup of the z-buffer path.
     // The pool's runs: each visible instance's vertices, or where clusters were culled the
     // ranges the kept ones use (placeholders between them).
     let mut runs: Vec<VertexRun> = Vec::new();
@@ -398,6 +397,7 @@ fn render_inner(
         }
         len += n;
     }
+    // Each vertex's screen vertex beside it, for the setup of the z-buffer path.
     let mut screen = take_screen();
     let stage = |k: usize, i: usize| {
         let (inst, mat, gouraud) = (&dl.instances[k], &materials[k], needs[k].vertex_light);
