@@ -30,6 +30,11 @@ struct Chunk {
 }
 
 impl Chunk {
+    const EMPTY: Chunk = Chunk {
+        lo: [f32x8::INFINITY; 3],
+        hi: [f32x8::NEG_INFINITY; 3],
+    };
+
     /// The union of the eight boxes (no lane holds a NaN).
     fn union(&self) -> ([f32; 3], [f32; 3]) {
         // A reduction in halves (wide's own reductions are many times slower here).
@@ -94,64 +99,81 @@ const SPREAD: [u32; 1024] = {
     t
 };
 
+/// What the hierarchy is built over: `len()` items, each a box (or none: it meets nothing)
+/// with three tags. The boxes are asked for twice (for the order, then for the chunks), so a
+/// mesh's triangles need no array of boxes in between.
+pub(crate) trait BoxSource: Sync {
+    fn len(&self) -> usize;
+    /// Item `i`'s box (lo, hi), finite with lo ≤ hi, or None.
+    fn get(&self, i: usize) -> Option<(Vec3, Vec3)>;
+    /// Item `i`'s box when [`BoxSource::get`] has found it has one (a source may skip its
+    /// tests here).
+    fn get_known(&self, i: usize) -> (Vec3, Vec3) {
+        self.get(i).unwrap_or((Vec3::INFINITY, Vec3::NEG_INFINITY))
+    }
+    fn tags(&self, i: usize) -> [u32; 3];
+    /// A box holding every item's lo + hi (twice its centre); empty when no item has a box.
+    fn centre_bounds(&self) -> (Vec3, Vec3);
+}
+
 impl BoxTree {
-    /// Builds the hierarchy over `boxes` (lo, hi) with their `tags` (one triple a box). Boxes
-    /// that are not finite (or have lo > hi) are kept as empty boxes: they meet nothing.
-    pub(crate) fn build(boxes: &[(Vec3, Vec3)], tags: &[[u32; 3]]) -> BoxTree {
-        let valid = |b: &(Vec3, Vec3)| b.0.is_finite() && b.1.is_finite() && b.0.cmple(b.1).all();
-        let (lo, hi) = boxes
-            .par_iter()
-            .filter(|b| valid(b))
-            .map(|b| (b.0 + b.1, b.0 + b.1))
-            .reduce(
-                || (Vec3::INFINITY, Vec3::NEG_INFINITY),
-                |a, b| (a.0.min(b.0), a.1.max(b.1)),
-            );
+    /// Builds the hierarchy over the items of `src`.
+    pub(crate) fn build(src: &impl BoxSource) -> BoxTree {
+        let (lo, hi) = src.centre_bounds();
         // Centres (times two) to cells of a 1024³ grid over their bounds.
         let scale = Vec3::splat(1023.0) / (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
-        let mut keys: Vec<u64> = boxes
-            .par_iter()
-            .enumerate()
-            .map(|(i, b)| {
-                let code = if valid(b) {
-                    let c = ((b.0 + b.1 - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0));
-                    let s = |x: f32| SPREAD[(x as u32 & 0x3FF) as usize];
-                    s(c.x) | s(c.y) << 1 | s(c.z) << 2
-                } else {
-                    u32::MAX // after every valid code (they have 30 bits)
+        let mut keys: Vec<u64> = (0..src.len())
+            .into_par_iter()
+            .map(|i| {
+                let code = match src.get(i) {
+                    Some(b) => {
+                        let c = ((b.0 + b.1 - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0));
+                        let s = |x: f32| SPREAD[(x as u32 & 0x3FF) as usize];
+                        s(c.x) | s(c.y) << 1 | s(c.z) << 2
+                    }
+                    None => u32::MAX, // after every valid code (they have 30 bits)
                 };
                 (code as u64) << 32 | i as u64
             })
             .collect();
         crate::mesh::radix::sort_by_high32(&mut keys);
-        let order: Vec<u32> = keys.into_iter().map(|k| k as u32).collect();
 
-        // The boxes and tags in that order, eight to a chunk (one pass of scattered reads).
-        let (base, tags): (Vec<Chunk>, Vec<[i32x8; 3]>) = order
-            .par_chunks(8)
-            .map(|c| {
+        // The boxes and tags in that order, eight to a chunk (one pass of scattered reads),
+        // and the order itself.
+        let chunks = keys.len().div_ceil(8);
+        let mut base = vec![Chunk::EMPTY; chunks];
+        let mut tags = vec![[i32x8::splat(0); 3]; chunks];
+        let mut order = vec![0u32; keys.len()];
+        base.par_iter_mut()
+            .zip(tags.par_iter_mut())
+            .zip(order.par_chunks_mut(8))
+            .zip(keys.par_chunks(8))
+            .for_each(|(((chunk, tag), order), keys)| {
                 let (mut l, mut h) = ([[f32::INFINITY; 8]; 3], [[f32::NEG_INFINITY; 8]; 3]);
                 // Lanes without a box get tags of their own (−1 − lane).
                 let mut t: [[i32; 8]; 3] = [std::array::from_fn(|lane| -1 - lane as i32); 3];
-                for (lane, &i) in c.iter().enumerate() {
-                    let b = &boxes[i as usize];
-                    if valid(b) {
+                for (lane, &k) in keys.iter().enumerate() {
+                    let i = k as u32;
+                    order[lane] = i;
+                    if k >> 32 != u32::MAX as u64 {
+                        let b = src.get_known(i as usize);
                         for a in 0..3 {
                             l[a][lane] = b.0[a];
                             h[a][lane] = b.1[a];
                         }
                     }
+                    let g = src.tags(i as usize);
                     for a in 0..3 {
-                        t[a][lane] = tags[i as usize][a] as i32;
+                        t[a][lane] = g[a] as i32;
                     }
                 }
-                let chunk = Chunk {
+                *chunk = Chunk {
                     lo: l.map(f32x8::from),
                     hi: h.map(f32x8::from),
                 };
-                (chunk, t.map(i32x8::from))
-            })
-            .unzip();
+                *tag = t.map(i32x8::from);
+            });
+        drop(keys);
         let mut levels = vec![base];
         // Always two levels above the clusters, so every cluster and every group of eight
         // has its own box.
@@ -312,6 +334,29 @@ mod tests {
             .collect()
     }
 
+    /// Boxes and tags from lists; a box that is not finite or has lo > hi is none.
+    struct Listed<'a>(&'a [(Vec3, Vec3)], &'a [[u32; 3]]);
+
+    impl BoxSource for Listed<'_> {
+        fn len(&self) -> usize {
+            self.0.len()
+        }
+        fn get(&self, i: usize) -> Option<(Vec3, Vec3)> {
+            let b = self.0[i];
+            (b.0.is_finite() && b.1.is_finite() && b.0.cmple(b.1).all()).then_some(b)
+        }
+        fn tags(&self, i: usize) -> [u32; 3] {
+            self.1[i]
+        }
+        fn centre_bounds(&self) -> (Vec3, Vec3) {
+            (0..self.len())
+                .filter_map(|i| self.get(i))
+                .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(l, h), b| {
+                    (l.min(b.0 + b.1), h.max(b.0 + b.1))
+                })
+        }
+    }
+
     fn all_pairs(tree: &BoxTree) -> Vec<[u32; 2]> {
         let mut got = Vec::new();
         for g in 0..tree.groups() {
@@ -343,7 +388,7 @@ mod tests {
             // Tags: box k has k, k + 1 and 5000 + k / 3, so boxes k, k + 1 and those of one
             // triple share a tag.
             let tags: Vec<[u32; 3]> = (0..n as u32).map(|k| [k, k + 1, 5000 + k / 3]).collect();
-            let tree = BoxTree::build(&b, &tags);
+            let tree = BoxTree::build(&Listed(&b, &tags));
             let got = all_pairs(&tree);
             let mut want = Vec::new();
             for i in 0..n {
@@ -359,7 +404,7 @@ mod tests {
             assert_eq!(got, want, "{n} boxes");
             if n > 5 {
                 b[4] = (b[0].1, b[0].1 + Vec3::ONE); // touches box 0, sharing no tag
-                let tree = BoxTree::build(&b, &tags);
+                let tree = BoxTree::build(&Listed(&b, &tags));
                 assert!(all_pairs(&tree).contains(&[0, 4]));
             }
         }

@@ -21,28 +21,15 @@ use rayon::prelude::*;
 pub fn self_intersections(mesh: &Mesh) -> crate::Result<Vec<[u32; 2]>> {
     // The same corner position is the same corner, whatever the index.
     let (class, _) = super::weld::position_leads(&mesh.positions);
+    self_intersections_by(mesh, &class)
+}
+
+/// [`self_intersections`] with the positions' classes given: `class[v]` names vertex v's
+/// position, equal for equal positions and different for different ones (the exact classes
+/// of [`super::weld::position_classes`], or their leads).
+pub(crate) fn self_intersections_by(mesh: &Mesh, class: &[u32]) -> crate::Result<Vec<[u32; 2]>> {
+    let tree = boxes::BoxTree::build(&Triangles { mesh, class });
     let pos = |i: u32| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::NAN);
-    let boxes: Vec<(Vec3, Vec3)> = mesh
-        .indices
-        .par_iter()
-        .map(|t| {
-            let [a, b, c] = t.map(pos);
-            let area = (b - a).cross(c - a).length_squared();
-            if area > 0.0 && a.is_finite() && b.is_finite() && c.is_finite() {
-                (a.min(b).min(c), a.max(b).max(c))
-            } else {
-                (Vec3::INFINITY, Vec3::NEG_INFINITY) // meets nothing
-            }
-        })
-        .collect();
-    let corners: Vec<[u32; 3]> = mesh
-        .indices
-        .par_iter()
-        .map(|t| t.map(|v| class.get(v as usize).copied().unwrap_or(u32::MAX)))
-        .collect();
-    drop(class);
-    let tree = boxes::BoxTree::build(&boxes, &corners);
-    drop((boxes, corners));
     let d = |i: u32| pos(i).as_dvec3();
     let tri = |t: u32| -> [DVec3; 3] { mesh.indices[t as usize].map(d) };
     let mut pairs: Vec<[u32; 2]> = (0..tree.groups())
@@ -60,6 +47,67 @@ pub fn self_intersections(mesh: &Mesh) -> crate::Result<Vec<[u32; 2]>> {
         .collect();
     pairs.sort_unstable();
     Ok(pairs)
+}
+
+/// A mesh's triangles as the broad phase's boxes, read from the mesh as they are asked for
+/// (no array of boxes): a degenerate triangle, or one with a corner that is not finite or not
+/// there, has none; the tags are the corners' position classes.
+struct Triangles<'a> {
+    mesh: &'a Mesh,
+    class: &'a [u32],
+}
+
+impl boxes::BoxSource for Triangles<'_> {
+    fn len(&self) -> usize {
+        self.mesh.indices.len()
+    }
+
+    #[inline]
+    fn get(&self, i: usize) -> Option<(Vec3, Vec3)> {
+        let pos = |v: u32| self.mesh.positions.get(v as usize).copied();
+        let [a, b, c] = self.mesh.indices[i].map(pos);
+        let (a, b, c) = (a?, b?, c?);
+        let area = (b - a).cross(c - a).length_squared();
+        (area > 0.0 && a.is_finite() && b.is_finite() && c.is_finite())
+            .then(|| (a.min(b).min(c), a.max(b).max(c)))
+    }
+
+    /// The box alone: the corners are there and finite, as `get` found.
+    #[inline]
+    fn get_known(&self, i: usize) -> (Vec3, Vec3) {
+        let pos = |v: u32| {
+            self.mesh
+                .positions
+                .get(v as usize)
+                .copied()
+                .unwrap_or(Vec3::NAN)
+        };
+        let [a, b, c] = self.mesh.indices[i].map(pos);
+        (a.min(b).min(c), a.max(b).max(c))
+    }
+
+    #[inline]
+    fn tags(&self, i: usize) -> [u32; 3] {
+        self.mesh.indices[i].map(|v| self.class.get(v as usize).copied().unwrap_or(u32::MAX))
+    }
+
+    /// Twice the bounds of the finite positions (a triangle's box lies within them).
+    fn centre_bounds(&self) -> (Vec3, Vec3) {
+        let (lo, hi) = self
+            .mesh
+            .positions
+            .par_iter()
+            .filter(|p| p.is_finite())
+            .fold(
+                || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+                |(l, h), &p| (l.min(p), h.max(p)),
+            )
+            .reduce(
+                || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
+        (2.0 * lo, 2.0 * hi)
+    }
 }
 
 #[cfg(test)]

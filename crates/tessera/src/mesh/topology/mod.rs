@@ -98,8 +98,19 @@ pub struct TopologyReport {
 pub fn report(mesh: &Mesh, weld: bool) -> TopologyReport {
     // Vertex identity: index, or exact position with −0 folded onto +0.
     let classes = weld.then(|| super::weld::position_classes(&mesh.positions, 0.0));
-    let (id, nv) = match &classes {
-        Some((class, first)) => (Some(class.as_slice()), first.len()),
+    report_by(
+        mesh,
+        classes
+            .as_ref()
+            .map(|(class, first)| (class.as_slice(), first.len())),
+    )
+}
+
+/// [`report`] with the vertices' identities given: None for their indices, or each vertex's
+/// class (numbered from 0) and the number of classes.
+pub(crate) fn report_by(mesh: &Mesh, classes: Option<(&[u32], usize)>) -> TopologyReport {
+    let (id, nv) = match classes {
+        Some((class, n)) => (Some(class), n),
         None => (None, mesh.positions.len()),
     };
     let vid = |t: &[u32; 3]| t.map(|i| id.map_or(i, |id| id[i as usize]));
