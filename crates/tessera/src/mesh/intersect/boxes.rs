@@ -57,14 +57,24 @@ impl Chunk {
         )
     }
 
+    /// Lane `k`'s box, each side in every lane (read from memory straight into the lanes).
+    #[inline(always)]
+    fn lane_splat(&self, k: usize) -> ([f32x8; 3], [f32x8; 3]) {
+        let at = |v: &[f32x8; 3], a: usize| f32x8::splat(v[a].as_array()[k]);
+        (
+            [at(&self.lo, 0), at(&self.lo, 1), at(&self.lo, 2)],
+            [at(&self.hi, 0), at(&self.hi, 1), at(&self.hi, 2)],
+        )
+    }
+
     /// A bit for each lane whose box meets the box `lo`–`hi` (touching counts).
     #[inline(always)]
     fn meets(&self, lo: &[f32x8; 3], hi: &[f32x8; 3]) -> u32 {
-        let mut m = 0xFF;
-        for a in 0..3 {
-            m &= self.lo[a].simd_le(hi[a]).to_bitmask() & self.hi[a].simd_ge(lo[a]).to_bitmask();
-        }
-        m
+        // The six comparisons joined as masks, one bitmask at the end.
+        let m = (self.lo[0].simd_le(hi[0]) & self.hi[0].simd_ge(lo[0]))
+            & (self.lo[1].simd_le(hi[1]) & self.hi[1].simd_ge(lo[1]))
+            & (self.lo[2].simd_le(hi[2]) & self.hi[2].simd_ge(lo[2]));
+        m.to_bitmask()
     }
 }
 
@@ -258,11 +268,10 @@ impl BoxTree {
         let own = &self.levels[1][g];
         for lane in 0..8 {
             let i = first + lane;
-            let (ql, qh) = own.lane(lane);
-            if !(ql[0] <= qh[0]) {
+            let (ql, qh) = own.lane_splat(lane);
+            if !(ql[0].as_array()[0] <= qh[0].as_array()[0]) {
                 continue; // no box in the cluster
             }
-            let (ql, qh) = (ql.map(f32x8::splat), qh.map(f32x8::splat));
             for &(c, m) in &candidates {
                 // Clusters 8c + k at or after i whose boxes meet cluster i's.
                 let mut m = m & self.levels[1][c].meets(&ql, &qh);
@@ -289,23 +298,22 @@ impl BoxTree {
         }
         let (a, b) = (&self.levels[0][i], &self.levels[0][j]);
         // Cluster i's lanes that meet cluster j's whole box.
-        let (jl, jh) = self.levels[1][j / 8].lane(j % 8);
-        let mut lanes = a.meets(&jl.map(f32x8::splat), &jh.map(f32x8::splat));
+        let (jl, jh) = self.levels[1][j / 8].lane_splat(j % 8);
+        let mut lanes = a.meets(&jl, &jh);
         let (ta, tb) = (&self.tags[i], &self.tags[j]);
         while lanes != 0 {
             let lane = lanes.trailing_zeros() as usize;
             lanes &= lanes - 1;
-            let (lo, hi) = a.lane(lane);
-            let mut m = b.meets(&lo.map(f32x8::splat), &hi.map(f32x8::splat)) & near;
+            let (lo, hi) = a.lane_splat(lane);
+            let mut m = b.meets(&lo, &hi) & near;
             if m == 0 {
                 continue;
             }
-            let mut shared = 0;
-            for t in ta {
+            let eq = |t: &i32x8| {
                 let x = i32x8::splat(t.as_array()[lane]);
-                shared |= (x.simd_eq(tb[0]) | x.simd_eq(tb[1]) | x.simd_eq(tb[2])).to_bitmask();
-            }
-            m &= !shared;
+                x.simd_eq(tb[0]) | x.simd_eq(tb[1]) | x.simd_eq(tb[2])
+            };
+            m &= !(eq(&ta[0]) | eq(&ta[1]) | eq(&ta[2])).to_bitmask();
             if j == i {
                 m &= !((2u32 << lane) - 1); // only later lanes
             }
