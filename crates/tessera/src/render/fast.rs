@@ -6,7 +6,7 @@
 //! one steps the perspective-correct interpolants along the run (the same formulas in another
 //! order, so results differ by float rounding).
 
-use super::fast_lit::FastLit;
+use super::fast_lit::{FastLit, TriCache};
 use super::ShadeCtx;
 use crate::math::{Color, Mat3, Vec4};
 use crate::raster::setup::SetupTri;
@@ -45,10 +45,11 @@ impl<'a> RunShader<'a> {
         sx1: i32,
         out: &mut [Color],
         texels: &mut u64,
+        cache: &mut TriCache,
     ) {
         match self {
             RunShader::Unlit(u) => u.shade_run(ctx, tri, sy, sx0, sx1, out, texels),
-            RunShader::Lit(l) => l.shade_run(ctx, tri, sy, sx0, sx1, out, texels),
+            RunShader::Lit(l) => l.shade_run(ctx, tri, sy, sx0, sx1, out, texels, cache),
         }
     }
 }

@@ -138,11 +138,11 @@ impl<'a> FastLit<'a> {
         sx1: i32,
         out: &mut [Color],
         texels: &mut u64,
+        cache: &mut TriCache,
     ) {
         debug_assert_eq!(out.len(), (sx1 - sx0).max(0) as usize);
         // Constant over the triangle, the same in every lane.
-        let c = TriConsts::of(ctx, tri, self.parts());
-        let mut lanes = LaneTris::splat(&c);
+        let mut lanes = LaneTris::splat(cache.get(ctx, tri, self.parts()));
         let e0 = tri.edges_at(sx0, sy);
         let (edx, _) = tri.edge_steps();
         // Where |e₀| + i·|∂e/∂x| stays below 2^52 over the run (and its last chunk's spare
@@ -203,8 +203,9 @@ impl<'a> FastLit<'a> {
         sy: i32,
         out: &mut [Color],
         texels: &mut u64,
+        cache: &mut TriCache,
     ) {
-        let args = (ctx, samples, sy, out, texels);
+        let args = (ctx, samples, sy, out, texels, cache);
         match (self.tex.is_some(), self.gouraud) {
             (true, true) => self.shade_samples_with::<true, true>(args),
             (true, false) => self.shade_samples_with::<true, false>(args),
@@ -218,12 +219,13 @@ impl<'a> FastLit<'a> {
     #[allow(clippy::type_complexity)]
     fn shade_samples_with<const TEX: bool, const GOURAUD: bool>(
         &self,
-        (ctx, samples, sy, out, texels): (
+        (ctx, samples, sy, out, texels, cache): (
             &ShadeCtx,
             &[(&SetupTri, i32)],
             i32,
             &mut [Color],
             &mut u64,
+            &mut TriCache,
         ),
     ) {
         let parts = Parts {
@@ -235,24 +237,14 @@ impl<'a> FastLit<'a> {
         };
         // Every lane of every batch is written below (what `parts` leaves out keeps the
         // first triangle's finite values, unread).
-        let mut c = TriConsts::of(ctx, first, parts);
-        let mut lanes = LaneTris::splat(&c);
+        let mut lanes = LaneTris::splat(cache.get(ctx, first, parts));
         for (batch, out) in samples.chunks(LANES).zip(out.chunks_mut(LANES)) {
-            let Some(&(first, _)) = batch.first() else {
-                continue;
-            };
-            c = TriConsts::of(ctx, first, parts);
-            let mut prev: *const SetupTri = first;
             // Spare lanes repeat the last sample (finite values; their results are dropped).
             let n = batch.len();
             for l in 0..LANES {
                 let (tri, sx) = batch[l.min(n - 1)];
-                if !std::ptr::eq(prev, tri) {
-                    c = TriConsts::of(ctx, tri, parts);
-                    prev = tri;
-                }
                 let lam = tri.barycentrics(&tri.edges_at(sx, sy));
-                lanes.put(l, &c, lam, parts);
+                lanes.put(l, cache.get(ctx, tri, parts), lam, parts);
             }
             self.shade_lanes(ctx, &lanes, n, out, texels);
         }
@@ -389,8 +381,50 @@ fn store(c: V3, out: &mut [Color]) {
     }
 }
 
+/// The constants of the triangles a tile has shaded lately, by the triangle's place in the
+/// frame's list of set-up triangles (direct-mapped, a slot each). A triangle is shaded a row
+/// at a time, so without them its constants were made again for every row of every tile it
+/// covers: about ten times a triangle where triangles are large (100 k at 3840 × 2160).
+pub(crate) struct TriCache {
+    /// The address of the slot's triangle, 0 for none.
+    keys: [usize; SLOTS],
+    consts: [TriConsts; SLOTS],
+}
+
+/// [`TriCache`]'s slots: a tile's row meets few triangles, and a tile's triangles are mostly
+/// neighbours in the list.
+const SLOTS: usize = 64;
+
+impl TriCache {
+    pub(crate) fn new() -> Box<TriCache> {
+        Box::new(TriCache {
+            keys: [0; SLOTS],
+            consts: [TriConsts::default(); SLOTS],
+        })
+    }
+
+    /// Forgets every triangle (a triangle is known by its address, which the next frame's
+    /// triangles may reuse).
+    pub(crate) fn clear(&mut self) {
+        self.keys = [0; SLOTS];
+    }
+
+    /// `tri`'s constants, made now if its slot holds another triangle's. `parts` is the same
+    /// for every call with one triangle (it follows from its instance's material).
+    #[inline]
+    fn get(&mut self, ctx: &ShadeCtx, tri: &SetupTri, parts: Parts) -> &TriConsts {
+        let key = tri as *const SetupTri as usize;
+        let slot = key / std::mem::size_of::<SetupTri>() % SLOTS;
+        if self.keys[slot] != key {
+            self.consts[slot] = TriConsts::of(ctx, tri, parts);
+            self.keys[slot] = key;
+        }
+        &self.consts[slot]
+    }
+}
+
 /// What the lane code reads of a sample's triangle, computed once per triangle.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct TriConsts {
     /// The unit normal of its plane.
     g: Vec3,

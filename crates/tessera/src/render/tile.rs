@@ -4,6 +4,7 @@
 //! and the N×N samples of each pixel resolved.
 
 use super::fast;
+use super::fast_lit::TriCache;
 use super::fragment::Fragment;
 use super::rows::TileRows;
 use super::setup::Triangles;
@@ -41,6 +42,9 @@ thread_local! {
     #[allow(clippy::type_complexity)]
     static TILE_SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<u32>, Vec<Color>, Vec<Color>)> =
         const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new(), Vec::new())) };
+    /// Per thread, the lit run shader's triangle constants ([`TriCache`]), cleared per tile.
+    static TRI_CACHE: std::cell::RefCell<Option<Box<TriCache>>> =
+        const { std::cell::RefCell::new(None) };
 }
 
 /// Where the run of samples starting at `start` ends: the first index after it that holds
@@ -191,14 +195,21 @@ struct Pending<'t> {
 
 impl Pending<'_> {
     /// Shades the waiting samples into `row`.
-    fn flush(&mut self, ctx: &ShadeCtx, sy: i32, row: &mut [Color], texels: &mut u64) {
+    fn flush(
+        &mut self,
+        ctx: &ShadeCtx,
+        sy: i32,
+        row: &mut [Color],
+        texels: &mut u64,
+        cache: &mut TriCache,
+    ) {
         if self.samples.is_empty() {
             return;
         }
         if let Some(fast::RunShader::Lit(lit)) = &ctx.fast[self.instance as usize] {
             self.colors.clear();
             self.colors.resize(self.samples.len(), Color::ZERO);
-            lit.shade_samples(ctx, &self.samples, sy, &mut self.colors, texels);
+            lit.shade_samples(ctx, &self.samples, sy, &mut self.colors, texels, cache);
             for (&x, &c) in self.at.iter().zip(&self.colors) {
                 row[x] = c;
             }
@@ -247,6 +258,9 @@ fn shade_samples(
     // samples) wait here, up to a row at a time, and are shaded eight samples of several
     // triangles at a time rather than a run at a time in mostly idle lanes.
     let mut pending = Pending::default();
+    // This thread's triangle constants, taken for the tile and handed back after it.
+    let mut cache = TRI_CACHE.with(|c| c.take()).unwrap_or_else(TriCache::new);
+    cache.clear();
     for ly in 0..h {
         let out_row = out_rows.row(ly);
         let sy = r.y0 + ly as i32;
@@ -276,7 +290,7 @@ fn shade_samples(
                 match &ctx.fast[tri.instance as usize] {
                     Some(fast::RunShader::Lit(_)) if end - lx < crate::texture::lanes::LANES => {
                         if pending.instance != tri.instance {
-                            pending.flush(ctx, sy, out_row, &mut texels);
+                            pending.flush(ctx, sy, out_row, &mut texels, &mut cache);
                             pending.instance = tri.instance;
                         }
                         for (x, sx) in (lx..end).zip(sx0..sx1) {
@@ -285,7 +299,8 @@ fn shade_samples(
                         }
                     }
                     Some(fast) => {
-                        fast.shade_run(ctx, tri, sy, sx0, sx1, &mut out_row[lx..end], &mut texels)
+                        let out = &mut out_row[lx..end];
+                        fast.shade_run(ctx, tri, sy, sx0, sx1, out, &mut texels, &mut cache)
                     }
                     None => {
                         for (o, sx) in out_row[lx..end].iter_mut().zip(sx0..sx1) {
@@ -296,8 +311,9 @@ fn shade_samples(
             }
             lx = end;
         }
-        pending.flush(ctx, sy, out_row, &mut texels);
+        pending.flush(ctx, sy, out_row, &mut texels, &mut cache);
     }
+    TRI_CACHE.with(|c| *c.borrow_mut() = Some(cache));
     // Lines over the shaded samples, depth-tested against the surfaces.
     if let (false, Visible::Buffer(depth, ids)) = (line_bin.is_empty(), vis) {
         let ls = &ctx.s.lines;
