@@ -411,15 +411,21 @@ impl TriCache {
 
     /// `tri`'s constants, made now if its slot holds another triangle's. `parts` is the same
     /// for every call with one triangle (it follows from its instance's material).
-    #[inline]
+    #[inline(always)]
     fn get(&mut self, ctx: &ShadeCtx, tri: &SetupTri, parts: Parts) -> &TriConsts {
         let key = tri as *const SetupTri as usize;
         let slot = key / std::mem::size_of::<SetupTri>() % SLOTS;
         if self.keys[slot] != key {
-            self.consts[slot] = TriConsts::of(ctx, tri, parts);
-            self.keys[slot] = key;
+            self.fill(slot, key, ctx, tri, parts);
         }
         &self.consts[slot]
+    }
+
+    /// A miss (about one lookup in ten where triangles are large) out of the lookup's line.
+    #[inline(never)]
+    fn fill(&mut self, slot: usize, key: usize, ctx: &ShadeCtx, tri: &SetupTri, parts: Parts) {
+        self.consts[slot] = TriConsts::of(ctx, tri, parts);
+        self.keys[slot] = key;
     }
 }
 
