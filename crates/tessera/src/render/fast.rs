@@ -48,8 +48,43 @@ impl<'a> RunShader<'a> {
         cache: &mut TriCache,
     ) {
         match self {
-            RunShader::Unlit(u) => u.shade_run(ctx, tri, sy, sx0, sx1, out, texels),
+            RunShader::Unlit(u) => u.shade_run(ctx, tri, sy, sx0, sx1, out, texels, cache),
             RunShader::Lit(l) => l.shade_run(ctx, tri, sy, sx0, sx1, out, texels, cache),
+        }
+    }
+}
+
+/// What [`FastUnlit`] reads of a triangle besides the barycentrics at a run's start: 1/w_k,
+/// u_k/w_k and v_k/w_k at the corners, and the steps of q, N_u and N_v along x, then y.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct UnlitConsts {
+    iw: [f32; 3],
+    uk: [f32; 3],
+    vk: [f32; 3],
+    steps: [f32; 6],
+}
+
+impl UnlitConsts {
+    #[inline]
+    fn of(ctx: &ShadeCtx, tri: &SetupTri) -> UnlitConsts {
+        let v = tri.v.map(|i| &ctx.pool[i as usize]);
+        let (dlx, dly) = tri.barycentric_steps();
+        let iw = tri.inv_w;
+        let uk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0]);
+        let vk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0 + 1]);
+        let dot = |a: &[f32; 3], b: &[f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        UnlitConsts {
+            iw,
+            uk,
+            vk,
+            steps: [
+                dot(&dlx, &iw),
+                dot(&dlx, &uk),
+                dot(&dlx, &vk),
+                dot(&dly, &iw),
+                dot(&dly, &uk),
+                dot(&dly, &vk),
+            ],
         }
     }
 }
@@ -106,17 +141,14 @@ impl<'a> FastUnlit<'a> {
         sx1: i32,
         out: &mut [Color],
         texels: &mut u64,
+        cache: &mut TriCache,
     ) {
-        let v = tri.v.map(|i| &ctx.pool[i as usize]);
-        let lam = tri.barycentrics(&tri.edges_at(sx0, sy));
-        let (dlx, dly) = tri.barycentric_steps();
-        let iw = tri.inv_w;
-        let uk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0]);
-        let vk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0 + 1]);
         let dot = |a: &[f32; 3], b: &[f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let c = *cache.unlit(tri, || UnlitConsts::of(ctx, tri));
+        let UnlitConsts { iw, uk, vk, .. } = c;
+        let [dq, dnu, dnv, dq_y, dnu_y, dnv_y] = c.steps;
+        let lam = tri.barycentrics(&tri.edges_at(sx0, sy));
         let (q0, nu0, nv0) = (dot(&lam, &iw), dot(&lam, &uk), dot(&lam, &vk));
-        let (dq, dnu, dnv) = (dot(&dlx, &iw), dot(&dlx, &uk), dot(&dlx, &vk));
-        let (dq_y, dnu_y, dnv_y) = (dot(&dly, &iw), dot(&dly, &uk), dot(&dly, &vk));
         let n_run = (sx1 - sx0).max(0) as usize;
         debug_assert_eq!(out.len(), n_run);
         // Eight samples at a time: the interpolants at sample i of the run are a₀ + i·∂a/∂x,

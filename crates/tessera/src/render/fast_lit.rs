@@ -10,6 +10,7 @@
 //! f64), shadow-map lookups of point lights and Poisson kernels, point and spot lights,
 //! non-integer exponents, the BRDF's split-sum tables.
 
+use super::fast::UnlitConsts;
 use super::fragment::geometric_normal;
 use super::{NormalMode, ShadeCtx};
 use crate::math::{Color, Mat3, Vec3};
@@ -389,6 +390,10 @@ pub(crate) struct TriCache {
     /// The address of the slot's triangle, 0 for none.
     keys: [usize; SLOTS],
     consts: [TriConsts; SLOTS],
+    /// The unlit run shader's constants of one triangle (a tile's rows mostly belong to one
+    /// or two), and its address.
+    unlit_key: usize,
+    unlit: UnlitConsts,
 }
 
 /// [`TriCache`]'s slots: a tile's row meets few triangles, and a tile's triangles are mostly
@@ -400,13 +405,32 @@ impl TriCache {
         Box::new(TriCache {
             keys: [0; SLOTS],
             consts: [TriConsts::default(); SLOTS],
+            unlit_key: 0,
+            unlit: UnlitConsts::default(),
         })
+    }
+
+    /// The unlit run shader's constants of `tri`, made by `make` unless they are the ones
+    /// remembered.
+    #[inline(always)]
+    pub(crate) fn unlit(
+        &mut self,
+        tri: &SetupTri,
+        make: impl FnOnce() -> UnlitConsts,
+    ) -> &UnlitConsts {
+        let key = tri as *const SetupTri as usize;
+        if self.unlit_key != key {
+            self.unlit = make();
+            self.unlit_key = key;
+        }
+        &self.unlit
     }
 
     /// Forgets every triangle (a triangle is known by its address, which the next frame's
     /// triangles may reuse).
     pub(crate) fn clear(&mut self) {
         self.keys = [0; SLOTS];
+        self.unlit_key = 0;
     }
 
     /// `tri`'s constants, made now if its slot holds another triangle's. `parts` is the same
