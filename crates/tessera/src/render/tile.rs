@@ -42,7 +42,7 @@ thread_local! {
     #[allow(clippy::type_complexity)]
     static TILE_SCRATCH: std::cell::RefCell<(Vec<f32>, Vec<u32>, Vec<Color>, Vec<Color>)> =
         const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new(), Vec::new())) };
-    /// Per thread, the lit run shader's triangle constants ([`TriCache`]), cleared per tile.
+    /// Per thread, the run shaders' triangle constants ([`TriCache`]), cleared per tile.
     static TRI_CACHE: std::cell::RefCell<Option<Box<TriCache>>> =
         const { std::cell::RefCell::new(None) };
 }

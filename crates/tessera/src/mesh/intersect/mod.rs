@@ -57,6 +57,14 @@ struct Triangles<'a> {
     class: &'a [u32],
 }
 
+impl Triangles<'_> {
+    /// Triangle `i`'s corners (None for an index out of range).
+    #[inline(always)]
+    fn corners(&self, i: usize) -> [Option<Vec3>; 3] {
+        self.mesh.indices[i].map(|v| self.mesh.positions.get(v as usize).copied())
+    }
+}
+
 impl boxes::BoxSource for Triangles<'_> {
     fn len(&self) -> usize {
         self.mesh.indices.len()
@@ -64,8 +72,7 @@ impl boxes::BoxSource for Triangles<'_> {
 
     #[inline]
     fn get(&self, i: usize) -> Option<(Vec3, Vec3)> {
-        let pos = |v: u32| self.mesh.positions.get(v as usize).copied();
-        let [a, b, c] = self.mesh.indices[i].map(pos);
+        let [a, b, c] = self.corners(i);
         let (a, b, c) = (a?, b?, c?);
         let area = (b - a).cross(c - a).length_squared();
         (area > 0.0 && a.is_finite() && b.is_finite() && c.is_finite())
@@ -75,14 +82,7 @@ impl boxes::BoxSource for Triangles<'_> {
     /// The box alone: the corners are there and finite, as `get` found.
     #[inline]
     fn get_known(&self, i: usize) -> (Vec3, Vec3) {
-        let pos = |v: u32| {
-            self.mesh
-                .positions
-                .get(v as usize)
-                .copied()
-                .unwrap_or(Vec3::NAN)
-        };
-        let [a, b, c] = self.mesh.indices[i].map(pos);
+        let [a, b, c] = self.corners(i).map(|p| p.unwrap_or(Vec3::NAN));
         (a.min(b).min(c), a.max(b).max(c))
     }
 
