@@ -147,25 +147,26 @@ impl BoxTree {
             })
             .collect();
         crate::mesh::radix::sort_by_high32(&mut keys);
+        // The order alone, and how many have a box (they come first), before the chunks are
+        // made: the keys are gone by then, which lowers the search's peak memory.
+        let with_box = keys.partition_point(|&k| k >> 32 != u32::MAX as u64);
+        let order: Vec<u32> = keys.par_iter().map(|&k| k as u32).collect();
+        drop(keys);
 
-        // The boxes and tags in that order, eight to a chunk (one pass of scattered reads),
-        // and the order itself.
-        let chunks = keys.len().div_ceil(8);
+        // The boxes and tags in that order, eight to a chunk (one pass of scattered reads).
+        let chunks = order.len().div_ceil(8);
         let mut base = vec![Chunk::EMPTY; chunks];
         let mut tags = vec![[i32x8::splat(0); 3]; chunks];
-        let mut order = vec![0u32; keys.len()];
         base.par_iter_mut()
             .zip(tags.par_iter_mut())
-            .zip(order.par_chunks_mut(8))
-            .zip(keys.par_chunks(8))
-            .for_each(|(((chunk, tag), order), keys)| {
+            .zip(order.par_chunks(8))
+            .enumerate()
+            .for_each(|(c, ((chunk, tag), order))| {
                 let (mut l, mut h) = ([[f32::INFINITY; 8]; 3], [[f32::NEG_INFINITY; 8]; 3]);
                 // Lanes without a box get tags of their own (−1 − lane).
                 let mut t: [[i32; 8]; 3] = [std::array::from_fn(|lane| -1 - lane as i32); 3];
-                for (lane, &k) in keys.iter().enumerate() {
-                    let i = k as u32;
-                    order[lane] = i;
-                    if k >> 32 != u32::MAX as u64 {
+                for (lane, &i) in order.iter().enumerate() {
+                    if 8 * c + lane < with_box {
                         let b = src.get_known(i as usize);
                         for a in 0..3 {
                             l[a][lane] = b.0[a];
@@ -183,7 +184,6 @@ impl BoxTree {
                 };
                 *tag = t.map(i32x8::from);
             });
-        drop(keys);
         let mut levels = vec![base];
         // Always two levels above the clusters, so every cluster and every group of eight
         // has its own box.

@@ -43,42 +43,64 @@ struct Tally {
 /// The report's figures for `tris` (no triangle repeating a vertex) over `nv` vertices when
 /// the mesh is a closed, consistently oriented manifold; `None` when it is not one.
 pub(super) fn closed_manifold(tris: &[[u32; 3]], nv: usize) -> Option<Closed> {
-    if tris.is_empty() {
-        return None;
+    if tris.is_empty() || tris.len() >= 1 << 30 {
+        return None; // (corners are named in 32 bits)
     }
     let (start, corners) = corners_by_vertex(tris, nv);
     let corners_of = |v: usize| &corners[start[v] as usize..start[v + 1] as usize];
-    const CHUNK: usize = 4096;
-    let tally = (0..nv.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
+    // Runs of vertices, each walked once for its fans and figures and for the components: a
+    // run joins its own edges (both ends in it) in its part of the union–find, and keeps
+    // those to later runs (few, where neighbouring vertices have near indices) for after.
+    const RUN: usize = 4096;
+    let mut parent: Vec<u32> = (0..nv as u32).collect();
+    let runs: Vec<(Tally, Vec<(u32, u32)>)> = parent
+        .par_chunks_mut(RUN)
+        .enumerate()
+        .map(|(r, part)| {
+            let (lo, hi) = ((r * RUN) as u32, (r * RUN + part.len()) as u32);
             let mut t = Tally::default();
-            let mut scratch = Vec::new();
-            for v in c * CHUNK..((c + 1) * CHUNK).min(nv) {
-                let l = corners_of(v);
-                if l.is_empty() {
+            let mut between = Vec::new();
+            let (mut l, mut scratch) = (Vec::new(), Vec::new());
+            for v in lo..hi {
+                let named = corners_of(v as usize);
+                if named.is_empty() {
                     continue;
                 }
-                if !one_fan(l, &mut scratch) {
+                l.clear();
+                l.extend(named.iter().map(|&k| next_previous(tris, k)));
+                if !one_fan(&l, &mut scratch) {
                     return None;
                 }
-                let v = v as u32;
                 t.vertices += 1;
-                t.edges += l.iter().filter(|c| c[0] > v).count();
                 t.duplicates += usize::from(l.len() == 2 && l[0][0] > v && l[0][1] > v);
+                for &[w, _] in &l {
+                    if w > v {
+                        t.edges += 1;
+                        if w < hi {
+                            uf::join(part, lo, v, w);
+                        } else {
+                            between.push((v, w));
+                        }
+                    }
+                }
             }
-            Some(t)
+            Some((t, between))
         })
-        .try_reduce(Tally::default, |a, b| {
-            Some(Tally {
-                vertices: a.vertices + b.vertices,
-                edges: a.edges + b.edges,
-                duplicates: a.duplicates + b.duplicates,
-            })
-        })?;
+        .collect::<Option<_>>()?;
+    let mut tally = Tally::default();
+    for (t, between) in runs {
+        tally.vertices += t.vertices;
+        tally.edges += t.edges;
+        tally.duplicates += t.duplicates;
+        for (a, b) in between {
+            uf::join(&mut parent, 0, a, b);
+        }
+    }
     // Components: the vertices joined by the edges (every vertex one fan, so triangles that
     // share a vertex are joined through their fan's edges).
-    let components = components(nv, |v| corners_of(v as usize));
+    let components = (0..nv as u32)
+        .filter(|&v| start[v as usize + 1] > start[v as usize] && uf::root(&mut parent, 0, v) == v)
+        .count();
     Some(Closed {
         vertices: tally.vertices,
         edges: tally.edges,
@@ -87,12 +109,22 @@ pub(super) fn closed_manifold(tris: &[[u32; 3]], nv: usize) -> Option<Closed> {
     })
 }
 
-/// The number of classes of the vertices that have corners, joined by their edges v–next.
-/// A range of vertices per thread joins its own edges (both ends in it) in its own part of
-/// the union–find; the edges between ranges (few, where neighbouring vertices have near
-/// indices) are joined after, over the whole.
-fn components<'c>(nv: usize, corners_of: impl Fn(u32) -> &'c [[u32; 2]] + Sync) -> usize {
-    fn root(parent: &mut [u32], base: u32, mut x: u32) -> u32 {
+/// Corner `k` (triangle k / 4, its corner k % 4) as (next, previous): the triangle runs
+/// previous → its vertex → next.
+#[inline]
+fn next_previous(tris: &[[u32; 3]], k: u32) -> [u32; 2] {
+    let t = tris[(k >> 2) as usize];
+    match k & 3 {
+        0 => [t[1], t[2]],
+        1 => [t[2], t[0]],
+        _ => [t[0], t[1]],
+    }
+}
+
+/// A union–find over a part of the vertices, [base, base + parent.len()), each joined class
+/// named by its smallest vertex.
+mod uf {
+    pub(super) fn root(parent: &mut [u32], base: u32, mut x: u32) -> u32 {
         while parent[(x - base) as usize] != x {
             let p = parent[(parent[(x - base) as usize] - base) as usize];
             parent[(x - base) as usize] = p;
@@ -100,52 +132,27 @@ fn components<'c>(nv: usize, corners_of: impl Fn(u32) -> &'c [[u32; 2]] + Sync) 
         }
         x
     }
-    fn join(parent: &mut [u32], base: u32, a: u32, b: u32) {
+
+    pub(super) fn join(parent: &mut [u32], base: u32, a: u32, b: u32) {
         let (a, b) = (root(parent, base, a), root(parent, base, b));
         if a != b {
             parent[(a.max(b) - base) as usize] = a.min(b);
         }
     }
-    let range = nv
-        .div_ceil(rayon::current_num_threads().max(1))
-        .max(1 << 14);
-    let mut parent: Vec<u32> = (0..nv as u32).collect();
-    let between: Vec<Vec<(u32, u32)>> = parent
-        .par_chunks_mut(range)
-        .enumerate()
-        .map(|(r, part)| {
-            let (lo, hi) = ((r * range) as u32, (r * range + part.len()) as u32);
-            let mut between = Vec::new();
-            for v in lo..hi {
-                for c in corners_of(v) {
-                    match c[0] {
-                        w if w <= v => {}
-                        w if w < hi => join(part, lo, v, w),
-                        w => between.push((v, w)),
-                    }
-                }
-            }
-            between
-        })
-        .collect();
-    for (a, b) in between.into_iter().flatten() {
-        join(&mut parent, 0, a, b);
-    }
-    (0..nv as u32)
-        .filter(|&v| !corners_of(v).is_empty() && root(&mut parent, 0, v) == v)
-        .count()
 }
 
-/// Every corner's (next, previous), grouped by vertex in triangle order: vertex v's are
-/// `corners[start[v]..start[v + 1]]` (a counting sort).
-fn corners_by_vertex(tris: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<[u32; 2]>) {
+/// Every corner, named triangle · 4 + its corner (0, 1, 2), grouped by vertex in triangle
+/// order: vertex v's are `corners[start[v]..start[v + 1]]` (a counting sort). Four bytes a
+/// corner, where the corner's (next, previous) would take eight: they are read back from the
+/// triangle, which for a vertex's few corners costs less than the memory would.
+fn corners_by_vertex(tris: &[[u32; 3]], nv: usize) -> (Vec<u32>, Vec<u32>) {
     let start = super::parts::corner_starts(nv, tris);
     let mut fill = start.clone();
-    let mut corners = vec![[0u32; 2]; tris.len() * 3];
-    for &[a, b, c] in tris {
-        for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
+    let mut corners = vec![0u32; tris.len() * 3];
+    for (t, tri) in tris.iter().enumerate() {
+        for (k, &v) in tri.iter().enumerate() {
             let f = &mut fill[v as usize];
-            corners[*f as usize] = [next, prev];
+            corners[*f as usize] = (t as u32) << 2 | k as u32;
             *f += 1;
         }
     }
