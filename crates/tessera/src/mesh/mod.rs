@@ -39,15 +39,15 @@ pub struct Mesh {
 
 /// A mesh's topology report ([`topology::report`]) and its self-intersections
 /// ([`intersect::self_intersections`]), computed side by side: the report's serial steps (the
-/// count of each vertex's corners, the union–finds) overlap the search's parallel ones. The
-/// positions' exact classes, which both need when `weld` is set (the search always: it tells
-/// neighbours by position), are found once.
+/// count of each vertex's corners, the union–finds) overlap the search's parallel ones. When
+/// `weld` is set the positions' exact classes are found once, for both; without it the
+/// report goes by vertex index and the search by index and then by position.
 pub fn check(mesh: &Mesh, weld: bool) -> crate::Result<(topology::TopologyReport, Vec<[u32; 2]>)> {
     let (report, crossing) = if weld {
         let (class, first) = weld::position_classes(&mesh.positions, 0.0);
         rayon::join(
             || topology::report_by(mesh, Some((&class, first.len()))),
-            || intersect::self_intersections_by(mesh, &class),
+            || intersect::self_intersections_by(mesh, Some(&class)),
         )
     } else {
         rayon::join(

@@ -19,26 +19,38 @@ use rayon::prelude::*;
 /// Degenerate triangles (zero area) and triangles with a corner that is not finite (or an
 /// index out of range) are left out.
 pub fn self_intersections(mesh: &Mesh) -> crate::Result<Vec<[u32; 2]>> {
-    // The same corner position is the same corner, whatever the index.
-    let (class, _) = super::weld::position_leads(&mesh.positions);
-    self_intersections_by(mesh, &class)
+    self_intersections_by(mesh, None)
 }
 
-/// [`self_intersections`] with the positions' classes given: `class[v]` names vertex v's
-/// position, equal for equal positions and different for different ones (the exact classes
-/// of [`super::weld::position_classes`], or their leads).
-pub(crate) fn self_intersections_by(mesh: &Mesh, class: &[u32]) -> crate::Result<Vec<[u32; 2]>> {
+/// [`self_intersections`], the corners told apart by `class` where given: `class[v]` names
+/// vertex v's position, equal for equal positions and different for different ones (the
+/// exact classes of [`super::weld::position_classes`], or their leads). Without it the
+/// broad phase tells neighbours by vertex index, and a pair that shares a corner position
+/// through two different indices (an unwelded seam) is dropped before its exact test, by
+/// comparing the corners: the same pairs, without finding every position's class first.
+pub(crate) fn self_intersections_by(
+    mesh: &Mesh,
+    class: Option<&[u32]>,
+) -> crate::Result<Vec<[u32; 2]>> {
     let tree = boxes::BoxTree::build(&Triangles { mesh, class });
     let pos = |i: u32| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::NAN);
     let d = |i: u32| pos(i).as_dvec3();
     let tri = |t: u32| -> [DVec3; 3] { mesh.indices[t as usize].map(d) };
+    // Two of the corners at one position (−0 = +0, as the classes have it).
+    let share_position = |a: u32, b: u32| {
+        let (a, b) = (
+            mesh.indices[a as usize].map(pos),
+            mesh.indices[b as usize].map(pos),
+        );
+        a.iter().any(|p| b.contains(p))
+    };
     let mut pairs: Vec<[u32; 2]> = (0..tree.groups())
         .into_par_iter()
         .with_min_len(32)
         .flat_map_iter(|g| {
             let mut found = Vec::new();
             tree.pairs_from_group(g, |a, b| {
-                if triangles_meet(&tri(a), &tri(b)) {
+                if (class.is_some() || !share_position(a, b)) && triangles_meet(&tri(a), &tri(b)) {
                     found.push([a.min(b), a.max(b)]);
                 }
             });
@@ -51,10 +63,11 @@ pub(crate) fn self_intersections_by(mesh: &Mesh, class: &[u32]) -> crate::Result
 
 /// A mesh's triangles as the broad phase's boxes, read from the mesh as they are asked for
 /// (no array of boxes): a degenerate triangle, or one with a corner that is not finite or not
-/// there, has none; the tags are the corners' position classes.
+/// there, has none; the tags are the corners' position classes, or without them their vertex
+/// indices.
 struct Triangles<'a> {
     mesh: &'a Mesh,
-    class: &'a [u32],
+    class: Option<&'a [u32]>,
 }
 
 impl Triangles<'_> {
@@ -88,7 +101,11 @@ impl boxes::BoxSource for Triangles<'_> {
 
     #[inline]
     fn tags(&self, i: usize) -> [u32; 3] {
-        self.mesh.indices[i].map(|v| self.class.get(v as usize).copied().unwrap_or(u32::MAX))
+        let t = self.mesh.indices[i];
+        match self.class {
+            Some(class) => t.map(|v| class.get(v as usize).copied().unwrap_or(u32::MAX)),
+            None => t,
+        }
     }
 
     /// Twice the bounds of the finite positions (a triangle's box lies within them).
