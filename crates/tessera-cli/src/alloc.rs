@@ -87,13 +87,14 @@ pub fn restart_with_huge_heap() {
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
 pub fn restart_with_huge_heap() {}
 
-/// Huge pages faulted in by [`huge_pages_ready`]: 16 MiB, about a small frame's heap.
-const PROBE_PAGES: usize = 8;
+/// Huge pages faulted in by [`huge_pages_ready`]: 8 MiB, a few of what a frame takes.
+const PROBE_PAGES: usize = 4;
 
 /// Whether huge pages come quickly: [`PROBE_PAGES`] of them faulted in, one at a time, each
 /// timed, with half the slack a process has, so that one page that was not ready says no
 /// (a kernel that refuses the calls says yes, and nothing changes). The pages go back to the
-/// kernel as the process starts again, ready for it: about 0.5 ms where they are ready.
+/// kernel as the process starts again, ready for it. Where they are ready the probe adds
+/// about 0.4 ms to a process (`tessera check` of an empty file, 40 runs: 3.9 → 4.3 ms).
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn huge_pages_ready() -> bool {
     let len = (PROBE_PAGES + 1) * HUGE_PAGE;
