@@ -22,7 +22,7 @@
 //! thread count.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicI64, AtomicUsize, Ordering::Relaxed};
+use std::sync::atomic::{AtomicI64, AtomicUsize, Ordering::Relaxed};
 use std::time::Instant;
 
 /// The environment variable through which glibc's allocator takes its tunables, and the ones
@@ -64,7 +64,6 @@ pub fn restart_with_huge_heap() {
         } else if set == HUGE_HEAP {
             // SAFETY: sbrk(0) only reads where the heap ends.
             HEAP_SMALL_FROM.store(unsafe { libc::sbrk(0) } as usize, Relaxed);
-            HUGE_HEAP_SET.store(true, Relaxed);
         }
         return;
     }
@@ -193,10 +192,8 @@ fn fault_in_huge(_: usize, _: usize, _: i64) -> bool {
     true
 }
 
-/// Whether the heap was started with glibc's huge pages.
-static HUGE_HEAP_SET: AtomicBool = AtomicBool::new(false);
-
-/// The heap from here up has not yet been told to take small pages.
+/// The heap from here up has not yet been told to take small pages; zero where the heap was
+/// not started with glibc's huge pages (and so needs no telling).
 static HEAP_SMALL_FROM: AtomicUsize = AtomicUsize::new(0);
 
 /// Once huge pages have stopped paying, in a heap started with them: the heap grown since the
@@ -228,7 +225,7 @@ fn heap_to_small_pages() {}
 fn advise(p: *mut u8, len: usize) {
     if p.is_null() {
     } else if CREDIT_US.load(Relaxed) < 0 {
-        if HUGE_HEAP_SET.load(Relaxed) {
+        if HEAP_SMALL_FROM.load(Relaxed) != 0 {
             heap_to_small_pages();
         }
     } else if len >= LARGE {

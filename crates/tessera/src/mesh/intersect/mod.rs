@@ -12,7 +12,6 @@ pub use pair::triangles_meet;
 
 use super::Mesh;
 use crate::math::Vec3;
-use glam::DVec3;
 use rayon::prelude::*;
 
 /// The pairs (i, j), i < j, of triangles that meet without sharing a corner, in order.
@@ -34,23 +33,18 @@ pub(crate) fn self_intersections_by(
 ) -> crate::Result<Vec<[u32; 2]>> {
     let tree = boxes::BoxTree::build(&Triangles { mesh, class });
     let pos = |i: u32| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::NAN);
-    let d = |i: u32| pos(i).as_dvec3();
-    let tri = |t: u32| -> [DVec3; 3] { mesh.indices[t as usize].map(d) };
-    // Two of the corners at one position (−0 = +0, as the classes have it).
-    let share_position = |a: u32, b: u32| {
-        let (a, b) = (
-            mesh.indices[a as usize].map(pos),
-            mesh.indices[b as usize].map(pos),
-        );
-        a.iter().any(|p| b.contains(p))
-    };
+    let corners = |t: u32| mesh.indices[t as usize].map(pos);
     let mut pairs: Vec<[u32; 2]> = (0..tree.groups())
         .into_par_iter()
         .with_min_len(32)
         .flat_map_iter(|g| {
             let mut found = Vec::new();
             tree.pairs_from_group(g, |a, b| {
-                if (class.is_some() || !share_position(a, b)) && triangles_meet(&tri(a), &tri(b)) {
+                let (ca, cb) = (corners(a), corners(b));
+                // Without classes: two of the corners at one position (−0 = +0, as the
+                // classes have it) make neighbours too.
+                let shared = class.is_none() && ca.iter().any(|p| cb.contains(p));
+                if !shared && triangles_meet(&ca.map(|p| p.as_dvec3()), &cb.map(|p| p.as_dvec3())) {
                     found.push([a.min(b), a.max(b)]);
                 }
             });
@@ -131,6 +125,7 @@ impl boxes::BoxSource for Triangles<'_> {
 mod tests {
     use super::*;
     use crate::mesh::generate;
+    use glam::DVec3;
 
     fn join(a: &Mesh, b: &Mesh, shift: Vec3) -> Mesh {
         let mut m = a.clone();
