@@ -13,9 +13,11 @@ pub mod setup;
 pub mod setup_lanes;
 pub mod tile;
 pub mod vertex;
+pub mod vertex_pool;
 
 pub use setup::SetupTri;
 pub use vertex::{ClipVertex, NV};
+pub use vertex_pool::{PoolVertex, VertexPool, Width};
 
 use crate::mode::modes;
 

@@ -5,7 +5,7 @@
 
 use crate::accel::RayQuery;
 use crate::math::Vec3;
-use crate::raster::vertex::{var, ClipVertex};
+use crate::raster::vertex_pool::VertexPool;
 use crate::render::view::View;
 use crate::render::RenderSettings;
 use crate::scene::{DrawList, Material};
@@ -25,7 +25,7 @@ pub(crate) struct TraceScene<'a> {
     pub(crate) s: &'a RenderSettings,
     pub(crate) view: View,
     /// Every instance's vertices after the vertex stage, one instance after another.
-    pub(crate) pool: Vec<ClipVertex>,
+    pub(crate) pool: VertexPool,
     /// Every instance's triangles, in the order the BVH numbers them.
     pub(crate) tris: Vec<TriRef>,
     /// The spatial structure over `tris` (the frame's choice of BVH, grid or k-d tree).
@@ -51,16 +51,23 @@ impl<'a> TraceScene<'a> {
             .collect();
         // The vertex stage's clip position is not used: any matrix does.
         let proj = crate::math::Mat4::IDENTITY;
-        let mut pool: Vec<ClipVertex> = Vec::new();
+        let width = dl
+            .instances
+            .iter()
+            .zip(&needs)
+            .map(|(inst, needs)| crate::render::pool_width(inst, needs))
+            .max()
+            .unwrap_or(crate::raster::Width::Surface);
+        let mut pool = VertexPool::new(width);
         let mut tris: Vec<TriRef> = Vec::new();
         for (k, inst) in dl.instances.iter().enumerate() {
             let base = pool.len() as u32;
             let (mat, gouraud) = (&materials[k], needs[k].vertex_light);
-            pool.par_extend((0..inst.mesh.positions.len()).into_par_iter().map(|i| {
+            pool.par_extend(inst.mesh.positions.len(), |i| {
                 crate::render::vertex::vertex_stage(
                     inst, mat, i, &proj, &view, gouraud, &dl.lights, s.ambient,
                 )
-            }));
+            });
             tris.par_extend(inst.mesh.indices.par_iter().map(|t| TriRef {
                 v: t.map(|i| base + i),
                 instance: k as u32,
@@ -71,7 +78,7 @@ impl<'a> TraceScene<'a> {
         let accel = super::cache::structure(s.accel, dl, || {
             let corners: Vec<[Vec3; 3]> = tris
                 .par_iter()
-                .map(|t| t.v.map(|i| pool[i as usize].get3(var::POS)))
+                .map(|t| t.v.map(|i| pool.position(i as usize)))
                 .collect();
             crate::accel::build(s.accel, &corners)
         })?;

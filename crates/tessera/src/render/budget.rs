@@ -6,7 +6,7 @@
 
 use super::{Backend, RenderSettings};
 use crate::raster::setup::SetupTri;
-use crate::raster::vertex::ClipVertex;
+use crate::raster::vertex_pool::Width;
 use crate::scene::{DrawList, LightKind};
 use crate::{Error, Result};
 
@@ -37,13 +37,19 @@ pub(crate) fn bytes(b: u64) -> String {
 }
 
 /// The frame's large buffers, each with what it is, in bytes. `visible` says which instances
-/// the main pass draws (the shadow passes draw every instance).
-pub(crate) fn estimate(dl: &DrawList, s: &RenderSettings, visible: &[bool]) -> Vec<(String, u64)> {
+/// the main pass draws (the shadow passes draw every instance), `width` what its vertex pool
+/// keeps of each vertex.
+pub(crate) fn estimate(
+    dl: &DrawList,
+    s: &RenderSettings,
+    visible: &[bool],
+    width: Width,
+) -> Vec<(String, u64)> {
     let n = s.grid().unwrap_or(1) as u64;
     let (w, h) = (s.width as u64, s.height as u64);
     let mut parts = vec![(format!("the {w}×{h} frame"), w * h * 16)];
-    let geometry = |inst: &crate::scene::Instance| {
-        inst.mesh.positions.len() as u64 * std::mem::size_of::<ClipVertex>() as u64
+    let geometry = |inst: &crate::scene::Instance, width: Width| {
+        inst.mesh.positions.len() as u64 * width.bytes_per_vertex() as u64
             + inst.mesh.indices.len() as u64 * setup_bytes()
     };
     let triangles: u64 = dl
@@ -60,7 +66,7 @@ pub(crate) fn estimate(dl: &DrawList, s: &RenderSettings, visible: &[bool]) -> V
                 .iter()
                 .zip(visible)
                 .filter(|(_, v)| **v)
-                .map(|(i, _)| geometry(i))
+                .map(|(i, _)| geometry(i, width))
                 .sum();
             parts.push((
                 format!("{triangles} triangles set up for {n}×{n} samples a pixel"),
@@ -92,7 +98,7 @@ pub(crate) fn estimate(dl: &DrawList, s: &RenderSettings, visible: &[bool]) -> V
     }
     if maps > 0 && s.backend == Backend::Raster {
         parts.push((format!("{maps} shadow maps ({faces} faces)"), texels * 4));
-        let pass: u64 = dl.instances.iter().map(geometry).sum();
+        let pass: u64 = dl.instances.iter().map(|i| geometry(i, Width::Clip)).sum();
         parts.push(("a shadow map's depth pass".into(), pass));
     }
     parts
@@ -100,14 +106,19 @@ pub(crate) fn estimate(dl: &DrawList, s: &RenderSettings, visible: &[bool]) -> V
 
 /// Refuses a frame whose estimate passes the budget, or that has more than [`MAX_LIGHTS`]
 /// lights, before anything is allocated.
-pub(crate) fn check(dl: &DrawList, s: &RenderSettings, visible: &[bool]) -> Result<()> {
+pub(crate) fn check(
+    dl: &DrawList,
+    s: &RenderSettings,
+    visible: &[bool],
+    width: Width,
+) -> Result<()> {
     if dl.lights.len() > MAX_LIGHTS {
         return Err(Error::Parameter(format!(
             "the scene has {} lights; at most {MAX_LIGHTS} are shaded (each sample evaluates every light)",
             dl.lights.len()
         )));
     }
-    let parts = estimate(dl, s, visible);
+    let parts = estimate(dl, s, visible, width);
     let total: u64 = parts.iter().map(|p| p.1).sum();
     if total > s.max_memory {
         let list: Vec<String> = parts
@@ -143,7 +154,7 @@ mod tests {
             ..Default::default()
         };
         let s = RenderSettings::default();
-        assert!(check(&dl, &s, &[true]).is_ok());
+        assert!(check(&dl, &s, &[true], Width::All).is_ok());
         // 200 shadowed point lights at 2048²: 200 × 6 × 16 MiB.
         dl.lights = (0..200)
             .map(|k| Light {
@@ -156,22 +167,22 @@ mod tests {
                 ..Default::default()
             })
             .collect();
-        let e = check(&dl, &s, &[true]).unwrap_err().to_string();
+        let e = check(&dl, &s, &[true], Width::All).unwrap_err().to_string();
         assert!(e.contains("200 shadow maps (1200 faces): 18.8 GiB"), "{e}");
         // Fifty thousand instances of the sphere: 200 million triangles.
         dl.lights.clear();
         let triangles = sphere.indices.len() * 50_000;
         dl.instances = vec![Instance::new(sphere, mat, Mat4::IDENTITY); 50_000];
         let all = vec![true; 50_000];
-        let e = check(&dl, &s, &all).unwrap_err().to_string();
+        let e = check(&dl, &s, &all, Width::All).unwrap_err().to_string();
         assert!(e.contains(&format!("{triangles} triangles set up")), "{e}");
         // Culled instances cost nothing; a larger budget lets it through.
         let few: Vec<bool> = (0..50_000).map(|k| k < 10).collect();
-        assert!(check(&dl, &s, &few).is_ok());
+        assert!(check(&dl, &s, &few, Width::All).is_ok());
         let big = RenderSettings {
             max_memory: u64::MAX,
             ..s
         };
-        assert!(check(&dl, &big, &all).is_ok());
+        assert!(check(&dl, &big, &all, Width::All).is_ok());
     }
 }

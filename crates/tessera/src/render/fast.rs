@@ -67,11 +67,16 @@ pub(crate) struct UnlitConsts {
 impl UnlitConsts {
     #[inline]
     fn of(ctx: &ShadeCtx, tri: &SetupTri) -> UnlitConsts {
-        let v = tri.v.map(|i| &ctx.pool[i as usize]);
+        let p = &ctx.pool;
+        let v = [
+            p.get(tri.v[0] as usize).surface(),
+            p.get(tri.v[1] as usize).surface(),
+            p.get(tri.v[2] as usize).surface(),
+        ];
         let (dlx, dly) = tri.barycentric_steps();
         let iw = tri.inv_w;
-        let uk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0]);
-        let vk = [0, 1, 2].map(|k| iw[k] * v[k].var[var::UV0 + 1]);
+        let uk = [0, 1, 2].map(|k| iw[k] * v[k][var::UV0]);
+        let vk = [0, 1, 2].map(|k| iw[k] * v[k][var::UV0 + 1]);
         let dot = |a: &[f32; 3], b: &[f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         UnlitConsts {
             iw,

@@ -11,11 +11,12 @@
 //! non-integer exponents, the BRDF's split-sum tables.
 
 use super::fast::UnlitConsts;
-use super::fragment::geometric_normal;
+use super::fragment::plane_normal;
 use super::{NormalMode, ShadeCtx};
 use crate::math::{Color, Mat3, Vec3};
 use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
+use crate::raster::vertex_pool::SURFACE;
 use crate::scene::{DrawList, Instance, Material, ShadingModel};
 use crate::shading::lanes::{combine_lanes, facing_normal, light_terms_lanes, LightLanes, LIVE};
 use crate::shading::pbr::{direct_lanes, indirect_lanes, PbrLanes};
@@ -485,21 +486,32 @@ impl TriConsts {
     /// The constants of `tri` (those `parts` leaves out are zero).
     #[inline]
     fn of(ctx: &ShadeCtx, tri: &SetupTri, parts: Parts) -> TriConsts {
-        let v = tri.v.map(|i| &ctx.pool[i as usize]);
+        let pool = &ctx.pool;
+        let v = [
+            pool.get(tri.v[0] as usize),
+            pool.get(tri.v[1] as usize),
+            pool.get(tri.v[2] as usize),
+        ];
+        let s = [v[0].surface(), v[1].surface(), v[2].surface()];
         let iw = tri.inv_w;
         let (dlx, dly) = match parts.textured {
             true => tri.barycentric_steps(),
             false => ([0.0; 3], [0.0; 3]),
         };
-        let corners = |at: usize| [v[0].get3(at), v[1].get3(at), v[2].get3(at)];
+        let corners = |at: usize| {
+            let p = |a: &[f32; SURFACE]| Vec3::new(a[at], a[at + 1], a[at + 2]);
+            [p(s[0]), p(s[1]), p(s[2])]
+        };
         let uv = |c: usize| match parts.textured {
-            true => [v[0].var[c], v[1].var[c], v[2].var[c]],
+            true => [s[0][c], s[1][c], s[2][c]],
             false => [0.0; 3],
         };
+        let lit = |at: usize| [v[0].get3(at), v[1].get3(at), v[2].get3(at)];
         let none = [Vec3::ZERO; 3];
         let gouraud = parts.gouraud;
+        let pos = corners(var::POS);
         TriConsts {
-            g: geometric_normal(v),
+            g: plane_normal(pos),
             iw,
             dlx_iw: [0, 1, 2].map(|k| dlx[k] * iw[k]),
             dly_iw: [0, 1, 2].map(|k| dly[k] * iw[k]),
@@ -507,14 +519,10 @@ impl TriConsts {
             dqy: dly[0] * iw[0] + dly[1] * iw[1] + dly[2] * iw[2],
             uc: uv(var::UV0),
             vc: uv(var::UV0 + 1),
-            pos: corners(var::POS),
+            pos,
             nrm: corners(var::NORMAL),
-            vd: if gouraud { corners(var::DIFFUSE) } else { none },
-            vs: if gouraud {
-                corners(var::SPECULAR)
-            } else {
-                none
-            },
+            vd: if gouraud { lit(var::DIFFUSE) } else { none },
+            vs: if gouraud { lit(var::SPECULAR) } else { none },
         }
     }
 }

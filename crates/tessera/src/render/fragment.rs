@@ -4,7 +4,8 @@
 use super::view::View;
 use crate::math::{Vec2, Vec3, Vec4};
 use crate::raster::setup::SetupTri;
-use crate::raster::vertex::{var, ClipVertex};
+use crate::raster::vertex::var;
+use crate::raster::vertex_pool::PoolVertex;
 use crate::scene::{Instance, Material};
 use crate::shading::{LightTerms, SurfaceNeeds, SurfacePoint, UvSet};
 use crate::texture::Footprint;
@@ -69,14 +70,14 @@ impl Fragment {
     }
 
     #[inline]
-    pub fn interp(&self, v: [&ClipVertex; 3], at: usize) -> f32 {
+    pub fn interp(&self, v: [PoolVertex<'_>; 3], at: usize) -> f32 {
         self.weights[0] * v[0].var[at]
             + self.weights[1] * v[1].var[at]
             + self.weights[2] * v[2].var[at]
     }
 
     #[inline]
-    pub fn interp3(&self, v: [&ClipVertex; 3], at: usize) -> Vec3 {
+    pub fn interp3(&self, v: [PoolVertex<'_>; 3], at: usize) -> Vec3 {
         Vec3::new(
             self.interp(v, at),
             self.interp(v, at + 1),
@@ -86,14 +87,14 @@ impl Fragment {
 
     /// The world position and its derivatives with respect to screen x and y.
     #[inline]
-    pub fn pos_with_derivatives(&self, v: [&ClipVertex; 3]) -> (Vec3, Vec3, Vec3) {
+    pub fn pos_with_derivatives(&self, v: [PoolVertex<'_>; 3]) -> (Vec3, Vec3, Vec3) {
         let d = |w: &[f32; 3]| Self::weigh3(w, v, var::POS);
         (d(&self.weights), d(&self.dweights_dx), d(&self.dweights_dy))
     }
 
     /// The texture coordinates at `at` and their derivatives (du/dx, dv/dx), (du/dy, dv/dy).
     #[inline]
-    pub fn uv_with_derivatives(&self, v: [&ClipVertex; 3], at: usize) -> (Vec2, Vec2, Vec2) {
+    pub fn uv_with_derivatives(&self, v: [PoolVertex<'_>; 3], at: usize) -> (Vec2, Vec2, Vec2) {
         let d =
             |w: &[f32; 3], c: usize| w[0] * v[0].var[c] + w[1] * v[1].var[c] + w[2] * v[2].var[c];
         (
@@ -106,7 +107,7 @@ impl Fragment {
     /// w₀a₀ + w₁a₁ + w₂a₂ for the three components of the attribute at `at`, with weights
     /// `w` (the weights themselves or their derivatives).
     #[inline]
-    fn weigh3(w: &[f32; 3], v: [&ClipVertex; 3], at: usize) -> Vec3 {
+    fn weigh3(w: &[f32; 3], v: [PoolVertex<'_>; 3], at: usize) -> Vec3 {
         Vec3::new(
             w[0] * v[0].var[at] + w[1] * v[1].var[at] + w[2] * v[2].var[at],
             w[0] * v[0].var[at + 1] + w[1] * v[1].var[at + 1] + w[2] * v[2].var[at + 1],
@@ -121,7 +122,7 @@ impl Fragment {
     #[inline(always)]
     pub(crate) fn surface_point<'a>(
         &self,
-        v: [&ClipVertex; 3],
+        v: [PoolVertex<'_>; 3],
         instance: &'a Instance,
         material: &'a Material,
         needs: &SurfaceNeeds,
@@ -206,11 +207,12 @@ impl Fragment {
 
 /// The unit normal of the triangle's plane (either orientation).
 #[inline]
-pub(crate) fn geometric_normal(v: [&ClipVertex; 3]) -> Vec3 {
-    let (p0, p1, p2) = (
-        v[0].get3(var::POS),
-        v[1].get3(var::POS),
-        v[2].get3(var::POS),
-    );
-    (p1 - p0).cross(p2 - p0).normalize_or_zero()
+pub(crate) fn geometric_normal(v: [PoolVertex<'_>; 3]) -> Vec3 {
+    plane_normal(v.map(|c| c.get3(var::POS)))
+}
+
+/// The unit normal of the plane through `p` (either orientation).
+#[inline(always)]
+pub(crate) fn plane_normal(p: [Vec3; 3]) -> Vec3 {
+    (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero()
 }

@@ -13,6 +13,7 @@ use crate::raster::clip::ClipVolume;
 use crate::raster::lines;
 use crate::raster::setup::{DepthKey, Viewport};
 use crate::raster::vertex::ClipVertex;
+use crate::raster::vertex_pool::{VertexPool, Width};
 use crate::raster::Cull;
 use crate::raster::Interpolation;
 use crate::scene::{DrawList, Material, PlacedCamera, ShadingModel};
@@ -118,12 +119,11 @@ fn painter_order(
     dl: &DrawList,
     visible: &[bool],
     kept: &[Option<cull::KeptClusters>],
-    pool: &mut Vec<ClipVertex>,
+    pool: &mut VertexPool,
     offsets: &[u32],
     view: &View,
 ) -> Result<Vec<([u32; 3], u32)>> {
     use crate::accel::bsp::{BspTree, Piece};
-    use crate::raster::vertex::var;
     let mut pieces = Vec::with_capacity(dl.triangle_count());
     for (k, inst) in dl.instances.iter().enumerate().filter(|(k, _)| visible[*k]) {
         let base = offsets[k];
@@ -140,12 +140,12 @@ fn painter_order(
                 }),
         );
     }
-    let mut positions: Vec<crate::math::Vec3> = pool.iter().map(|v| v.get3(var::POS)).collect();
+    let mut positions: Vec<crate::math::Vec3> = (0..pool.len()).map(|i| pool.position(i)).collect();
     let mut cuts = Vec::new();
     let bsp = BspTree::build(&pieces, &mut positions, &mut cuts)?;
     for c in &cuts {
-        let v = ClipVertex::lerp(&pool[c.a as usize], &pool[c.b as usize], c.t);
-        pool.push(v);
+        let v = ClipVertex::lerp(&pool.vertex(c.a as usize), &pool.vertex(c.b as usize), c.t);
+        pool.push(&v);
     }
     let eye = (!view.orthographic).then_some(view.eye);
     Ok(bsp
@@ -153,6 +153,12 @@ fn painter_order(
         .into_iter()
         .map(|p| (p.v, p.tag))
         .collect())
+}
+
+/// The attributes the shaders of `inst` read ([`Width::of_surface`]).
+pub(crate) fn pool_width(inst: &crate::scene::Instance, needs: &SurfaceNeeds) -> Width {
+    let m = &inst.mesh;
+    Width::of_surface(m.colors.is_some(), needs.vertex_light, m.tangents.is_some())
 }
 
 /// Renders the draw list seen from `camera`. `progress(done, total)` is called as each tile
@@ -306,7 +312,7 @@ fn render_inner(
     pixels: FramePixels,
 ) -> Result<RenderStats> {
     if s.backend == Backend::Raytrace {
-        budget::check(dl, s, &vec![true; dl.instances.len()])?;
+        budget::check(dl, s, &vec![true; dl.instances.len()], Width::All)?;
         return crate::raytrace::render_frame(dl, camera, s, progress, pixels);
     }
     let n = s.grid()?;
@@ -322,7 +328,6 @@ fn render_inner(
         .iter()
         .map(|m| SurfaceNeeds::of(m, dl.environment.as_deref(), false))
         .collect();
-    let mut pool: Vec<ClipVertex> = take_scratch(&VERTEX_SCRATCH);
     let mut offsets = Vec::with_capacity(dl.instances.len());
     // View-frustum culling (see `cull`): an instance whose box lies outside the frustum, or a
     // cluster of a visible instance's triangles whose box does, has no sample to give, so it
@@ -345,7 +350,18 @@ fn render_inner(
         .collect();
     let visible: Vec<bool> = sides.iter().map(|&v| v != cull::Side::Outside).collect();
     stats.culled_instances = visible.iter().filter(|v| !**v).count();
-    budget::check(dl, s, &visible)?;
+    // The pool keeps the attributes some visible instance's shaders read.
+    let width = dl
+        .instances
+        .iter()
+        .zip(&needs)
+        .zip(&visible)
+        .filter(|(_, v)| **v)
+        .map(|((inst, needs), _)| pool_width(inst, needs))
+        .max()
+        .unwrap_or(Width::Surface);
+    budget::check(dl, s, &visible, width)?;
+    let mut pool = take_scratch(&VERTEX_SCRATCH, width);
     // Only an instance that straddles the frustum has clusters to cull: one wholly inside
     // keeps them all (a thumbnail's model, framed whole, never pays for their boxes).
     let kept: Vec<Option<cull::KeptClusters>> = dl

@@ -1,19 +1,21 @@
-//! A frame's vertex pool: the vertex stage's output (clip-space vertices, and beside each its
-//! screen vertex for the setup), written in parallel, and the per-thread buffers it reuses.
+//! A frame's vertex pool: the vertex stage's output (clip-space vertices at the frame's
+//! [`Width`], and beside each its screen vertex for the setup), written in parallel, and the
+//! per-thread buffers it reuses.
 
 use crate::raster::clip::ClipVolume;
 use crate::raster::setup::{ScreenVertex, Viewport};
 use crate::raster::vertex::ClipVertex;
+use crate::raster::vertex_pool::{each_width, Row, VertexPool, Width};
 use rayon::prelude::*;
 use std::ops::Range;
 
 thread_local! {
-    /// Per thread, the vertex buffer of the last frame (and of the last shadow pass), kept
+    /// Per thread, the vertex pool of the last frame (and of the last shadow pass), kept
     /// for its capacity.
-    pub(crate) static VERTEX_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
-        const { std::cell::RefCell::new(Vec::new()) };
-    pub(crate) static SHADOW_SCRATCH: std::cell::RefCell<Vec<ClipVertex>> =
-        const { std::cell::RefCell::new(Vec::new()) };
+    pub(crate) static VERTEX_SCRATCH: std::cell::RefCell<VertexPool> =
+        std::cell::RefCell::new(VertexPool::new(Width::Surface));
+    pub(crate) static SHADOW_SCRATCH: std::cell::RefCell<VertexPool> =
+        std::cell::RefCell::new(VertexPool::new(Width::Clip));
     /// Per thread, the screen vertices of the last setup, kept for their capacity.
     static SCREEN_SCRATCH: std::cell::RefCell<Vec<ScreenVertex>> =
         const { std::cell::RefCell::new(Vec::new()) };
@@ -24,7 +26,7 @@ pub(crate) fn put_screen(v: Vec<ScreenVertex>) {
 }
 
 /// This thread's screen-vertex buffer of the last setup, emptied (its capacity kept), for a
-/// vertex stage to fill beside its pool ([`extend_with_screen`]).
+/// vertex stage to fill beside its pool ([`vertex_pass`]).
 pub(crate) fn take_screen() -> Vec<ScreenVertex> {
     let mut v = SCREEN_SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
     v.clear();
@@ -34,8 +36,8 @@ pub(crate) fn take_screen() -> Vec<ScreenVertex> {
 /// Appends the vertices `stage` makes of `ids` to `pool` and their screen vertices to
 /// `screen`, in one parallel pass: each vertex is divided and snapped while it is at hand,
 /// rather than read back from a pool of tens of megabytes by a pass of its own.
-pub(crate) fn extend_with_screen(
-    pool: &mut Vec<ClipVertex>,
+fn extend_with_screen<const N: usize>(
+    pool: &mut Vec<Row<N>>,
     screen: &mut Vec<ScreenVertex>,
     ids: std::ops::Range<usize>,
     stage: impl Fn(usize) -> ClipVertex + Sync,
@@ -51,30 +53,31 @@ pub(crate) fn extend_with_screen(
             .map(|(s, i)| {
                 let v = stage(i);
                 *s = ScreenVertex::new(vp, vol, &v);
-                v
+                Row::of(&v)
             }),
     );
 }
 
 /// Pads `pool` with [`ClipVertex::UNUSED`] and `screen` with [`ScreenVertex::UNUSED`] to
 /// `len` vertices.
-pub(crate) fn pad_unused(pool: &mut Vec<ClipVertex>, screen: &mut Vec<ScreenVertex>, len: usize) {
-    pool.resize(len, ClipVertex::UNUSED);
+fn pad_unused<const N: usize>(pool: &mut Vec<Row<N>>, screen: &mut Vec<ScreenVertex>, len: usize) {
+    pool.resize(len, Row::UNUSED);
     screen.resize(len, ScreenVertex::UNUSED);
 }
 
-/// The scratch buffer, emptied (its capacity kept).
+/// The scratch pool, emptied and at `width` (its capacity kept when the width is its own).
 pub(crate) fn take_scratch(
-    key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
-) -> Vec<ClipVertex> {
+    key: &'static std::thread::LocalKey<std::cell::RefCell<VertexPool>>,
+    width: Width,
+) -> VertexPool {
     let mut v = key.with(|s| std::mem::take(&mut *s.borrow_mut()));
-    v.clear();
+    v.reset(width);
     v
 }
 
 pub(crate) fn put_scratch(
-    key: &'static std::thread::LocalKey<std::cell::RefCell<Vec<ClipVertex>>>,
-    v: Vec<ClipVertex>,
+    key: &'static std::thread::LocalKey<std::cell::RefCell<VertexPool>>,
+    v: VertexPool,
 ) {
     key.with(|s| *s.borrow_mut() = v);
 }
@@ -100,11 +103,24 @@ const BATCH_SPAN: usize = 65536;
 /// vertices to `screen`, where `stage(instance, i)` makes vertex i of an instance: long runs
 /// each by [`extend_with_screen`], short ones batched into one parallel pass.
 pub(crate) fn vertex_pass(
-    pool: &mut Vec<ClipVertex>,
+    pool: &mut VertexPool,
     screen: &mut Vec<ScreenVertex>,
     runs: &[VertexRun],
     len: usize,
     stage: impl Fn(usize, usize) -> ClipVertex + Sync,
+    vp: &Viewport,
+    vol: &ClipVolume,
+) {
+    each_width!(&mut pool.rows, rows => pass_rows(rows, screen, runs, len, &stage, vp, vol));
+}
+
+/// [`vertex_pass`] into a pool's rows.
+fn pass_rows<const N: usize>(
+    pool: &mut Vec<Row<N>>,
+    screen: &mut Vec<ScreenVertex>,
+    runs: &[VertexRun],
+    len: usize,
+    stage: &(impl Fn(usize, usize) -> ClipVertex + Sync),
     vp: &Viewport,
     vol: &ClipVolume,
 ) {
@@ -150,7 +166,7 @@ pub(crate) fn vertex_pass(
             for ((pv, sv), i) in pr.iter_mut().zip(sr).zip(r.ids.clone()) {
                 let v = stage(r.instance, i);
                 *sv = ScreenVertex::new(vp, vol, &v);
-                *pv = v;
+                *pv = Row::of(&v);
             }
         });
     }
@@ -172,10 +188,13 @@ mod tests {
     }
 
     /// Vertex i of instance k at x = k + i / 10⁵ (distinct for every vertex in the tests).
+    /// Its attributes: k, then i, then zeros.
     fn stage(k: usize, i: usize) -> ClipVertex {
+        let mut var = [0.0; crate::raster::NV];
+        (var[0], var[1]) = (k as f32, i as f32);
         ClipVertex {
             clip: Vec4::new(k as f32 + i as f32 * 1e-5, 0.5, 0.5, 1.0),
-            ..ClipVertex::UNUSED
+            var,
         }
     }
 
@@ -195,7 +214,9 @@ mod tests {
             at += n + k % 3;
         }
         let len = at + 4;
-        let mut pool = vec![stage(99, 1); 2];
+        let mut pool = VertexPool::new(Width::Surface);
+        pool.push(&stage(99, 1));
+        pool.push(&stage(99, 1));
         let mut screen = vec![ScreenVertex::UNUSED; 2];
         vertex_pass(&mut pool, &mut screen, &runs, len, stage, &vp, &vol);
         assert_eq!((pool.len(), screen.len()), (2 + len, 2 + len));
@@ -207,7 +228,9 @@ mod tests {
         }
         for (g, w) in want.iter().enumerate() {
             let bits = |v: &ClipVertex| v.clip.to_array().map(f32::to_bits);
-            assert_eq!(bits(&pool[2 + g]), bits(w), "vertex {g}");
+            let got = pool.vertex(2 + g);
+            assert_eq!(bits(&got), bits(w), "vertex {g}");
+            assert_eq!(got.var[..2], w.var[..2], "vertex {g}");
             assert_eq!(screen[2 + g], ScreenVertex::new(&vp, &vol, w), "vertex {g}");
         }
     }

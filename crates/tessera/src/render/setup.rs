@@ -8,6 +8,7 @@ use crate::raster::setup::{setup_screen, setup_triangle, ScreenVertex, SetupTri,
 use crate::raster::setup_lanes::{small8, Corners8, Small8};
 use crate::raster::tile::Rect;
 use crate::raster::vertex::ClipVertex;
+use crate::raster::vertex_pool::VertexPool;
 use crate::scene::Instance;
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -15,13 +16,13 @@ use rayon::prelude::*;
 /// Clipping and setup of every visible instance's triangles, in parallel chunks (clipped
 /// triangles bring new vertices, appended to `pool`); `offsets[i]` is where instance i's
 /// vertices start, and `screen` holds the screen vertex of each vertex of `pool`
-/// ([`extend_with_screen`]).
+/// ([`super::vertex_pass`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn setup_triangles(
     instances: &[Instance],
     visible: &[bool],
     kept: &[Option<super::cull::KeptClusters>],
-    pool: &mut Vec<ClipVertex>,
+    pool: &mut VertexPool,
     screen: Vec<ScreenVertex>,
     offsets: &[u32],
     vp: &Viewport,
@@ -73,7 +74,7 @@ pub(crate) fn setup_triangles(
                     .filter(move |(t, _)| kept.as_ref().is_none_or(|k| k.keeps(first + t)))
                     .map(move |(_, idx)| (idx.map(|i| base + i), ii as u32))
             };
-            let at = (pool.as_slice(), screen.as_slice());
+            let at = (&*pool, screen.as_slice());
             // A chunk of one instance (every chunk of a large mesh) without the joining.
             match pieces.as_slice() {
                 [one] => setup_chunk(piece(one), len, at, vp, vol, perspective, cull_back, &free),
@@ -95,7 +96,7 @@ pub(crate) fn setup_triangles(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn setup_listed(
     list: &[([u32; 3], u32)],
-    pool: &mut Vec<ClipVertex>,
+    pool: &mut VertexPool,
     mut screen: Vec<ScreenVertex>,
     vp: &Viewport,
     vol: &ClipVolume,
@@ -106,10 +107,11 @@ pub(crate) fn setup_listed(
     // The vertices the painter's order added (corners where it split triangles) get their
     // screen vertices here; the others came with theirs from the vertex stage.
     let done = screen.len();
+    let pool_ref = &*pool;
     screen.par_extend(
-        pool[done..]
-            .par_iter()
-            .map(|v| ScreenVertex::new(vp, vol, v)),
+        (done..pool_ref.len())
+            .into_par_iter()
+            .map(|i| ScreenVertex::new(vp, vol, &pool_ref.vertex(i))),
     );
     let free = chunk_buffers();
     let mut used: Vec<Vec<SetupTri>> = Vec::new();
@@ -120,7 +122,7 @@ pub(crate) fn setup_listed(
             setup_chunk(
                 items,
                 chunk.len(),
-                (pool, &screen),
+                (&*pool, &screen),
                 vp,
                 vol,
                 perspective,
@@ -149,7 +151,7 @@ type ChunkOut = (Vec<SetupTri>, Vec<ClipVertex>, usize, usize);
 fn setup_chunk(
     items: impl Iterator<Item = ([u32; 3], u32)>,
     len: usize,
-    (pool, screen): (&[ClipVertex], &[ScreenVertex]),
+    (pool, screen): (&VertexPool, &[ScreenVertex]),
     vp: &Viewport,
     vol: &ClipVolume,
     perspective: bool,
@@ -213,8 +215,7 @@ fn setup_chunk(
                 continue;
             }
             clipped += 1;
-            let v = gi.map(|i| &pool[i as usize]);
-            vol.clip_triangle(&[*v[0], *v[1], *v[2]], &mut poly);
+            vol.clip_triangle(&gi.map(|i| pool.vertex(i as usize)), &mut poly);
             if poly.len() < 3 {
                 continue;
             }
@@ -242,7 +243,7 @@ fn setup_chunk(
 /// them) and their triangles to `used`, in order.
 fn append_chunks(
     chunks: Vec<ChunkOut>,
-    pool: &mut Vec<ClipVertex>,
+    pool: &mut VertexPool,
     used: &mut Vec<Vec<SetupTri>>,
     stats: &mut RenderStats,
     free: &std::sync::Mutex<Vec<Vec<SetupTri>>>,
@@ -260,7 +261,9 @@ fn append_chunks(
                 }
             }
         }
-        pool.extend(extra);
+        for v in &extra {
+            pool.push(v);
+        }
         stats.clipped += clipped;
         stats.non_finite += non_finite;
         // A small chunk's triangles join the previous chunk's while the ids fit, so that many

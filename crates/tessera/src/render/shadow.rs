@@ -23,6 +23,7 @@ use crate::raster::clip::ClipVolume;
 use crate::raster::setup::{DepthKey, Viewport};
 use crate::raster::tile::rasterize_depth;
 use crate::raster::vertex::{ClipVertex, NV};
+use crate::raster::vertex_pool::Width;
 use crate::scene::{DrawList, Light, LightKind, PlacedCamera};
 use crate::shading::ShadowQuery;
 use crate::Result;
@@ -277,7 +278,7 @@ fn depth_pass(
         gx: (res as f32 + 8192.0) / res as f32,
         gy: (res as f32 + 8192.0) / res as f32,
     };
-    let mut pool: Vec<ClipVertex> = super::take_scratch(&super::SHADOW_SCRATCH);
+    let mut pool = super::take_scratch(&super::SHADOW_SCRATCH, Width::Clip);
     let mut screen = super::take_screen();
     let mut offsets = Vec::with_capacity(dl.instances.len());
     let mut runs = Vec::with_capacity(dl.instances.len());

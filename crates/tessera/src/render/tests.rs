@@ -166,7 +166,8 @@ fn uv_derivatives_match_finite_differences_of_the_exact_mapping() {
         }
         let frag = Fragment::new(&tri, sx, sy);
         // Setup may reorder the vertices to orient the triangle: follow its indices.
-        let (uv, dx, dy) = frag.uv_with_derivatives(tri.v.map(|i| &verts[i as usize]), var::UV0);
+        let (uv, dx, dy) =
+            frag.uv_with_derivatives(tri.v.map(|i| verts[i as usize].as_pooled()), var::UV0);
         let (cx, cy) = (sx as f32 + 0.5, sy as f32 + 0.5);
         let at = |x: f32, y: f32| f(ray_hit(x, y, w, h, n, d)).truncate();
         let hstep = 1e-2;

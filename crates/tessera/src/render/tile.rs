@@ -15,7 +15,7 @@ use crate::math::{Color, Vec2, Vec3};
 use crate::raster::lines;
 use crate::raster::setup::SetupTri;
 use crate::raster::tile::{rasterize_tile, rasterize_tile_with, sole_cover, Rect, NO_TRIANGLE};
-use crate::raster::vertex::ClipVertex;
+use crate::raster::vertex_pool::VertexPool;
 use crate::scene::{DrawList, Material};
 use crate::shading::{shade, Lighting, SurfaceNeeds};
 
@@ -23,7 +23,7 @@ use crate::shading::{shade, Lighting, SurfaceNeeds};
 pub(crate) struct ShadeCtx<'a> {
     pub(crate) dl: &'a DrawList,
     pub(crate) segments: &'a [lines::Segment],
-    pub(crate) pool: &'a [ClipVertex],
+    pub(crate) pool: &'a VertexPool,
     pub(crate) tris: &'a Triangles,
     pub(crate) view: &'a View,
     pub(crate) s: &'a RenderSettings,
@@ -368,7 +368,7 @@ fn shade_sample(
     let k = tri.instance as usize;
     let needs = &ctx.needs[k];
     let f = Fragment::with_derivatives(tri, sx, sy, needs.derivatives);
-    let v = tri.v.map(|i| &ctx.pool[i as usize]);
+    let v = tri.v.map(|i| ctx.pool.get(i as usize));
     let sp = f.surface_point(v, &ctx.dl.instances[k], &ctx.materials[k], needs, ctx.view);
     shade(&sp, lighting, texels)
 }
