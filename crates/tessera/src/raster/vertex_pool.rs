@@ -1,7 +1,7 @@
 //! A frame's vertex pool: each vertex the vertex stage made, as its clip-space position and
 //! as many of its attributes ([`ClipVertex::var`], in their order) as the frame's shaders
-//! read. A mesh of positions and normals needs ten attributes of the twenty-four, 56 bytes a
-//! vertex instead of 112; a shadow map none, 16 bytes. The pool is written once a frame and
+//! read. A surface without textures needs six attributes of the twenty-four (world position
+//! and normal), 40 bytes a vertex instead of 112; a shadow map none, 16 bytes. The pool is written once a frame and
 //! read by setup (clipping) and shading, so its size is memory traffic and, in a process that
 //! renders once, fresh pages the kernel must clear.
 
@@ -14,7 +14,9 @@ use crate::math::{Vec3, Vec4};
 pub enum Width {
     /// None: the clip-space position alone (shadow maps).
     Clip,
-    /// World position, normal and both UV sets.
+    /// World position and normal.
+    Normal,
+    /// Those and both UV sets.
     Surface,
     /// Those and the vertex colour.
     Colored,
@@ -29,6 +31,7 @@ impl Width {
     pub const fn attributes(self) -> usize {
         match self {
             Width::Clip => 0,
+            Width::Normal => var::NORMAL + 3,
             Width::Surface => var::UV1 + 2,
             Width::Colored => var::COLOR + 4,
             Width::Lit => var::SPECULAR + 3,
@@ -43,17 +46,21 @@ impl Width {
 
     /// The width a surface reads: what the general fragment path and the run shaders read of
     /// a mesh with (or without) colours and tangents, shaded with (or without) light terms at
-    /// the vertices. The vertex stage writes the tangent and colour slots of such a mesh and
-    /// the light terms under Gouraud shading; every shader reads them only then.
-    pub fn of_surface(colors: bool, vertex_light: bool, tangents: bool) -> Width {
+    /// the vertices, its material reading a UV set (or none). The vertex stage writes the
+    /// tangent and colour slots of such a mesh and the light terms under Gouraud shading;
+    /// every shader reads them only then, and the UV sets only for a material that reads
+    /// one.
+    pub fn of_surface(colors: bool, vertex_light: bool, tangents: bool, uvs: bool) -> Width {
         if tangents {
             Width::All
         } else if vertex_light {
             Width::Lit
         } else if colors {
             Width::Colored
-        } else {
+        } else if uvs {
             Width::Surface
+        } else {
+            Width::Normal
         }
     }
 }
@@ -88,6 +95,7 @@ impl<const N: usize> Row<N> {
 #[derive(Clone, Debug)]
 pub enum Rows {
     W0(Vec<Row<0>>),
+    W6(Vec<Row<{ Width::Normal.attributes() }>>),
     W10(Vec<Row<{ Width::Surface.attributes() }>>),
     W14(Vec<Row<{ Width::Colored.attributes() }>>),
     W20(Vec<Row<{ Width::Lit.attributes() }>>),
@@ -100,6 +108,7 @@ macro_rules! each_width {
     ($pool:expr, $rows:ident => $body:expr) => {
         match $pool {
             $crate::raster::vertex_pool::Rows::W0($rows) => $body,
+            $crate::raster::vertex_pool::Rows::W6($rows) => $body,
             $crate::raster::vertex_pool::Rows::W10($rows) => $body,
             $crate::raster::vertex_pool::Rows::W14($rows) => $body,
             $crate::raster::vertex_pool::Rows::W20($rows) => $body,
@@ -116,8 +125,8 @@ pub struct PoolVertex<'a> {
     pub var: &'a [f32],
 }
 
-/// The attributes every width but [`Width::Clip`] keeps: world position, normal, UV sets.
-pub const SURFACE: usize = Width::Surface.attributes();
+/// The attributes every width but [`Width::Clip`] keeps: world position and normal.
+pub const POS_NORMAL: usize = Width::Normal.attributes();
 
 impl<'a> PoolVertex<'a> {
     #[inline(always)]
@@ -126,11 +135,18 @@ impl<'a> PoolVertex<'a> {
         Vec3::new(a[0], a[1], a[2])
     }
 
-    /// The surface attributes ([`SURFACE`]) as one array, read without further bounds
-    /// checks; zero in a pool of [`Width::Clip`], which no shader reads.
+    /// The world position and normal ([`POS_NORMAL`]) as one array, read without further
+    /// bounds checks; zero in a pool of [`Width::Clip`], which no shader reads.
     #[inline(always)]
-    pub fn surface(&self) -> &'a [f32; SURFACE] {
-        self.var.first_chunk().unwrap_or(&[0.0; SURFACE])
+    pub fn pos_normal(&self) -> &'a [f32; POS_NORMAL] {
+        self.var.first_chunk().unwrap_or(&[0.0; POS_NORMAL])
+    }
+
+    /// UV set 0 (a pool of [`Width::Surface`] or wider).
+    #[inline(always)]
+    pub fn uv0(&self) -> [f32; 2] {
+        let a: &[f32] = &self.var[var::UV0..var::UV0 + 2];
+        [a[0], a[1]]
     }
 }
 
@@ -161,6 +177,7 @@ impl VertexPool {
     pub fn new(width: Width) -> VertexPool {
         let rows = match width {
             Width::Clip => Rows::W0(Vec::new()),
+            Width::Normal => Rows::W6(Vec::new()),
             Width::Surface => Rows::W10(Vec::new()),
             Width::Colored => Rows::W14(Vec::new()),
             Width::Lit => Rows::W20(Vec::new()),
@@ -182,6 +199,7 @@ impl VertexPool {
     pub fn width(&self) -> Width {
         match self.rows {
             Rows::W0(_) => Width::Clip,
+            Rows::W6(_) => Width::Normal,
             Rows::W10(_) => Width::Surface,
             Rows::W14(_) => Width::Colored,
             Rows::W20(_) => Width::Lit,
@@ -263,6 +281,7 @@ mod tests {
     fn a_pool_keeps_the_prefix_of_its_width_and_fills_the_rest_as_the_stage_does() {
         for width in [
             Width::Clip,
+            Width::Normal,
             Width::Surface,
             Width::Colored,
             Width::Lit,
@@ -296,11 +315,13 @@ mod tests {
 
     #[test]
     fn a_surface_reads_the_widths_its_attributes_need() {
-        assert_eq!(Width::of_surface(false, false, false), Width::Surface);
-        assert_eq!(Width::of_surface(true, false, false), Width::Colored);
-        assert_eq!(Width::of_surface(true, true, false), Width::Lit);
-        assert_eq!(Width::of_surface(false, false, true), Width::All);
+        assert_eq!(Width::of_surface(false, false, false, false), Width::Normal);
+        assert_eq!(Width::of_surface(false, false, false, true), Width::Surface);
+        assert_eq!(Width::of_surface(true, false, false, false), Width::Colored);
+        assert_eq!(Width::of_surface(true, true, false, false), Width::Lit);
+        assert_eq!(Width::of_surface(false, false, true, false), Width::All);
         // Each width holds the attributes the ones below it hold.
+        assert!(Width::Normal.attributes() > var::NORMAL + 2);
         assert!(Width::Surface.attributes() > var::UV1 + 1);
         assert!(Width::Colored.attributes() > var::COLOR + 3);
         assert!(Width::Lit.attributes() > var::SPECULAR + 2);

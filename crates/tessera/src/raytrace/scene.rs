@@ -57,7 +57,9 @@ impl<'a> TraceScene<'a> {
             .zip(&needs)
             .map(|(inst, needs)| crate::render::pool_width(inst, needs))
             .max()
-            .unwrap_or(crate::raster::Width::Surface);
+            .unwrap_or(crate::raster::Width::Surface)
+            // The uv output (`--aov uv`) reads UV set 0 of every hit.
+            .max(crate::raster::Width::Surface);
         let mut pool = VertexPool::new(width);
         let mut tris: Vec<TriRef> = Vec::new();
         for (k, inst) in dl.instances.iter().enumerate() {

@@ -10,7 +10,6 @@ use super::fast_lit::{FastLit, TriCache};
 use super::ShadeCtx;
 use crate::math::{Color, Mat3, Vec4};
 use crate::raster::setup::SetupTri;
-use crate::raster::vertex::var;
 use crate::scene::{DrawList, Instance, Material, ShadingModel};
 use crate::texture::lanes::{PointSampler, Points8, F8, LANES};
 use crate::texture::{Filter, TexCoordFn};
@@ -69,14 +68,14 @@ impl UnlitConsts {
     fn of(ctx: &ShadeCtx, tri: &SetupTri) -> UnlitConsts {
         let p = &ctx.pool;
         let v = [
-            p.get(tri.v[0] as usize).surface(),
-            p.get(tri.v[1] as usize).surface(),
-            p.get(tri.v[2] as usize).surface(),
+            p.get(tri.v[0] as usize).uv0(),
+            p.get(tri.v[1] as usize).uv0(),
+            p.get(tri.v[2] as usize).uv0(),
         ];
         let (dlx, dly) = tri.barycentric_steps();
         let iw = tri.inv_w;
-        let uk = [0, 1, 2].map(|k| iw[k] * v[k][var::UV0]);
-        let vk = [0, 1, 2].map(|k| iw[k] * v[k][var::UV0 + 1]);
+        let uk = [0, 1, 2].map(|k| iw[k] * v[k][0]);
+        let vk = [0, 1, 2].map(|k| iw[k] * v[k][1]);
         let dot = |a: &[f32; 3], b: &[f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         UnlitConsts {
             iw,

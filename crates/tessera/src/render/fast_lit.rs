@@ -16,7 +16,7 @@ use super::{NormalMode, ShadeCtx};
 use crate::math::{Color, Mat3, Vec3};
 use crate::raster::setup::SetupTri;
 use crate::raster::vertex::var;
-use crate::raster::vertex_pool::SURFACE;
+use crate::raster::vertex_pool::POS_NORMAL;
 use crate::scene::{DrawList, Instance, Material, ShadingModel};
 use crate::shading::lanes::{combine_lanes, facing_normal, light_terms_lanes, LightLanes, LIVE};
 use crate::shading::pbr::{direct_lanes, indirect_lanes, PbrLanes};
@@ -492,18 +492,18 @@ impl TriConsts {
             pool.get(tri.v[1] as usize),
             pool.get(tri.v[2] as usize),
         ];
-        let s = [v[0].surface(), v[1].surface(), v[2].surface()];
+        let s = [v[0].pos_normal(), v[1].pos_normal(), v[2].pos_normal()];
         let iw = tri.inv_w;
         let (dlx, dly) = match parts.textured {
             true => tri.barycentric_steps(),
             false => ([0.0; 3], [0.0; 3]),
         };
         let corners = |at: usize| {
-            let p = |a: &[f32; SURFACE]| Vec3::new(a[at], a[at + 1], a[at + 2]);
+            let p = |a: &[f32; POS_NORMAL]| Vec3::new(a[at], a[at + 1], a[at + 2]);
             [p(s[0]), p(s[1]), p(s[2])]
         };
         let uv = |c: usize| match parts.textured {
-            true => [s[0][c], s[1][c], s[2][c]],
+            true => [v[0].var[c], v[1].var[c], v[2].var[c]],
             false => [0.0; 3],
         };
         let lit = |at: usize| [v[0].get3(at), v[1].get3(at), v[2].get3(at)];

@@ -158,7 +158,13 @@ fn painter_order(
 /// The attributes the shaders of `inst` read ([`Width::of_surface`]).
 pub(crate) fn pool_width(inst: &crate::scene::Instance, needs: &SurfaceNeeds) -> Width {
     let m = &inst.mesh;
-    Width::of_surface(m.colors.is_some(), needs.vertex_light, m.tangents.is_some())
+    let uvs = needs.uv[0] || needs.uv[1];
+    Width::of_surface(
+        m.colors.is_some(),
+        needs.vertex_light,
+        m.tangents.is_some(),
+        uvs,
+    )
 }
 
 /// Renders the draw list seen from `camera`. `progress(done, total)` is called as each tile
