@@ -410,3 +410,70 @@ pub fn log2_lanes(input: f32x8) -> f32x8 {
     }
     f32x8::from_array(out)
 }
+
+/// Stores the first `out.len()` lanes of the channels `c` as colours (r, g, b of lane l into
+/// `out[l]`). Eight whole colours are 24 floats, r₀ g₀ b₀ r₁ …: each channel is permuted once
+/// so that its lanes for the three vectors of eight floats sit where those vectors want them
+/// (r to lanes 0, 3, 6 of the first, 1, 4, 7 of the second, 2, 5 of the third), and each
+/// vector blends the three: three permutations, six blends and three stores, where a colour
+/// at a time takes twenty-four scalar stores. Fewer lanes take a colour at a time.
+#[inline(always)]
+pub fn store_colors(c: [f32x8; 3], out: &mut [Vec3]) {
+    if out.len() == LANES {
+        let flat: &mut [f32] = bytemuck::cast_slice_mut(out);
+        let [r, g, b] = interleave3(c);
+        flat[..8].copy_from_slice(r.as_array());
+        flat[8..16].copy_from_slice(g.as_array());
+        flat[16..24].copy_from_slice(b.as_array());
+        return;
+    }
+    let (x, y, z) = (c[0].as_array(), c[1].as_array(), c[2].as_array());
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = Vec3::new(x[l], y[l], z[l]);
+    }
+}
+
+/// The 24 floats r₀ g₀ b₀ r₁ g₁ b₁ … r₇ g₇ b₇ of three channels' eight lanes, as three
+/// vectors (see [`store_colors`]).
+#[inline(always)]
+pub fn interleave3([r, g, b]: [f32x8; 3]) -> [f32x8; 3] {
+    use wide::u32x8;
+    let perm = |v: f32x8, idx: [u32; 8]| f32x8::from_bits(v.to_bits().shuffle(u32x8::from(idx)));
+    // r' = r₀ r₃ r₆ r₁ r₄ r₇ r₂ r₅: lanes 0, 3, 6 hold r₀ r₁ r₂ (the first vector's), lanes
+    // 1, 4, 7 hold r₃ r₄ r₅ (the second's), lanes 2, 5 hold r₆ r₇ (the third's); g' and b' the
+    // same for where g and b go.
+    let r = perm(r, [0, 3, 6, 1, 4, 7, 2, 5]);
+    let g = perm(g, [5, 0, 3, 6, 1, 4, 7, 2]);
+    let b = perm(b, [2, 5, 0, 3, 6, 1, 4, 7]);
+    let lanes = |on: [bool; 8]| f32x8::from(on.map(|x| if x { f32::from_bits(!0) } else { 0.0 }));
+    let (t, f) = (true, false);
+    let m036 = lanes([t, f, f, t, f, f, t, f]);
+    let m147 = lanes([f, t, f, f, t, f, f, t]);
+    let m25 = lanes([f, f, t, f, f, t, f, f]);
+    [
+        m036.select(r, m147.select(g, b)),
+        m147.select(r, m25.select(g, b)),
+        m25.select(r, m036.select(g, b)),
+    ]
+}
+
+#[cfg(test)]
+mod interleave_tests {
+    use super::*;
+
+    #[test]
+    fn stored_colors_are_each_lanes_channels() {
+        let c = [0.0f32, 100.0, 200.0].map(|k| f32x8::from(std::array::from_fn(|l| k + l as f32)));
+        for n in 0..=LANES {
+            let mut out = vec![Vec3::splat(-1.0); n];
+            store_colors(c, &mut out);
+            for (l, o) in out.iter().enumerate() {
+                assert_eq!(
+                    *o,
+                    Vec3::new(l as f32, 100.0 + l as f32, 200.0 + l as f32),
+                    "{n} lanes"
+                );
+            }
+        }
+    }
+}

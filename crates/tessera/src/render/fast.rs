@@ -184,11 +184,8 @@ impl<'a> FastUnlit<'a> {
             }
         };
         let put = |rgba: &[F8; 4], out: &mut [Color]| {
-            let c: [F8; 3] =
-                [0, 1, 2].map(|ch| (base[ch] * f32x8::from(rgba[ch]) + emission[ch]).to_array());
-            for (l, o) in out.iter_mut().enumerate() {
-                *o = Color::new(c[0][l], c[1][l], c[2][l]);
-            }
+            let c = |ch: usize| base[ch] * f32x8::from(rgba[ch]) + emission[ch];
+            crate::lanes::store_colors([c(0), c(1), c(2)], out);
         };
         let (mut rgba, mut rgba_b) = ([[0f32; LANES]; 4], [[0f32; LANES]; 4]);
         // Two full chunks at a time (their texture work side by side), then what is left.

@@ -377,10 +377,7 @@ impl<'a> FastLit<'a> {
 /// The first `out.len()` lanes of `c` into `out`.
 #[inline(always)]
 fn store(c: V3, out: &mut [Color]) {
-    let (cx, cy, cz) = (c.x.as_array(), c.y.as_array(), c.z.as_array());
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = Color::new(cx[l], cy[l], cz[l]);
-    }
+    crate::lanes::store_colors([c.x, c.y, c.z], out);
 }
 
 /// The constants of the triangles a tile has shaded lately, by the triangle's place in the
