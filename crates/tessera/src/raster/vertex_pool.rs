@@ -1,9 +1,9 @@
 //! A frame's vertex pool: each vertex the vertex stage made, as its clip-space position and
 //! as many of its attributes ([`ClipVertex::var`], in their order) as the frame's shaders
 //! read. A surface without textures needs six attributes of the twenty-four (world position
-//! and normal), 40 bytes a vertex instead of 112; a shadow map none, 16 bytes. The pool is written once a frame and
-//! read by setup (clipping) and shading, so its size is memory traffic and, in a process that
-//! renders once, fresh pages the kernel must clear.
+//! and normal), 40 bytes a vertex instead of 112; a shadow map none, 16 bytes. The pool is
+//! written once a frame and read by setup (clipping) and shading, so its size is memory
+//! traffic and, in a process that renders once, fresh pages the kernel must clear.
 
 use super::vertex::{var, ClipVertex, NV};
 use crate::math::{Vec3, Vec4};
@@ -67,7 +67,7 @@ impl Width {
 
 /// One stored vertex: its clip-space position and its first `N` attributes.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Row<const N: usize> {
+pub(crate) struct Row<const N: usize> {
     pub clip: [f32; 4],
     pub var: [f32; N],
 }
@@ -93,7 +93,7 @@ impl<const N: usize> Row<N> {
 
 /// The rows of a pool at each width.
 #[derive(Clone, Debug)]
-pub enum Rows {
+pub(crate) enum Rows {
     W0(Vec<Row<0>>),
     W6(Vec<Row<{ Width::Normal.attributes() }>>),
     W10(Vec<Row<{ Width::Surface.attributes() }>>),
@@ -163,7 +163,7 @@ impl ClipVertex {
 /// A frame's vertices at one [`Width`].
 #[derive(Clone, Debug)]
 pub struct VertexPool {
-    pub rows: Rows,
+    pub(crate) rows: Rows,
 }
 
 impl Default for VertexPool {
