@@ -227,6 +227,17 @@ impl VertexPool {
         })
     }
 
+    /// The vertices of a triangle (its corners' indices `v`), written out rather than mapped:
+    /// an array `map` over this lookup compiles to a call per corner.
+    #[inline(always)]
+    pub fn corners(&self, v: [u32; 3]) -> [PoolVertex<'_>; 3] {
+        [
+            self.get(v[0] as usize),
+            self.get(v[1] as usize),
+            self.get(v[2] as usize),
+        ]
+    }
+
     /// The world position of vertex `i`.
     #[inline]
     pub fn position(&self, i: usize) -> Vec3 {

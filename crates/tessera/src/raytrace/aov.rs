@@ -129,7 +129,7 @@ pub fn render_aovs(
             let rd = scene.view.camera_ray(centre.0, centre.1);
             if let Some(hit) = scene.accel.closest(&rd.ray) {
                 let tri = &scene.tris[hit.triangle as usize];
-                let c = tri.v.map(|i| scene.pool.get(i as usize));
+                let c = scene.pool.corners(tri.v);
                 let wts = hit.weights;
                 let interp = |at: usize| {
                     c[0].get3(at) * wts[0] + c[1].get3(at) * wts[1] + c[2].get3(at) * wts[2]

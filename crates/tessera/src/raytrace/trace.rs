@@ -54,7 +54,7 @@ impl TraceScene<'_> {
     pub(crate) fn surface_point(&self, rd: &RayDiff, hit: &Hit) -> SurfacePoint<'_> {
         let tri = &self.tris[hit.triangle as usize];
         let k = tri.instance as usize;
-        let v = tri.v.map(|i| self.pool.get(i as usize));
+        let v = self.pool.corners(tri.v);
         let needs = &self.needs[k];
         let (dweights_dx, dweights_dy) = if needs.derivatives {
             let p = v.map(|c| c.get3(var::POS));

@@ -66,12 +66,8 @@ pub(crate) struct UnlitConsts {
 impl UnlitConsts {
     #[inline]
     fn of(ctx: &ShadeCtx, tri: &SetupTri) -> UnlitConsts {
-        let p = &ctx.pool;
-        let v = [
-            p.get(tri.v[0] as usize).uv0(),
-            p.get(tri.v[1] as usize).uv0(),
-            p.get(tri.v[2] as usize).uv0(),
-        ];
+        let c = ctx.pool.corners(tri.v);
+        let v = [c[0].uv0(), c[1].uv0(), c[2].uv0()];
         let (dlx, dly) = tri.barycentric_steps();
         let iw = tri.inv_w;
         let uk = [0, 1, 2].map(|k| iw[k] * v[k][0]);

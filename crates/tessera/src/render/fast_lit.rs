@@ -483,12 +483,7 @@ impl TriConsts {
     /// The constants of `tri` (those `parts` leaves out are zero).
     #[inline]
     fn of(ctx: &ShadeCtx, tri: &SetupTri, parts: Parts) -> TriConsts {
-        let pool = &ctx.pool;
-        let v = [
-            pool.get(tri.v[0] as usize),
-            pool.get(tri.v[1] as usize),
-            pool.get(tri.v[2] as usize),
-        ];
+        let v = ctx.pool.corners(tri.v);
         let s = [v[0].pos_normal(), v[1].pos_normal(), v[2].pos_normal()];
         let iw = tri.inv_w;
         let (dlx, dly) = match parts.textured {

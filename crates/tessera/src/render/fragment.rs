@@ -69,49 +69,69 @@ impl Fragment {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn interp(&self, v: [PoolVertex<'_>; 3], at: usize) -> f32 {
         self.weights[0] * v[0].var[at]
             + self.weights[1] * v[1].var[at]
             + self.weights[2] * v[2].var[at]
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn interp3(&self, v: [PoolVertex<'_>; 3], at: usize) -> Vec3 {
-        Vec3::new(
-            self.interp(v, at),
-            self.interp(v, at + 1),
-            self.interp(v, at + 2),
-        )
+        Self::weigh3(&self.weights, v, at)
     }
 
     /// The world position and its derivatives with respect to screen x and y.
-    #[inline]
+    #[inline(always)]
     pub fn pos_with_derivatives(&self, v: [PoolVertex<'_>; 3]) -> (Vec3, Vec3, Vec3) {
         let d = |w: &[f32; 3]| Self::weigh3(w, v, var::POS);
         (d(&self.weights), d(&self.dweights_dx), d(&self.dweights_dy))
     }
 
     /// The texture coordinates at `at` and their derivatives (du/dx, dv/dx), (du/dy, dv/dy).
-    #[inline]
+    #[inline(always)]
     pub fn uv_with_derivatives(&self, v: [PoolVertex<'_>; 3], at: usize) -> (Vec2, Vec2, Vec2) {
-        let d =
-            |w: &[f32; 3], c: usize| w[0] * v[0].var[c] + w[1] * v[1].var[c] + w[2] * v[2].var[c];
+        // Each corner's pair once, bounds-checked once.
+        let (a, b, c): (&[f32], &[f32], &[f32]) = (
+            &v[0].var[at..at + 2],
+            &v[1].var[at..at + 2],
+            &v[2].var[at..at + 2],
+        );
+        let d = |w: &[f32; 3], k: usize| w[0] * a[k] + w[1] * b[k] + w[2] * c[k];
         (
-            Vec2::new(d(&self.weights, at), d(&self.weights, at + 1)),
-            Vec2::new(d(&self.dweights_dx, at), d(&self.dweights_dx, at + 1)),
-            Vec2::new(d(&self.dweights_dy, at), d(&self.dweights_dy, at + 1)),
+            Vec2::new(d(&self.weights, 0), d(&self.weights, 1)),
+            Vec2::new(d(&self.dweights_dx, 0), d(&self.dweights_dx, 1)),
+            Vec2::new(d(&self.dweights_dy, 0), d(&self.dweights_dy, 1)),
         )
+    }
+
+    /// The UV set at `at` with its footprint, when `wanted` (else the default, unread).
+    #[inline(always)]
+    fn uv_set(&self, v: [PoolVertex<'_>; 3], wanted: bool, at: usize) -> UvSet {
+        if !wanted {
+            return UvSet::default();
+        }
+        let (uv, dx, dy) = self.uv_with_derivatives(v, at);
+        UvSet {
+            uv,
+            footprint: Footprint { dx, dy },
+        }
     }
 
     /// w₀a₀ + w₁a₁ + w₂a₂ for the three components of the attribute at `at`, with weights
     /// `w` (the weights themselves or their derivatives).
-    #[inline]
+    #[inline(always)]
     fn weigh3(w: &[f32; 3], v: [PoolVertex<'_>; 3], at: usize) -> Vec3 {
+        // Each corner's three once, bounds-checked once.
+        let (a, b, c): (&[f32], &[f32], &[f32]) = (
+            &v[0].var[at..at + 3],
+            &v[1].var[at..at + 3],
+            &v[2].var[at..at + 3],
+        );
         Vec3::new(
-            w[0] * v[0].var[at] + w[1] * v[1].var[at] + w[2] * v[2].var[at],
-            w[0] * v[0].var[at + 1] + w[1] * v[1].var[at + 1] + w[2] * v[2].var[at + 1],
-            w[0] * v[0].var[at + 2] + w[1] * v[1].var[at + 2] + w[2] * v[2].var[at + 2],
+            w[0] * a[0] + w[1] * b[0] + w[2] * c[0],
+            w[0] * a[1] + w[1] * b[1] + w[2] * c[1],
+            w[0] * a[2] + w[1] * b[2] + w[2] * c[2],
         )
     }
 
@@ -132,16 +152,6 @@ impl Fragment {
             self.pos_with_derivatives(v)
         } else {
             (self.interp3(v, var::POS), Vec3::ZERO, Vec3::ZERO)
-        };
-        let uv_set = |k: usize, at: usize| {
-            if !needs.uv[k] {
-                return UvSet::default();
-            }
-            let (uv, dx, dy) = self.uv_with_derivatives(v, at);
-            UvSet {
-                uv,
-                footprint: Footprint { dx, dy },
-            }
         };
         let mesh = &instance.mesh;
         let tangent = (needs.tangent && mesh.tangents.is_some()).then(|| {
@@ -194,7 +204,10 @@ impl Fragment {
             normal,
             dndx,
             dndy,
-            uv: [uv_set(0, var::UV0), uv_set(1, var::UV1)],
+            uv: [
+                self.uv_set(v, needs.uv[0], var::UV0),
+                self.uv_set(v, needs.uv[1], var::UV1),
+            ],
             tangent,
             color,
             e,
@@ -208,7 +221,8 @@ impl Fragment {
 /// The unit normal of the triangle's plane (either orientation).
 #[inline]
 pub(crate) fn geometric_normal(v: [PoolVertex<'_>; 3]) -> Vec3 {
-    plane_normal(v.map(|c| c.get3(var::POS)))
+    let p = |k: usize| v[k].get3(var::POS);
+    plane_normal([p(0), p(1), p(2)])
 }
 
 /// The unit normal of the plane through `p` (either orientation).

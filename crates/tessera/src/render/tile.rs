@@ -368,7 +368,7 @@ fn shade_sample(
     let k = tri.instance as usize;
     let needs = &ctx.needs[k];
     let f = Fragment::with_derivatives(tri, sx, sy, needs.derivatives);
-    let v = tri.v.map(|i| ctx.pool.get(i as usize));
+    let v = ctx.pool.corners(tri.v);
     let sp = f.surface_point(v, &ctx.dl.instances[k], &ctx.materials[k], needs, ctx.view);
     shade(&sp, lighting, texels)
 }
