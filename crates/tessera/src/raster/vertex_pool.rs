@@ -266,11 +266,6 @@ impl VertexPool {
             r.par_extend((0..n).into_par_iter().map(|i| Row::of(&stage(i))))
         });
     }
-
-    /// Pads the pool with [`ClipVertex::UNUSED`] to `len` vertices (or cuts it to `len`).
-    pub fn resize_unused(&mut self, len: usize) {
-        each_width!(&mut self.rows, r => r.resize(len, Row::UNUSED));
-    }
 }
 
 #[cfg(test)]
@@ -302,7 +297,8 @@ mod tests {
             pool.reset(width);
             assert_eq!(pool.width(), width);
             pool.push(&vertex(3.0));
-            pool.resize_unused(3);
+            pool.push(&ClipVertex::UNUSED);
+            pool.push(&ClipVertex::UNUSED);
             assert_eq!(pool.len(), 3);
             let n = width.attributes();
             let v = pool.get(0);
