@@ -34,8 +34,9 @@ pub(crate) struct BenchArgs {
     #[arg(long)]
     float: bool,
     /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, target,
-    /// triangles, rasterized, culled_instances, culled_clusters, …; with --rays, build_ms,
-    /// rays, hits and rays_per_s).
+    /// triangles, rasterized, culled_instances, culled_clusters, texel_reads: "gather" or
+    /// "loads" as this CPU was measured or TESSERA_GATHER=1/0 asked, …; with --rays,
+    /// build_ms, rays, hits and rays_per_s).
     #[arg(long)]
     json: bool,
     /// Renderer, as `render --backend` [default: raster].
@@ -183,6 +184,8 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
             "rasterized": stats.rasterized,
             "culled_instances": stats.culled_instances,
             "culled_clusters": stats.culled_clusters,
+            // How this process reads texels (chosen at start-up, `TESSERA_GATHER`).
+            "texel_reads": if tessera::texture::lanes::hardware_gather() { "gather" } else { "loads" },
         });
         println!("{j}");
     } else {

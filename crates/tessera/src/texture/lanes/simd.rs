@@ -4,17 +4,73 @@
 use super::*;
 
 /// Whether texel reads use AVX2's gather instruction rather than eight scalar loads (the same
-/// values either way): off unless the environment variable `TESSERA_GATHER=1` asks for it.
-/// Eight loads from L1 inserted into a vector take fewer cycles than one `vpgatherdd` on AMD
-/// Zen 3 and as many on Zen 5 (frames within a few percent), and CPUs patched against Intel's
-/// Gather Data Sampling run gathers several times slower still; docs/performance.md has the
-/// figures.
+/// values either way), decided once per process: `TESSERA_GATHER=1` asks for the gather and
+/// `TESSERA_GATHER=0` for the loads; otherwise a start-up measurement of both on this CPU
+/// ([`gather_measures_faster`], about a tenth of a millisecond) picks the gather only where it is
+/// clearly faster. CPUs differ here: on AMD Zen 3 eight loads from L1 take fewer cycles than
+/// one `vpgatherdd`, on Zen 5 about as many, and Intel CPUs patched against Gather Data
+/// Sampling run gathers several times slower; docs/performance.md has the figures.
 pub fn hardware_gather() -> bool {
     static G: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *G.get_or_init(|| {
-        cfg!(all(target_arch = "x86_64", target_feature = "avx2"))
-            && std::env::var("TESSERA_GATHER").as_deref() == Ok("1")
+        let avx2 = cfg!(all(target_arch = "x86_64", target_feature = "avx2"));
+        match std::env::var("TESSERA_GATHER").as_deref() {
+            Ok("1") => avx2,
+            Ok("0") => false,
+            _ => avx2 && gather_measures_faster(),
+        }
     })
+}
+
+/// Times reads of eight texels by the gather instruction and by eight loads, alternating,
+/// over a 16 KiB table (in L1, as a texture's neighbouring reads mostly are) at scattered
+/// indices, each read independent of the last (as the lanes' reads of one lookup are). A
+/// round is 512 reads, a few microseconds; the gather wins a measurement if its best of nine
+/// rounds takes under 85 % of the loads' best, and is chosen only if it wins two: the best of
+/// several rounds keeps an interrupt in one of them from deciding, and the second measurement
+/// a slow start (a clock still rising) from favouring whichever ran later.
+pub fn gather_measures_faster() -> bool {
+    use std::hint::black_box;
+    use std::time::{Duration, Instant};
+    const SIZE: usize = 4096;
+    let table: Vec<u32> = (0..SIZE as u32)
+        .map(|i| i.wrapping_mul(0x9E37_79B9))
+        .collect();
+    let last = last_index(&table);
+    let idx: Vec<i32x8> = (0..64u32)
+        .map(|k| {
+            i32x8::from(std::array::from_fn::<i32, LANES, _>(|l| {
+                ((k * 8 + l as u32).wrapping_mul(0x9E37_79B1) >> 20) as i32 & (SIZE as i32 - 1)
+            }))
+        })
+        .collect();
+    let round = |hw: bool| -> Duration {
+        let start = Instant::now();
+        let mut acc = i32x8::splat(0);
+        for _ in 0..8 {
+            for &i in &idx {
+                acc ^= gather_u32_upto(&table, black_box(i), last, black_box(hw));
+            }
+        }
+        black_box(acc);
+        start.elapsed()
+    };
+    clearly_faster(round)
+}
+
+/// The rule of [`gather_measures_faster`] over timed rounds, `round(true)` the gather's and
+/// `round(false)` the loads': two measurements of nine alternating pairs of rounds, each won
+/// by the gather when its best round is under 85 % of the loads' best.
+fn clearly_faster(mut round: impl FnMut(bool) -> std::time::Duration) -> bool {
+    let mut gather_wins = || {
+        let (mut gather, mut loads) = (std::time::Duration::MAX, std::time::Duration::MAX);
+        for _ in 0..9 {
+            gather = gather.min(round(true));
+            loads = loads.min(round(false));
+        }
+        gather.as_nanos() * 100 < loads.as_nanos() * 85
+    };
+    gather_wins() && gather_wins()
 }
 
 /// The largest index [`gather_u32_upto`] may read in `t` (−1 for an empty slice).
@@ -85,4 +141,51 @@ pub(super) fn madd8(a: f32x8, b: f32x8, c: f32x8) -> f32x8 {
 #[inline(always)]
 pub(super) fn permute(r: i32x8, idx: i32x8) -> i32x8 {
     r.shuffle((idx & i32x8::splat(7)).cast_unsigned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    /// Rounds timed from lists, gather and loads alternating as the rule asks for them.
+    fn decide(gather: &[u64], loads: &[u64]) -> bool {
+        let (mut g, mut l) = (gather.iter().cycle(), loads.iter().cycle());
+        clearly_faster(|hw| {
+            let t = if hw { g.next() } else { l.next() };
+            Duration::from_nanos(*t.unwrap_or(&0))
+        })
+    }
+
+    #[test]
+    fn the_gather_is_chosen_only_when_clearly_faster_twice() {
+        assert!(decide(&[60], &[100]));
+        assert!(!decide(&[90], &[100])); // within the margin
+        assert!(!decide(&[100], &[60]));
+        // One fast round of the loads among slow ones decides for them: the best counts.
+        assert!(!decide(
+            &[60],
+            &[100, 100, 100, 100, 100, 100, 100, 100, 55]
+        ));
+        // The first measurement won by the gather and the second not: the loads.
+        let g = [60; 18];
+        let mut l = [100; 18];
+        l[9..].fill(60);
+        assert!(!decide(&g, &l));
+    }
+
+    #[test]
+    fn both_ways_of_reading_give_the_clamped_texels() {
+        // Whatever this CPU decides, the texels read are the same (the lanes' tests compare
+        // both ways of reading them); here only that measuring finishes and is consistent.
+        let _ = gather_measures_faster();
+        let t: Vec<u32> = (0..64).collect();
+        let idx = i32x8::from([0, 5, 63, 64, -1, 7, 31, 2]);
+        for hw in [false, true] {
+            assert_eq!(
+                gather_u32_upto(&t, idx, last_index(&t), hw).to_array(),
+                [0, 5, 63, 63, 0, 7, 31, 2]
+            );
+        }
+    }
 }

@@ -57,6 +57,7 @@ impl<'a> LaneSampler<'a> {
 
     /// The level of detail of each lane ([`Sampler::lod`]), and a mask of the lanes whose
     /// footprint is finite (the others go to the scalar sampler).
+    #[inline(always)]
     pub(super) fn lod(&self, pts: &Points8) -> (f32x8, f32x8) {
         let d = footprint_lanes(pts);
         let finite = d[0].is_finite() & d[1].is_finite() & d[2].is_finite() & d[3].is_finite();
