@@ -17,16 +17,15 @@ const HALF: i64 = ONE / 2;
 
 /// A triangle ready for rasterization, oriented so that its doubled signed area is positive.
 ///
-/// Kept small (104 bytes): a frame of a million triangles writes and reads back one of these
+/// Kept small (96 bytes): a frame of a million triangles writes and reads back one of these
 /// per triangle, so its size is memory traffic. Fixed-point positions inside the clip volume's
 /// guard band fit an i32 (edge products are taken in i64); the barycentrics' steps are derived
 /// when asked for ([`SetupTri::barycentric_steps`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SetupTri {
-    /// 1 / area (so that the screen-space barycentrics are E_k · inv_area).
+    /// 1 / area, the area being twice the triangle's in fixed point squared, > 0 (so that the
+    /// screen-space barycentrics are E_k · inv_area).
     pub inv_area: f64,
-    /// Twice the signed area in fixed point squared; > 0.
-    pub area: i64,
     /// Indices of its vertices in the frame's vertex pool.
     pub v: [u32; 3],
     /// Fixed-point sample-space positions.
@@ -48,7 +47,7 @@ pub struct SetupTri {
     pub front: bool,
 }
 
-const _: () = assert!(std::mem::size_of::<SetupTri>() == 104);
+const _: () = assert!(std::mem::size_of::<SetupTri>() == 96);
 
 /// What the depth test compares, per sample: a quantity affine in screen space (so it can
 /// be interpolated by the screen-space barycentrics) that grows with the distance from the
@@ -282,7 +281,6 @@ fn setup_snapped(
     }
     let t = SetupTri {
         inv_area: 1.0 / area as f64,
-        area,
         v,
         x: x.map(|c| c as i32),
         y: y.map(|c| c as i32),

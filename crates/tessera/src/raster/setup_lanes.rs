@@ -82,7 +82,6 @@ impl Small8 {
         let area = i64::from(area.unsigned_abs());
         SetupTri {
             inv_area: 1.0 / area as f64,
-            area,
             v,
             x: self.x.map(|c| c[lane]),
             y: self.y.map(|c| c[lane]),

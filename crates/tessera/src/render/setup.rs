@@ -438,7 +438,7 @@ pub(crate) fn bin_triangles(tris: &Triangles, ts: i32, tiles_x: usize, tiles_y: 
 /// start (tiles + 1 offsets) and the ids; `tile` maps a sample coordinate (≥ 0) to its tile's.
 ///
 /// The first pass keeps each triangle's span of tiles (four u16, 8 bytes), so that the second
-/// reads those rather than the 104-byte triangles again.
+/// reads those rather than the 96-byte triangles again.
 fn bin_chunks(
     tris: &Triangles,
     tiles_x: usize,
