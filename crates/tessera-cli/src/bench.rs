@@ -35,8 +35,9 @@ pub(crate) struct BenchArgs {
     float: bool,
     /// Print one JSON object (median_ms, min_ms, max_ms, mean_ms, frames, setup_ms, target,
     /// triangles, rasterized, culled_instances, culled_clusters, texel_reads: "gather" or
-    /// "loads" as this CPU was measured or TESSERA_GATHER=1/0 asked, …; with --rays,
-    /// build_ms, rays, hits and rays_per_s).
+    /// "loads" as this CPU was measured or TESSERA_GATHER=1/0 asked, isa: "baseline" or
+    /// "avx512" as this CPU has or TESSERA_ISA asked, …; with --rays, build_ms, rays, hits
+    /// and rays_per_s).
     #[arg(long)]
     json: bool,
     /// Renderer, as `render --backend` [default: raster].
@@ -186,6 +187,8 @@ pub(crate) fn bench(args: BenchArgs, ctx: &Ctx) -> Result<()> {
             "culled_clusters": stats.culled_clusters,
             // How this process reads texels (chosen at start-up, `TESSERA_GATHER`).
             "texel_reads": if tessera::texture::lanes::hardware_gather() { "gather" } else { "loads" },
+            // Which compiled copy of the hot loops ran (`TESSERA_ISA`, else this CPU's best).
+            "isa": tessera::isa::current().name(),
         });
         println!("{j}");
     } else {

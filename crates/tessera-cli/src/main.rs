@@ -194,6 +194,19 @@ fn main() -> ExitCode {
     if !cpu_supports_build() {
         return ExitCode::from(2);
     }
+    // The hot loops' instruction set (`tessera::isa`): a word it does not know, or a set this
+    // CPU cannot run, is a usage error here rather than quietly the default.
+    match tessera::isa::from_env() {
+        Ok(isa) => {
+            if let Some(isa) = isa {
+                let _ = tessera::isa::choose(isa);
+            }
+        }
+        Err(e) => {
+            eprintln!("tessera: {e}");
+            return ExitCode::from(2);
+        }
+    }
     let cli = Cli::parse();
     // Past a file-size limit (`ulimit -f`) the kernel sends SIGXFSZ, whose default kills the
     // process mid-write and leaves the temporary file. With a handler installed the write

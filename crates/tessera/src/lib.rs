@@ -49,6 +49,7 @@ pub mod demo;
 pub mod error;
 pub mod figures;
 pub mod io;
+pub mod isa;
 pub mod lanes;
 pub mod math;
 pub mod mesh;
