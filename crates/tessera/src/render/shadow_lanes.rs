@@ -14,27 +14,7 @@ pub(crate) type P8 = [f32x8; 3];
 impl ShadowMap {
     /// [`ShadowMap::visibility`] of each lane's point `p` with its geometric normal `n` and
     /// the unit vector toward the light `l`.
-    ///
-    /// The copy compiled for AVX-512 runs where that does ([`crate::isa`]).
     pub(crate) fn visibility_lanes(&self, p: &P8, n: &P8, l: &P8) -> f32x8 {
-        #[cfg(target_arch = "x86_64")]
-        if crate::isa::avx512() {
-            // SAFETY: `avx512()` holds only on a CPU with the features the copy is compiled for.
-            return unsafe { self.visibility_avx512(p, n, l) };
-        }
-        self.visibility_body(p, n, l)
-    }
-
-    /// [`ShadowMap::visibility_lanes`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
-    fn visibility_avx512(&self, p: &P8, n: &P8, l: &P8) -> f32x8 {
-        self.visibility_body(p, n, l)
-    }
-
-    /// The body of [`ShadowMap::visibility_lanes`], compiled into each copy.
-    #[inline(always)]
-    fn visibility_body(&self, p: &P8, n: &P8, l: &P8) -> f32x8 {
         let st = &self.settings;
         let (face, k) = match (self.cube_center, self.faces.first(), st.pcf) {
             (None, Some(face), Pcf::Box(k)) => (face, k),

@@ -443,39 +443,8 @@ pub fn rasterize_depth<T: TriangleSource + ?Sized>(
 }
 
 /// Rasterizes `bin` into the tile `r`, skipping what the blocks' depth bounds show hidden
-/// where `bounds` ([`hiz`]; the same result either way): the copy compiled for AVX-512 where
-/// that runs ([`crate::isa`]), else the baseline's.
+/// where `bounds` ([`hiz`]; the same result either way).
 fn rasterize<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool>(
-    r: Rect,
-    tris: &T,
-    bin: &[u32],
-    buffers: (&mut [f32], &mut [u32], usize),
-    bounds: bool,
-) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::isa::avx512() {
-        // SAFETY: `avx512()` holds only on a CPU with the features the copy is compiled for.
-        return unsafe { rasterize_avx512::<T, DEPTH_TEST, IDS>(r, tris, bin, buffers, bounds) };
-    }
-    rasterize_body::<T, DEPTH_TEST, IDS>(r, tris, bin, buffers, bounds)
-}
-
-/// [`rasterize`] compiled for AVX-512.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
-fn rasterize_avx512<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool>(
-    r: Rect,
-    tris: &T,
-    bin: &[u32],
-    buffers: (&mut [f32], &mut [u32], usize),
-    bounds: bool,
-) {
-    rasterize_body::<T, DEPTH_TEST, IDS>(r, tris, bin, buffers, bounds)
-}
-
-/// The body of [`rasterize`], compiled into each copy.
-#[inline(always)]
-fn rasterize_body<T: TriangleSource + ?Sized, const DEPTH_TEST: bool, const IDS: bool>(
     r: Rect,
     tris: &T,
     bin: &[u32],
