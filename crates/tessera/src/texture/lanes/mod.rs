@@ -17,8 +17,8 @@ use super::sampler::{Filter, Footprint, Sampler, TexelCounter, Wrap};
 use super::{filter_math, MipMap, Texture};
 use crate::math::{Vec2, Vec4, FUSED};
 use bilinear::*;
+pub use simd::hardware_gather;
 use simd::*;
-pub use simd::{gather_measures_faster, hardware_gather};
 pub(crate) use simd::{gather_u32_upto, last_index};
 use trilinear::*;
 use wide::{f32x8, i32x8};
@@ -288,7 +288,7 @@ impl<'a> LaneSampler<'a> {
         count: &mut C,
     ) {
         // The nearest texel is a few instructions a lane, where the copy's call costs more
-        // than it gains (grazing plane, nearest: 4 % slower on Zen 5).
+        // than it gains (grazing plane, nearest: 0–4 % slower on Zen 5 with the copy).
         #[cfg(target_arch = "x86_64")]
         if crate::isa::avx512() && self.s.filter != Filter::Nearest {
             // SAFETY: `avx512()` holds only on a CPU with the features the copy is compiled for.

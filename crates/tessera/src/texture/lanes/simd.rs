@@ -6,7 +6,7 @@ use super::*;
 /// Whether texel reads use AVX2's gather instruction rather than eight scalar loads (the same
 /// values either way), decided once per process: `TESSERA_GATHER=1` asks for the gather and
 /// `TESSERA_GATHER=0` for the loads; otherwise a start-up measurement of both on this CPU
-/// ([`gather_measures_faster`], about a tenth of a millisecond) picks the gather only where it is
+/// (`gather_measures_faster`, about a tenth of a millisecond) picks the gather only where it is
 /// clearly faster. CPUs differ here: on AMD Zen 3 eight loads from L1 take fewer cycles than
 /// one `vpgatherdd`, on Zen 5 about as many, and Intel CPUs patched against Gather Data
 /// Sampling run gathers several times slower; docs/performance.md has the figures.
@@ -29,7 +29,7 @@ pub fn hardware_gather() -> bool {
 /// rounds takes under 85 % of the loads' best, and is chosen only if it wins two: the best of
 /// several rounds keeps an interrupt in one of them from deciding, and the second measurement
 /// a slow start (a clock still rising) from favouring whichever ran later.
-pub fn gather_measures_faster() -> bool {
+pub(crate) fn gather_measures_faster() -> bool {
     use std::hint::black_box;
     use std::time::{Duration, Instant};
     const SIZE: usize = 4096;
