@@ -105,14 +105,57 @@ pub fn current() -> Isa {
 }
 
 /// Whether the AVX-512 copies run (a relaxed load and a compare once chosen): only where the
-/// CPU has AVX-512 F, BW, DQ and VL, which is what makes calling them sound. A copy is a
-/// function marked `#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]` whose
-/// body calls an `#[inline(always)]` one, so that the body, and what it inlines, is compiled
-/// once for the build's baseline and once for AVX-512.
+/// CPU has AVX-512 F, BW, DQ and VL, which is what makes calling them sound. The copies are
+/// declared by [`with_avx512_copy`].
 #[inline(always)]
 pub(crate) fn avx512() -> bool {
     cfg!(target_arch = "x86_64") && current() == Isa::Avx512
 }
+
+/// Declares a method twice over one body: `fn $name` runs the body as the AVX-512 copy
+/// `$copy` where [`avx512`] holds (and the optional condition, a test of the arguments), else
+/// as the build compiled it. The body is a method `$body` of `Self` marked `#[inline(always)]`,
+/// so that each copy compiles it, and what it inlines, for its own instruction set. Generic
+/// parameters are given twice, as declared and as passed:
+///
+/// ```ignore
+/// isa::with_avx512_copy! {
+///     /// Docs of the dispatching method.
+///     fn sample / sample_avx512 => sample_body
+///         [const CH: usize, C: TexelCounter] [CH, C]
+///         (&self, pts: &Points8, count: &mut C)
+///         if self.s.filter != Filter::Nearest
+/// }
+/// ```
+macro_rules! with_avx512_copy {
+    (
+        $(#[$meta:meta])*
+        fn $name:ident / $copy:ident => $body:ident
+            [$($generics:tt)*] [$($passed:tt)*]
+            (&$this:ident $(, $arg:ident : $ty:ty)* $(,)?)
+            $(if $cond:expr)?
+    ) => {
+        $(#[$meta])*
+        fn $name<$($generics)*>(&$this $(, $arg: $ty)*) {
+            #[cfg(target_arch = "x86_64")]
+            if $crate::isa::avx512() $(&& $cond)? {
+                // SAFETY: `avx512()` holds only on a CPU with AVX-512 F, BW, DQ and VL, the
+                // features the copy is compiled for.
+                return unsafe { $this.$copy::<$($passed)*>($($arg),*) };
+            }
+            $this.$body::<$($passed)*>($($arg),*)
+        }
+
+        /// The AVX-512 copy of the method of the same body.
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
+        fn $copy<$($generics)*>(&$this $(, $arg: $ty)*) {
+            $this.$body::<$($passed)*>($($arg),*)
+        }
+    };
+}
+
+pub(crate) use with_avx512_copy;
 
 #[cfg(test)]
 mod tests {

@@ -260,38 +260,13 @@ impl<'a> FastLit<'a> {
         }
     }
 
-    /// The lane code: eight samples' colours from their barycentrics and their triangles'
-    /// constants (`n` of the lanes live, written to `out`).
-    ///
-    /// The copy compiled for AVX-512 runs where that does ([`crate::isa`]).
-    fn shade_lanes(
-        &self,
-        ctx: &ShadeCtx,
-        t: &LaneTris,
-        n: usize,
-        out: &mut [Color],
-        texels: &mut u64,
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::isa::avx512() {
-            // SAFETY: `avx512()` holds only on a CPU with the features the copy is compiled for.
-            return unsafe { self.shade_lanes_avx512(ctx, t, n, out, texels) };
-        }
-        self.shade_lanes_body(ctx, t, n, out, texels)
-    }
-
-    /// [`FastLit::shade_lanes`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
-    fn shade_lanes_avx512(
-        &self,
-        ctx: &ShadeCtx,
-        t: &LaneTris,
-        n: usize,
-        out: &mut [Color],
-        texels: &mut u64,
-    ) {
-        self.shade_lanes_body(ctx, t, n, out, texels)
+    crate::isa::with_avx512_copy! {
+        /// The lane code: eight samples' colours from their barycentrics and their triangles'
+        /// constants (`n` of the lanes live, written to `out`); the copy compiled for AVX-512
+        /// where that runs ([`crate::isa`]), else the baseline's.
+        fn shade_lanes / shade_lanes_avx512 => shade_lanes_body
+            [] []
+            (&self, ctx: &ShadeCtx, t: &LaneTris, n: usize, out: &mut [Color], texels: &mut u64)
     }
 
     /// The body of [`FastLit::shade_lanes`], compiled into each copy.

@@ -277,38 +277,16 @@ impl<'a> LaneSampler<'a> {
         }
     }
 
-    /// [`LaneSampler::sample_channels_pair`] with `RP` = [`LaneSampler::rp`]: the copy
-    /// compiled for AVX-512 where that runs ([`crate::isa`]), else the baseline's.
-    fn sample_channels_pair_in<const CH: usize, const RP: bool, C: TexelCounter>(
-        &self,
-        a: &Points8,
-        b: &Points8,
-        out_a: &mut [F8; 4],
-        out_b: &mut [F8; 4],
-        count: &mut C,
-    ) {
-        // The nearest texel is a few instructions a lane, where the copy's call costs more
-        // than it gains (grazing plane, nearest: 0–4 % slower on Zen 5 with the copy).
-        #[cfg(target_arch = "x86_64")]
-        if crate::isa::avx512() && self.s.filter != Filter::Nearest {
-            // SAFETY: `avx512()` holds only on a CPU with the features the copy is compiled for.
-            return unsafe { self.pair_avx512::<CH, RP, C>(a, b, out_a, out_b, count) };
-        }
-        self.pair_body::<CH, RP, C>(a, b, out_a, out_b, count)
-    }
-
-    /// [`LaneSampler::sample_channels_pair_in`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
-    fn pair_avx512<const CH: usize, const RP: bool, C: TexelCounter>(
-        &self,
-        a: &Points8,
-        b: &Points8,
-        out_a: &mut [F8; 4],
-        out_b: &mut [F8; 4],
-        count: &mut C,
-    ) {
-        self.pair_body::<CH, RP, C>(a, b, out_a, out_b, count)
+    crate::isa::with_avx512_copy! {
+        /// [`LaneSampler::sample_channels_pair`] with `RP` = [`LaneSampler::rp`]: the copy
+        /// compiled for AVX-512 where that runs ([`crate::isa`]), else the baseline's. The
+        /// nearest texel is a few instructions a lane, where the copy's call costs more than it
+        /// gains (grazing plane, nearest: 0–4 % slower on Zen 5 with the copy).
+        fn sample_channels_pair_in / pair_avx512 => pair_body
+            [const CH: usize, const RP: bool, C: TexelCounter] [CH, RP, C]
+            (&self, a: &Points8, b: &Points8, out_a: &mut [F8; 4], out_b: &mut [F8; 4],
+             count: &mut C)
+            if self.s.filter != Filter::Nearest
     }
 
     /// The body of [`LaneSampler::sample_channels_pair_in`], compiled into each copy.
@@ -377,34 +355,14 @@ impl<'a> LaneSampler<'a> {
         }
     }
 
-    /// [`LaneSampler::sample_channels`] with `RP` = [`LaneSampler::rp`]: the copy compiled
-    /// for AVX-512 where that runs ([`crate::isa`]), else the baseline's.
-    fn sample_channels_in<const CH: usize, const RP: bool, C: TexelCounter>(
-        &self,
-        pts: &Points8,
-        n: usize,
-        out: &mut [F8; 4],
-        count: &mut C,
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::isa::avx512() && self.s.filter != Filter::Nearest {
-            // SAFETY: `avx512()` holds only on a CPU with the features the copy is compiled for.
-            return unsafe { self.one_avx512::<CH, RP, C>(pts, n, out, count) };
-        }
-        self.one_body::<CH, RP, C>(pts, n, out, count)
-    }
-
-    /// [`LaneSampler::sample_channels_in`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
-    fn one_avx512<const CH: usize, const RP: bool, C: TexelCounter>(
-        &self,
-        pts: &Points8,
-        n: usize,
-        out: &mut [F8; 4],
-        count: &mut C,
-    ) {
-        self.one_body::<CH, RP, C>(pts, n, out, count)
+    crate::isa::with_avx512_copy! {
+        /// [`LaneSampler::sample_channels`] with `RP` = [`LaneSampler::rp`]: the copy compiled
+        /// for AVX-512 where that runs ([`crate::isa`]), but for the nearest texel, else the
+        /// baseline's.
+        fn sample_channels_in / one_avx512 => one_body
+            [const CH: usize, const RP: bool, C: TexelCounter] [CH, RP, C]
+            (&self, pts: &Points8, n: usize, out: &mut [F8; 4], count: &mut C)
+            if self.s.filter != Filter::Nearest
     }
 
     /// The body of [`LaneSampler::sample_channels_in`], compiled into each copy.
