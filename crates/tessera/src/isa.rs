@@ -17,14 +17,19 @@ modes! {
     /// Which compiled copy of the hot loops runs.
     pub enum Isa ("instruction set") {
         /// What the build targets (x86-64-v3 by default), on every CPU it runs on.
-        Baseline = "baseline" | "avx2",
+        Baseline = "baseline",
         /// Copies compiled with AVX-512 F, BW, DQ and VL (x86-64 CPUs that have them).
         Avx512 = "avx512" | "avx-512",
     }
 }
 
-/// The chosen set: 0 until chosen, else 1 + its index in [`Isa::ALL`].
+/// The chosen set: 0 until chosen, else [`code`] of it.
 static CHOSEN: AtomicU8 = AtomicU8::new(0);
+
+/// 1 + the set's place in [`Isa::ALL`].
+fn code(isa: Isa) -> u8 {
+    Isa::ALL.iter().position(|&i| i == isa).unwrap_or(0) as u8 + 1
+}
 
 /// Whether this CPU runs the copies of `isa`.
 pub fn supports(isa: Isa) -> bool {
@@ -84,8 +89,7 @@ pub fn choose(isa: Isa) -> Result<(), String> {
     if !supports(isa) {
         return Err(format!("this CPU cannot run {isa}"));
     }
-    let k = Isa::ALL.iter().position(|&i| i == isa).unwrap_or(0);
-    CHOSEN.store(k as u8 + 1, Relaxed);
+    CHOSEN.store(code(isa), Relaxed);
     Ok(())
 }
 
@@ -95,9 +99,8 @@ pub fn current() -> Isa {
     match CHOSEN.load(Relaxed) {
         0 => {
             let isa = from_env().ok().flatten().unwrap_or_else(best);
-            let k = Isa::ALL.iter().position(|&i| i == isa).unwrap_or(0);
             // Several threads may decide at once; they decide alike.
-            let _ = CHOSEN.compare_exchange(0, k as u8 + 1, Relaxed, Relaxed);
+            let _ = CHOSEN.compare_exchange(0, code(isa), Relaxed, Relaxed);
             Isa::ALL[(CHOSEN.load(Relaxed) - 1) as usize]
         }
         k => Isa::ALL[(k - 1) as usize],
@@ -163,9 +166,9 @@ mod tests {
 
     #[test]
     fn names_and_what_this_cpu_runs() {
-        assert_eq!("avx2".parse::<Isa>(), Ok(Isa::Baseline));
+        assert_eq!("Baseline".parse::<Isa>(), Ok(Isa::Baseline));
         assert_eq!("AVX-512".parse::<Isa>(), Ok(Isa::Avx512));
-        assert!("sse".parse::<Isa>().is_err());
+        assert!("avx2".parse::<Isa>().is_err());
         let s = supported();
         assert_eq!(s[0], Isa::Baseline);
         assert_eq!(s.contains(&Isa::Avx512), avx512_detected());
