@@ -197,11 +197,11 @@ fn main() -> ExitCode {
     // The hot loops' instruction set (`tessera::isa`): a word it does not know, or a set this
     // CPU cannot run, is a usage error here rather than quietly the default.
     match tessera::isa::from_env() {
-        Ok(isa) => {
-            if let Some(isa) = isa {
-                let _ = tessera::isa::choose(isa);
-            }
+        // `from_env` checked that this CPU runs it, which is all `choose` checks.
+        Ok(Some(isa)) => {
+            let _ = tessera::isa::choose(isa);
         }
+        Ok(None) => {}
         Err(e) => {
             eprintln!("tessera: {e}");
             return ExitCode::from(2);

@@ -91,7 +91,7 @@ fn bench_says_which_path_ran() {
         "/../../scenes/bench/grazing_plane.toml"
     );
     let avx2 = cfg!(all(target_arch = "x86_64", target_feature = "avx2"));
-    for (isa, _) in paths() {
+    for isa in tessera::isa::supported().iter().map(|i| i.name()) {
         for (env, want) in [("0", "loads"), ("1", if avx2 { "gather" } else { "loads" })] {
             let args = ["bench", scene, "--frames", "1", "--warmup", "0", "--json"];
             let o = run(isa, env, &args);

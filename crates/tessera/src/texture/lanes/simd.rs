@@ -176,8 +176,9 @@ mod tests {
 
     #[test]
     fn both_ways_of_reading_give_the_clamped_texels() {
-        // Whatever this CPU decides, the texels read are the same (the lanes' tests compare
-        // both ways of reading them); here only that measuring finishes and is consistent.
+        // The measurement runs to an answer on this CPU; whichever it gives, both ways read
+        // the same texels, each index clamped into the slice (the lanes' tests compare both
+        // ways over every filter).
         let _ = gather_measures_faster();
         let t: Vec<u32> = (0..64).collect();
         let idx = i32x8::from([0, 5, 63, 64, -1, 7, 31, 2]);
