@@ -78,6 +78,10 @@ impl Chunk {
     }
 }
 
+/// An item as [`BoxTree::pairs_from_group`] names it: its index in the caller's numbering and
+/// its tags.
+pub(crate) type Item = (u32, [u32; 3]);
+
 /// The hierarchy over a set of boxes.
 pub(crate) struct BoxTree {
     /// `levels[0]` holds the boxes in Morton order; `levels[l + 1]` the unions of the chunks of
@@ -222,13 +226,14 @@ impl BoxTree {
 
     /// Calls `visit(a, b)` for every pair of boxes that meet and share no tag, `a` of a
     /// cluster `i` of group `g` and `b` of cluster `i` or a later one (each unordered pair from
-    /// exactly one cluster, once), with `a`, `b` in the caller's numbering.
+    /// exactly one cluster, once), each item with its tags (read from the cluster's, so the
+    /// caller need not look them up again).
     ///
     /// The hierarchy is walked once for the group's box, down to the clusters that meet it
     /// (neighbouring clusters mostly meet the same ones, so this is an eighth of the walks
     /// one per cluster would make); then each of the group's clusters keeps the candidates
     /// that meet its own box.
-    pub(crate) fn pairs_from_group(&self, g: usize, mut visit: impl FnMut(u32, u32)) {
+    pub(crate) fn pairs_from_group(&self, g: usize, mut visit: impl FnMut(Item, Item)) {
         let (gl, gh) = self.levels[2][g / 8].lane(g % 8);
         if !(gl[0] <= gh[0]) {
             return; // no box in the group
@@ -292,7 +297,7 @@ impl BoxTree {
     /// The meeting pairs between the boxes of clusters `i` and `j` ≥ i; `near` marks the
     /// lanes of cluster j that meet cluster i's whole box.
     #[inline]
-    fn cluster_pairs(&self, i: usize, j: usize, near: u32, visit: &mut impl FnMut(u32, u32)) {
+    fn cluster_pairs(&self, i: usize, j: usize, near: u32, visit: &mut impl FnMut(Item, Item)) {
         if j < i || near == 0 {
             return;
         }
@@ -317,10 +322,14 @@ impl BoxTree {
             if j == i {
                 m &= !((2u32 << lane) - 1); // only later lanes
             }
+            let tag = |t: &[i32x8; 3], l: usize| t.map(|v| v.as_array()[l] as u32);
             while m != 0 {
                 let k = m.trailing_zeros() as usize;
                 m &= m - 1;
-                visit(self.order[8 * i + lane], self.order[8 * j + k]);
+                visit(
+                    (self.order[8 * i + lane], tag(ta, lane)),
+                    (self.order[8 * j + k], tag(tb, k)),
+                );
             }
         }
     }
@@ -365,10 +374,14 @@ mod tests {
         }
     }
 
-    fn all_pairs(tree: &BoxTree) -> Vec<[u32; 2]> {
+    /// Every pair the tree reports, each item's tags checked against the list's.
+    fn all_pairs(tree: &BoxTree, tags: &[[u32; 3]]) -> Vec<[u32; 2]> {
         let mut got = Vec::new();
         for g in 0..tree.groups() {
-            tree.pairs_from_group(g, |a, b| got.push([a.min(b), a.max(b)]));
+            tree.pairs_from_group(g, |(a, ta), (b, tb)| {
+                assert_eq!((ta, tb), (tags[a as usize], tags[b as usize]));
+                got.push([a.min(b), a.max(b)])
+            });
         }
         got.sort_unstable();
         got
@@ -397,7 +410,7 @@ mod tests {
             // triple share a tag.
             let tags: Vec<[u32; 3]> = (0..n as u32).map(|k| [k, k + 1, 5000 + k / 3]).collect();
             let tree = BoxTree::build(&Listed(&b, &tags));
-            let got = all_pairs(&tree);
+            let got = all_pairs(&tree, &tags);
             let mut want = Vec::new();
             for i in 0..n {
                 for j in i + 1..n {
@@ -413,7 +426,7 @@ mod tests {
             if n > 5 {
                 b[4] = (b[0].1, b[0].1 + Vec3::ONE); // touches box 0, sharing no tag
                 let tree = BoxTree::build(&Listed(&b, &tags));
-                assert!(all_pairs(&tree).contains(&[0, 4]));
+                assert!(all_pairs(&tree, &tags).contains(&[0, 4]));
             }
         }
     }

@@ -33,7 +33,11 @@ pub(crate) fn self_intersections_by(
 ) -> crate::Result<Vec<[u32; 2]>> {
     let tree = boxes::BoxTree::build(&Triangles { mesh, class });
     let pos = |i: u32| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::NAN);
-    let corners = |t: u32| mesh.indices[t as usize].map(pos);
+    // Without classes a triangle's tags are its vertex indices: its corners are at hand.
+    let corners = |(t, tags): boxes::Item| match class {
+        Some(_) => mesh.indices[t as usize].map(pos),
+        None => tags.map(pos),
+    };
     let mut pairs: Vec<[u32; 2]> = (0..tree.groups())
         .into_par_iter()
         .with_min_len(32)
@@ -41,6 +45,7 @@ pub(crate) fn self_intersections_by(
             let mut found = Vec::new();
             tree.pairs_from_group(g, |a, b| {
                 let (ca, cb) = (corners(a), corners(b));
+                let (a, b) = (a.0, b.0);
                 // Without classes: two of the corners at one position (−0 = +0, as the
                 // classes have it) make neighbours too.
                 let shared = class.is_none() && ca.iter().any(|p| cb.contains(p));

@@ -8,19 +8,16 @@ use glam::DVec3;
 
 /// Whether two triangles meet (cross, touch or overlap).
 pub fn triangles_meet(a: &[DVec3; 3], b: &[DVec3; 3]) -> bool {
-    let na = (a[1] - a[0]).cross(a[2] - a[0]);
-    let nb = (b[1] - b[0]).cross(b[2] - b[0]);
+    // The largest coordinate of the six corners, which scales both plane tests' tolerance.
+    let size = a
+        .iter()
+        .chain(b.iter())
+        .map(|p| p.abs().max_element())
+        .fold(0.0, f64::max);
     // Signed distances (scaled) of each triangle's corners from the other's plane, with
     // values within rounding of zero taken as zero.
-    let scale = |n: DVec3, t: &[DVec3; 3], o: &[DVec3; 3]| {
-        let size = t
-            .iter()
-            .chain(o.iter())
-            .map(|p| p.abs().max_element())
-            .fold(0.0, f64::max);
-        n.length() * size * 1e-12
-    };
-    let side = |n: DVec3, p0: DVec3, t: &[DVec3; 3], eps: f64| -> [f64; 3] {
+    let side = |n: DVec3, p0: DVec3, t: &[DVec3; 3]| -> [f64; 3] {
+        let eps = n.length() * size * 1e-12;
         t.map(|p| {
             let s = n.dot(p - p0);
             if s.abs() <= eps {
@@ -30,14 +27,14 @@ pub fn triangles_meet(a: &[DVec3; 3], b: &[DVec3; 3]) -> bool {
             }
         })
     };
-    let ea = scale(nb, b, a);
-    let da = side(nb, b[0], a, ea);
-    if da.iter().all(|&x| x > 0.0) || da.iter().all(|&x| x < 0.0) {
+    let apart = |d: &[f64; 3]| d.iter().all(|&x| x > 0.0) || d.iter().all(|&x| x < 0.0);
+    let nb = (b[1] - b[0]).cross(b[2] - b[0]);
+    let da = side(nb, b[0], a);
+    if apart(&da) {
         return false;
     }
-    let eb = scale(na, a, b);
-    let db = side(na, a[0], b, eb);
-    if db.iter().all(|&x| x > 0.0) || db.iter().all(|&x| x < 0.0) {
+    let na = (a[1] - a[0]).cross(a[2] - a[0]);
+    if apart(&side(na, a[0], b)) {
         return false;
     }
     if da.iter().all(|&x| x == 0.0) {
