@@ -95,16 +95,22 @@ pub fn choose(isa: Isa) -> Result<(), String> {
 
 /// The set the hot loops run: chosen by [`choose`], else by `TESSERA_ISA` where it names a set
 /// this CPU runs, else [`best`].
+#[inline]
 pub fn current() -> Isa {
     match CHOSEN.load(Relaxed) {
-        0 => {
-            let isa = from_env().ok().flatten().unwrap_or_else(best);
-            // Several threads may decide at once; they decide alike.
-            let _ = CHOSEN.compare_exchange(0, code(isa), Relaxed, Relaxed);
-            Isa::ALL[(CHOSEN.load(Relaxed) - 1) as usize]
-        }
+        0 => decide(),
         k => Isa::ALL[(k - 1) as usize],
     }
+}
+
+/// The first call's choice for [`current`] (out of line: the hot loops ask on every call).
+#[cold]
+#[inline(never)]
+fn decide() -> Isa {
+    let isa = from_env().ok().flatten().unwrap_or_else(best);
+    // Several threads may decide at once; they decide alike.
+    let _ = CHOSEN.compare_exchange(0, code(isa), Relaxed, Relaxed);
+    Isa::ALL[(CHOSEN.load(Relaxed) - 1) as usize]
 }
 
 /// Whether the AVX-512 copies run (a relaxed load and a compare once chosen): only where the
@@ -116,10 +122,10 @@ pub(crate) fn avx512() -> bool {
 }
 
 /// Declares a method twice over one body: `fn $name` runs the body as the AVX-512 copy
-/// `$copy` where [`avx512`] holds (and the optional condition, a test of the arguments), else
-/// as the build compiled it. The body is a method `$body` of `Self` marked `#[inline(always)]`,
-/// so that each copy compiles it, and what it inlines, for its own instruction set. Generic
-/// parameters are given twice, as declared and as passed:
+/// `$copy` where [`avx512`] holds (and the optional condition, a test of the arguments asked
+/// first), else as the build compiled it. The body is a method `$body` of `Self` marked
+/// `#[inline(always)]`, so that each copy compiles it, and what it inlines, for its own
+/// instruction set. Generic parameters are given twice, as declared and as passed:
 ///
 /// ```ignore
 /// isa::with_avx512_copy! {
@@ -141,7 +147,7 @@ macro_rules! with_avx512_copy {
         $(#[$meta])*
         fn $name<$($generics)*>(&$this $(, $arg: $ty)*) {
             #[cfg(target_arch = "x86_64")]
-            if $crate::isa::avx512() $(&& $cond)? {
+            if $($cond &&)? $crate::isa::avx512() {
                 // SAFETY: `avx512()` holds only on a CPU with AVX-512 F, BW, DQ and VL, the
                 // features the copy is compiled for.
                 return unsafe { $this.$copy::<$($passed)*>($($arg),*) };
