@@ -306,31 +306,33 @@ impl BoxTree {
         let (jl, jh) = self.levels[1][j / 8].lane_splat(j % 8);
         let mut lanes = a.meets(&jl, &jh);
         let (ta, tb) = (&self.tags[i], &self.tags[j]);
+        // Each lane's pairs as a byte of one mask (lane · 8 + k): the lanes' tests run without
+        // a branch on their outcome, which is seldom anything but none.
+        let mut hits = 0u64;
         while lanes != 0 {
             let lane = lanes.trailing_zeros() as usize;
             lanes &= lanes - 1;
             let (lo, hi) = a.lane_splat(lane);
-            let mut m = b.meets(&lo, &hi) & near;
-            if m == 0 {
-                continue;
-            }
             let eq = |t: &i32x8| {
                 let x = i32x8::splat(t.as_array()[lane]);
                 x.simd_eq(tb[0]) | x.simd_eq(tb[1]) | x.simd_eq(tb[2])
             };
+            let mut m = b.meets(&lo, &hi) & near;
             m &= !(eq(&ta[0]) | eq(&ta[1]) | eq(&ta[2])).to_bitmask();
             if j == i {
                 m &= !((2u32 << lane) - 1); // only later lanes
             }
-            let tag = |t: &[i32x8; 3], l: usize| t.map(|v| v.as_array()[l] as u32);
-            while m != 0 {
-                let k = m.trailing_zeros() as usize;
-                m &= m - 1;
-                visit(
-                    (self.order[8 * i + lane], tag(ta, lane)),
-                    (self.order[8 * j + k], tag(tb, k)),
-                );
-            }
+            hits |= (m as u64) << (8 * lane);
+        }
+        let tag = |t: &[i32x8; 3], l: usize| t.map(|v| v.as_array()[l] as u32);
+        while hits != 0 {
+            let bit = hits.trailing_zeros() as usize;
+            hits &= hits - 1;
+            let (lane, k) = (bit / 8, bit % 8);
+            visit(
+                (self.order[8 * i + lane], tag(ta, lane)),
+                (self.order[8 * j + k], tag(tb, k)),
+            );
         }
     }
 }
